@@ -1,0 +1,98 @@
+cmake_minimum_required(VERSION 3.25)
+project(armctl VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig)
+if(PkgConfig_FOUND)
+  pkg_check_modules(COMEDI IMPORTED_TARGET comedilib)
+  pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
+endif()
+option(ARMCTL_WITH_COMEDI "Build the Sensoray 626 / Comedi backend" ${COMEDI_FOUND})
+option(ARMCTL_BUILD_TESTS "Build the tests" ON)
+option(ARMCTL_BUILD_BENCH "Build the benchmarks" ON)
+
+set(ARMCTL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# model <- control <- runtime <- app; model <- hal <- app. Controllers never see the HAL.
+add_library(armctl_model STATIC
+  src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp)
+target_include_directories(armctl_model PUBLIC src)
+target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
+target_compile_options(armctl_model PRIVATE ${ARMCTL_WARNINGS})
+
+add_library(armctl_control STATIC
+  src/control/controller.cpp src/control/synthetic_velocity.cpp src/control/inverse_dynamics.cpp)
+target_link_libraries(armctl_control PUBLIC armctl_model)
+target_compile_options(armctl_control PRIVATE ${ARMCTL_WARNINGS})
+
+add_library(armctl_config STATIC src/config/config.cpp)
+target_link_libraries(armctl_config PUBLIC armctl_control PRIVATE yaml-cpp)
+target_compile_options(armctl_config PRIVATE ${ARMCTL_WARNINGS})
+
+add_library(armctl_hal STATIC hal/hal.cpp hal/sim/sim_plant.cpp)
+target_include_directories(armctl_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(armctl_hal PUBLIC armctl_model)
+target_compile_options(armctl_hal PRIVATE ${ARMCTL_WARNINGS})
+
+file(GLOB ARMCTL_RUNTIME_SOURCES CONFIGURE_DEPENDS src/runtime/*.cpp)
+add_library(armctl_runtime STATIC ${ARMCTL_RUNTIME_SOURCES})
+target_link_libraries(armctl_runtime PUBLIC armctl_config armctl_control armctl_hal
+  Threads::Threads)
+target_compile_options(armctl_runtime PRIVATE ${ARMCTL_WARNINGS})
+
+if(ARMCTL_WITH_COMEDI)
+  file(GLOB ARMCTL_COMEDI_SOURCES CONFIGURE_DEPENDS hal/comedi/*.cpp)
+  if(ARMCTL_COMEDI_SOURCES)
+    add_library(armctl_hal_comedi STATIC ${ARMCTL_COMEDI_SOURCES})
+    target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal armctl_config PRIVATE PkgConfig::COMEDI)
+    target_compile_options(armctl_hal_comedi PRIVATE ${ARMCTL_WARNINGS})
+  endif()
+endif()
+
+# Shared pieces of the two programs (CLI parsing, JSON text, the control protocol).
+file(GLOB ARMCTL_APP_SOURCES CONFIGURE_DEPENDS src/app/common/*.cpp)
+add_library(armctl_app STATIC ${ARMCTL_APP_SOURCES})
+target_include_directories(armctl_app PUBLIC src)
+target_link_libraries(armctl_app PUBLIC armctl_runtime PRIVATE yaml-cpp)
+# Where `armctl compare` finds the bench config when --config is not given.
+target_compile_definitions(armctl_app PRIVATE
+  ARMCTL_DEFAULT_SIM_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.yaml")
+target_compile_options(armctl_app PRIVATE ${ARMCTL_WARNINGS})
+
+add_executable(armctl src/app/armctl_main.cpp)
+target_link_libraries(armctl PRIVATE armctl_app)
+target_compile_options(armctl PRIVATE ${ARMCTL_WARNINGS})
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/app/armctld_main.cpp)
+  add_executable(armctld src/app/armctld_main.cpp src/app/alloc_hook.cpp)
+  target_link_libraries(armctld PRIVATE armctl_app spdlog::spdlog)
+  if(SYSTEMD_FOUND)
+    target_link_libraries(armctld PRIVATE PkgConfig::SYSTEMD)
+    target_compile_definitions(armctld PRIVATE ARMCTL_HAVE_SYSTEMD=1)
+  endif()
+  if(TARGET armctl_hal_comedi)
+    target_link_libraries(armctld PRIVATE armctl_hal_comedi)
+    target_compile_definitions(armctld PRIVATE ARMCTL_HAVE_COMEDI=1)
+  endif()
+  target_compile_options(armctld PRIVATE ${ARMCTL_WARNINGS})
+endif()
+
+if(ARMCTL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ARMCTL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

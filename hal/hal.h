@@ -1,0 +1,55 @@
+// The hardware abstraction layer. Two halves (ros2_control's lesson):
+//  - set-up: construct/open/configure; may allocate, block and throw (armctl::HalError);
+//  - real-time: read() and write(), noexcept, no allocation, one batched I/O call each on the
+//    rig, returning a status the loop acts on.
+// The loop cannot tell the simulated plant from the rig: both sit behind this interface.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace armctl {
+
+class HalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class HalStatus : std::uint8_t { kOk, kReadFailed, kWriteFailed, kDeviceLost };
+[[nodiscard]] const char* to_string(HalStatus s) noexcept;
+
+struct HalReading {
+  Eigen::Vector2d q = Eigen::Vector2d::Zero();  // joint angles [rad]
+  std::array<std::int64_t, 2> counts{};         // unwrapped encoder counts since the preload
+  // Exact joint velocity [rad/s] where a backend knows it (the simulator); studies only.
+  bool has_exact_qdot = false;
+  Eigen::Vector2d exact_qdot = Eigen::Vector2d::Zero();
+};
+
+class Hal {
+ public:
+  virtual ~Hal() = default;
+  Hal() = default;
+  Hal(const Hal&) = delete;
+  Hal& operator=(const Hal&) = delete;
+
+  [[nodiscard]] virtual const char* name() const noexcept = 0;
+
+  // Real-time half.
+  [[nodiscard]] virtual HalStatus read(HalReading& out) noexcept = 0;
+  [[nodiscard]] virtual HalStatus write(const Eigen::Vector2d& u_V) noexcept = 0;
+  // The exact zero-volt code on every output (best effort: used on fault and stop).
+  [[nodiscard]] virtual HalStatus write_zero() noexcept = 0;
+  // Amplifier enable (no-op where there is none); driven high only while Running.
+  [[nodiscard]] virtual HalStatus set_enable(bool /*on*/) noexcept { return HalStatus::kOk; }
+  // Text of the last error, for the supervisor to log (never printed from the loop).
+  [[nodiscard]] virtual const char* last_error() const noexcept { return ""; }
+  // Position the counters were preloaded at [rad] (the arm's known start posture).
+  [[nodiscard]] virtual Eigen::Vector2d reference_posture() const noexcept = 0;
+};
+
+}  // namespace armctl

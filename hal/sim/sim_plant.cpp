@@ -1,0 +1,62 @@
+#include "hal/sim/sim_plant.h"
+
+#include <cmath>
+
+namespace armctl {
+
+SimPlant::SimPlant(const SimPlantParams& p) noexcept
+    : p_(p), dyn_(p.theta), q_(p.q0_rad), qdot_(p.qdot0_rad_s), rng_(p.noise_seed) {}
+
+void SimPlant::step(const Eigen::Vector2d& u_V) noexcept {
+  u_ = u_V.cwiseMax(-p_.u_limit_V).cwiseMin(p_.u_limit_V);
+  if (!u_.allFinite()) u_.setZero();  // a D/A cannot output NaN
+  const double h = p_.period_s / p_.substeps;
+  // State s = (q, qdot); sdot = (qdot, M^-1 (u - C qdot - Fv qdot - f_cl)). Classical RK4.
+  for (int i = 0; i < p_.substeps; ++i) {
+    const Eigen::Vector2d k1q = qdot_;
+    const Eigen::Vector2d k1v = dyn_.acceleration(q_, qdot_, u_);
+    const Eigen::Vector2d k2q = qdot_ + 0.5 * h * k1v;
+    const Eigen::Vector2d k2v = dyn_.acceleration(q_ + 0.5 * h * k1q, k2q, u_);
+    const Eigen::Vector2d k3q = qdot_ + 0.5 * h * k2v;
+    const Eigen::Vector2d k3v = dyn_.acceleration(q_ + 0.5 * h * k2q, k3q, u_);
+    const Eigen::Vector2d k4q = qdot_ + h * k3v;
+    const Eigen::Vector2d k4v = dyn_.acceleration(q_ + h * k3q, k4q, u_);
+    q_ += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+    qdot_ += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+  }
+}
+
+void SimPlant::measure(HalReading& out) noexcept {
+  Eigen::Vector2d q = q_;
+  if (p_.noise_std_rad > 0.0) {
+    q(0) += p_.noise_std_rad * noise_(rng_);
+    q(1) += p_.noise_std_rad * noise_(rng_);
+  }
+  if (p_.counts_per_rev > 0) {
+    const double delta = 2.0 * M_PI / p_.counts_per_rev;  // [rad/count]
+    for (int i = 0; i < 2; ++i) {
+      const double c = std::floor((q(i) - p_.q0_rad(i)) / delta + p_.encoder_phase(i));
+      out.counts[static_cast<std::size_t>(i)] = static_cast<std::int64_t>(c);
+      out.q(i) = p_.q0_rad(i) + c * delta;
+    }
+  } else {
+    out.q = q;
+    out.counts = {0, 0};
+  }
+  out.has_exact_qdot = true;
+  out.exact_qdot = qdot_;
+}
+
+HalStatus SimHal::read(HalReading& out) noexcept {
+  plant_.measure(out);
+  return HalStatus::kOk;
+}
+
+HalStatus SimHal::write(const Eigen::Vector2d& u_V) noexcept {
+  plant_.step(u_V);
+  return HalStatus::kOk;
+}
+
+HalStatus SimHal::write_zero() noexcept { return write(Eigen::Vector2d::Zero()); }
+
+}  // namespace armctl

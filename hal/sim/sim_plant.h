@@ -1,0 +1,75 @@
+// The simulated rig: model (43)-(48) integrated between samples with a zero-order hold on u,
+// fixed-step classical Runge-Kutta (RK4) with a configurable number of sub-steps per sample,
+// D/A saturation, incremental-encoder quantisation, optional noise and model mismatch.
+#pragma once
+
+#include <random>
+
+#include "hal/hal.h"
+#include "model/dynamics.h"
+
+namespace armctl {
+
+struct SimPlantParams {
+  ThetaVector theta = kPaperTheta;   // the plant's own theta: differs from the controller's for
+                                     // model-mismatch studies
+  Eigen::Vector2d q0_rad{M_PI / 4.0, M_PI / 2.0};  // q(0) = [45, 90] deg (Section 4.2)
+  Eigen::Vector2d qdot0_rad_s = Eigen::Vector2d::Zero();
+  double period_s = 1e-3;            // T [s]
+  int substeps = 10;                 // RK4 steps per sample
+  // Encoder: counts = floor((q - q0) / delta + phase), delta = 2 pi / counts_per_rev. The
+  // counter is preloaded at q0; phase in [0, 1) is where the first edge lies (0.5 = rounding).
+  // counts_per_rev <= 0 means exact (unquantised) positions.
+  int counts_per_rev = 2000;
+  Eigen::Vector2d encoder_phase{0.5, 0.5};
+  double noise_std_rad = 0.0;        // white Gaussian noise on q before quantisation [rad]
+  std::uint64_t noise_seed = 1;
+  double u_limit_V = 10.0;           // D/A range +-10 V
+};
+
+class SimPlant {
+ public:
+  SimPlant(const SimPlantParams& p) noexcept;
+
+  // Advances the state from t_k to t_k + T with u held (ZOH), saturated at the D/A range.
+  void step(const Eigen::Vector2d& u_V) noexcept;
+  // Encoder view of the current state.
+  void measure(HalReading& out) noexcept;
+
+  [[nodiscard]] const Eigen::Vector2d& q() const noexcept { return q_; }
+  [[nodiscard]] const Eigen::Vector2d& qdot() const noexcept { return qdot_; }
+  [[nodiscard]] const Eigen::Vector2d& applied_u() const noexcept { return u_; }
+  [[nodiscard]] const SimPlantParams& params() const noexcept { return p_; }
+  [[nodiscard]] const Dynamics& dynamics() const noexcept { return dyn_; }
+  void set_state(const Eigen::Vector2d& q, const Eigen::Vector2d& qdot) noexcept {
+    q_ = q;
+    qdot_ = qdot;
+  }
+
+ private:
+  SimPlantParams p_;
+  Dynamics dyn_;
+  Eigen::Vector2d q_, qdot_, u_ = Eigen::Vector2d::Zero();
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_{0.0, 1.0};
+};
+
+// The simulator as a HAL backend: write() holds u and advances the plant by one period, read()
+// samples the encoders. The daemon drives it exactly as it drives the Comedi card.
+class SimHal final : public Hal {
+ public:
+  explicit SimHal(const SimPlantParams& p) : plant_(p) {}
+  [[nodiscard]] const char* name() const noexcept override { return "sim"; }
+  [[nodiscard]] HalStatus read(HalReading& out) noexcept override;
+  [[nodiscard]] HalStatus write(const Eigen::Vector2d& u_V) noexcept override;
+  [[nodiscard]] HalStatus write_zero() noexcept override;
+  [[nodiscard]] Eigen::Vector2d reference_posture() const noexcept override {
+    return plant_.params().q0_rad;
+  }
+  [[nodiscard]] SimPlant& plant() noexcept { return plant_; }
+
+ private:
+  SimPlant plant_;
+};
+
+}  // namespace armctl

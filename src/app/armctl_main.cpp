@@ -1,0 +1,47 @@
+// armctl: the command-line tool. Offline studies (simulate, compare) and the client of the
+// daemon's control socket (status, start, stop, clear-fault, reload).
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "app/common/cli.h"
+#include "app/common/simulate_cmd.h"
+
+namespace {
+
+void usage(std::FILE* f) {
+  std::fputs(
+      "usage: armctl simulate --config FILE [--controller synthetic-velocity|inverse-dynamics]\n"
+      "                       [--duration S] [--settle S] [--counts-per-rev N]\n"
+      "                       [--encoder-phase P] [--exact-velocity] [--telemetry FILE.csv] [--json]\n"
+      "       armctl compare [--config FILE] [--duration S] [--settle S] [--json]\n",
+      f);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  const std::vector<std::string> rest(argv + 2, argv + argc);
+  try {
+    if (cmd == "simulate") return armctl::simulate_main(rest);
+    if (cmd == "compare") return armctl::compare_main(rest);
+    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
+      usage(stdout);
+      return 0;
+    }
+    std::fprintf(stderr, "armctl: %s: unknown command (try armctl --help)\n", cmd.c_str());
+    return 2;
+  } catch (const armctl::UsageError& e) {
+    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), e.what());
+    return 2;
+  }
+}

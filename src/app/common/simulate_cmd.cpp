@@ -1,0 +1,186 @@
+#include "app/common/simulate_cmd.h"
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+
+#include "app/common/cli.h"
+#include "app/common/json.h"
+#include "runtime/offline_sim.h"
+
+namespace armctl {
+
+namespace {
+
+// The paper's experimental peak-to-peak contouring errors (Section 4.5) [m].
+constexpr double kPaperInverseDynamicsPp = 0.0071;
+constexpr double kPaperSyntheticVelocityPp = 0.0022;
+
+std::shared_ptr<const Config> load_or_throw(const std::string& path) {
+  ConfigResult r = load_config(path);
+  if (!r.config) {
+    std::string all;
+    for (const auto& e : r.errors) all += (all.empty() ? "" : "\n") + e;
+    throw UsageError(all);
+  }
+  return r.config;
+}
+
+std::string result_json(const SimulationResult& r) {
+  JsonObject o;
+  o.add("controller", to_string(r.controller))
+      .add("duration_s", r.duration_s)
+      .add("settle_s", r.settle_s)
+      .add("counts_per_rev", r.counts_per_rev)
+      .add("contour_pp_m", r.contour_pp_m)
+      .add("contour_rms_m", r.contour_rms_m)
+      .add("max_abs_u_V", r.max_abs_u_V)
+      .add("ticks", static_cast<unsigned long long>(r.ticks))
+      .add("fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault));
+  return o.str();
+}
+
+}  // namespace
+
+int simulate_main(const std::vector<std::string>& argv) {
+  const Args args(argv,
+                  {"--config", "--controller", "--duration", "--settle", "--counts-per-rev",
+                   "--telemetry", "--encoder-phase"},
+                  {"--json", "--exact-velocity"});
+  const auto path = args.get("--config");
+  if (!path) throw UsageError("--config: expected a configuration file (--config FILE)");
+  auto base = load_or_throw(*path);
+  Config cfg = *base;
+  if (const auto c = args.get("--controller")) {
+    if (!parse_controller_kind(c->c_str(), cfg.controller.type)) {
+      throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
+                       *c + "'");
+    }
+  }
+  if (const auto n = args.integer("--counts-per-rev", 0, 1 << 24)) {
+    cfg.plant.counts_per_rev = static_cast<int>(*n);
+  }
+  if (const auto p = args.get("--encoder-phase")) {
+    double phase = -1.0;
+    try {
+      std::size_t used = 0;
+      phase = std::stod(*p, &used);
+      if (used != p->size()) phase = -1.0;
+    } catch (const std::exception&) {
+    }
+    if (!(phase >= 0.0 && phase < 1.0)) {
+      throw UsageError("--encoder-phase: expected a phase in [0, 1), got '" + *p + "'");
+    }
+    cfg.plant.encoder_phase << phase, phase;
+  }
+  SimulationOptions opt;
+  opt.duration_s = args.positive("--duration").value_or(10.0);
+  opt.settle_s = args.positive("--settle", true).value_or(2.0);
+  if (opt.settle_s >= opt.duration_s) {
+    throw UsageError("--settle: expected less than --duration (" + std::to_string(opt.duration_s) +
+                     " s)");
+  }
+  opt.telemetry_path = args.get("--telemetry").value_or("");
+  opt.exact_velocity = args.has("--exact-velocity");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const SimulationResult r = run_offline(cfg, opt);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (args.has("--json")) {
+    std::cout << result_json(r) << "\n";
+  } else {
+    std::printf("controller       %s\n", to_string(r.controller));
+    std::printf("counts/rev       %d%s\n", r.counts_per_rev,
+                r.counts_per_rev == 0 ? " (exact positions)" : "");
+    std::printf("duration         %.3f s (settle %.3f s), %llu ticks, %.1f ms of compute\n",
+                r.duration_s, r.settle_s, static_cast<unsigned long long>(r.ticks), wall * 1e3);
+    std::printf("contour p-p      %.6f m\n", r.contour_pp_m);
+    std::printf("contour rms      %.6f m\n", r.contour_rms_m);
+    std::printf("max |u|          %.3f V\n", r.max_abs_u_V);
+    if (r.fault != FaultCode::kNone) {
+      std::printf("FAULT            %s at t = %.3f s\n", to_string(r.fault), r.fault_t_s);
+    }
+  }
+  return r.fault == FaultCode::kNone ? 0 : 1;
+}
+
+int compare_main(const std::vector<std::string>& argv) {
+  const Args args(argv, {"--config", "--duration", "--settle"}, {"--json"});
+  const std::string path = args.get("--config").value_or(ARMCTL_DEFAULT_SIM_CONFIG);
+  const auto base = load_or_throw(path);
+  SimulationOptions opt;
+  opt.duration_s = args.positive("--duration").value_or(10.0);
+  opt.settle_s = args.positive("--settle", true).value_or(2.0);
+  if (opt.settle_s >= opt.duration_s) throw UsageError("--settle: expected less than --duration");
+
+  struct Row {
+    int counts;
+    SimulationResult id, sv;
+  };
+  std::vector<Row> rows;
+  for (const int counts : {2000, 8000, 0}) {
+    Config cfg = *base;
+    cfg.plant.counts_per_rev = counts;
+    Row row{counts, {}, {}};
+    cfg.controller.type = ControllerKind::kInverseDynamics;
+    row.id = run_offline(cfg, opt);
+    cfg.controller.type = ControllerKind::kSyntheticVelocity;
+    row.sv = run_offline(cfg, opt);
+    rows.push_back(row);
+  }
+  const auto improvement = [](double id, double sv) { return 100.0 * (id - sv) / id; };
+  if (args.has("--json")) {
+    std::string list = "[";
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      JsonObject o;
+      o.add("counts_per_rev", rows[i].counts)
+          .raw("inverse_dynamics", result_json(rows[i].id))
+          .raw("synthetic_velocity", result_json(rows[i].sv))
+          .add("improvement_pct", improvement(rows[i].id.contour_pp_m, rows[i].sv.contour_pp_m));
+      list += (i ? "," : "") + o.str();
+    }
+    list += "]";
+    JsonObject top;
+    top.add("config", path)
+        .add("duration_s", opt.duration_s)
+        .add("settle_s", opt.settle_s)
+        .raw("simulation", list)
+        .raw("paper_experiment",
+             JsonObject()
+                 .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
+                 .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
+                 .add("improvement_pct",
+                      improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp))
+                 .str());
+    std::cout << top.str() << "\n";
+    return 0;
+  }
+  std::printf("Section 4.5: peak-to-peak contouring error after %.1f s of settling, %.1f s runs\n",
+              opt.settle_s, opt.duration_s);
+  std::printf("config %s, phase %.2f/%.2f, %d RK4 steps per 1 ms sample\n\n", path.c_str(),
+              base->plant.encoder_phase(0), base->plant.encoder_phase(1), base->plant.substeps);
+  std::printf("%-30s %16s %18s %12s %10s\n", "source", "inverse dyn. [m]", "synthetic vel. [m]",
+              "improvement", "max|u| [V]");
+  std::printf("%-30s %16.4f %18.4f %11.0f%% %10s\n", "paper, experiment (rig)",
+              kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp,
+              improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp), "-");
+  for (const Row& row : rows) {
+    char label[64];
+    if (row.counts == 0) {
+      std::snprintf(label, sizeof label, "model, exact positions");
+    } else {
+      std::snprintf(label, sizeof label, "model, %d counts/rev", row.counts);
+    }
+    std::printf("%-30s %16.4f %18.4f %11.0f%% %4.2f/%4.2f\n", label, row.id.contour_pp_m,
+                row.sv.contour_pp_m, improvement(row.id.contour_pp_m, row.sv.contour_pp_m),
+                row.id.max_abs_u_V, row.sv.max_abs_u_V);
+  }
+  std::printf(
+      "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged; it lacks the rig's\n"
+      "unmodelled effects (amplifier dynamics, PWM, cogging, parameter error), so its absolute\n"
+      "errors are smaller than the experiment's. See README, \"Simulation against the paper\".\n");
+  return 0;
+}
+
+}  // namespace armctl

@@ -1,0 +1,521 @@
+#include "config/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "model/kinematics.h"
+
+namespace armctl {
+
+std::string fnv1a_hex(const std::string& bytes) {
+  std::uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Renders a node compactly for "got ..." in messages.
+std::string render(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "nothing";
+  if (n.IsScalar()) return n.Scalar();
+  std::string out;
+  if (n.IsSequence()) {
+    out = "[";
+    for (std::size_t i = 0; i < n.size(); ++i) out += (i ? ", " : "") + render(n[i]);
+    return out + "]";
+  }
+  out = "{";
+  bool first = true;
+  for (const auto& kv : n) {
+    out += (first ? "" : ", ") + kv.first.Scalar() + ": " + render(kv.second);
+    first = false;
+  }
+  return out + "}";
+}
+
+// Walks the document against the schema, collecting every error with its position.
+class Reader {
+ public:
+  Reader(std::string file, std::vector<std::string>& errors)
+      : file_(std::move(file)), errors_(errors) {}
+
+  void error(const YAML::Mark& m, const std::string& path, const std::string& what) {
+    std::ostringstream os;
+    os << file_ << ':' << (m.line + 1) << ':' << (m.column + 1) << ": " << path << ": " << what;
+    errors_.push_back(os.str());
+  }
+
+  // A mapping with only the listed keys. Returns false (after reporting) if n is not a map.
+  bool section(const YAML::Node& n, const std::string& path, std::set<std::string> keys) {
+    if (!n.IsMap()) {
+      error(n.Mark(), path, "expected a mapping, got " + render(n));
+      return false;
+    }
+    for (const auto& kv : n) {
+      const std::string key = kv.first.Scalar();
+      if (!keys.count(key)) {
+        std::string known;
+        for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
+        error(kv.first.Mark(), join(path, key), "unknown key (known keys: " + known + ")");
+      }
+    }
+    return true;
+  }
+
+  static std::string join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  // Optional number; out keeps its default when the key is absent.
+  void number(const YAML::Node& parent, const std::string& path, const char* key, double& out,
+              const std::function<bool(double)>& ok, const char* expected) {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined()) return;
+    double v;
+    if (!as_double(n, v) || !ok(v)) {
+      error(n.Mark(), join(path, key), std::string("expected ") + expected + ", got " + render(n));
+      return;
+    }
+    out = v;
+  }
+
+  void integer(const YAML::Node& parent, const std::string& path, const char* key, int& out,
+               const std::function<bool(long long)>& ok, const char* expected) {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined()) return;
+    long long v;
+    if (!as_int(n, v) || !ok(v)) {
+      error(n.Mark(), join(path, key), std::string("expected ") + expected + ", got " + render(n));
+      return;
+    }
+    out = static_cast<int>(v);
+  }
+
+  void boolean(const YAML::Node& parent, const std::string& path, const char* key, bool& out) {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined()) return;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, out)) {
+      error(n.Mark(), join(path, key), "expected true or false, got " + render(n));
+    }
+  }
+
+  void string(const YAML::Node& parent, const std::string& path, const char* key,
+              std::string& out) {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined()) return;
+    if (!n.IsScalar()) {
+      error(n.Mark(), join(path, key), "expected a string, got " + render(n));
+      return;
+    }
+    out = n.Scalar();
+  }
+
+  // One of the listed words.
+  void choice(const YAML::Node& parent, const std::string& path, const char* key,
+              const std::vector<std::string>& words, std::string& out) {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined()) return;
+    if (n.IsScalar()) {
+      for (const auto& w : words)
+        if (n.Scalar() == w) {
+          out = w;
+          return;
+        }
+    }
+    std::string list;
+    for (const auto& w : words) list += (list.empty() ? "" : " | ") + w;
+    error(n.Mark(), join(path, key), "expected one of " + list + ", got " + render(n));
+  }
+
+  // A fixed-size list of numbers, each passing ok.
+  template <std::size_t N>
+  void numbers(const YAML::Node& parent, const std::string& path, const char* key,
+               std::array<double, N>& out, const std::function<bool(double)>& ok,
+               const char* what) {
+    const YAML::Node n = parent[key];
+    if (!n.IsDefined()) return;
+    std::array<double, N> v{};
+    bool good = n.IsSequence() && n.size() == N;
+    for (std::size_t i = 0; good && i < N; ++i) good = as_double(n[i], v[i]) && ok(v[i]);
+    if (!good) {
+      error(n.Mark(), join(path, key),
+            "expected " + std::to_string(N) + " " + what + ", got " + render(n));
+      return;
+    }
+    out = v;
+  }
+
+  void vec2(const YAML::Node& parent, const std::string& path, const char* key, Vec2& out,
+            const std::function<bool(double)>& ok, const char* what) {
+    std::array<double, 2> a{out(0), out(1)};
+    numbers<2>(parent, path, key, a, ok, what);
+    out << a[0], a[1];
+  }
+
+  const std::string& file() const { return file_; }
+
+ private:
+  static bool as_double(const YAML::Node& n, double& v) {
+    if (!n.IsScalar()) return false;
+    // yaml-cpp accepts "1e-3", ".inf", ".nan"; a configuration must be finite.
+    if (!YAML::convert<double>::decode(n, v)) return false;
+    return std::isfinite(v);
+  }
+  static bool as_int(const YAML::Node& n, long long& v) {
+    if (!n.IsScalar()) return false;
+    try {
+      std::size_t used = 0;
+      v = std::stoll(n.Scalar(), &used, 0);
+      return used == n.Scalar().size();
+    } catch (const std::exception&) {
+      return false;
+    }
+  }
+
+  std::string file_;
+  std::vector<std::string>& errors_;
+};
+
+const auto kPositive = [](double v) { return v > 0.0; };
+const auto kNonNegative = [](double v) { return v >= 0.0; };
+const auto kAny = [](double) { return true; };
+
+void read_gains(Reader& r, const YAML::Node& root, ControllerConfig& c, double period_s) {
+  const YAML::Node n = root["controller"];
+  if (!n.IsDefined()) return;
+  const std::string p = "controller";
+  if (!r.section(n, p, {"type", "synthetic_velocity", "inverse_dynamics"})) return;
+  std::string type = to_string(c.type);
+  r.choice(n, p, "type", {"synthetic-velocity", "inverse-dynamics"}, type);
+  (void)parse_controller_kind(type.c_str(), c.type);
+
+  const YAML::Node sv = n["synthetic_velocity"];
+  if (sv.IsDefined() && r.section(sv, p + ".synthetic_velocity", {"Kp", "Ki", "A", "Ko"})) {
+    const std::string q = p + ".synthetic_velocity";
+    r.vec2(sv, q, "Kp", c.synthetic_velocity.kp, kPositive, "positive numbers [V s/rad]");
+    r.vec2(sv, q, "Ki", c.synthetic_velocity.ki, kPositive, "positive numbers [V/rad]");
+    r.vec2(sv, q, "Ko", c.synthetic_velocity.ko, kPositive, "positive numbers [1/s]");
+    // The forward-Euler filter x[k+1] = (1 - aT) x[k] + ... is stable only for 0 < aT < 2.
+    const double a_max = 2.0 / period_s;
+    char what[96];
+    std::snprintf(what, sizeof what, "numbers a with 0 < a T < 2, i.e. 0 < a < %g [1/s]", a_max);
+    r.vec2(sv, q, "A", c.synthetic_velocity.a, [a_max](double v) { return v > 0.0 && v < a_max; },
+           what);
+  }
+  const YAML::Node id = n["inverse_dynamics"];
+  if (id.IsDefined() && r.section(id, p + ".inverse_dynamics", {"Kp", "Kv"})) {
+    const std::string q = p + ".inverse_dynamics";
+    r.vec2(id, q, "Kp", c.inverse_dynamics.kp, kPositive, "positive numbers [1/s^2]");
+    r.vec2(id, q, "Kv", c.inverse_dynamics.kv, kPositive, "positive numbers [1/s]");
+  }
+}
+
+void read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, ComediChannel& ch,
+                         bool has_range, bool has_sign) {
+  std::set<std::string> keys{"subdevice", "channel"};
+  if (has_range) keys.insert("range");
+  if (has_sign) keys.insert("sign");
+  if (!r.section(n, p, keys)) return;
+  const auto nonneg = [](long long v) { return v >= 0 && v < 256; };
+  r.integer(n, p, "subdevice", ch.subdevice, nonneg, "a subdevice index 0..255");
+  r.integer(n, p, "channel", ch.channel, nonneg, "a channel index 0..255");
+  if (has_range) r.integer(n, p, "range", ch.range, nonneg, "a range index 0..255");
+  if (has_sign)
+    r.number(n, p, "sign", ch.sign, [](double v) { return v == 1.0 || v == -1.0; }, "1 or -1");
+}
+
+void read_hal(Reader& r, const YAML::Node& root, HalConfig& h) {
+  const YAML::Node n = root["hal"];
+  if (!n.IsDefined()) return;
+  if (!r.section(n, "hal", {"backend", "comedi"})) return;
+  r.choice(n, "hal", "backend", {"sim", "comedi"}, h.backend);
+  const YAML::Node c = n["comedi"];
+  if (!c.IsDefined()) return;
+  const std::string p = "hal.comedi";
+  if (!r.section(c, p, {"device", "board", "encoders", "dacs", "enable"})) return;
+  r.string(c, p, "device", h.comedi.device);
+  r.choice(c, p, "board", {"s626", "generic"}, h.comedi.board);
+  for (const char* list : {"encoders", "dacs"}) {
+    const YAML::Node l = c[list];
+    if (!l.IsDefined()) continue;
+    const std::string lp = p + "." + list;
+    if (!l.IsSequence() || l.size() != 2) {
+      r.error(l.Mark(), lp, "expected a list of 2 channels, got " + render(l));
+      continue;
+    }
+    for (std::size_t i = 0; i < 2; ++i) {
+      const std::string ip = lp + "[" + std::to_string(i) + "]";
+      const bool enc = std::string(list) == "encoders";
+      if (enc) {
+        if (!r.section(l[i], ip, {"subdevice", "channel", "sign", "counts_per_rev"})) continue;
+        YAML::Node copy = YAML::Clone(l[i]);
+        copy.remove("counts_per_rev");
+        read_comedi_channel(r, copy, ip, h.comedi.encoders[i], false, true);
+        r.integer(l[i], ip, "counts_per_rev", h.comedi.encoder_counts_per_rev[i],
+                  [](long long v) { return v > 0 && v <= 1 << 24; }, "a positive count");
+      } else {
+        read_comedi_channel(r, l[i], ip, h.comedi.dacs[i], true, true);
+      }
+    }
+  }
+  const YAML::Node e = c["enable"];
+  if (e.IsDefined()) {
+    h.comedi.has_enable = true;
+    read_comedi_channel(r, e, p + ".enable", h.comedi.enable, false, false);
+  }
+}
+
+void read_plant(Reader& r, const YAML::Node& root, PlantConfig& pl, const ThetaVector& model) {
+  pl.theta = model;
+  const YAML::Node n = root["plant"];
+  if (!n.IsDefined()) return;
+  const std::string p = "plant";
+  if (!r.section(n, p,
+                 {"theta", "q0_deg", "substeps", "counts_per_rev", "encoder_phase",
+                  "noise_std_rad", "noise_seed"}))
+    return;
+  r.numbers<12>(n, p, "theta", pl.theta, kPositive, "positive numbers (Table 1, theta_1..12)");
+  r.vec2(n, p, "q0_deg", pl.q0_deg, kAny, "numbers [deg]");
+  r.integer(n, p, "substeps", pl.substeps, [](long long v) { return v >= 1 && v <= 1000; },
+            "an integer 1..1000");
+  r.integer(n, p, "counts_per_rev", pl.counts_per_rev,
+            [](long long v) { return v >= 0 && v <= 1 << 24; },
+            "a count 0..16777216 (0: exact positions)");
+  r.vec2(n, p, "encoder_phase", pl.encoder_phase, [](double v) { return v >= 0.0 && v < 1.0; },
+         "phases in [0, 1)");
+  r.number(n, p, "noise_std_rad", pl.noise_std_rad, kNonNegative, "a non-negative number [rad]");
+  int seed = static_cast<int>(pl.noise_seed);
+  r.integer(n, p, "noise_seed", seed, [](long long v) { return v >= 0 && v < (1ll << 31); },
+            "a non-negative integer");
+  pl.noise_seed = static_cast<std::uint64_t>(seed);
+}
+
+void read_limits(Reader& r, const YAML::Node& root, LimitsConfig& l) {
+  const YAML::Node n = root["limits"];
+  if (!n.IsDefined()) return;
+  const std::string p = "limits";
+  if (!r.section(n, p,
+                 {"u_max_V", "u_policy", "q_min_deg", "q_max_deg", "workspace_r_min_m",
+                  "workspace_r_max_m", "det_j_min_m2", "max_joint_speed_rad_s"}))
+    return;
+  r.vec2(n, p, "u_max_V", l.u_max_V, [](double v) { return v > 0.0 && v <= 10.0; },
+         "voltages in (0, 10] (the D/A range is +-10 V)");
+  std::string policy = l.u_policy == VoltagePolicy::kFault ? "fault" : "saturate";
+  r.choice(n, p, "u_policy", {"saturate", "fault"}, policy);
+  l.u_policy = policy == "fault" ? VoltagePolicy::kFault : VoltagePolicy::kSaturate;
+  r.vec2(n, p, "q_min_deg", l.q_min_deg, kAny, "numbers [deg]");
+  r.vec2(n, p, "q_max_deg", l.q_max_deg, kAny, "numbers [deg]");
+  r.number(n, p, "workspace_r_min_m", l.workspace_r_min_m, kNonNegative, "a distance >= 0 [m]");
+  r.number(n, p, "workspace_r_max_m", l.workspace_r_max_m, kPositive, "a distance > 0 [m]");
+  r.number(n, p, "det_j_min_m2", l.det_j_min_m2, kPositive, "a positive number [m^2]");
+  r.number(n, p, "max_joint_speed_rad_s", l.max_joint_speed_rad_s, kPositive,
+           "a positive speed [rad/s]");
+}
+
+// Cross-field checks, once every field has been read.
+void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
+  const auto mark_of = [&](const char* section) {
+    const YAML::Node n = root[section];
+    return n.IsDefined() ? n.Mark() : root.Mark();
+  };
+  const Kinematics kin(c.model);
+  const auto& l = c.limits;
+  for (int i = 0; i < 2; ++i) {
+    if (l.q_min_deg(i) >= l.q_max_deg(i)) {
+      r.error(mark_of("limits"), "limits.q_min_deg",
+              "expected q_min_deg < q_max_deg for joint " + std::to_string(i + 1));
+    }
+  }
+  if (l.workspace_r_min_m >= l.workspace_r_max_m) {
+    r.error(mark_of("limits"), "limits.workspace_r_min_m",
+            "expected workspace_r_min_m < workspace_r_max_m");
+  }
+  // The whole circle must be reachable, inside the workspace limits and away from singular
+  // postures: sample it finely (the extremes of |y| and of det J lie on it, 1 mrad apart).
+  const CircleTrajectory circle(c.trajectory);
+  const double r_lo = (c.trajectory.centre_m.norm() - c.trajectory.radius_m);
+  const double r_hi = (c.trajectory.centre_m.norm() + c.trajectory.radius_m);
+  if (r_hi > kin.reach_max() || r_lo < kin.reach_min()) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle spans |y| in [%.4f, %.4f] m, outside the reach [%.4f, %.4f] m",
+                  r_lo, r_hi, kin.reach_min(), kin.reach_max());
+    r.error(mark_of("trajectory"), "trajectory", buf);
+    return;
+  }
+  if (r_hi > l.workspace_r_max_m || r_lo < l.workspace_r_min_m) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle spans |y| in [%.4f, %.4f] m, outside limits.workspace [%.4f, %.4f] m",
+                  r_lo, r_hi, l.workspace_r_min_m, l.workspace_r_max_m);
+    r.error(mark_of("trajectory"), "trajectory", buf);
+  }
+  double det_min = 1e9;
+  bool out_of_joint_limits = false;
+  for (int k = 0; k < 6284; ++k) {
+    const double phase = k * 1e-3;  // [rad] along the circle
+    const Vec2 y = c.trajectory.centre_m +
+                   c.trajectory.radius_m * Vec2(std::sin(phase), std::cos(phase));
+    Vec2 q;
+    if (!kin.inverse(y, q)) continue;
+    det_min = std::min(det_min, std::abs(kin.jacobian_det(q)));
+    const Vec2 q_deg = q / kDeg;
+    for (int i = 0; i < 2; ++i) {
+      const double wrapped = std::remainder(q_deg(i), 360.0);
+      if (wrapped < l.q_min_deg(i) || wrapped > l.q_max_deg(i)) out_of_joint_limits = true;
+    }
+  }
+  if (det_min < l.det_j_min_m2) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle comes within |det J| = %.3g m^2 of a singular posture, below "
+                  "limits.det_j_min_m2 = %.3g",
+                  det_min, l.det_j_min_m2);
+    r.error(mark_of("trajectory"), "trajectory", buf);
+  }
+  if (out_of_joint_limits) {
+    r.error(mark_of("trajectory"), "trajectory",
+            "the circle needs joint angles outside limits.q_min_deg/q_max_deg");
+  }
+  // The start posture must itself be within the limits, or the loop faults on its first tick.
+  const Vec2 q0 = c.plant.q0_deg * kDeg;
+  const double r0 = kin.forward(q0).norm();
+  if (r0 < l.workspace_r_min_m || r0 > l.workspace_r_max_m ||
+      std::abs(kin.jacobian_det(q0)) < l.det_j_min_m2) {
+    r.error(mark_of("plant"), "plant.q0_deg",
+            "the start posture lies outside limits.workspace or near a singular posture");
+  }
+  (void)circle;
+}
+
+}  // namespace
+
+ConfigResult parse_config(const std::string& text, const std::string& name) {
+  ConfigResult result;
+  Reader r(name, result.errors);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    r.error(e.mark, "(document)", "YAML syntax error: " + e.msg);
+    return result;
+  }
+  if (!root.IsDefined() || root.IsNull()) {
+    r.error(YAML::Mark(), "(document)", "the file is empty; expected a mapping of sections");
+    return result;
+  }
+  auto cfg = std::make_shared<Config>();
+  cfg->source_path = name;
+  cfg->hash = fnv1a_hex(text);
+  try {
+    if (!r.section(root, "(document)",
+                   {"loop", "run", "hal", "model", "plant", "controller", "trajectory", "limits",
+                    "telemetry", "socket"}))
+      return result;
+
+    if (const YAML::Node n = root["loop"];
+        n.IsDefined() &&
+        r.section(n, "loop", {"period_s", "priority", "cpu", "realtime", "overrun_limit"})) {
+      r.number(n, "loop", "period_s", cfg->loop.period_s,
+               [](double v) { return v >= 1e-5 && v <= 0.1; }, "a period in [1e-5, 0.1] s");
+      r.integer(n, "loop", "priority", cfg->loop.priority,
+                [](long long v) { return v >= 1 && v <= 99; }, "a SCHED_FIFO priority 1..99");
+      r.integer(n, "loop", "cpu", cfg->loop.cpu, [](long long v) { return v >= -1 && v < 1024; },
+                "a CPU index, or -1 for no pinning");
+      std::string rt = cfg->loop.realtime == RealtimePolicy::kEnforce ? "enforce" : "warn";
+      r.choice(n, "loop", "realtime", {"enforce", "warn"}, rt);
+      cfg->loop.realtime = rt == "enforce" ? RealtimePolicy::kEnforce : RealtimePolicy::kWarn;
+      r.integer(n, "loop", "overrun_limit", cfg->loop.overrun_limit,
+                [](long long v) { return v >= 1 && v <= 1000; }, "an integer 1..1000");
+    }
+    if (const YAML::Node n = root["run"];
+        n.IsDefined() && r.section(n, "run", {"autostart", "stop_ramp_s"})) {
+      r.boolean(n, "run", "autostart", cfg->run.autostart);
+      r.number(n, "run", "stop_ramp_s", cfg->run.stop_ramp_s,
+               [](double v) { return v >= 0.0 && v <= 5.0; }, "a duration in [0, 5] s");
+    }
+    read_hal(r, root, cfg->hal);
+    if (const YAML::Node n = root["model"];
+        n.IsDefined() && r.section(n, "model", {"l1_m", "l2_m", "theta"})) {
+      r.number(n, "model", "l1_m", cfg->model.l1_m, kPositive, "a positive length [m]");
+      r.number(n, "model", "l2_m", cfg->model.l2_m, kPositive, "a positive length [m]");
+      r.numbers<12>(n, "model", "theta", cfg->model.theta, kPositive,
+                    "positive numbers (Table 1, theta_1..12)");
+    }
+    read_plant(r, root, cfg->plant, cfg->model.theta);
+    read_gains(r, root, cfg->controller, cfg->loop.period_s);
+    if (const YAML::Node n = root["trajectory"];
+        n.IsDefined() && r.section(n, "trajectory", {"centre_m", "radius_m", "speed_mps"})) {
+      r.vec2(n, "trajectory", "centre_m", cfg->trajectory.centre_m, kAny, "numbers [m]");
+      r.number(n, "trajectory", "radius_m", cfg->trajectory.radius_m, kPositive,
+               "a positive radius [m]");
+      r.number(n, "trajectory", "speed_mps", cfg->trajectory.speed_mps, kPositive,
+               "a positive speed [m/s]");
+    }
+    read_limits(r, root, cfg->limits);
+    if (const YAML::Node n = root["telemetry"];
+        n.IsDefined() && r.section(n, "telemetry", {"path", "decimation"})) {
+      r.string(n, "telemetry", "path", cfg->telemetry.path);
+      r.integer(n, "telemetry", "decimation", cfg->telemetry.decimation,
+                [](long long v) { return v >= 1 && v <= 1000000; }, "an integer >= 1");
+    }
+    if (const YAML::Node n = root["socket"];
+        n.IsDefined() && r.section(n, "socket", {"path", "mode", "group"})) {
+      r.string(n, "socket", "path", cfg->socket.path);
+      if (const YAML::Node m = n["mode"]; m.IsDefined()) {
+        unsigned long v = 0;
+        bool good = m.IsScalar() && !m.Scalar().empty();
+        try {
+          std::size_t used = 0;
+          if (good) v = std::stoul(m.Scalar(), &used, 8);
+          good = good && used == m.Scalar().size() && v <= 0777;
+        } catch (const std::exception&) {
+          good = false;
+        }
+        if (good)
+          cfg->socket.mode = static_cast<unsigned>(v);
+        else
+          r.error(m.Mark(), "socket.mode", "expected an octal file mode like \"0660\", got " +
+                                               render(m));
+      }
+      r.string(n, "socket", "group", cfg->socket.group);
+      if (cfg->socket.path.empty() || cfg->socket.path.size() >= 108) {
+        r.error(n.Mark(), "socket.path", "expected a socket path of 1..107 characters");
+      }
+    }
+    if (result.errors.empty()) validate_whole(r, root, *cfg);
+  } catch (const YAML::Exception& e) {
+    r.error(e.mark, "(document)", std::string("unreadable: ") + e.what());
+  }
+  if (result.errors.empty()) result.config = std::move(cfg);
+  return result;
+}
+
+ConfigResult load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    ConfigResult r;
+    r.errors.push_back(path + ": cannot open config file: " + std::strerror(errno));
+    return r;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+}  // namespace armctl

@@ -1,0 +1,75 @@
+#include "control/synthetic_velocity.h"
+
+#include <Eigen/LU>
+#include <cmath>
+
+namespace armctl {
+
+namespace {
+// Below this |det J| [m^2] the inverse is not trusted; the safety layer has its own, larger floor.
+constexpr double kSingularDet = 1e-12;
+}  // namespace
+
+SyntheticVelocityController::SyntheticVelocityController(const RigParams& model,
+                                                         const CircleParams& circle,
+                                                         const SyntheticVelocityGains& gains,
+                                                         double period_s) noexcept
+    : kin_(model), dyn_(model.theta), circle_(circle), gains_(gains), period_s_(period_s) {}
+
+bool SyntheticVelocityController::secondary_loop(double t_s, const Vec2& q, Vec2& y, Vec2& yd,
+                                                 Vec2& omega_d, Vec2& omegadot_d) const noexcept {
+  const CartesianReference ref = circle_.at(t_s);
+  y = kin_.forward(q);
+  yd = ref.y;
+  const Mat2 j = kin_.jacobian(q);
+  if (std::abs(j.determinant()) < kSingularDet) return false;
+  const Mat2 j_inv = j.inverse();
+  const Vec2 y_err = ref.y - y;
+  const Vec2 v = ref.ydot + gains_.ko.cwiseProduct(y_err.array().tanh().matrix());  // (17)
+  omega_d = j_inv * v;
+  // (18): d/dt(J^-1) along omega_d is -J^-1 Jdot(q, omega_d) J^-1, and J^-1 v = omega_d.
+  omegadot_d = -j_inv * (kin_.jacobian_dot(q, omega_d) * omega_d) + j_inv * ref.yddot;
+  return true;
+}
+
+void SyntheticVelocityController::reset(const ControlInput& in) noexcept {
+  Vec2 y, yd, omega_d, omegadot_d;
+  xi_.setZero();
+  last_q_ = in.q;
+  if (!secondary_loop(in.t_s, in.q, y, yd, omega_d, omegadot_d)) {
+    omega_d.setZero();
+  }
+  x_ = -in.q - omega_d.cwiseQuotient(gains_.a);
+}
+
+void SyntheticVelocityController::step(const ControlInput& in, ControlOutput& out) noexcept {
+  Vec2 omega_d, omegadot_d;
+  out.ok = secondary_loop(in.t_s, in.q, out.y, out.yd, omega_d, omegadot_d);
+  out.det_j = kin_.jacobian_det(in.q);
+  if (!out.ok) {
+    out.u.setZero();
+    return;
+  }
+  const Vec2 theta = omega_d + gains_.a.cwiseProduct(x_ + in.q);  // (16)
+  const Vec2 xi_dot = omega_d - theta;                              // (58)
+  out.u = dyn_.inertia(in.q) * omegadot_d + dyn_.nonlinear_terms(in.q, omega_d) +
+          gains_.kp.cwiseProduct(xi_dot) + gains_.ki.cwiseProduct(xi_);  // (57)
+  out.omega_d = omega_d;
+  out.theta = theta;
+  out.xi = xi_;
+  out.qd.setZero();
+  out.qdot_est.setZero();
+  out.ok = out.u.allFinite();
+  // Forward Euler updates for the next sample (see the header on why forward Euler).
+  x_ -= period_s_ * theta;  // (15)
+  xi_ += period_s_ * xi_dot;
+  last_q_ = in.q;
+}
+
+void SyntheticVelocityController::set_gains(const SyntheticVelocityGains& gains) noexcept {
+  xi_ = gains_.ki.cwiseProduct(xi_).cwiseQuotient(gains.ki);
+  x_ = gains_.a.cwiseProduct(x_ + last_q_).cwiseQuotient(gains.a) - last_q_;
+  gains_ = gains;
+}
+
+}  // namespace armctl

@@ -1,0 +1,250 @@
+#include "runtime/control_core.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace armctl {
+
+const char* to_string(LoopState s) noexcept {
+  switch (s) {
+    case LoopState::kReady:
+      return "Ready";
+    case LoopState::kRunning:
+      return "Running";
+    case LoopState::kStopping:
+      return "Stopping";
+    case LoopState::kFault:
+      return "Fault";
+  }
+  return "unknown";
+}
+
+const char* to_string(FaultCode f) noexcept {
+  switch (f) {
+    case FaultCode::kNone:
+      return "none";
+    case FaultCode::kHalRead:
+      return "HAL read failed";
+    case FaultCode::kHalWrite:
+      return "HAL write failed";
+    case FaultCode::kNonFinite:
+      return "non-finite command";
+    case FaultCode::kVoltageLimit:
+      return "command beyond limits.u_max_V";
+    case FaultCode::kJointLimit:
+      return "joint limit";
+    case FaultCode::kWorkspace:
+      return "workspace limit";
+    case FaultCode::kSingular:
+      return "|det J| below limits.det_j_min_m2";
+    case FaultCode::kEncoderJump:
+      return "encoder jump beyond limits.max_joint_speed_rad_s";
+    case FaultCode::kUnreachable:
+      return "reference unreachable";
+    case FaultCode::kOverrun:
+      return "consecutive deadline overruns reached loop.overrun_limit";
+  }
+  return "unknown";
+}
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+void put(Pair& dst, const Vec2& v) noexcept { dst = {v(0), v(1)}; }
+
+// One encoder count [rad] of the coarsest configured encoder, the measurement's resolution.
+double encoder_resolution(const Config& c) noexcept {
+  int counts = c.plant.counts_per_rev;
+  if (c.hal.backend == "comedi") {
+    counts = std::min(c.hal.comedi.encoder_counts_per_rev[0], c.hal.comedi.encoder_counts_per_rev[1]);
+  }
+  return counts > 0 ? 2.0 * M_PI / counts : 0.0;
+}
+}  // namespace
+
+ControlCore::ControlCore(const Config& cfg, Hal& hal) : cfg_(&cfg), hal_(hal) {
+  build_controllers();
+}
+
+void ControlCore::build_controllers() noexcept {
+  const Config& c = *cfg_;
+  sv_.emplace(c.model, c.trajectory, c.controller.synthetic_velocity, c.loop.period_s);
+  id_.emplace(c.model, c.trajectory, c.controller.inverse_dynamics, c.loop.period_s);
+}
+
+bool ControlCore::offer_config(const Config* next) noexcept {
+  const Config* expected = nullptr;
+  return pending_config_.compare_exchange_strong(expected, next, std::memory_order_acq_rel);
+}
+
+void ControlCore::apply_config(const Config& next) noexcept {
+  const LoopState s = state();
+  cfg_ = &next;
+  if (s == LoopState::kRunning || s == LoopState::kStopping) {
+    // Bumpless: the controller states survive, the gains change (set_gains rescales xi and x).
+    // The supervisor only offers configurations whose model, trajectory and controller type
+    // equal the running ones while the arm moves.
+    sv_->set_gains(next.controller.synthetic_velocity);
+    id_->set_gains(next.controller.inverse_dynamics);
+  } else {
+    build_controllers();
+  }
+}
+
+void ControlCore::prime() noexcept {
+  if (hal_.read(reading_) == HalStatus::kOk) {
+    last_q_ = reading_.q;
+    have_last_q_ = true;
+  }
+}
+
+void ControlCore::enter_fault(FaultCode f, TickRecord& rec) noexcept {
+  (void)hal_.write_zero();  // best effort: the fault may be the HAL itself
+  (void)hal_.set_enable(false);
+  last_u_.setZero();
+  fault_.store(f, std::memory_order_release);
+  state_.store(LoopState::kFault, std::memory_order_release);
+  rec.state = LoopState::kFault;
+  rec.fault = f;
+  rec.u = {0.0, 0.0};
+}
+
+void ControlCore::start_running(std::uint64_t k) noexcept {
+  start_tick_ = k;
+  ControlInput in;
+  in.t_s = 0.0;
+  in.q = reading_.q;
+  sv_->reset(in);
+  id_->reset(in);
+  (void)hal_.set_enable(true);
+  state_.store(LoopState::kRunning, std::memory_order_release);
+}
+
+FaultCode ControlCore::check_measurement(const HalReading& m) const noexcept {
+  const LimitsConfig& l = cfg_->limits;
+  if (!m.q.allFinite()) return FaultCode::kHalRead;
+  if (have_last_q_) {
+    // A step larger than the fastest motion the limits allow, plus two counts of quantisation,
+    // cannot come from the arm: it is a glitch (noise on the encoder lines, a lost counter).
+    const double allowed =
+        l.max_joint_speed_rad_s * cfg_->loop.period_s + 2.0 * encoder_resolution(*cfg_) + 1e-9;
+    if ((m.q - last_q_).cwiseAbs().maxCoeff() > allowed) return FaultCode::kEncoderJump;
+  }
+  for (int i = 0; i < 2; ++i) {
+    const double q_deg = m.q(i) / kDeg;
+    if (q_deg < l.q_min_deg(i) || q_deg > l.q_max_deg(i)) return FaultCode::kJointLimit;
+  }
+  const Kinematics kin(cfg_->model);
+  const double r = kin.forward(m.q).norm();
+  if (r < l.workspace_r_min_m || r > l.workspace_r_max_m) return FaultCode::kWorkspace;
+  if (std::abs(kin.jacobian_det(m.q)) < l.det_j_min_m2) return FaultCode::kSingular;
+  return FaultCode::kNone;
+}
+
+void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
+  rec = TickRecord{};
+  rec.tick = k;
+  if (const Config* next = pending_config_.exchange(nullptr, std::memory_order_acq_rel)) {
+    const Config* old = cfg_;
+    apply_config(*next);
+    retired_.store(old, std::memory_order_release);
+    applied_tick_.store(k, std::memory_order_release);
+    version_.fetch_add(1, std::memory_order_acq_rel);
+    rec.config_applied = true;
+  }
+  rec.config_version = version_.load(std::memory_order_relaxed);
+  const Command cmd = pending_command_.exchange(Command::kNone, std::memory_order_acq_rel);
+  const FaultCode ext = external_fault_.exchange(FaultCode::kNone, std::memory_order_acq_rel);
+  LoopState s = state();
+
+  if (s == LoopState::kFault) {
+    (void)hal_.write_zero();
+    if (cmd == Command::kClearFault) {
+      fault_.store(FaultCode::kNone, std::memory_order_release);
+      state_.store(LoopState::kReady, std::memory_order_release);
+      have_last_q_ = false;  // the arm may have been moved by hand while faulted
+    }
+    rec.state = state();
+    rec.fault = fault();
+    return;
+  }
+
+  if (hal_.read(reading_) != HalStatus::kOk) return enter_fault(FaultCode::kHalRead, rec);
+  put(rec.q, reading_.q);
+  if (ext != FaultCode::kNone) return enter_fault(ext, rec);
+  if (const FaultCode f = check_measurement(reading_); f != FaultCode::kNone) {
+    return enter_fault(f, rec);
+  }
+  last_q_ = reading_.q;
+  have_last_q_ = true;
+
+  if (s == LoopState::kReady && cmd == Command::kStart) {
+    start_running(k);
+    s = LoopState::kRunning;
+  } else if (s == LoopState::kRunning && cmd == Command::kStop) {
+    stop_tick_ = k;
+    ramp_from_u_ = last_u_;
+    state_.store(LoopState::kStopping, std::memory_order_release);
+    s = LoopState::kStopping;
+  }
+
+  const Kinematics kin(cfg_->model);
+  const CircleTrajectory circle(cfg_->trajectory);
+  const Vec2 y = kin.forward(reading_.q);
+  put(rec.y, y);
+  rec.ec_m = circle.contouring_error(y);
+  rec.det_j = kin.jacobian_det(reading_.q);
+
+  Vec2 u = Vec2::Zero();
+  if (s == LoopState::kRunning) {
+    ControlInput in;
+    in.t_s = static_cast<double>(k - start_tick_) * cfg_->loop.period_s;
+    in.q = reading_.q;
+    in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
+    in.exact_qdot = reading_.exact_qdot;
+    ControlOutput out;
+    if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
+      sv_->step(in, out);
+    } else {
+      id_->step(in, out);
+    }
+    if (!out.ok) {
+      return enter_fault(out.u.allFinite() ? FaultCode::kUnreachable : FaultCode::kNonFinite, rec);
+    }
+    rec.t_s = in.t_s;
+    put(rec.yd, out.yd);
+    put(rec.omega_d, out.omega_d);
+    put(rec.theta, out.theta);
+    put(rec.xi, out.xi);
+    put(rec.qd, out.qd);
+    put(rec.qdot_est, out.qdot_est);
+    u = out.u;
+    const Vec2& lim = cfg_->limits.u_max_V;
+    if ((u.cwiseAbs() - lim).maxCoeff() > 0.0) {
+      if (cfg_->limits.u_policy == VoltagePolicy::kFault) {
+        return enter_fault(FaultCode::kVoltageLimit, rec);
+      }
+      u = u.cwiseMax(-lim).cwiseMin(lim);
+    }
+  } else if (s == LoopState::kStopping) {
+    // Linear ramp of the last command to 0 V over run.stop_ramp_s, then 0 V and Ready.
+    const double ramp_ticks = cfg_->run.stop_ramp_s / cfg_->loop.period_s;
+    const double done = ramp_ticks > 0.0 ? static_cast<double>(k - stop_tick_) / ramp_ticks : 1.0;
+    if (done >= 1.0) {
+      (void)hal_.set_enable(false);
+      state_.store(LoopState::kReady, std::memory_order_release);
+      s = LoopState::kReady;
+    } else {
+      u = (1.0 - done) * ramp_from_u_;
+    }
+  }
+
+  const HalStatus ws = (s == LoopState::kReady) ? hal_.write_zero() : hal_.write(u);
+  if (ws != HalStatus::kOk) return enter_fault(FaultCode::kHalWrite, rec);
+  last_u_ = u;
+  put(rec.u, u);
+  rec.state = s;
+  rec.fault = FaultCode::kNone;
+}
+
+}  // namespace armctl

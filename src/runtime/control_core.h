@@ -1,0 +1,88 @@
+// One tick of the rig, shared by the real-time daemon and the offline simulation:
+//   HAL read -> state machine -> controller step -> safety -> HAL write -> record.
+// No allocation, locks, logging or exceptions here; commands and new configurations arrive
+// through atomics that the tick reads at its start.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <optional>
+
+#include "config/config.h"
+#include "control/inverse_dynamics.h"
+#include "control/synthetic_velocity.h"
+#include "hal/hal.h"
+#include "runtime/tick_record.h"
+
+namespace armctl {
+
+enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault };
+
+class ControlCore {
+ public:
+  // cfg must outlive the core or be replaced through offer_config(); hal likewise.
+  ControlCore(const Config& cfg, Hal& hal);
+
+  // Runs tick k (the period index: trajectory time follows it, so skipped periods keep the
+  // reference on the wall clock). noexcept: every failure becomes a fault with 0 V written.
+  void tick(std::uint64_t k, TickRecord& rec) noexcept;
+
+  // Thread-safe requests, taken at the start of the next tick.
+  void command(Command c) noexcept { pending_command_.store(c, std::memory_order_release); }
+  // Raised by the timing layer (overrun limit); latched at the next tick.
+  void raise_fault(FaultCode f) noexcept { external_fault_.store(f, std::memory_order_release); }
+
+  // Hands a new configuration to the loop; taken at the start of a tick (see take_retired()).
+  // Returns false if an earlier one is still pending.
+  bool offer_config(const Config* next) noexcept;
+  // The configuration the loop let go of after a swap, for the caller to free (off the loop).
+  const Config* take_retired() noexcept {
+    return retired_.exchange(nullptr, std::memory_order_acq_rel);
+  }
+  [[nodiscard]] std::uint64_t applied_tick() const noexcept {
+    return applied_tick_.load(std::memory_order_acquire);
+  }
+  [[nodiscard]] std::uint32_t config_version() const noexcept {
+    return version_.load(std::memory_order_acquire);
+  }
+
+  [[nodiscard]] LoopState state() const noexcept { return state_.load(std::memory_order_acquire); }
+  [[nodiscard]] FaultCode fault() const noexcept { return fault_.load(std::memory_order_acquire); }
+  [[nodiscard]] const Config& config() const noexcept { return *cfg_; }
+  // Reads the encoders once and resets the controller (outside the loop, e.g. before it starts).
+  void prime() noexcept;
+  // Studies in simulation only: feed the backend's exact joint velocity to the inverse-dynamics
+  // controller instead of the Euler difference (56). The rig's HAL has none to give.
+  void use_exact_velocity(bool on) noexcept { exact_velocity_ = on; }
+
+ private:
+  void enter_fault(FaultCode f, TickRecord& rec) noexcept;
+  void start_running(std::uint64_t k) noexcept;
+  void apply_config(const Config& next) noexcept;
+  [[nodiscard]] FaultCode check_measurement(const HalReading& m) const noexcept;
+  void build_controllers() noexcept;
+
+  const Config* cfg_;
+  Hal& hal_;
+  std::optional<SyntheticVelocityController> sv_;
+  std::optional<InverseDynamicsController> id_;
+  std::atomic<LoopState> state_{LoopState::kReady};
+  std::atomic<FaultCode> fault_{FaultCode::kNone};
+  std::atomic<Command> pending_command_{Command::kNone};
+  std::atomic<FaultCode> external_fault_{FaultCode::kNone};
+  std::atomic<const Config*> pending_config_{nullptr};
+  std::atomic<const Config*> retired_{nullptr};
+  std::atomic<std::uint64_t> applied_tick_{0};
+  std::atomic<std::uint32_t> version_{1};
+
+  HalReading reading_{};
+  Vec2 last_q_ = Vec2::Zero();
+  bool have_last_q_ = false;
+  Vec2 last_u_ = Vec2::Zero();
+  Vec2 ramp_from_u_ = Vec2::Zero();
+  std::uint64_t start_tick_ = 0;
+  std::uint64_t stop_tick_ = 0;
+  bool exact_velocity_ = false;
+};
+
+}  // namespace armctl

@@ -1,0 +1,41 @@
+// Figures of merit of a run, accumulated tick by tick (no allocation): the contouring error
+// e_C after the settle time (Section 4.5) and the largest |u|.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "runtime/tick_record.h"
+
+namespace armctl {
+
+class ContourStats {
+ public:
+  explicit ContourStats(double settle_s = 2.0) noexcept : settle_s_(settle_s) {}
+  void add(const TickRecord& r) noexcept {
+    if (r.state != LoopState::kRunning || r.t_s < settle_s_) return;
+    ec_min_ = std::min(ec_min_, r.ec_m);
+    ec_max_ = std::max(ec_max_, r.ec_m);
+    sum_sq_ += r.ec_m * r.ec_m;
+    u_max_ = std::max({u_max_, std::abs(r.u[0]), std::abs(r.u[1])});
+    ++n_;
+  }
+  [[nodiscard]] std::uint64_t samples() const noexcept { return n_; }
+  [[nodiscard]] double peak_to_peak_m() const noexcept { return n_ ? ec_max_ - ec_min_ : NAN; }
+  [[nodiscard]] double rms_m() const noexcept {
+    return n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : NAN;
+  }
+  [[nodiscard]] double max_abs_u_V() const noexcept { return n_ ? u_max_ : NAN; }
+  [[nodiscard]] double settle_s() const noexcept { return settle_s_; }
+
+ private:
+  double settle_s_;
+  double ec_min_ = std::numeric_limits<double>::infinity();
+  double ec_max_ = -std::numeric_limits<double>::infinity();
+  double sum_sq_ = 0.0;
+  double u_max_ = 0.0;
+  std::uint64_t n_ = 0;
+};
+
+}  // namespace armctl

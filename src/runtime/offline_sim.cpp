@@ -1,0 +1,70 @@
+#include "runtime/offline_sim.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+
+#include "runtime/control_core.h"
+#include "runtime/metrics.h"
+#include "runtime/telemetry_csv.h"
+
+namespace armctl {
+
+SimPlantParams sim_plant_params(const Config& cfg) {
+  SimPlantParams p;
+  p.theta = cfg.plant.theta;
+  p.q0_rad = cfg.plant.q0_deg * (M_PI / 180.0);
+  p.period_s = cfg.loop.period_s;
+  p.substeps = cfg.plant.substeps;
+  p.counts_per_rev = cfg.plant.counts_per_rev;
+  p.encoder_phase = cfg.plant.encoder_phase;
+  p.noise_std_rad = cfg.plant.noise_std_rad;
+  p.noise_seed = cfg.plant.noise_seed;
+  p.u_limit_V = 10.0;
+  return p;
+}
+
+SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> csv(nullptr, &std::fclose);
+  if (!opt.telemetry_path.empty()) {
+    csv.reset(std::fopen(opt.telemetry_path.c_str(), "w"));
+    if (!csv) {
+      throw std::runtime_error(opt.telemetry_path + ": cannot write telemetry: " +
+                               std::strerror(errno));
+    }
+    write_csv_header(csv.get(), false);
+  }
+  SimHal hal(sim_plant_params(cfg));
+  ControlCore core(cfg, hal);
+  core.use_exact_velocity(opt.exact_velocity);
+  core.prime();
+  core.command(Command::kStart);
+  ContourStats stats(opt.settle_s);
+  SimulationResult res;
+  res.controller = cfg.controller.type;
+  res.duration_s = opt.duration_s;
+  res.settle_s = opt.settle_s;
+  res.counts_per_rev = cfg.plant.counts_per_rev;
+  // Ticks 0..N: N = duration / T periods, so the last sample is at t = duration.
+  const auto n = static_cast<std::uint64_t>(std::llround(opt.duration_s / cfg.loop.period_s));
+  TickRecord rec;
+  for (std::uint64_t k = 0; k <= n; ++k) {
+    core.tick(k, rec);
+    ++res.ticks;
+    if (csv) write_csv_row(csv.get(), rec, false);
+    if (rec.state == LoopState::kFault) {
+      res.fault = rec.fault;
+      res.fault_t_s = static_cast<double>(k) * cfg.loop.period_s;
+      break;
+    }
+    stats.add(rec);
+  }
+  res.contour_pp_m = stats.peak_to_peak_m();
+  res.contour_rms_m = stats.rms_m();
+  res.max_abs_u_V = stats.max_abs_u_V();
+  return res;
+}
+
+}  // namespace armctl

@@ -1,0 +1,38 @@
+// The offline simulation: the daemon's ControlCore on the simulated plant under a virtual
+// clock (tick k is time k T), as fast as the CPU allows.
+#pragma once
+
+#include <string>
+
+#include "config/config.h"
+#include "hal/sim/sim_plant.h"
+#include "runtime/tick_record.h"
+
+namespace armctl {
+
+struct SimulationOptions {
+  double duration_s = 10.0;
+  double settle_s = 2.0;
+  std::string telemetry_path;  // empty: none
+  bool exact_velocity = false; // inverse dynamics with the plant's exact qdot (a study)
+};
+
+struct SimulationResult {
+  ControllerKind controller = ControllerKind::kSyntheticVelocity;
+  double duration_s = 0.0;
+  double settle_s = 0.0;
+  int counts_per_rev = 0;
+  double contour_pp_m = 0.0;
+  double contour_rms_m = 0.0;
+  double max_abs_u_V = 0.0;
+  std::uint64_t ticks = 0;
+  FaultCode fault = FaultCode::kNone;
+  double fault_t_s = 0.0;
+};
+
+[[nodiscard]] SimPlantParams sim_plant_params(const Config& cfg);
+
+// Throws std::runtime_error if the telemetry file cannot be written.
+[[nodiscard]] SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt);
+
+}  // namespace armctl
