@@ -40,6 +40,9 @@ class Hal {
   [[nodiscard]] virtual const char* name() const noexcept = 0;
 
   // Real-time half.
+  // Called first in every tick with the period index k (k grows by more than one when the
+  // loop skipped periods). Hardware ignores it; the simulator advances its plant to k T.
+  virtual void on_tick(std::uint64_t /*k*/) noexcept {}
   [[nodiscard]] virtual HalStatus read(HalReading& out) noexcept = 0;
   [[nodiscard]] virtual HalStatus write(const Eigen::Vector2d& u_V) noexcept = 0;
   // The exact zero-volt code on every output (best effort: used on fault and stop).

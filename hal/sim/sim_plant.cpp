@@ -52,8 +52,24 @@ HalStatus SimHal::read(HalReading& out) noexcept {
   return HalStatus::kOk;
 }
 
+namespace {
+constexpr std::uint64_t kMaxCatchUpPeriods = 1000;
+}  // namespace
+
+void SimHal::on_tick(std::uint64_t k) noexcept {
+  if (!started_) {
+    started_ = true;
+    plant_k_ = k;
+    return;
+  }
+  // Catch up at most 1 s of skipped periods in one tick, so that a long stall (a debugger,
+  // SIGSTOP) cannot turn into a tick of unbounded length; beyond that the plant's time lags.
+  if (k > plant_k_ + kMaxCatchUpPeriods) plant_k_ = k - kMaxCatchUpPeriods;
+  for (; plant_k_ < k; ++plant_k_) plant_.step(held_u_);
+}
+
 HalStatus SimHal::write(const Eigen::Vector2d& u_V) noexcept {
-  plant_.step(u_V);
+  held_u_ = u_V;
   return HalStatus::kOk;
 }
 

@@ -54,12 +54,15 @@ class SimPlant {
   std::normal_distribution<double> noise_{0.0, 1.0};
 };
 
-// The simulator as a HAL backend: write() holds u and advances the plant by one period, read()
-// samples the encoders. The daemon drives it exactly as it drives the Comedi card.
+// The simulator as a HAL backend, on the loop's clock: write() latches u (the D/A holds it),
+// on_tick(k) integrates the plant with that u up to time k T (several periods if the loop
+// skipped some, as the real arm would move on), read() samples the encoders. The daemon drives
+// it exactly as it drives the Comedi card.
 class SimHal final : public Hal {
  public:
   explicit SimHal(const SimPlantParams& p) : plant_(p) {}
   [[nodiscard]] const char* name() const noexcept override { return "sim"; }
+  void on_tick(std::uint64_t k) noexcept override;
   [[nodiscard]] HalStatus read(HalReading& out) noexcept override;
   [[nodiscard]] HalStatus write(const Eigen::Vector2d& u_V) noexcept override;
   [[nodiscard]] HalStatus write_zero() noexcept override;
@@ -70,6 +73,9 @@ class SimHal final : public Hal {
 
  private:
   SimPlant plant_;
+  Eigen::Vector2d held_u_ = Eigen::Vector2d::Zero();
+  std::uint64_t plant_k_ = 0;
+  bool started_ = false;
 };
 
 }  // namespace armctl

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "app/common/cli.h"
+#include "app/common/client_cmd.h"
 #include "app/common/simulate_cmd.h"
 
 namespace {
@@ -15,7 +16,12 @@ void usage(std::FILE* f) {
       "usage: armctl simulate --config FILE [--controller synthetic-velocity|inverse-dynamics]\n"
       "                       [--duration S] [--settle S] [--counts-per-rev N]\n"
       "                       [--encoder-phase P] [--exact-velocity] [--telemetry FILE.csv] [--json]\n"
-      "       armctl compare [--config FILE] [--duration S] [--settle S] [--json]\n",
+      "       armctl compare [--config FILE] [--duration S] [--settle S] [--json]\n"
+      "       armctl status [--json] [--socket PATH | --config FILE]\n"
+      "       armctl start | stop | clear-fault [--socket PATH | --config FILE]\n"
+      "       armctl reload [FILE] [--socket PATH | --config FILE]\n"
+      "The socket is --socket, else the --config file's socket.path, else $ARMCTL_SOCKET,\n"
+      "else /run/armctl/armctl.sock.\n",
       f);
 }
 
@@ -31,6 +37,10 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "simulate") return armctl::simulate_main(rest);
     if (cmd == "compare") return armctl::compare_main(rest);
+    if (cmd == "status" || cmd == "start" || cmd == "stop" || cmd == "clear-fault" ||
+        cmd == "reload") {
+      return armctl::client_main(cmd, rest);
+    }
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       usage(stdout);
       return 0;

@@ -120,14 +120,16 @@ void ControlCore::start_running(std::uint64_t k) noexcept {
   state_.store(LoopState::kRunning, std::memory_order_release);
 }
 
-FaultCode ControlCore::check_measurement(const HalReading& m) const noexcept {
+FaultCode ControlCore::check_measurement(const HalReading& m, std::uint64_t k) const noexcept {
   const LimitsConfig& l = cfg_->limits;
   if (!m.q.allFinite()) return FaultCode::kHalRead;
   if (have_last_q_) {
     // A step larger than the fastest motion the limits allow, plus two counts of quantisation,
     // cannot come from the arm: it is a glitch (noise on the encoder lines, a lost counter).
-    const double allowed =
-        l.max_joint_speed_rad_s * cfg_->loop.period_s + 2.0 * encoder_resolution(*cfg_) + 1e-9;
+    // The time since the last reading counts whole skipped periods too.
+    const auto periods = static_cast<double>(k - last_q_tick_);
+    const double allowed = l.max_joint_speed_rad_s * cfg_->loop.period_s * periods +
+                           2.0 * encoder_resolution(*cfg_) + 1e-9;
     if ((m.q - last_q_).cwiseAbs().maxCoeff() > allowed) return FaultCode::kEncoderJump;
   }
   for (int i = 0; i < 2; ++i) {
@@ -144,6 +146,7 @@ FaultCode ControlCore::check_measurement(const HalReading& m) const noexcept {
 void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   rec = TickRecord{};
   rec.tick = k;
+  hal_.on_tick(k);
   if (const Config* next = pending_config_.exchange(nullptr, std::memory_order_acq_rel)) {
     const Config* old = cfg_;
     apply_config(*next);
@@ -158,6 +161,11 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   LoopState s = state();
 
   if (s == LoopState::kFault) {
+    // Keep reading (best effort) so that status shows where the arm is; outputs stay at 0 V.
+    if (hal_.read(reading_) == HalStatus::kOk) {
+      put(rec.q, reading_.q);
+      put(rec.y, Kinematics(cfg_->model).forward(reading_.q));
+    }
     (void)hal_.write_zero();
     if (cmd == Command::kClearFault) {
       fault_.store(FaultCode::kNone, std::memory_order_release);
@@ -172,10 +180,11 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   if (hal_.read(reading_) != HalStatus::kOk) return enter_fault(FaultCode::kHalRead, rec);
   put(rec.q, reading_.q);
   if (ext != FaultCode::kNone) return enter_fault(ext, rec);
-  if (const FaultCode f = check_measurement(reading_); f != FaultCode::kNone) {
+  if (const FaultCode f = check_measurement(reading_, k); f != FaultCode::kNone) {
     return enter_fault(f, rec);
   }
   last_q_ = reading_.q;
+  last_q_tick_ = k;
   have_last_q_ = true;
 
   if (s == LoopState::kReady && cmd == Command::kStart) {

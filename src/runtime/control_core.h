@@ -51,6 +51,11 @@ class ControlCore {
   [[nodiscard]] const Config& config() const noexcept { return *cfg_; }
   // Reads the encoders once and resets the controller (outside the loop, e.g. before it starts).
   void prime() noexcept;
+  // 0 V on every output and the amplifier disabled (the last act before the loop returns).
+  void zero_outputs() noexcept {
+    (void)hal_.write_zero();
+    (void)hal_.set_enable(false);
+  }
   // Studies in simulation only: feed the backend's exact joint velocity to the inverse-dynamics
   // controller instead of the Euler difference (56). The rig's HAL has none to give.
   void use_exact_velocity(bool on) noexcept { exact_velocity_ = on; }
@@ -59,7 +64,7 @@ class ControlCore {
   void enter_fault(FaultCode f, TickRecord& rec) noexcept;
   void start_running(std::uint64_t k) noexcept;
   void apply_config(const Config& next) noexcept;
-  [[nodiscard]] FaultCode check_measurement(const HalReading& m) const noexcept;
+  [[nodiscard]] FaultCode check_measurement(const HalReading& m, std::uint64_t k) const noexcept;
   void build_controllers() noexcept;
 
   const Config* cfg_;
@@ -78,6 +83,7 @@ class ControlCore {
   HalReading reading_{};
   Vec2 last_q_ = Vec2::Zero();
   bool have_last_q_ = false;
+  std::uint64_t last_q_tick_ = 0;
   Vec2 last_u_ = Vec2::Zero();
   Vec2 ramp_from_u_ = Vec2::Zero();
   std::uint64_t start_tick_ = 0;

@@ -2,6 +2,7 @@
 // e_C after the settle time (Section 4.5) and the largest |u|.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>

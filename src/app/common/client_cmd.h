@@ -1,0 +1,17 @@
+// `armctl status|start|stop|clear-fault|reload`: the client of the daemon's control socket.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace armctl {
+
+// Sends one request line and returns the daemon's one-line JSON reply (throws on I/O errors
+// with a message naming the socket).
+[[nodiscard]] std::string control_request(const std::string& socket_path,
+                                          const std::string& request_line, int timeout_ms = 5000);
+
+// Returns the exit status: 0 ok, 1 the daemon refused, 2 usage or connection errors.
+int client_main(const std::string& cmd, const std::vector<std::string>& args);
+
+}  // namespace armctl

@@ -1,0 +1,702 @@
+#include "app/daemon/daemon.h"
+
+#include <fcntl.h>
+#include <grp.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <spdlog/async.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <sys/signalfd.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <future>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#ifdef ARMCTL_HAVE_SYSTEMD
+#include <systemd/sd-daemon.h>
+#endif
+
+#include "app/common/json.h"
+#include "app/common/protocol.h"
+#include "app/daemon/alloc_hook.h"
+#include "app/daemon/backends.h"
+#include "config/config.h"
+#include "runtime/control_core.h"
+#include "runtime/offline_sim.h"
+#include "runtime/periodic_loop.h"
+#include "runtime/rt_setup.h"
+#include "runtime/telemetry_writer.h"
+
+namespace armctl {
+
+namespace {
+
+constexpr std::size_t kTelemetryCapacity = 1u << 15;  // 32 s of ticks at 1 kHz
+constexpr std::size_t kEventCapacity = 256;
+constexpr std::size_t kHeapPrefault = 64u << 20;
+constexpr std::size_t kStackPrefault = 256u << 10;
+constexpr std::size_t kMaxClients = 32;
+constexpr std::size_t kMaxPendingOutput = 64u << 10;
+constexpr double kSettleS = 2.0;  // contouring statistics skip the first 2 s, as simulate does
+
+double elapsed_s(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+void notify(const std::string& msg) {
+#ifdef ARMCTL_HAVE_SYSTEMD
+  sd_notify(0, msg.c_str());
+#else
+  (void)msg;
+#endif
+}
+
+std::string timing_json(const TimingSummary& s) {
+  return JsonObject()
+      .add("min", s.min_us)
+      .add("mean", s.mean_us)
+      .add("p50", s.p50_us)
+      .add("p99", s.p99_us)
+      .add("p999", s.p999_us)
+      .add("max", s.max_us)
+      .add("samples", static_cast<unsigned long long>(s.samples))
+      .str();
+}
+
+std::string gains_json(const ControllerConfig& c) {
+  JsonObject o;
+  if (c.type == ControllerKind::kSyntheticVelocity) {
+    const auto& g = c.synthetic_velocity;
+    o.add_pair("Kp", g.kp(0), g.kp(1))
+        .add_pair("Ki", g.ki(0), g.ki(1))
+        .add_pair("A", g.a(0), g.a(1))
+        .add_pair("Ko", g.ko(0), g.ko(1));
+  } else {
+    const auto& g = c.inverse_dynamics;
+    o.add_pair("Kp", g.kp(0), g.kp(1)).add_pair("Kv", g.kv(0), g.kv(1));
+  }
+  return o.str();
+}
+
+// Keys that cannot change without restarting the daemon; empty if none differ.
+std::string restart_only_change(const Config& a, const Config& b) {
+  const auto differ = [](const char* key, auto x, auto y) -> std::string {
+    return x == y ? "" : std::string(key) + " differs and needs a restart";
+  };
+  for (const std::string& s : {
+           differ("loop.period_s", a.loop.period_s, b.loop.period_s),
+           differ("loop.priority", a.loop.priority, b.loop.priority),
+           differ("loop.cpu", a.loop.cpu, b.loop.cpu),
+           differ("loop.realtime", a.loop.realtime, b.loop.realtime),
+           differ("hal.backend", a.hal.backend, b.hal.backend),
+           differ("hal.comedi.device", a.hal.comedi.device, b.hal.comedi.device),
+           differ("socket.path", a.socket.path, b.socket.path),
+           differ("socket.mode", a.socket.mode, b.socket.mode),
+           differ("socket.group", a.socket.group, b.socket.group),
+           differ("telemetry.path", a.telemetry.path, b.telemetry.path),
+       }) {
+    if (!s.empty()) return s;
+  }
+  const auto& pa = a.plant;
+  const auto& pb = b.plant;
+  if (pa.theta != pb.theta || pa.q0_deg != pb.q0_deg || pa.substeps != pb.substeps ||
+      pa.counts_per_rev != pb.counts_per_rev || pa.encoder_phase != pb.encoder_phase ||
+      pa.noise_std_rad != pb.noise_std_rad || pa.noise_seed != pb.noise_seed) {
+    return "plant differs (the simulated arm) and needs a restart";
+  }
+  return "";
+}
+
+// What may not change while the arm moves (a new trajectory or model mid-motion is a jump).
+std::string motion_only_change(const Config& a, const Config& b) {
+  if (a.controller.type != b.controller.type) return "controller.type";
+  if (a.model.l1_m != b.model.l1_m || a.model.l2_m != b.model.l2_m ||
+      a.model.theta != b.model.theta)
+    return "model";
+  if (a.trajectory.centre_m != b.trajectory.centre_m ||
+      a.trajectory.radius_m != b.trajectory.radius_m ||
+      a.trajectory.speed_mps != b.trajectory.speed_mps)
+    return "trajectory";
+  return "";
+}
+
+struct Client {
+  int fd = -1;
+  std::string in;
+  std::string out;
+};
+
+class Daemon {
+ public:
+  Daemon(const DaemonOptions& opts, std::shared_ptr<const Config> cfg)
+      : opts_(opts), active_(std::move(cfg)) {}
+  int run();
+
+ private:
+  void setup_logging();
+  bool open_socket();
+  void accept_clients();
+  void service_client(Client& c, short revents);
+  std::string handle(const Request& r);
+  std::string status_json();
+  std::string reload(const std::string& file);
+  void finish_reload();
+  void drain_events();
+  void live_line();
+  void shutdown_loop();
+
+  DaemonOptions opts_;
+  std::shared_ptr<const Config> active_;
+  std::shared_ptr<const Config> pending_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::unique_ptr<Hal> hal_;
+  std::unique_ptr<ControlCore> core_;
+  MonotonicClock clock_;
+  std::unique_ptr<SpscRing<TickRecord>> telemetry_ring_;
+  std::unique_ptr<SpscRing<LoopEvent>> events_;
+  std::unique_ptr<PeriodicLoop> loop_;
+  std::unique_ptr<TelemetryWriter> writer_;
+  std::thread loop_thread_;
+  std::atomic<bool> loop_go_{false};
+  std::vector<RtStep> thread_steps_;
+  PageFaults faults_begin_{}, faults_end_{};
+  std::uint64_t allocs_begin_ = 0;
+  int listen_fd_ = -1;
+  int signal_fd_ = -1;
+  std::vector<Client> clients_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  std::string telemetry_path_;
+  bool exiting_ = false;
+  std::string last_fault_;
+};
+
+void Daemon::setup_logging() {
+  spdlog::init_thread_pool(8192, 1);
+  auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+  log_ = std::make_shared<spdlog::async_logger>("armctld", sink, spdlog::thread_pool(),
+                                                spdlog::async_overflow_policy::overrun_oldest);
+  // Under systemd the journal stamps the time; keep the level.
+  log_->set_pattern(getenv("JOURNAL_STREAM") ? "<%l> %v" : "%H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_default_logger(log_);
+}
+
+bool Daemon::open_socket() {
+  const SocketConfig& s = active_->socket;
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, s.path.c_str(), sizeof(addr.sun_path) - 1);
+  // A stale socket file from a crash is removed; a live one means another daemon runs.
+  if (access(s.path.c_str(), F_OK) == 0) {
+    const int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    const bool alive =
+        connect(probe, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+    close(probe);
+    if (alive) {
+      spdlog::error("socket.path {}: another armctld is already listening there", s.path);
+      return false;
+    }
+    unlink(s.path.c_str());
+  }
+  listen_fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (listen_fd_ < 0 || bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      listen(listen_fd_, 16) != 0) {
+    spdlog::error("socket.path {}: cannot listen: {}", s.path, std::strerror(errno));
+    return false;
+  }
+  if (chmod(s.path.c_str(), s.mode) != 0) {
+    spdlog::error("socket.path {}: chmod {:o}: {}", s.path, s.mode, std::strerror(errno));
+    return false;
+  }
+  if (!s.group.empty()) {
+    const group* g = getgrnam(s.group.c_str());
+    if (!g || chown(s.path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
+      spdlog::error("socket.group {}: cannot give the socket to this group: {}", s.group,
+                    g ? std::strerror(errno) : "no such group");
+      return false;
+    }
+  }
+  spdlog::info("control socket {} (mode {:04o})", s.path, s.mode);
+  return true;
+}
+
+std::string Daemon::status_json() {
+  TickRecord r;
+  const bool have = loop_->last_record(r);
+  const Config& c = *active_;
+  const LoopCounters& n = loop_->counters();
+  JsonObject o;
+  o.add("ok", true)
+      .add("state", to_string(core_->state()))
+      .add("fault", to_string(core_->fault()))
+      .add("tick", static_cast<unsigned long long>(have ? r.tick : 0))
+      .add("ticks_run", static_cast<unsigned long long>(n.ticks.load()))
+      .add("uptime_s", elapsed_s(started_))
+      .add("t_s", have ? r.t_s : 0.0)
+      .add("overruns", static_cast<unsigned long long>(n.overruns.load()))
+      .add("missed_periods", static_cast<unsigned long long>(n.missed_periods.load()))
+      .add("telemetry_dropped", static_cast<unsigned long long>(n.telemetry_dropped.load()))
+      .add("telemetry_rows", static_cast<unsigned long long>(writer_->rows_written()))
+      .add("telemetry_file", telemetry_path_)
+      .add("loop_allocations",
+           static_cast<unsigned long long>(counted_allocations() - allocs_begin_))
+      .add("hal", hal_->name())
+      .add("controller", to_string(c.controller.type))
+      .raw("gains", gains_json(c.controller))
+      .add("config_file", c.source_path)
+      .add("config_hash", c.hash)
+      .add("config_version", core_->config_version())
+      .add("config_applied_tick", static_cast<unsigned long long>(core_->applied_tick()))
+      .raw("wake_latency_us", timing_json(loop_->wake_latency().summary()))
+      .raw("exec_us", timing_json(loop_->exec_time().summary()))
+      .add_pair("q", r.q[0], r.q[1])
+      .add_pair("y", r.y[0], r.y[1])
+      .add_pair("y_d", r.yd[0], r.yd[1])
+      .add_pair("u", r.u[0], r.u[1])
+      .add("ec_m", r.ec_m)
+      .add("contour_pp_m", writer_->contour_pp_m())
+      .add("contour_rms_m", writer_->contour_rms_m())
+      .add("settle_s", kSettleS);
+  if (!have) o.add("note", "no tick has run yet");
+  return o.str();
+}
+
+std::string Daemon::reload(const std::string& file) {
+  const std::string path = file.empty() ? active_->source_path : file;
+  if (pending_) return error_response("a reload is still being applied; try again");
+  ConfigResult res = load_config(path);
+  if (!res.config) {
+    std::string list = "[";
+    for (std::size_t i = 0; i < res.errors.size(); ++i) {
+      list += (i ? ",\"" : "\"") + json_escape(res.errors[i]) + "\"";
+    }
+    list += "]";
+    spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
+                 res.errors.size());
+    for (const auto& e : res.errors) spdlog::warn("  {}", e);
+    return JsonObject()
+        .add("ok", false)
+        .add("error", res.errors.front())
+        .raw("errors", list)
+        .str();
+  }
+  if (std::string why = restart_only_change(*active_, *res.config); !why.empty()) {
+    spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
+    return error_response(path + ": " + why + "; nothing was applied");
+  }
+  const LoopState s = core_->state();
+  if (s == LoopState::kRunning || s == LoopState::kStopping) {
+    if (std::string key = motion_only_change(*active_, *res.config); !key.empty()) {
+      spdlog::warn("reload of {} rejected: {} changes while the arm moves", path, key);
+      return error_response(path + ": " + key +
+                            " cannot change while Running; stop first (nothing was applied)");
+    }
+  }
+  pending_ = res.config;
+  const std::uint32_t before = core_->config_version();
+  if (!core_->offer_config(pending_.get())) {
+    pending_.reset();
+    return error_response("the loop has not taken the previous configuration yet");
+  }
+  // The loop takes it at the start of its next tick; wait at most 100 periods for that.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(
+      static_cast<int>(std::ceil(active_->loop.period_s * 1e5)));
+  while (core_->config_version() == before && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  if (core_->config_version() == before) {
+    return error_response("the loop did not take the new configuration in time; it will when "
+                          "it next ticks");
+  }
+  finish_reload();
+  const auto tick = static_cast<unsigned long long>(core_->applied_tick());
+  spdlog::info("applied config {} ({}) at tick {}", active_->hash, path, tick);
+  char msg[128];
+  std::snprintf(msg, sizeof msg, "applied config %s at tick %llu", active_->hash.c_str(), tick);
+  return JsonObject()
+      .add("ok", true)
+      .add("message", msg)
+      .add("config_hash", active_->hash)
+      .add("config_version", core_->config_version())
+      .add("applied_tick", tick)
+      .str();
+}
+
+void Daemon::finish_reload() {
+  if (!pending_) return;
+  if (const Config* old = core_->take_retired()) {
+    (void)old;  // == active_.get(): freed below, off the loop thread
+    active_ = std::move(pending_);
+    pending_.reset();
+  }
+}
+
+std::string Daemon::handle(const Request& r) {
+  if (r.cmd == "status") return status_json();
+  if (r.cmd == "reload") return reload(r.file);
+  const LoopState s = core_->state();
+  if (r.cmd == "start") {
+    if (s != LoopState::kReady) {
+      return error_response(std::string("cannot start in state ") + to_string(s) +
+                            (s == LoopState::kFault ? " (clear-fault first)" : ""));
+    }
+    core_->command(Command::kStart);
+  } else if (r.cmd == "stop") {
+    if (s != LoopState::kRunning) {
+      return error_response(std::string("nothing to stop in state ") + to_string(s));
+    }
+    core_->command(Command::kStop);
+  } else if (r.cmd == "clear-fault") {
+    if (s != LoopState::kFault) return error_response("no fault to clear");
+    core_->command(Command::kClearFault);
+  }
+  spdlog::info("command {} accepted", r.cmd);
+  return JsonObject().add("ok", true).add("command", r.cmd).str();
+}
+
+void Daemon::accept_clients() {
+  for (;;) {
+    const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (fd < 0) return;
+    if (clients_.size() >= kMaxClients) {
+      const std::string msg = error_response("too many clients") + "\n";
+      (void)send(fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+      close(fd);
+      continue;
+    }
+    clients_.push_back(Client{fd, {}, {}});
+  }
+}
+
+void Daemon::service_client(Client& c, short revents) {
+  if (revents & POLLIN) {
+    char buf[4096];
+    for (;;) {
+      const ssize_t n = recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
+      if (n > 0) {
+        c.in.append(buf, static_cast<std::size_t>(n));
+        if (c.in.size() > 4 * kMaxRequestBytes) break;
+        continue;
+      }
+      if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+        close(c.fd);
+        c.fd = -1;
+        return;
+      }
+      break;
+    }
+    std::size_t nl;
+    while ((nl = c.in.find('\n')) != std::string::npos) {
+      const std::string line = c.in.substr(0, nl);
+      c.in.erase(0, nl + 1);
+      std::string err;
+      const auto req = parse_request(line, err);
+      c.out += (req ? handle(*req) : error_response(err)) + "\n";
+      if (!req) spdlog::warn("control socket: bad request: {}", err);
+    }
+    if (c.in.size() > kMaxRequestBytes) {
+      c.out += error_response("request longer than 4096 bytes") + "\n";
+      c.in.clear();
+      spdlog::warn("control socket: oversized request dropped");
+    }
+  }
+  if (!c.out.empty()) {
+    const ssize_t n = send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) c.out.erase(0, static_cast<std::size_t>(n));
+    if ((n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) || c.out.size() > kMaxPendingOutput) {
+      close(c.fd);  // a client that does not read cannot hold the daemon
+      c.fd = -1;
+      return;
+    }
+  }
+  if (revents & (POLLHUP | POLLERR)) {
+    close(c.fd);
+    c.fd = -1;
+  }
+}
+
+void Daemon::drain_events() {
+  LoopEvent ev;
+  while (events_->pop(ev)) {
+    if (ev.config_applied) {
+      spdlog::info("tick {}: configuration version {} in force", ev.tick, ev.config_version);
+    }
+    if (ev.state == LoopState::kFault) {
+      last_fault_ = to_string(ev.fault);
+      spdlog::error("tick {}: FAULT: {}; outputs at 0 V, latched until clear-fault", ev.tick,
+                    to_string(ev.fault));
+      if (ev.fault == FaultCode::kHalRead || ev.fault == FaultCode::kHalWrite) {
+        spdlog::error("HAL {}: {}", hal_->name(), hal_->last_error());
+      }
+    } else {
+      spdlog::info("tick {}: state {}", ev.tick, to_string(ev.state));
+    }
+    notify(std::string("STATUS=") + to_string(ev.state) +
+           (ev.state == LoopState::kFault ? std::string(": ") + to_string(ev.fault) : ""));
+  }
+}
+
+void Daemon::live_line() {
+  TickRecord r;
+  if (!loop_->last_record(r)) return;
+  const TimingSummary lat = loop_->wake_latency().summary();
+  const TimingSummary ex = loop_->exec_time().summary();
+  std::printf(
+      "[%7.1f s] %-8s tick %8llu  t %6.2f s  ec %+9.6f m  p-p %8.6f m  latency p99 %4.0f us  "
+      "exec p99 %3.0f us  overruns %llu  drops %llu\n",
+      elapsed_s(started_), to_string(r.state), static_cast<unsigned long long>(r.tick), r.t_s,
+      r.ec_m, writer_->contour_pp_m(), lat.p99_us, ex.p99_us,
+      static_cast<unsigned long long>(loop_->counters().overruns.load()),
+      static_cast<unsigned long long>(loop_->counters().telemetry_dropped.load()));
+  std::fflush(stdout);
+}
+
+void Daemon::shutdown_loop() {
+  const LoopState s = core_->state();
+  if (s == LoopState::kRunning) core_->command(Command::kStop);
+  // The ramp takes run.stop_ramp_s; allow a second more before forcing the loop out (it writes
+  // 0 V on its way out in any case).
+  const auto limit = std::chrono::steady_clock::now() +
+                     std::chrono::milliseconds(static_cast<int>(active_->run.stop_ramp_s * 1e3) +
+                                               1000);
+  while (std::chrono::steady_clock::now() < limit) {
+    const LoopState now = core_->state();
+    if (now == LoopState::kReady || now == LoopState::kFault) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  loop_->request_exit();
+  if (loop_thread_.joinable()) loop_thread_.join();
+  drain_events();
+  writer_->stop();
+}
+
+int Daemon::run() {
+  // Signals go to the signalfd only: block them before any thread starts (threads inherit the
+  // mask; the logger's thread pool is the first).
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  sigaddset(&mask, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+  signal_fd_ = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+
+  setup_logging();
+  const Config& cfg = *active_;
+  spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path,
+               cfg.hash, cfg.hal.backend, to_string(cfg.controller.type));
+
+  try {
+    hal_ = make_hal(cfg);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    spdlog::shutdown();
+    return 2;
+  }
+  const bool enforce = cfg.loop.realtime == RealtimePolicy::kEnforce;
+  ProcessRt prt = setup_process_realtime(kHeapPrefault);
+  bool rt_ok = true;
+  for (const RtStep& s : prt.steps) {
+    if (s.ok) {
+      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
+    } else {
+      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
+                  s.name, s.detail);
+      rt_ok = false;
+    }
+  }
+  if (!rt_ok && enforce) {
+    spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
+    spdlog::shutdown();
+    return 2;
+  }
+
+  telemetry_path_ = opts_.telemetry_path.empty() ? cfg.telemetry.path : opts_.telemetry_path;
+  telemetry_ring_ = std::make_unique<SpscRing<TickRecord>>(kTelemetryCapacity);
+  events_ = std::make_unique<SpscRing<LoopEvent>>(kEventCapacity);
+  try {
+    writer_ = std::make_unique<TelemetryWriter>(*telemetry_ring_, telemetry_path_,
+                                                cfg.telemetry.decimation, kSettleS);
+  } catch (const std::exception& e) {
+    spdlog::error("telemetry.path: {}", e.what());
+    spdlog::shutdown();
+    return 2;
+  }
+  if (!open_socket()) {
+    spdlog::shutdown();
+    return 2;
+  }
+  core_ = std::make_unique<ControlCore>(cfg, *hal_);
+  core_->prime();
+  const auto period_ns = static_cast<std::int64_t>(std::llround(cfg.loop.period_s * 1e9));
+  loop_ = std::make_unique<PeriodicLoop>(*core_, clock_, period_ns, cfg.loop.overrun_limit,
+                                         *telemetry_ring_, *events_);
+  writer_->start();
+
+  std::promise<void> thread_ready;
+  auto ready = thread_ready.get_future();
+  loop_thread_ = std::thread([&] {
+    pthread_setname_np(pthread_self(), "armctl-loop");
+    thread_steps_ = setup_thread_realtime(cfg.loop.priority, cfg.loop.cpu, kStackPrefault);
+    thread_ready.set_value();
+    while (!loop_go_.load(std::memory_order_acquire)) std::this_thread::yield();
+    faults_begin_ = thread_page_faults();
+    allocs_begin_ = counted_allocations();
+    count_allocations_on_this_thread(true);
+    loop_->run();
+    count_allocations_on_this_thread(false);
+    faults_end_ = thread_page_faults();
+  });
+  ready.wait();
+  for (const RtStep& s : thread_steps_) {
+    if (s.ok) {
+      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
+    } else {
+      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
+                  s.name, s.detail);
+      rt_ok = false;
+    }
+  }
+  if (!rt_ok && enforce) {
+    spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
+    loop_->request_exit();
+    loop_go_.store(true);
+    loop_thread_.join();
+    writer_->stop();
+    spdlog::shutdown();
+    return 2;
+  }
+  loop_go_.store(true, std::memory_order_release);
+  if (cfg.run.autostart) {
+    core_->command(Command::kStart);
+    spdlog::info("run.autostart: tracking starts now");
+  } else {
+    spdlog::info("Ready at 0 V; `armctl start` begins tracking (run.autostart is false)");
+  }
+  notify("READY=1\nSTATUS=Ready");
+
+  std::uint64_t watchdog_usec = 0;
+#ifdef ARMCTL_HAVE_SYSTEMD
+  if (sd_watchdog_enabled(0, &watchdog_usec) <= 0) watchdog_usec = 0;
+#endif
+  std::uint64_t last_ticks = 0;
+  auto last_ping = std::chrono::steady_clock::now();
+  auto last_live = std::chrono::steady_clock::now();
+  int exit_code = 0;
+
+  while (!exiting_) {
+    std::vector<pollfd> fds;
+    fds.push_back({signal_fd_, POLLIN, 0});
+    fds.push_back({listen_fd_, POLLIN, 0});
+    for (const Client& c : clients_) {
+      fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
+    }
+    (void)poll(fds.data(), fds.size(), 50);
+    if (fds[0].revents & POLLIN) {
+      signalfd_siginfo si{};
+      while (read(signal_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+        if (si.ssi_signo == SIGHUP) {
+          spdlog::info("SIGHUP: reloading {}", active_->source_path);
+          const std::string res = reload("");
+          spdlog::info("reload: {}", res);
+        } else {
+          spdlog::info("{}: stopping safely", strsignal(static_cast<int>(si.ssi_signo)));
+          exiting_ = true;
+        }
+      }
+    }
+    if (fds[1].revents & POLLIN) accept_clients();
+    for (std::size_t i = 0; i < clients_.size() && i + 2 < fds.size(); ++i) {
+      if (fds[i + 2].revents) service_client(clients_[i], fds[i + 2].revents);
+    }
+    std::erase_if(clients_, [](const Client& c) { return c.fd < 0; });
+    finish_reload();
+    drain_events();
+    if (const Config* stray = core_->take_retired()) (void)stray;  // none expected
+
+    const std::uint64_t ticks = loop_->counters().ticks.load();
+    if (watchdog_usec > 0 && ticks != last_ticks &&
+        elapsed_s(last_ping) * 1e6 >= static_cast<double>(watchdog_usec) / 2.0) {
+      notify("WATCHDOG=1");  // only while the loop makes progress
+      last_ticks = ticks;
+      last_ping = std::chrono::steady_clock::now();
+    }
+    if (opts_.live && elapsed_s(last_live) >= 1.0) {
+      live_line();
+      last_live = std::chrono::steady_clock::now();
+    }
+    if (opts_.duration_s > 0.0) {
+      TickRecord r;
+      if (loop_->last_record(r) && r.state == LoopState::kRunning && r.t_s >= opts_.duration_s) {
+        spdlog::info("--duration {} s reached: stopping safely", opts_.duration_s);
+        exiting_ = true;
+      }
+    }
+  }
+
+  notify("STOPPING=1");
+  shutdown_loop();
+  const std::string summary = status_json();
+  const TimingSummary lat = loop_->wake_latency().summary();
+  const TimingSummary ex = loop_->exec_time().summary();
+  const auto& n = loop_->counters();
+  if (!opts_.summary_path.empty()) {
+    std::ofstream f(opts_.summary_path);
+    f << summary << "\n";
+    if (!f) {
+      spdlog::error("--summary {}: cannot write", opts_.summary_path);
+      exit_code = 1;
+    }
+  }
+  std::printf(
+      "armctld: stopped at 0 V after %.1f s, %llu ticks, state %s\n"
+      "  contouring error after %.0f s: p-p %.6f m, rms %.6f m\n"
+      "  wake-up latency [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
+      "  execution time  [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
+      "  overruns %llu, missed periods %llu, telemetry dropped %llu, rows written %llu\n"
+      "  loop thread: %llu allocations, %ld minor / %ld major page faults while running\n",
+      elapsed_s(started_), static_cast<unsigned long long>(n.ticks.load()),
+      to_string(core_->state()), kSettleS, writer_->contour_pp_m(), writer_->contour_rms_m(),
+      lat.min_us, lat.mean_us, lat.p50_us, lat.p99_us, lat.p999_us, lat.max_us, ex.min_us,
+      ex.mean_us, ex.p50_us, ex.p99_us, ex.p999_us, ex.max_us,
+      static_cast<unsigned long long>(n.overruns.load()),
+      static_cast<unsigned long long>(n.missed_periods.load()),
+      static_cast<unsigned long long>(n.telemetry_dropped.load()),
+      static_cast<unsigned long long>(writer_->rows_written()),
+      static_cast<unsigned long long>(counted_allocations() - allocs_begin_),
+      faults_end_.minor - faults_begin_.minor, faults_end_.major - faults_begin_.major);
+  std::fflush(stdout);
+  for (Client& c : clients_) close(c.fd);
+  close(listen_fd_);
+  unlink(active_->socket.path.c_str());
+  if (prt.dma_latency_fd >= 0) close(prt.dma_latency_fd);
+  spdlog::info("armctld: exit {}", exit_code);
+  spdlog::shutdown();
+  return exit_code;
+}
+
+}  // namespace
+
+int run_daemon(const DaemonOptions& opts) {
+  ConfigResult res = load_config(opts.config_path);
+  if (!res.config) {
+    for (const auto& e : res.errors) std::fprintf(stderr, "%s\n", e.c_str());
+    return 2;
+  }
+  Daemon d(opts, res.config);
+  return d.run();
+}
+
+}  // namespace armctl

@@ -1,0 +1,76 @@
+#include "runtime/periodic_loop.h"
+
+namespace armctl {
+
+PeriodicLoop::PeriodicLoop(ControlCore& core, LoopClock& clock, std::int64_t period_ns,
+                           int overrun_limit, SpscRing<TickRecord>& telemetry,
+                           SpscRing<LoopEvent>& events)
+    : core_(core),
+      clock_(clock),
+      period_ns_(period_ns),
+      overrun_limit_(overrun_limit),
+      telemetry_(telemetry),
+      events_(events) {}
+
+namespace {
+template <typename T>
+void bump(std::atomic<T>& c, T by = 1) noexcept {  // single writer: no locked instruction needed
+  c.store(c.load(std::memory_order_relaxed) + by, std::memory_order_relaxed);
+}
+}  // namespace
+
+bool PeriodicLoop::one_tick() noexcept {
+  if (!started_) {
+    // Start on the next period boundary from now, so the first sleep is a whole period.
+    t0_ns_.store(clock_.now_ns() + period_ns_, std::memory_order_release);
+    started_ = true;
+  }
+  const std::int64_t t0 = t0_ns_.load(std::memory_order_relaxed);
+  const std::int64_t deadline = t0 + static_cast<std::int64_t>(k_) * period_ns_;
+  clock_.sleep_until_ns(deadline);
+  const std::int64_t wake = clock_.now_ns();
+
+  core_.tick(k_, rec_);
+
+  const std::int64_t end = clock_.now_ns();
+  const std::int64_t latency = wake - deadline;  // exactly cyclictest's figure
+  latency_.record(latency);
+  exec_.record(end - wake);
+  rec_.wake_latency_us = static_cast<float>(latency) / 1e3f;
+  rec_.exec_us = static_cast<float>(end - wake) / 1e3f;
+  if (!telemetry_.push(rec_)) bump(counters_.telemetry_dropped);
+  snapshot_.store(rec_);
+  if (rec_.state != last_state_ || rec_.config_applied) {
+    const LoopEvent ev{rec_.tick, rec_.state, rec_.fault, rec_.config_applied,
+                       rec_.config_version};
+    if (!events_.push(ev)) bump(counters_.events_dropped);
+    last_state_ = rec_.state;
+  }
+  bump(counters_.ticks);
+
+  const DeadlinePlan plan = plan_next_deadline(t0, period_ns_, k_, clock_.now_ns());
+  if (plan.overrun) {
+    bump(counters_.overruns);
+    bump(counters_.missed_periods, plan.skipped);
+    if (++consecutive_overruns_ >= overrun_limit_) {
+      core_.raise_fault(FaultCode::kOverrun);
+      consecutive_overruns_ = 0;
+    }
+  } else {
+    consecutive_overruns_ = 0;
+  }
+  k_ = plan.next_k;
+  return true;
+}
+
+std::uint64_t PeriodicLoop::run_ticks(std::uint64_t n) noexcept {
+  for (std::uint64_t i = 0; i < n; ++i) one_tick();
+  return k_;
+}
+
+void PeriodicLoop::run() noexcept {
+  while (!exit_.load(std::memory_order_acquire)) one_tick();
+  core_.zero_outputs();
+}
+
+}  // namespace armctl

@@ -1,0 +1,159 @@
+#!/usr/bin/env bash
+# End-to-end: the built armctld on the simulated rig, driven as a user would drive it.
+#   bash daemon_sim.sh BIN_DIR SOURCE_DIR
+set -euo pipefail
+BIN=$1
+SRC=$2
+WORK=$(mktemp -d)
+DPID=
+cleanup() {
+  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*" >&2
+  echo "--- daemon stderr" >&2
+  tail -30 "$WORK/err" >&2 || true
+  exit 1
+}
+
+SOCK=$WORK/armctl.sock
+sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
+grep -q "$SOCK" "$WORK/sim.yaml" || fail "could not point the config at $SOCK"
+
+"$BIN/armctld" --check-config "$WORK/sim.yaml" >/dev/null || fail "--check-config rejected the bench config"
+
+# Phase A, as on the rig: autostart false. The daemon comes up Ready at 0 V and moves only on
+# `armctl start`; `armctl stop` ramps to 0 V and returns to Ready.
+sed -e 's/^  autostart: true.*/  autostart: false/' "$WORK/sim.yaml" >"$WORK/manual.yaml"
+"$BIN/armctld" --config "$WORK/manual.yaml" --telemetry "$WORK/manual.csv" >"$WORK/out" 2>"$WORK/err" &
+DPID=$!
+for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
+[ -S "$SOCK" ] || fail "socket $SOCK did not appear"
+sleep 0.5
+field() { "$BIN/armctl" status --json --socket "$SOCK" | python3 -c "import json,sys; print(json.load(sys.stdin)$1)"; }
+[ "$(field '["state"]')" = Ready ] || fail "autostart false: state is not Ready"
+[ "$(field '["u"]')" = "[0, 0]" ] || fail "Ready but u = $(field '["u"]')"
+if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Ready was accepted"; fi
+"$BIN/armctl" start --socket "$SOCK" >/dev/null || fail "armctl start failed"
+sleep 1
+[ "$(field '["state"]')" = Running ] || fail "state after start is $(field '["state"]')"
+"$BIN/armctl" stop --socket "$SOCK" >/dev/null || fail "armctl stop failed"
+sleep 0.15
+[ "$(field '["state"]')" = Ready ] || fail "state after stop is $(field '["state"]')"
+[ "$(field '["u"]')" = "[0, 0]" ] || fail "stopped but u = $(field '["u"]')"
+kill -TERM "$DPID"
+rc=0
+wait "$DPID" || rc=$?
+DPID=
+[ "$rc" = 0 ] || fail "armctld (manual) exited $rc after SIGTERM"
+python3 - "$WORK/manual.csv" <<'PY' || fail "manual-start telemetry wrong"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+states = [r["state"] for r in rows]
+first_run = states.index("Running")
+assert first_run > 100, first_run  # Ready first, for the 0.5 s before `start`
+assert all(float(r["u1"]) == 0 and float(r["u2"]) == 0 for r in rows[:first_run])
+stop = states.index("Stopping")
+ready = states.index("Ready", stop)
+ramp = [abs(float(r["u1"])) + abs(float(r["u2"])) for r in rows[stop:ready]]
+assert 40 <= len(ramp) <= 60, len(ramp)  # run.stop_ramp_s = 0.05 s at 1 kHz
+assert all(b <= a + 1e-9 for a, b in zip(ramp, ramp[1:])), "ramp not monotone"
+assert float(rows[-1]["u1"]) == 0 and float(rows[-1]["u2"]) == 0
+PY
+
+# Phase B, the bench: autostart true, SIGTERM while Running.
+
+"$BIN/armctld" --config "$WORK/sim.yaml" --duration 60 --telemetry "$WORK/run.csv" \
+  --summary "$WORK/summary.json" >"$WORK/out" 2>"$WORK/err" &
+DPID=$!
+for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
+[ -S "$SOCK" ] || fail "socket $SOCK did not appear"
+[ "$(stat -c %a "$SOCK")" = 660 ] || fail "socket mode is $(stat -c %a "$SOCK"), expected 660"
+sleep 1.5
+
+"$BIN/armctl" status --json --socket "$SOCK" >"$WORK/status.json" || fail "armctl status failed"
+python3 - "$WORK/status.json" <<'PY' || fail "status JSON is wrong"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["ok"] is True, s
+assert s["state"] == "Running", s["state"]
+assert s["tick"] > 500, s["tick"]
+assert s["controller"] == "synthetic-velocity"
+assert s["gains"]["Ki"] == [8, 8], s["gains"]
+for key in ("min", "mean", "p50", "p99", "p999", "max"):
+    assert key in s["wake_latency_us"] and key in s["exec_us"], key
+assert len(s["config_hash"]) == 16
+assert s["loop_allocations"] == 0, s["loop_allocations"]
+assert abs(s["ec_m"]) < 0.01, s["ec_m"]
+PY
+
+# Bad requests get a JSON error; a stalled client holds nothing up; the daemon carries on.
+python3 - "$SOCK" <<'PY' || fail "bad requests were not answered with errors"
+import json, socket, sys, time
+path = sys.argv[1]
+def ask(payload):
+    s = socket.socket(socket.AF_UNIX)
+    s.settimeout(5)
+    s.connect(path)
+    s.sendall(payload)
+    data = b""
+    while not data.endswith(b"\n"):
+        chunk = s.recv(65536)
+        if not chunk:
+            break
+        data += chunk
+    s.close()
+    return json.loads(data.decode().splitlines()[0])
+stalled = socket.socket(socket.AF_UNIX)
+stalled.connect(path)
+stalled.sendall(b'{"cmd": "sta')          # never finishes its line
+for bad, expect in [(b"garbage\n", "JSON object"),
+                    (b'{"cmd": "launch"}\n', "unknown command"),
+                    (b'{"cmd": 5, "x": 1}\n', "unknown field"),
+                    (b"{not json\n", "malformed"),
+                    (b"{" + b" " * 5000 + b"}\n", "4096"),
+                    (b"\x00\xff\xfe\n", "")]:
+    r = ask(bad)
+    assert r["ok"] is False and expect in r["error"], (bad[:20], r)
+r = ask(b'{"cmd": "status"}\n')
+assert r["ok"] is True and r["state"] == "Running", r
+r = ask(b'{"cmd": "clear-fault"}\n')
+assert r["ok"] is False and "no fault" in r["error"], r
+stalled.close()
+PY
+
+kill -TERM "$DPID"
+rc=0
+wait "$DPID" || rc=$?
+DPID=
+[ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM, expected 0"
+[ ! -e "$SOCK" ] || fail "socket left behind"
+
+python3 - "$WORK/run.csv" "$WORK/summary.json" <<'PY' || fail "telemetry or summary wrong"
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert len(rows) > 2000, len(rows)
+for col in ("t", "q1", "q2", "y1", "y2", "yd1", "yd2", "u1", "u2", "ec", "omega_d1", "theta1",
+            "xi1", "wake_latency_us", "exec_us"):
+    assert col in rows[0], col
+states = [r["state"] for r in rows]
+last_stopping = len(states) - 1 - states[::-1].index("Stopping")
+after = rows[last_stopping + 1:]
+assert after, "no row after the stop ramp"
+assert all(r["state"] == "Ready" and float(r["u1"]) == 0.0 and float(r["u2"]) == 0.0
+           for r in after), after
+running = [r for r in rows if r["state"] == "Running"]
+assert any(abs(float(r["u1"])) > 0.05 for r in running), "the arm never moved"
+# The stop ramp: Stopping rows exist and decrease towards 0 V.
+stopping = [r for r in rows if r["state"] == "Stopping"]
+assert len(stopping) >= 10, len(stopping)
+s = json.load(open(sys.argv[2]))
+assert s["state"] == "Ready" and s["ticks_run"] > 2000, s
+assert s["telemetry_dropped"] == 0, s["telemetry_dropped"]
+assert s["loop_allocations"] == 0, s["loop_allocations"]
+assert 0 < s["contour_pp_m"] < 0.01, s["contour_pp_m"]
+PY
+grep -q "stopped at 0 V" "$WORK/out" || fail "no exit summary printed"
+echo "daemon_sim: ok"
