@@ -66,19 +66,25 @@ class Reader {
       error(n.Mark(), path, "expected a mapping, got " + render(n));
       return false;
     }
+    std::set<std::string> seen;
     for (const auto& kv : n) {
       const std::string key = kv.first.Scalar();
       if (!keys.count(key)) {
         std::string known;
         for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
         error(kv.first.Mark(), join(path, key), "unknown key (known keys: " + known + ")");
+      } else if (!seen.insert(key).second) {
+        // yaml-cpp keeps the first of duplicate keys and silently drops the rest.
+        error(kv.first.Mark(), join(path, key), "duplicate key (only one is allowed)");
       }
     }
     return true;
   }
 
+  // The root's own path is "(document)"; its keys are named plainly ("loop", not
+  // "(document).loop").
   static std::string join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
+    return path.empty() || path == "(document)" ? key : path + "." + key;
   }
 
   // Optional number; out keeps its default when the key is absent.
@@ -180,7 +186,8 @@ class Reader {
     if (!n.IsScalar()) return false;
     try {
       std::size_t used = 0;
-      v = std::stoll(n.Scalar(), &used, 0);
+      // Base 10: base 0 would read "02000" as octal 1024 and accept "0x10".
+      v = std::stoll(n.Scalar(), &used, 10);
       return used == n.Scalar().size();
     } catch (const std::exception&) {
       return false;
@@ -225,18 +232,22 @@ void read_gains(Reader& r, const YAML::Node& root, ControllerConfig& c, double p
   }
 }
 
-void read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, ComediChannel& ch,
-                         bool has_range, bool has_sign) {
+// Returns false if n is not a mapping. has_counts admits the encoders' counts_per_rev key (read
+// by the caller), so that the channel is checked in place and its errors keep their positions.
+bool read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, ComediChannel& ch,
+                         bool has_range, bool has_sign, bool has_counts = false) {
   std::set<std::string> keys{"subdevice", "channel"};
   if (has_range) keys.insert("range");
   if (has_sign) keys.insert("sign");
-  if (!r.section(n, p, keys)) return;
+  if (has_counts) keys.insert("counts_per_rev");
+  if (!r.section(n, p, keys)) return false;
   const auto nonneg = [](long long v) { return v >= 0 && v < 256; };
   r.integer(n, p, "subdevice", ch.subdevice, nonneg, "a subdevice index 0..255");
   r.integer(n, p, "channel", ch.channel, nonneg, "a channel index 0..255");
   if (has_range) r.integer(n, p, "range", ch.range, nonneg, "a range index 0..255");
   if (has_sign)
     r.number(n, p, "sign", ch.sign, [](double v) { return v == 1.0 || v == -1.0; }, "1 or -1");
+  return true;
 }
 
 void read_hal(Reader& r, const YAML::Node& root, HalConfig& h) {
@@ -262,10 +273,7 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h) {
       const std::string ip = lp + "[" + std::to_string(i) + "]";
       const bool enc = std::string(list) == "encoders";
       if (enc) {
-        if (!r.section(l[i], ip, {"subdevice", "channel", "sign", "counts_per_rev"})) continue;
-        YAML::Node copy = YAML::Clone(l[i]);
-        copy.remove("counts_per_rev");
-        read_comedi_channel(r, copy, ip, h.comedi.encoders[i], false, true);
+        if (!read_comedi_channel(r, l[i], ip, h.comedi.encoders[i], false, true, true)) continue;
         r.integer(l[i], ip, "counts_per_rev", h.comedi.encoder_counts_per_rev[i],
                   [](long long v) { return v > 0 && v <= 1 << 24; }, "a positive count");
       } else {
@@ -348,8 +356,21 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
   // The whole circle must be reachable, inside the workspace limits and away from singular
   // postures: sample it finely (the extremes of |y| and of det J lie on it, 1 mrad apart).
   const CircleTrajectory circle(c.trajectory);
-  const double r_lo = (c.trajectory.centre_m.norm() - c.trajectory.radius_m);
-  const double r_hi = (c.trajectory.centre_m.norm() + c.trajectory.radius_m);
+  // |y| along the circle spans [| |centre| - r0 |, |centre| + r0].
+  const double c_norm = c.trajectory.centre_m.norm();
+  const double r_lo = std::abs(c_norm - c.trajectory.radius_m);
+  const double r_hi = c_norm + c.trajectory.radius_m;
+  if (c.trajectory.radius_m >= c_norm) {
+    // Around (or through) the base axis joint 1 turns a full revolution per lap: the inverse
+    // kinematics (50) jumps by 2 pi and the measured q1 leaves any joint limit.
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle (radius %.4f m) encloses the base axis (|centre_m| = %.4f m); joint 1 "
+                  "would turn without bound",
+                  c.trajectory.radius_m, c_norm);
+    r.error(mark_of("trajectory"), "trajectory", buf);
+    return;
+  }
   if (r_hi > kin.reach_max() || r_lo < kin.reach_min()) {
     char buf[160];
     std::snprintf(buf, sizeof buf,
