@@ -171,7 +171,7 @@ TEST(ConfigErrors, FilterUnstableWhenATReachesTwo) {
 
 TEST(ConfigErrors, CircleOutsideReach) {
   EXPECT_EQ(single_error("trajectory:\n  radius_m: 0.12\n"),
-            "sim.yaml:2:3: trajectory: the circle spans |y| in [0.0301, 0.2701] m, outside the "
+            "sim.yaml:2:3: trajectory: the circle spans |y| in [0.0300, 0.2700] m, outside the "
             "reach [0.0150, 0.2450] m");
   EXPECT_EQ(single_error("trajectory:\n  centre_m: [0.3, 0.3]\n"),
             "sim.yaml:2:3: trajectory: the circle spans |y| in [0.3743, 0.4743] m, outside the "

@@ -316,9 +316,12 @@ TEST(Dynamics, InertiaIsInvertibleOverTheJointRange) {
     // Bounded away from zero relative to the diagonal: the coupling never comes close to
     // making M singular (the ratio is 0.70 at worst).
     EXPECT_GT(det / (m(0, 0) * m(1, 1)), 0.6) << "q2 = " << q2;
-    // Not symmetric (rows scaled by different motor constants, NOTES.md item 4).
-    if (std::abs(std::cos(q2)) < 0.9) EXPECT_GT(std::abs(m(0, 1) - m(1, 0)), 1e-4);
   }
+  // Not symmetric (rows scaled by different motor constants, NOTES.md item 4): at q2 = 0,
+  // M12 - M21 = theta3 - theta4 + theta2 - theta5 = -0.0311.
+  const Mat2 m0 = dyn.inertia(Vec2(0.3, 0.0));
+  EXPECT_NEAR(m0(0, 1) - m0(1, 0), t[2] - t[3] + t[1] - t[4], 1e-17);
+  EXPECT_GT(std::abs(m0(0, 1) - m0(1, 0)), 0.03);
 }
 
 TEST(Dynamics, ForwardDynamicsInvertsTheModel) {

@@ -159,8 +159,8 @@ TEST(SimPlantIntegration, RungeKuttaIsFourthOrder) {
     p.counts_per_rev = 0;
     SimPlant plant(p);
     for (int k = 0; k < 20; ++k) {
-      plant.step(Vector2d(1.0, 0.5));
-      EXPECT_GT(plant.qdot().minCoeff(), 0.5) << "left the smooth region";
+      plant.step(Vector2d(0.0, 1.0));
+      EXPECT_GT(plant.qdot().cwiseAbs().minCoeff(), 2.0) << "came near the Coulomb kink";
     }
     Eigen::Matrix<double, 4, 1> s;
     s << plant.q(), plant.qdot();
