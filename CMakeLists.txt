@@ -89,6 +89,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/app/armctld_main.cpp)
   target_compile_options(armctld PRIVATE ${ARMCTL_WARNINGS})
 endif()
 
+# Extra targets kept in their own files (the Comedi test tools; install rules and packaging).
+include(cmake/Comedi.cmake OPTIONAL)
+include(cmake/Packaging.cmake OPTIONAL)
+
 if(ARMCTL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

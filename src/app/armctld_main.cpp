@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "app/common/cli.h"
+#include "app/daemon/backends.h"
 #include "app/daemon/daemon.h"
 #include "config/config.h"
 
@@ -14,8 +15,35 @@ void usage(std::FILE* f) {
   std::fputs(
       "usage: armctld --config FILE [--duration S] [--summary FILE.json] [--telemetry FILE.csv]\n"
       "               [--live]\n"
-      "       armctld --check-config FILE\n",
+      "       armctld --check-config FILE\n"
+      "       armctld --zero-outputs --config FILE   (0 V on every D/A, amplifier disabled)\n",
       f);
+}
+
+// Opens the configured backend, writes 0 V to every D/A and drops the amplifier enable. The
+// service runs this after the daemon has gone (ExecStopPost), because closing a Comedi device
+// leaves the last value on the card.
+int zero_outputs(const std::string& path) {
+  const armctl::ConfigResult r = armctl::load_config(path);
+  if (!r.config) {
+    for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
+    return 2;
+  }
+  try {
+    auto hal = armctl::make_hal(*r.config);
+    const armctl::HalStatus z = hal->write_zero();
+    const armctl::HalStatus e = hal->set_enable(false);
+    if (z != armctl::HalStatus::kOk || e != armctl::HalStatus::kOk) {
+      std::fprintf(stderr, "armctld --zero-outputs: %s: %s\n", hal->name(), hal->last_error());
+      return 1;
+    }
+    std::printf("armctld --zero-outputs: %s backend: outputs at 0 V, amplifier disabled\n",
+                hal->name());
+    return 0;
+  } catch (const std::exception& ex) {
+    std::fprintf(stderr, "armctld --zero-outputs: %s\n", ex.what());
+    return 1;
+  }
 }
 
 }  // namespace
@@ -25,7 +53,7 @@ int main(int argc, char** argv) {
   try {
     const armctl::Args args(args_in,
                             {"--config", "--duration", "--summary", "--telemetry", "--check-config"},
-                            {"--live", "--help"});
+                            {"--live", "--help", "--zero-outputs"});
     if (args.has("--help")) {
       usage(stdout);
       return 0;
@@ -40,6 +68,7 @@ int main(int argc, char** argv) {
     armctl::DaemonOptions opts;
     const auto config = args.get("--config");
     if (!config) throw armctl::UsageError("--config: expected a configuration file");
+    if (args.has("--zero-outputs")) return zero_outputs(*config);
     opts.config_path = *config;
     opts.duration_s = args.positive("--duration").value_or(0.0);
     opts.summary_path = args.get("--summary").value_or("");

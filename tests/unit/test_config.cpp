@@ -182,8 +182,8 @@ TEST(ConfigErrors, CircleOutsideReach) {
             "(|centre_m| = 0.0100 m); joint 1 would turn without bound");
   // Reachable but outside the configured workspace.
   EXPECT_TRUE(starts_with(single_error("trajectory:\n  radius_m: 0.092\n"),
-                          "sim.yaml:2:3: trajectory: the circle spans |y| in [0.0701, 0.2301] m, "
-                          "outside limits.workspace"));
+                          "sim.yaml:2:3: trajectory: the circle spans |y| in [0.0580, 0.2420] m, "
+                          "outside limits.workspace [0.0300, 0.2400] m"));
 }
 
 TEST(ConfigErrors, VoltageLimitBeyondTheDac) {
