@@ -34,8 +34,11 @@ bool SyntheticVelocityController::secondary_loop(double t_s, const Vec2& q, Vec2
 
 void SyntheticVelocityController::reset(const ControlInput& in) noexcept {
   Vec2 y, yd, omega_d, omegadot_d;
+  if (has_pending_gains_) {
+    gains_ = pending_gains_;
+    has_pending_gains_ = false;
+  }
   xi_.setZero();
-  last_q_ = in.q;
   if (!secondary_loop(in.t_s, in.q, y, yd, omega_d, omegadot_d)) {
     omega_d.setZero();
   }
@@ -43,6 +46,13 @@ void SyntheticVelocityController::reset(const ControlInput& in) noexcept {
 }
 
 void SyntheticVelocityController::step(const ControlInput& in, ControlOutput& out) noexcept {
+  if (has_pending_gains_) {
+    // Bumpless: rescale the states so that Ki' xi and A (x + q) are what they were.
+    xi_ = gains_.ki.cwiseProduct(xi_).cwiseQuotient(pending_gains_.ki);
+    x_ = gains_.a.cwiseProduct(x_ + in.q).cwiseQuotient(pending_gains_.a) - in.q;
+    gains_ = pending_gains_;
+    has_pending_gains_ = false;
+  }
   Vec2 omega_d, omegadot_d;
   out.ok = secondary_loop(in.t_s, in.q, out.y, out.yd, omega_d, omegadot_d);
   out.det_j = kin_.jacobian_det(in.q);
@@ -63,13 +73,7 @@ void SyntheticVelocityController::step(const ControlInput& in, ControlOutput& ou
   // Forward Euler updates for the next sample (see the header on why forward Euler).
   x_ -= period_s_ * theta;  // (15)
   xi_ += period_s_ * xi_dot;
-  last_q_ = in.q;
 }
 
-void SyntheticVelocityController::set_gains(const SyntheticVelocityGains& gains) noexcept {
-  xi_ = gains_.ki.cwiseProduct(xi_).cwiseQuotient(gains.ki);
-  x_ = gains_.a.cwiseProduct(x_ + last_q_).cwiseQuotient(gains.a) - last_q_;
-  gains_ = gains;
-}
 
 }  // namespace armctl

@@ -35,9 +35,13 @@ class SyntheticVelocityController {
   void reset(const ControlInput& in) noexcept;
   void step(const ControlInput& in, ControlOutput& out) noexcept;
 
-  // Bumpless gain change between two ticks: Ki' xi and theta stay continuous, i.e.
-  // xi' = Ki xi / Ki' and x' = A (x + q) / A' - q, with q the last measured position.
-  void set_gains(const SyntheticVelocityGains& gains) noexcept;
+  // Bumpless gain change, taken at the start of the next step() with that step's q: Ki' xi
+  // and theta stay continuous, i.e. xi' = Ki xi / Ki' and x' = A (x + q) / A' - q.
+  void set_gains(const SyntheticVelocityGains& gains) noexcept {
+    pending_gains_ = gains;
+    has_pending_gains_ = true;
+  }
+  // The gains in force (a pending set_gains() shows from the next step on).
   [[nodiscard]] const SyntheticVelocityGains& gains() const noexcept { return gains_; }
 
   [[nodiscard]] const Vec2& filter_state() const noexcept { return x_; }
@@ -55,7 +59,8 @@ class SyntheticVelocityController {
   double period_s_;
   Vec2 x_ = Vec2::Zero();   // filter state (15) [rad]
   Vec2 xi_ = Vec2::Zero();  // integrator (58) [rad]
-  Vec2 last_q_ = Vec2::Zero();
+  SyntheticVelocityGains pending_gains_;
+  bool has_pending_gains_ = false;
 };
 
 }  // namespace armctl
