@@ -19,7 +19,10 @@ fail() {
 }
 
 SOCK=$WORK/armctl.sock
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
+# The machines that run the tests are shared and noisy: a burst of overruns must not fault the
+# run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
+sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
 grep -q "$SOCK" "$WORK/sim.yaml" || fail "could not point the config at $SOCK"
 
 "$BIN/armctld" --check-config "$WORK/sim.yaml" >/dev/null || fail "--check-config rejected the bench config"

@@ -180,6 +180,7 @@ class Daemon {
   std::string telemetry_path_;
   bool exiting_ = false;
   std::string last_fault_;
+  LoopState last_logged_state_ = LoopState::kReady;
 };
 
 void Daemon::setup_logging() {
@@ -439,9 +440,10 @@ void Daemon::drain_events() {
       if (ev.fault == FaultCode::kHalRead || ev.fault == FaultCode::kHalWrite) {
         spdlog::error("HAL {}: {}", hal_->name(), hal_->last_error());
       }
-    } else {
+    } else if (ev.state != last_logged_state_) {
       spdlog::info("tick {}: state {}", ev.tick, to_string(ev.state));
     }
+    last_logged_state_ = ev.state;
     notify(std::string("STATUS=") + to_string(ev.state) +
            (ev.state == LoopState::kFault ? std::string(": ") + to_string(ev.fault) : ""));
   }

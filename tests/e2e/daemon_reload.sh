@@ -1,0 +1,116 @@
+#!/usr/bin/env bash
+# End-to-end live reload on the running sim daemon: a good file takes effect at a reported tick
+# (and shows in the telemetry there), a bad file or a restart-only change changes nothing,
+# SIGHUP reloads, and 100 alternating reloads leave the loop running with no drops.
+#   bash daemon_reload.sh BIN_DIR SOURCE_DIR
+set -euo pipefail
+BIN=$1
+SRC=$2
+WORK=$(mktemp -d)
+DPID=
+cleanup() {
+  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*" >&2
+  tail -20 "$WORK/err" >&2 || true
+  exit 1
+}
+SOCK=$WORK/armctl.sock
+CFG=$WORK/sim.yaml
+# The machines that run the tests are shared and noisy: a burst of overruns must not fault the
+# run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
+sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  "$SRC/config/sim.yaml" >"$CFG"
+cp "$CFG" "$WORK/original.yaml"
+"$BIN/armctld" --config "$CFG" --telemetry "$WORK/run.csv" --summary "$WORK/summary.json" \
+  >"$WORK/out" 2>"$WORK/err" &
+DPID=$!
+for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
+[ -S "$SOCK" ] || fail "no socket"
+sleep 2.5
+status() { "$BIN/armctl" status --json --socket "$SOCK"; }
+get() { status | python3 -c "import json,sys; s=json.load(sys.stdin); print(s$1)"; }
+hash0=$(get '["config_hash"]')
+
+# 1. A valid file with new Ko and Ki'.
+sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [12.0, 12.0]/' -e 's/^    Ko: \[8.0, 6.0\]/    Ko: [10.0, 8.0]/' \
+  "$WORK/original.yaml" >"$CFG"
+out=$("$BIN/armctl" reload --socket "$SOCK") || fail "valid reload refused: $out"
+echo "$out" | grep -Eq '^applied config [0-9a-f]{16} at tick [0-9]+$' || fail "reload said: $out"
+hash1=$(echo "$out" | awk '{print $3}')
+tick1=$(echo "$out" | awk '{print $6}')
+[ "$hash1" != "$hash0" ] || fail "hash did not change"
+[ "$(get '["config_hash"]')" = "$hash1" ] || fail "status shows another hash"
+[ "$(get '["config_version"]')" = 2 ] || fail "config_version is not 2"
+[ "$(get '["gains"]["Ki"]')" = "[12, 12]" ] || fail "Ki not in force: $(get '["gains"]')"
+[ "$(get '["gains"]["Ko"]')" = "[10, 8]" ] || fail "Ko not in force"
+
+# 2. An invalid file: every error reported, nothing changes.
+sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [-1, 0.8]/' -e 's/^  radius_m: 0.05/  radius_m: fifty/' \
+  "$WORK/original.yaml" >"$CFG"
+before=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
+if "$BIN/armctl" reload --socket "$SOCK" 2>"$WORK/bad.txt"; then fail "invalid reload accepted"; fi
+grep -q "sim.yaml:[0-9]*:[0-9]*: controller.synthetic_velocity.Kp: expected 2 positive numbers" "$WORK/bad.txt" \
+  || fail "no Kp error with file:line:col: $(cat "$WORK/bad.txt")"
+grep -q "trajectory.radius_m" "$WORK/bad.txt" || fail "the second error was not reported"
+after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
+[ "$before" = "$after" ] || fail "invalid reload changed something: $before -> $after"
+[ "$(get '["state"]')" = Running ] || fail "state changed after an invalid reload"
+
+# 3. A restart-only key: rejected, naming the key.
+sed -e 's/^  period_s: 0.001/  period_s: 0.002/' "$WORK/original.yaml" >"$CFG"
+if "$BIN/armctl" reload --socket "$SOCK" 2>"$WORK/restart.txt"; then fail "period change accepted"; fi
+grep -q "loop.period_s differs and needs a restart" "$WORK/restart.txt" || fail "$(cat "$WORK/restart.txt")"
+after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
+[ "$before" = "$after" ] || fail "restart-only change changed something"
+
+# 4. SIGHUP reloads the daemon's own file.
+sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [10.0, 10.0]/' "$WORK/original.yaml" >"$CFG"
+kill -HUP "$DPID"
+for _ in $(seq 50); do [ "$(get '["config_version"]')" = 3 ] && break; sleep 0.05; done
+[ "$(get '["config_version"]')" = 3 ] || fail "SIGHUP did not reload"
+[ "$(get '["gains"]["Ki"]')" = "[10, 10]" ] || fail "SIGHUP gains not in force"
+
+# 5. 100 reloads, valid and invalid alternating.
+cp "$WORK/original.yaml" "$WORK/good.yaml"
+sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [8.0, -8.0]/' "$WORK/original.yaml" >"$WORK/bad.yaml"
+drops0=$(get '["telemetry_dropped"]')
+ok=0 refused=0
+for i in $(seq 50); do
+  if "$BIN/armctl" reload "$WORK/good.yaml" --socket "$SOCK" >/dev/null; then ok=$((ok + 1)); fi
+  if ! "$BIN/armctl" reload "$WORK/bad.yaml" --socket "$SOCK" 2>/dev/null; then refused=$((refused + 1)); fi
+done
+[ "$ok" = 50 ] && [ "$refused" = 50 ] || fail "100 reloads: $ok applied, $refused refused"
+[ "$(get '["config_version"]')" = 53 ] || fail "version after 50 good reloads is $(get '["config_version"]')"
+[ "$(get '["state"]')" = Running ] || fail "not Running after the reload storm"
+[ "$(get '["telemetry_dropped"]')" = "$drops0" ] || fail "telemetry dropped during reloads"
+[ "$(get '["loop_allocations"]')" = 0 ] || fail "the loop allocated"
+
+kill -TERM "$DPID"
+rc=0
+wait "$DPID" || rc=$?
+DPID=
+[ "$rc" = 0 ] || fail "exit $rc"
+python3 - "$WORK/run.csv" "$tick1" <<'PY' || fail "telemetry does not mark the reload"
+import csv, sys
+tick = int(sys.argv[2])
+rows = {int(r["tick"]): r for r in csv.DictReader(open(sys.argv[1]))}
+r = rows[tick]
+assert r["config_applied"] == "1" and r["config_version"] == "2", r
+prev = max(t for t in rows if t < tick)
+assert rows[prev]["config_version"] == "1", rows[prev]
+def step(t):
+    before = max(b for b in rows if b < t)  # periods skipped after an overrun have no row
+    return max(abs(float(rows[t][c]) - float(rows[before][c])) for c in ("u1", "u2"))
+# One encoder count moves Kp' xidot = -Kp' A (x + q) by Kp' A delta = 0.8 * 500 * 2pi/2000
+# = 1.26 V, so u steps that much between ordinary ticks. The reload must not step more than the
+# ordinary ticks of the second before it (the exact bound is in tests/unit/test_reload.cpp).
+ordinary = max(step(t) for t in range(tick - 1000, tick) if t in rows and t - 1 in rows)
+assert step(tick) <= ordinary + 1e-9, f"step {step(tick)} V at the reload, ordinary {ordinary} V"
+marked = [t for t, row in rows.items() if row["config_applied"] == "1"]
+assert len(marked) == 52, len(marked)  # 1 + SIGHUP + 50
+PY
+echo "daemon_reload: ok"
