@@ -25,9 +25,11 @@ enum class HalStatus : std::uint8_t { kOk, kReadFailed, kWriteFailed, kDeviceLos
 struct HalReading {
   Eigen::Vector2d q = Eigen::Vector2d::Zero();  // joint angles [rad]
   std::array<std::int64_t, 2> counts{};         // unwrapped encoder counts since the preload
-  // Exact joint velocity [rad/s] where a backend knows it (the simulator); studies only.
+  // The true joint state where a backend knows it (the simulator): for studies and for
+  // telemetry of the true tracking error; never used for control unless a study asks.
   bool has_exact_qdot = false;
-  Eigen::Vector2d exact_qdot = Eigen::Vector2d::Zero();
+  Eigen::Vector2d exact_q = Eigen::Vector2d::Zero();     // [rad]
+  Eigen::Vector2d exact_qdot = Eigen::Vector2d::Zero();  // [rad/s]
 };
 
 class Hal {

@@ -44,6 +44,7 @@ void SimPlant::measure(HalReading& out) noexcept {
     out.counts = {0, 0};
   }
   out.has_exact_qdot = true;
+  out.exact_q = q_;
   out.exact_qdot = qdot_;
 }
 

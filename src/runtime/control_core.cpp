@@ -202,6 +202,7 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   const Vec2 y = kin.forward(reading_.q);
   put(rec.y, y);
   rec.ec_m = circle.contouring_error(y);
+  if (reading_.has_exact_qdot) rec.ec_true_m = circle.contouring_error(kin.forward(reading_.exact_q));
   rec.det_j = kin.jacobian_det(reading_.q);
 
   Vec2 u = Vec2::Zero();

@@ -19,6 +19,11 @@ class ContourStats {
     ec_min_ = std::min(ec_min_, r.ec_m);
     ec_max_ = std::max(ec_max_, r.ec_m);
     sum_sq_ += r.ec_m * r.ec_m;
+    if (!std::isnan(r.ec_true_m)) {
+      true_min_ = std::min(true_min_, r.ec_true_m);
+      true_max_ = std::max(true_max_, r.ec_true_m);
+      ++n_true_;
+    }
     u_max_ = std::max({u_max_, std::abs(r.u[0]), std::abs(r.u[1])});
     ++n_;
   }
@@ -26,6 +31,10 @@ class ContourStats {
   [[nodiscard]] double peak_to_peak_m() const noexcept { return n_ ? ec_max_ - ec_min_ : NAN; }
   [[nodiscard]] double rms_m() const noexcept {
     return n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : NAN;
+  }
+  // The same of the true position (simulation only; NaN when the backend cannot know it).
+  [[nodiscard]] double true_peak_to_peak_m() const noexcept {
+    return n_true_ ? true_max_ - true_min_ : NAN;
   }
   [[nodiscard]] double max_abs_u_V() const noexcept { return n_ ? u_max_ : NAN; }
   [[nodiscard]] double settle_s() const noexcept { return settle_s_; }
@@ -37,6 +46,9 @@ class ContourStats {
   double sum_sq_ = 0.0;
   double u_max_ = 0.0;
   std::uint64_t n_ = 0;
+  double true_min_ = std::numeric_limits<double>::infinity();
+  double true_max_ = -std::numeric_limits<double>::infinity();
+  std::uint64_t n_true_ = 0;
 };
 
 }  // namespace armctl

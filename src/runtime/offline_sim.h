@@ -24,6 +24,7 @@ struct SimulationResult {
   int counts_per_rev = 0;
   double contour_pp_m = 0.0;
   double contour_rms_m = 0.0;
+  double contour_true_pp_m = 0.0;  // of the plant's true position (not seen by the rig)
   double max_abs_u_V = 0.0;
   std::uint64_t ticks = 0;
   FaultCode fault = FaultCode::kNone;

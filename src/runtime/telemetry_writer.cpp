@@ -42,6 +42,7 @@ void TelemetryWriter::drain() {
   pp_.store(stats_.peak_to_peak_m(), std::memory_order_relaxed);
   rms_.store(stats_.rms_m(), std::memory_order_relaxed);
   umax_.store(stats_.max_abs_u_V(), std::memory_order_relaxed);
+  true_pp_.store(stats_.true_peak_to_peak_m(), std::memory_order_relaxed);
 }
 
 void TelemetryWriter::body() {

@@ -34,6 +34,9 @@ class TelemetryWriter {
   [[nodiscard]] double contour_rms_m() const noexcept {
     return rms_.load(std::memory_order_relaxed);
   }
+  [[nodiscard]] double contour_true_pp_m() const noexcept {
+    return true_pp_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] double max_abs_u_V() const noexcept { return umax_.load(std::memory_order_relaxed); }
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
 
@@ -49,7 +52,7 @@ class TelemetryWriter {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> rows_{0};
-  std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0};
+  std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
   LoopState prev_state_ = LoopState::kReady;
 };
 

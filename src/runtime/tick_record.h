@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <type_traits>
 
@@ -39,7 +40,8 @@ struct TickRecord {
   Pair y{};                        // h(q) [m]
   Pair yd{};                       // y_d(t) [m]
   Pair u{};                        // output written to the D/A [V]
-  double ec_m = 0.0;               // contouring error [m]
+  double ec_m = 0.0;               // contouring error of the measured y [m] (as the rig sees it)
+  double ec_true_m = NAN;          // of the true y, where the backend knows it (sim) [m]
   double det_j = 0.0;              // det J(q) [m^2]
   Pair omega_d{};                  // (17) [rad/s]
   Pair theta{};                    // (16) [rad/s]

@@ -1,6 +1,7 @@
 #include "app/common/simulate_cmd.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -35,6 +36,7 @@ std::string result_json(const SimulationResult& r) {
       .add("counts_per_rev", r.counts_per_rev)
       .add("contour_pp_m", r.contour_pp_m)
       .add("contour_rms_m", r.contour_rms_m)
+      .add("contour_true_pp_m", r.contour_true_pp_m)
       .add("max_abs_u_V", r.max_abs_u_V)
       .add("ticks", static_cast<unsigned long long>(r.ticks))
       .add("fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault));
@@ -97,6 +99,8 @@ int simulate_main(const std::vector<std::string>& argv) {
                 r.duration_s, r.settle_s, static_cast<unsigned long long>(r.ticks), wall * 1e3);
     std::printf("contour p-p      %.6f m\n", r.contour_pp_m);
     std::printf("contour rms      %.6f m\n", r.contour_rms_m);
+    std::printf("contour p-p true %.6f m (the plant's true position, which the rig cannot see)\n",
+                r.contour_true_pp_m);
     std::printf("max |u|          %.3f V\n", r.max_abs_u_V);
     if (r.fault != FaultCode::kNone) {
       std::printf("FAULT            %s at t = %.3f s\n", to_string(r.fault), r.fault_t_s);
@@ -116,13 +120,19 @@ int compare_main(const std::vector<std::string>& argv) {
 
   struct Row {
     int counts;
+    double phase;  // encoder phase of both joints; NaN for exact positions
     SimulationResult id, sv;
   };
   std::vector<Row> rows;
-  for (const int counts : {2000, 8000, 0}) {
+  const double cfg_phase = base->plant.encoder_phase(0);
+  const double other_phase = cfg_phase == 0.0 ? 0.5 : 0.0;
+  for (const auto& [counts, phase] : std::vector<std::pair<int, double>>{
+           {2000, cfg_phase}, {8000, cfg_phase}, {2000, other_phase}, {8000, other_phase},
+           {0, NAN}}) {
     Config cfg = *base;
     cfg.plant.counts_per_rev = counts;
-    Row row{counts, {}, {}};
+    if (!std::isnan(phase)) cfg.plant.encoder_phase << phase, phase;
+    Row row{counts, phase, {}, {}};
     cfg.controller.type = ControllerKind::kInverseDynamics;
     row.id = run_offline(cfg, opt);
     cfg.controller.type = ControllerKind::kSyntheticVelocity;
@@ -135,6 +145,7 @@ int compare_main(const std::vector<std::string>& argv) {
     for (std::size_t i = 0; i < rows.size(); ++i) {
       JsonObject o;
       o.add("counts_per_rev", rows[i].counts)
+          .add("encoder_phase", rows[i].phase)
           .raw("inverse_dynamics", result_json(rows[i].id))
           .raw("synthetic_velocity", result_json(rows[i].sv))
           .add("improvement_pct", improvement(rows[i].id.contour_pp_m, rows[i].sv.contour_pp_m));
@@ -156,30 +167,37 @@ int compare_main(const std::vector<std::string>& argv) {
     std::cout << top.str() << "\n";
     return 0;
   }
-  std::printf("Section 4.5: peak-to-peak contouring error after %.1f s of settling, %.1f s runs\n",
+  std::printf("Section 4.5: peak-to-peak contouring error e_C after %.1f s of settling, %.1f s runs\n",
               opt.settle_s, opt.duration_s);
-  std::printf("config %s, phase %.2f/%.2f, %d RK4 steps per 1 ms sample\n\n", path.c_str(),
-              base->plant.encoder_phase(0), base->plant.encoder_phase(1), base->plant.substeps);
-  std::printf("%-30s %16s %18s %12s %10s\n", "source", "inverse dyn. [m]", "synthetic vel. [m]",
-              "improvement", "max|u| [V]");
-  std::printf("%-30s %16.4f %18.4f %11.0f%% %10s\n", "paper, experiment (rig)",
+  std::printf("config %s, %d RK4 steps per %.0f ms sample\n", path.c_str(), base->plant.substeps,
+              base->loop.period_s * 1e3);
+  std::printf("measured: e_C of the encoder-measured position (what the rig, and the paper, see)\n"
+              "true:     e_C of the plant's true position (only a simulation can know it)\n\n");
+  std::printf("%-34s %9s %9s %7s   %9s %9s   %s\n", "", "inv. dyn.", "syn. vel.", "improv.",
+              "inv. dyn.", "syn. vel.", "max|u| [V]");
+  std::printf("%-34s %9s %9s %7s   %9s %9s\n", "source", "meas. [m]", "meas. [m]", "", "true [m]",
+              "true [m]");
+  std::printf("%-34s %9.4f %9.4f %6.0f%%   %9s %9s   %s\n", "paper, experiment (rig)",
               kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp,
-              improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp), "-");
+              improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp), "-", "-", "-");
   for (const Row& row : rows) {
     char label[64];
     if (row.counts == 0) {
       std::snprintf(label, sizeof label, "model, exact positions");
     } else {
-      std::snprintf(label, sizeof label, "model, %d counts/rev", row.counts);
+      std::snprintf(label, sizeof label, "model, %d counts/rev, phase %.2f", row.counts,
+                    row.phase);
     }
-    std::printf("%-30s %16.4f %18.4f %11.0f%% %4.2f/%4.2f\n", label, row.id.contour_pp_m,
-                row.sv.contour_pp_m, improvement(row.id.contour_pp_m, row.sv.contour_pp_m),
-                row.id.max_abs_u_V, row.sv.max_abs_u_V);
+    std::printf("%-34s %9.4f %9.4f %6.0f%%   %9.4f %9.4f   %4.2f / %4.2f\n", label,
+                row.id.contour_pp_m, row.sv.contour_pp_m,
+                improvement(row.id.contour_pp_m, row.sv.contour_pp_m), row.id.contour_true_pp_m,
+                row.sv.contour_true_pp_m, row.id.max_abs_u_V, row.sv.max_abs_u_V);
   }
   std::printf(
-      "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged; it lacks the rig's\n"
-      "unmodelled effects (amplifier dynamics, PWM, cogging, parameter error), so its absolute\n"
-      "errors are smaller than the experiment's. See README, \"Simulation against the paper\".\n");
+      "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged: it lacks the rig's\n"
+      "unmodelled effects (amplifier dynamics and PWM, cogging, parameter error, flexibility),\n"
+      "so its errors are smaller than the experiment's. Phase is where the first encoder edge\n"
+      "lies (0.5 = rounding, 0 = truncation). See README, \"Simulation against the paper\".\n");
   return 0;
 }
 

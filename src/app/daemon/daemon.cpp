@@ -268,6 +268,7 @@ std::string Daemon::status_json() {
       .add("ec_m", r.ec_m)
       .add("contour_pp_m", writer_->contour_pp_m())
       .add("contour_rms_m", writer_->contour_rms_m())
+      .add("contour_true_pp_m", writer_->contour_true_pp_m())
       .add("settle_s", kSettleS);
   if (!have) o.add("note", "no tick has run yet");
   return o.str();
