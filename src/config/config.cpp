@@ -232,14 +232,16 @@ void read_gains(Reader& r, const YAML::Node& root, ControllerConfig& c, double p
   }
 }
 
-// Returns false if n is not a mapping. has_counts admits the encoders' counts_per_rev key (read
-// by the caller), so that the channel is checked in place and its errors keep their positions.
+// Returns false if n is not a mapping. `extra` admits the keys the caller reads itself (the
+// encoders' counts_per_rev and q0_deg, the D/As' limit_V), so that the channel is checked in
+// place and its errors keep their positions.
 bool read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, ComediChannel& ch,
-                         bool has_range, bool has_sign, bool has_counts = false) {
+                         bool has_range, bool has_sign,
+                         const std::set<std::string>& extra = {}) {
   std::set<std::string> keys{"subdevice", "channel"};
   if (has_range) keys.insert("range");
   if (has_sign) keys.insert("sign");
-  if (has_counts) keys.insert("counts_per_rev");
+  keys.insert(extra.begin(), extra.end());
   if (!r.section(n, p, keys)) return false;
   const auto nonneg = [](long long v) { return v >= 0 && v < 256; };
   r.integer(n, p, "subdevice", ch.subdevice, nonneg, "a subdevice index 0..255");
@@ -250,7 +252,8 @@ bool read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, C
   return true;
 }
 
-void read_hal(Reader& r, const YAML::Node& root, HalConfig& h) {
+// q0_given[i]: encoders[i].q0_deg was in the file (else plant.q0_deg is filled in later).
+void read_hal(Reader& r, const YAML::Node& root, HalConfig& h, std::array<bool, 2>& q0_given) {
   const YAML::Node n = root["hal"];
   if (!n.IsDefined()) return;
   if (!r.section(n, "hal", {"backend", "comedi"})) return;
@@ -273,11 +276,20 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h) {
       const std::string ip = lp + "[" + std::to_string(i) + "]";
       const bool enc = std::string(list) == "encoders";
       if (enc) {
-        if (!read_comedi_channel(r, l[i], ip, h.comedi.encoders[i], false, true, true)) continue;
+        if (!read_comedi_channel(r, l[i], ip, h.comedi.encoders[i], false, true,
+                                 {"counts_per_rev", "q0_deg"}))
+          continue;
         r.integer(l[i], ip, "counts_per_rev", h.comedi.encoder_counts_per_rev[i],
                   [](long long v) { return v > 0 && v <= 1 << 24; }, "a positive count");
+        q0_given[i] = l[i]["q0_deg"].IsDefined();
+        r.number(l[i], ip, "q0_deg", h.comedi.encoder_q0_deg[i], kAny,
+                 "a joint angle [deg] (the angle at the preload count)");
       } else {
-        read_comedi_channel(r, l[i], ip, h.comedi.dacs[i], true, true);
+        if (!read_comedi_channel(r, l[i], ip, h.comedi.dacs[i], true, true, {"limit_V"}))
+          continue;
+        r.number(l[i], ip, "limit_V", h.comedi.dac_limit_V[i],
+                 [](double v) { return v > 0.0 && v <= 100.0; },
+                 "a voltage in (0, 100] [V] (the output's |u| clamp)");
       }
     }
   }
@@ -365,8 +377,8 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
     // kinematics (50) jumps by 2 pi and the measured q1 leaves any joint limit.
     char buf[160];
     std::snprintf(buf, sizeof buf,
-                  "the circle (radius %.4f m) encloses the base axis (|centre_m| = %.4f m); joint 1 "
-                  "would turn without bound",
+                  "the circle (radius %.4f m) encloses the base axis (|centre_m| = %.4f m); "
+                  "joint 1 would turn without bound",
                   c.trajectory.radius_m, c_norm);
     r.error(mark_of("trajectory"), "trajectory", buf);
     return;
@@ -414,11 +426,14 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
             "the circle needs joint angles outside limits.q_min_deg/q_max_deg");
   }
   // The start posture must itself be within the limits, or the loop faults on its first tick.
-  const Vec2 q0 = c.plant.q0_deg * kDeg;
+  // On the rig it is where the counters were preloaded (hal.comedi.encoders[].q0_deg).
+  const bool rig = c.hal.backend == "comedi";
+  const Vec2 q0 = rig ? Vec2(c.hal.comedi.encoder_q0_deg[0], c.hal.comedi.encoder_q0_deg[1]) * kDeg
+                      : Vec2(c.plant.q0_deg * kDeg);
   const double r0 = kin.forward(q0).norm();
   if (r0 < l.workspace_r_min_m || r0 > l.workspace_r_max_m ||
       std::abs(kin.jacobian_det(q0)) < l.det_j_min_m2) {
-    r.error(mark_of("plant"), "plant.q0_deg",
+    r.error(mark_of(rig ? "hal" : "plant"), rig ? "hal.comedi.encoders.q0_deg" : "plant.q0_deg",
             "the start posture lies outside limits.workspace or near a singular posture");
   }
   (void)circle;
@@ -470,7 +485,8 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
       r.number(n, "run", "stop_ramp_s", cfg->run.stop_ramp_s,
                [](double v) { return v >= 0.0 && v <= 5.0; }, "a duration in [0, 5] s");
     }
-    read_hal(r, root, cfg->hal);
+    std::array<bool, 2> q0_given{false, false};
+    read_hal(r, root, cfg->hal, q0_given);
     if (const YAML::Node n = root["model"];
         n.IsDefined() && r.section(n, "model", {"l1_m", "l2_m", "theta"})) {
       r.number(n, "model", "l1_m", cfg->model.l1_m, kPositive, "a positive length [m]");
@@ -479,6 +495,9 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
                     "positive numbers (Table 1, theta_1..12)");
     }
     read_plant(r, root, cfg->plant, cfg->model.theta);
+    for (std::size_t i = 0; i < 2; ++i) {
+      if (!q0_given[i]) cfg->hal.comedi.encoder_q0_deg[i] = cfg->plant.q0_deg(static_cast<int>(i));
+    }
     read_gains(r, root, cfg->controller, cfg->loop.period_s);
     if (const YAML::Node n = root["trajectory"];
         n.IsDefined() && r.section(n, "trajectory", {"centre_m", "radius_m", "speed_mps"})) {

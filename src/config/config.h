@@ -38,6 +38,7 @@ struct ComediChannel {
   int channel = 0;
   int range = 0;
   double sign = 1.0;
+  bool operator==(const ComediChannel&) const = default;
 };
 
 struct ComediConfig {
@@ -45,9 +46,15 @@ struct ComediConfig {
   std::string board = "s626";     // s626 | generic
   std::array<ComediChannel, 2> encoders{};
   std::array<int, 2> encoder_counts_per_rev{2000, 2000};
+  // Joint angle at the counters' preload count [deg] (encoders[i].q0_deg); when absent, the
+  // paper's start posture plant.q0_deg: the arm is put there before the daemon starts.
+  std::array<double, 2> encoder_q0_deg{45.0, 90.0};
   std::array<ComediChannel, 2> dacs{};
+  // |output| clamp per D/A [V] (dacs[i].limit_V), applied after sign; 0: the range's full scale.
+  std::array<double, 2> dac_limit_V{0.0, 0.0};
   bool has_enable = false;
   ComediChannel enable{};
+  bool operator==(const ComediConfig&) const = default;
 };
 
 struct HalConfig {

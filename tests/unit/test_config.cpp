@@ -218,16 +218,16 @@ TEST(ConfigErrors, MissingFile) {
 
 TEST(ConfigErrors, AllErrorsOfAFileAreReported) {
   const ConfigResult r = parse_config(
-      "loop:\n"                   // 1
-      "  priorty: 80\n"           // 2 unknown key
-      "plant:\n"                  // 3
-      "  substeps: ten\n"         // 4 wrong type
-      "controller:\n"             // 5
-      "  synthetic_velocity:\n"   // 6
-      "    Kp: [-1, 0.8]\n"       // 7 wrong sign
-      "    A: [2500, 500]\n"      // 8 unstable filter
-      "limits:\n"                 // 9
-      "  u_max_V: [12, 10]\n",    // 10 beyond the D/A
+      "loop:\n"                  // 1
+      "  priorty: 80\n"          // 2 unknown key
+      "plant:\n"                 // 3
+      "  substeps: ten\n"        // 4 wrong type
+      "controller:\n"            // 5
+      "  synthetic_velocity:\n"  // 6
+      "    Kp: [-1, 0.8]\n"      // 7 wrong sign
+      "    A: [2500, 500]\n"     // 8 unstable filter
+      "limits:\n"                // 9
+      "  u_max_V: [12, 10]\n",   // 10 beyond the D/A
       "sim.yaml");
   EXPECT_FALSE(r.config);
   ASSERT_EQ(r.errors.size(), 5u) << joined(r.errors);
@@ -273,7 +273,7 @@ TEST(ConfigErrors, EncoderChannelErrorsKeepTheirPositionAndAreReportedOnce) {
   EXPECT_EQ(r.errors[0], "rig.yaml:4:42: hal.comedi.encoders[0].sign: expected 1 or -1, got 2");
   EXPECT_EQ(r.errors[1],
             "rig.yaml:5:24: hal.comedi.encoders[1].chanel: unknown key (known keys: channel, "
-            "counts_per_rev, sign, subdevice)");
+            "counts_per_rev, q0_deg, sign, subdevice)");
 }
 
 }  // namespace

@@ -112,7 +112,7 @@ TEST(SyntheticVelocityFilter, RecursionHoldsWithTheFullSecondaryLoop) {
 // T = 1 ms; the continuous a/(s + a) would lag 1/a = 2 ms) and unit gain.
 TEST(SyntheticVelocityFilter, SinusoidFollowsQdotWithThePredictedLag) {
   const double a = 500.0;
-  const double amp = 0.2;  // [rad]
+  const double amp = 0.2;               // [rad]
   for (const double w : {6.0, 60.0}) {  // [rad/s]: the circle's rate, and ten times it
     SyntheticVelocityController c = filter_only(Vec2(a, a));
     c.reset(input(0.0, kQ0));
@@ -170,7 +170,7 @@ TEST(SyntheticVelocityController, ResetMakesThetaZeroAtTheStart) {
 }
 
 TEST(SyntheticVelocityController, SetGainsIsBumpless) {
-  // Ki' xi and theta are continuous across the change: at the same measurement the new
+  // Ki' xi and theta are continuous across the change: at the next measurement the new
   // controller gives the same theta, the same Ki' xi and (Kp unchanged) the same u.
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
@@ -189,17 +189,25 @@ TEST(SyntheticVelocityController, SetGainsIsBumpless) {
   g2.ki = Vec2(16.0, 3.0);
   g2.a = Vec2(800.0, 300.0);
   c2.set_gains(g2);
-  EXPECT_EQ(c2.gains().ki, g2.ki);
+  // Taken at the start of the next step, with that step's q (x' depends on it).
+  EXPECT_EQ(c2.gains().ki, g1.ki);
   ASSERT_GT(c1.integrator_state().cwiseAbs().minCoeff(), 1e-5);  // the change matters
-  EXPECT_NE(c2.integrator_state(), c1.integrator_state());
-  const Vec2 kixi1 = g1.ki.cwiseProduct(c1.integrator_state());
-  const Vec2 kixi2 = g2.ki.cwiseProduct(c2.integrator_state());
-  EXPECT_LE((kixi1 - kixi2).cwiseAbs().maxCoeff(), 4.0 * kEps * kixi1.cwiseAbs().maxCoeff());
+  const Vec2 kixi_before = g1.ki.cwiseProduct(c1.integrator_state());
 
   ControlOutput o1, o2;
-  c1.step(input(k * kT, q), o1);  // the same, last, measurement
+  q += Vec2(3e-3, -2e-3);  // the next measurement: the rescaling uses it, not the last one
+  c1.step(input(k * kT, q), o1);
   c2.step(input(k * kT, q), o2);
   ASSERT_TRUE(o1.ok && o2.ok);
+  EXPECT_EQ(c2.gains().ki, g2.ki);
+  EXPECT_NE(c2.integrator_state(), c1.integrator_state());
+  // Ki' xi is continuous: the step used Ki' xi' = Ki xi, then both integrated the same xidot,
+  // so afterwards Ki' xi2 - Ki xi1 = T (Ki' - Ki) xidot exactly (to rounding).
+  const Vec2 xidot1 = o1.omega_d - o1.theta;
+  const Vec2 kixi1 = g1.ki.cwiseProduct(c1.integrator_state());
+  const Vec2 kixi2 = g2.ki.cwiseProduct(c2.integrator_state());
+  EXPECT_LE((kixi2 - kixi1 - kT * (g2.ki - g1.ki).cwiseProduct(xidot1)).cwiseAbs().maxCoeff(),
+            1e-12 + 8.0 * kEps * kixi_before.cwiseAbs().maxCoeff());
   // theta = omega_d + a (x + q) and x' = a (x + q) / a' - q: rounding ~ a eps |q| each.
   const double tol_theta = 10.0 * 800.0 * kEps * 3.0;
   EXPECT_LE((o1.theta - o2.theta).cwiseAbs().maxCoeff(), tol_theta);
@@ -276,7 +284,8 @@ SimulationResult simulate(const Config& base, ControllerKind kind, int counts,
   opt.exact_velocity = exact_velocity;
   const SimulationResult r = run_offline(cfg, opt);
   EXPECT_EQ(r.fault, FaultCode::kNone) << to_string(kind) << " faulted at " << r.fault_t_s;
-  EXPECT_EQ(r.ticks, static_cast<std::uint64_t>(std::llround(opt.duration_s / cfg.loop.period_s)) + 1);
+  EXPECT_EQ(r.ticks,
+            static_cast<std::uint64_t>(std::llround(opt.duration_s / cfg.loop.period_s)) + 1);
   return r;
 }
 
@@ -355,6 +364,7 @@ TEST(RealTime, NoAllocationAfterWarmUp) {
       sv.step(input(k * kT, m.q), out);
       id.step(input(k * kT, m.q), out);
       plant.step(out.u);
+      hal.on_tick(static_cast<std::uint64_t>(k));
       (void)hal.read(m);
       (void)hal.write(out.u);
       core.tick(static_cast<std::uint64_t>(k), rec);

@@ -123,7 +123,8 @@ TEST(Kinematics, StartPostureMatchesHeaderComment) {
 // = sqrt(|y|^2 + l2^2) / (l1 l2 |sin q2|) <= sqrt(L^2 + l2^2) / (l1 l2 |sin q2|).
 double ik_tolerance(const Kinematics& kin, double q2) {
   const double L = kin.l1() + kin.l2();
-  const double cond = std::sqrt(L * L + kin.l2() * kin.l2()) / (kin.l1() * kin.l2() * std::abs(std::sin(q2)));
+  const double cond =
+      std::sqrt(L * L + kin.l2() * kin.l2()) / (kin.l1() * kin.l2() * std::abs(std::sin(q2)));
   return cond * 16.0 * kEps * L;
 }
 
@@ -332,8 +333,8 @@ TEST(Dynamics, ForwardDynamicsInvertsTheModel) {
     for (const Vec2& qd : {Vec2(0.0, 0.0), Vec2(2.0, -3.0), Vec2(-5.0, 0.01)}) {
       const Vec2 q(0.4, q2), u(1.5, -0.7);
       const Vec2 a = dyn.acceleration(q, qd, u);
-      const Vec2 res = dyn.inertia(q) * a + dyn.coriolis(q, qd) * qd + dyn.viscous() * qd +
-                       dyn.coulomb(qd) - u;
+      const Vec2 res =
+          dyn.inertia(q) * a + dyn.coriolis(q, qd) * qd + dyn.viscous() * qd + dyn.coulomb(qd) - u;
       EXPECT_LE(res.cwiseAbs().maxCoeff(), 1e-12);
     }
   }

@@ -36,7 +36,8 @@ std::shared_ptr<const Config> shipped_sim_config() {
 // 1/k1), K M-bar is symmetric positive definite and
 //   K (Mdot - 2 C) = [0, theta2 s2 (2 qd1 + qd2); -theta2 s2 (2 qd1 + qd2), 0]
 // is skew-symmetric. For E = 1/2 qd^T K M qd along M qdd + C qd + Fv qd + f_cl(qd) = u:
-//   dE/dt = qd^T K M qdd + 1/2 qd^T K Mdot qd = qd^T K (u - Fv qd - f_cl) + 1/2 qd^T K(Mdot - 2C) qd
+//   dE/dt = qd^T K M qdd + 1/2 qd^T K Mdot qd = qd^T K (u - Fv qd - f_cl) + 1/2 qd^T K(Mdot - 2C)
+//   qd
 //         = qd^T K (u - Fv qd - f_cl(qd)).
 // With u = 0 every term is <= 0: Fv > 0 and f_cl,i = theta tanh(50 qd_i) has the sign of qd_i.
 // So E never increases. RK4's energy error per 1 ms sample is ~ (h w)^5 E with h = 0.1 ms and
@@ -314,21 +315,35 @@ TEST(SimPlantDac, SaturatesAtTenVolts) {
   EXPECT_TRUE(d.q().allFinite());
 }
 
-TEST(SimPlantDac, SimHalWriteHoldsAndAdvancesOnePeriod) {
+TEST(SimPlantDac, SimHalHoldsTheWrittenVoltageAcrossTicks) {
+  // The loop's order: on_tick(k) integrates the plant to k T with the latched u, read() samples,
+  // write() latches the next u (the D/A holds it until the next write).
   SimPlantParams p;
   p.counts_per_rev = 0;
   SimHal hal(p);
   SimPlant ref(p);
-  for (int k = 0; k < 5; ++k) {
-    ASSERT_EQ(hal.write(Vector2d(2.0, -1.0)), HalStatus::kOk);
-    ref.step(Vector2d(2.0, -1.0));
-  }
+  hal.on_tick(0);  // the first tick only sets the clock
   HalReading m;
   ASSERT_EQ(hal.read(m), HalStatus::kOk);
+  EXPECT_EQ(m.q, p.q0_rad);
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    ASSERT_EQ(hal.write(Vector2d(2.0, -1.0)), HalStatus::kOk);
+    hal.on_tick(k);
+    ref.step(Vector2d(2.0, -1.0));
+  }
+  ASSERT_EQ(hal.read(m), HalStatus::kOk);
   EXPECT_EQ(m.q, ref.q());
+  // Skipped periods: the arm moves on under the held voltage.
+  hal.on_tick(8);
+  for (int i = 0; i < 3; ++i) ref.step(Vector2d(2.0, -1.0));
+  EXPECT_EQ(hal.plant().q(), ref.q());
+  EXPECT_EQ(hal.plant().qdot(), ref.qdot());
+  // Saturation at the D/A.
   ASSERT_EQ(hal.write(Vector2d(40.0, 0.0)), HalStatus::kOk);
+  hal.on_tick(9);
   EXPECT_EQ(hal.plant().applied_u(), Vector2d(10.0, 0.0));
   ASSERT_EQ(hal.write_zero(), HalStatus::kOk);
+  hal.on_tick(10);
   EXPECT_EQ(hal.plant().applied_u(), Vector2d::Zero());
   EXPECT_EQ(hal.reference_posture(), p.q0_rad);
 }
@@ -380,8 +395,8 @@ TEST(SimPlantNoise, FixedSeedIsDeterministic) {
   }
   const double n = 2.0 * a.size();
   const double mean = sum / n, sd = std::sqrt(sum_sq / n - mean * mean);
-  EXPECT_NEAR(sd, 1e-3, 0.05e-3);     // sd of the sd estimate: 1e-3 / sqrt(2 n) = 1.1e-5
-  EXPECT_NEAR(mean, 0.0, 0.1e-3);     // sd of the mean: 1e-3 / sqrt(n) = 1.6e-5
+  EXPECT_NEAR(sd, 1e-3, 0.05e-3);  // sd of the sd estimate: 1e-3 / sqrt(2 n) = 1.1e-5
+  EXPECT_NEAR(mean, 0.0, 0.1e-3);  // sd of the mean: 1e-3 / sqrt(n) = 1.6e-5
 }
 
 TEST(SimPlantNoise, NoNoiseByDefault) {
