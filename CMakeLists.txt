@@ -24,6 +24,18 @@ option(ARMCTL_BUILD_BENCH "Build the benchmarks" ON)
 
 set(ARMCTL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
+# -DARMCTL_SANITIZE=address builds everything with AddressSanitizer (and LeakSanitizer) for the
+# reload stress test. The daemon's allocation counter replaces malloc, which ASan also does, so
+# a sanitized armctld counts nothing and says so in its status (loop_allocations: null).
+set(ARMCTL_SANITIZE "" CACHE STRING "Sanitizer for the whole build: empty or address")
+if(ARMCTL_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address)
+  add_compile_definitions(ARMCTL_SANITIZED=1)
+elseif(NOT ARMCTL_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "ARMCTL_SANITIZE must be empty or address, not ${ARMCTL_SANITIZE}")
+endif()
+
 # model <- control <- runtime <- app; model <- hal <- app. Controllers never see the HAL.
 add_library(armctl_model STATIC
   src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp)

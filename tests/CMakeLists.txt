@@ -9,6 +9,12 @@ target_link_libraries(armctl_unit_tests PRIVATE armctl_app GTest::gtest GTest::g
   yaml-cpp)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The Comedi backend's logic runs against its fake device (tests/unit/test_comedi_*.cpp);
+# those files compile to nothing when the backend is not built.
+if(TARGET armctl_hal_comedi)
+  target_link_libraries(armctl_unit_tests PRIVATE armctl_hal_comedi)
+  target_compile_definitions(armctl_unit_tests PRIVATE ARMCTL_HAVE_COMEDI=1)
+endif()
 gtest_discover_tests(armctl_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # End-to-end tests drive the built programs as a user would.
@@ -17,5 +23,11 @@ foreach(script ${ARMCTL_E2E_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME e2e_${name}
     COMMAND bash ${script} $<TARGET_FILE_DIR:armctl> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT 300)
+  # A script may ask for a longer timeout with a line "# ctest-timeout: SECONDS".
+  file(STRINGS ${script} timeout_line REGEX "^# ctest-timeout: [0-9]+$")
+  set(timeout 300)
+  if(timeout_line)
+    string(REGEX REPLACE "^# ctest-timeout: " "" timeout "${timeout_line}")
+  endif()
+  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT ${timeout})
 endforeach()

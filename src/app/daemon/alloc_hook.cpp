@@ -1,6 +1,16 @@
 #include "app/daemon/alloc_hook.h"
 
+#ifdef ARMCTL_SANITIZED
+// AddressSanitizer owns malloc; nothing is counted in a sanitized build.
+namespace armctl {
+void count_allocations_on_this_thread(bool) noexcept {}
+std::uint64_t counted_allocations() noexcept { return 0; }
+bool allocations_counted() noexcept { return false; }
+}  // namespace armctl
+#else
+
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <new>
 
@@ -26,6 +36,7 @@ void count_allocations_on_this_thread(bool on) noexcept { t_counting = on; }
 std::uint64_t counted_allocations() noexcept {
   return g_allocations.load(std::memory_order_relaxed);
 }
+bool allocations_counted() noexcept { return true; }
 }  // namespace armctl
 
 // glibc lets a program interpose the malloc family; every C and C++ allocation of every
@@ -79,3 +90,4 @@ void operator delete(void* p, std::align_val_t) noexcept { free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { free(p); }
+#endif  // ARMCTL_SANITIZED

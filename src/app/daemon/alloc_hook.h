@@ -11,5 +11,7 @@ namespace armctl {
 void count_allocations_on_this_thread(bool on) noexcept;
 // Allocations counted so far, over all opted-in threads.
 [[nodiscard]] std::uint64_t counted_allocations() noexcept;
+// False in a sanitizer build, where the sanitizer owns malloc and nothing is counted.
+[[nodiscard]] bool allocations_counted() noexcept;
 
 }  // namespace armctl

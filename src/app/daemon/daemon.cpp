@@ -252,8 +252,8 @@ std::string Daemon::status_json() {
       .add("telemetry_dropped", static_cast<unsigned long long>(n.telemetry_dropped.load()))
       .add("telemetry_rows", static_cast<unsigned long long>(writer_->rows_written()))
       .add("telemetry_file", telemetry_path_)
-      .add("loop_allocations",
-           static_cast<unsigned long long>(counted_allocations() - allocs_begin_))
+      .raw("loop_allocations",
+           allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
       .add("hal", hal_->name())
       .add("controller", to_string(c.controller.type))
       .raw("gains", gains_json(c.controller))
@@ -308,6 +308,9 @@ std::string Daemon::reload(const std::string& file) {
     }
   }
   pending_ = res.config;
+  // The tick at which validation finished, to report how soon the swap followed it.
+  TickRecord at_validation;
+  const std::uint64_t validated_tick = loop_->last_record(at_validation) ? at_validation.tick : 0;
   const std::uint32_t before = core_->config_version();
   if (!core_->offer_config(pending_.get())) {
     pending_.reset();
@@ -334,6 +337,7 @@ std::string Daemon::reload(const std::string& file) {
       .add("config_hash", active_->hash)
       .add("config_version", core_->config_version())
       .add("applied_tick", tick)
+      .add("ticks_after_validation", static_cast<unsigned long long>(tick - validated_tick))
       .str();
 }
 
@@ -511,7 +515,13 @@ int Daemon::run() {
     return 2;
   }
   const bool enforce = cfg.loop.realtime == RealtimePolicy::kEnforce;
+#ifdef ARMCTL_SANITIZED
+  // ASan's shadow memory cannot be locked; a sanitized build is for finding bugs, not timing.
+  ProcessRt prt;
+  prt.steps.push_back({"mlockall", false, "skipped: sanitizer build"});
+#else
   ProcessRt prt = setup_process_realtime(kHeapPrefault);
+#endif
   bool rt_ok = true;
   for (const RtStep& s : prt.steps) {
     if (s.ok) {
@@ -671,7 +681,7 @@ int Daemon::run() {
       "  wake-up latency [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
       "  execution time  [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
       "  overruns %llu, missed periods %llu, telemetry dropped %llu, rows written %llu\n"
-      "  loop thread: %llu allocations, %ld minor / %ld major page faults while running\n",
+      "  loop thread: %s allocations, %ld minor / %ld major page faults while running\n",
       elapsed_s(started_), static_cast<unsigned long long>(n.ticks.load()),
       to_string(core_->state()), kSettleS, writer_->contour_pp_m(), writer_->contour_rms_m(),
       lat.min_us, lat.mean_us, lat.p50_us, lat.p99_us, lat.p999_us, lat.max_us, ex.min_us,
@@ -680,7 +690,8 @@ int Daemon::run() {
       static_cast<unsigned long long>(n.missed_periods.load()),
       static_cast<unsigned long long>(n.telemetry_dropped.load()),
       static_cast<unsigned long long>(writer_->rows_written()),
-      static_cast<unsigned long long>(counted_allocations() - allocs_begin_),
+      allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_).c_str()
+                            : "(not counted: sanitizer build)",
       faults_end_.minor - faults_begin_.minor, faults_end_.major - faults_begin_.major);
   std::fflush(stdout);
   for (Client& c : clients_) close(c.fd);
