@@ -2,14 +2,21 @@
 
 #include "hal/sim/sim_plant.h"
 #include "runtime/offline_sim.h"
+#ifdef ARMCTL_HAVE_COMEDI
+#include "hal/comedi/comedi_hal.h"
+#endif
 
 namespace armctl {
 
 std::unique_ptr<Hal> make_hal(const Config& cfg) {
   if (cfg.hal.backend == "sim") return std::make_unique<SimHal>(sim_plant_params(cfg));
-  // The Comedi backend (hal/comedi) is its own piece of work; until it is built into this
-  // binary the daemon says so instead of pretending.
+#ifdef ARMCTL_HAVE_COMEDI
+  return comedi::make_comedi_hal(cfg.hal.comedi);
+#else
+  // Built without libcomedi (ARMCTL_WITH_COMEDI off or comedilib not found): say so instead of
+  // pretending.
   throw HalError("hal.backend: comedi: this armctld was built without the Comedi backend");
+#endif
 }
 
 }  // namespace armctl
