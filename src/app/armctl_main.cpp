@@ -7,7 +7,9 @@
 
 #include "app/common/cli.h"
 #include "app/common/client_cmd.h"
+#include "app/common/report_cmd.h"
 #include "app/common/simulate_cmd.h"
+#include "app/common/tune_cmd.h"
 
 namespace {
 
@@ -17,6 +19,14 @@ void usage(std::FILE* f) {
       "                       [--duration S] [--settle S] [--counts-per-rev N]\n"
       "                       [--encoder-phase P] [--exact-velocity] [--telemetry FILE.csv] [--json]\n"
       "       armctl compare [--config FILE] [--duration S] [--settle S] [--json]\n"
+      "       armctl report RUN.csv [RUN2.csv ...] --out DIR [--settle S] [--u-limit V]\n"
+      "                     [--labels A,B,...] [--summary S.json,...] [--period S]\n"
+      "                     [--overlay NAME:A,B[;NAME:...]] [--size WxH] [--no-plots] [--json]\n"
+      "       armctl tune --config FILE --grid \"Ko=4:16:4,Ki=2:16:4,...\" [--controller NAME]\n"
+      "                   [--samples N [--seed S]] [--jobs N] [--top K] [--mismatch M]\n"
+      "                   [--duration S] [--settle S] [--out best.yaml] [--merge-into FILE]\n"
+      "                   [--json] [--quiet]\n"
+      "       armctl tune --fragment best.yaml --merge-into FILE --out NEW.yaml\n"
       "       armctl status [--json] [--socket PATH | --config FILE]\n"
       "       armctl start | stop | clear-fault [--socket PATH | --config FILE]\n"
       "       armctl reload [FILE] [--socket PATH | --config FILE]\n"
@@ -37,6 +47,8 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "simulate") return armctl::simulate_main(rest);
     if (cmd == "compare") return armctl::compare_main(rest);
+    if (cmd == "report") return armctl::report_main(rest);
+    if (cmd == "tune") return armctl::tune_main(rest);
     if (cmd == "status" || cmd == "start" || cmd == "stop" || cmd == "clear-fault" ||
         cmd == "reload") {
       return armctl::client_main(cmd, rest);

@@ -1,0 +1,26 @@
+// Reading a telemetry CSV back (the format of runtime/telemetry_csv.cpp, written by
+// `armctl simulate --telemetry` and by armctld): one TickRecord per row, so that the figures of
+// merit are computed by the very code the simulation uses (ContourStats).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "runtime/tick_record.h"
+
+namespace armctl {
+
+struct Telemetry {
+  std::string path;
+  bool has_timing = false;  // the daemon's wake_latency_us and exec_us columns are present
+  std::vector<TickRecord> rows;
+};
+
+// Throws std::runtime_error naming the file (and line) if it cannot be read, lacks a required
+// column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has a malformed row.
+[[nodiscard]] Telemetry read_telemetry_csv(const std::string& path);
+
+// "Ready", "Running", ... back to the enum; false if unknown.
+[[nodiscard]] bool parse_loop_state(std::string_view text, LoopState& s) noexcept;
+
+}  // namespace armctl
