@@ -164,8 +164,8 @@ ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev) {
   return plan;
 }
 
-ComediHal::ComediHal(const ComediConfig& cfg, std::unique_ptr<ComediDevice> device)
-    : device_(std::move(device)) {
+ComediHal::ComediHal(const ComediConfig& cfg, std::unique_ptr<ComediDevice> device, SetupMode mode)
+    : device_(std::move(device)), outputs_only_(mode == SetupMode::kOutputsOnly) {
   if (!device_) throw HalError("hal.comedi: no device");
   plan_ = plan_channels(cfg, *device_);
   for (std::size_t i = 0; i < 2; ++i) {
@@ -181,10 +181,10 @@ ComediHal::ComediHal(const ComediConfig& cfg, std::unique_ptr<ComediDevice> devi
     enable_insn_ = Insn{
         kInsnWrite, 1, &enable_data_, plan_.enable.subdevice, chanspec(plan_.enable.channel), {}};
   }
-  setup();
+  setup(mode);
 }
 
-void ComediHal::setup() {
+void ComediHal::setup(SetupMode mode) {
   const auto device_error = [this](const std::string& key, const std::string& what) {
     throw HalError(key + ": " + what + " failed: " + device_->error_text());
   };
@@ -201,6 +201,7 @@ void ComediHal::setup() {
     }
     if (set_enable(false) != HalStatus::kOk) device_error("hal.comedi.enable", "driving it low");
   }
+  if (mode == SetupMode::kOutputsOnly) return;
   if (plan_.board == Board::kS626) {
     for (std::size_t i = 0; i < 2; ++i) {
       const EncoderPlan& e = plan_.encoders[i];
@@ -251,6 +252,10 @@ void ComediHal::set_error(const char* what, const char* detail) noexcept {
 }
 
 HalStatus ComediHal::read(HalReading& out) noexcept {
+  if (outputs_only_) {
+    set_error("encoder read", "the backend was opened for the outputs only");
+    return HalStatus::kReadFailed;
+  }
   if (device_->do_insnlist(read_list_.data(), 2) != 2) {
     set_error("encoder read", device_->error_text());
     return HalStatus::kReadFailed;
@@ -305,12 +310,12 @@ Eigen::Vector2d ComediHal::reference_posture() const noexcept {
   return {plan_.encoders[0].scale.q0_rad, plan_.encoders[1].scale.q0_rad};
 }
 
-std::unique_ptr<ComediHal> make_comedi_hal(const ComediConfig& cfg) {
+std::unique_ptr<ComediHal> make_comedi_hal(const ComediConfig& cfg, SetupMode mode) {
   const Board board = parse_board(cfg.board);
   std::string reason;
   std::unique_ptr<ComediDevice> dev = open_libcomedi(cfg.device, reason);
   if (!dev) throw HalError(open_error_message(cfg.device, reason, board));
-  return std::make_unique<ComediHal>(cfg, std::move(dev));
+  return std::make_unique<ComediHal>(cfg, std::move(dev), mode);
 }
 
 }  // namespace armctl::comedi

@@ -76,11 +76,17 @@ struct ChannelPlan {
 //   "hal.comedi.encoders[1]: subdevice 5 has 6 channels, channel 7 requested".
 [[nodiscard]] ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev);
 
+// kOutputsOnly (armctld --zero-outputs): validate, write 0 V, drive the enable low and touch
+// nothing else: the counters keep counting (a running daemon would see a preload as a jump)
+// and read() fails.
+enum class SetupMode : std::uint8_t { kFull, kOutputsOnly };
+
 class ComediHal final : public Hal {
  public:
   // Set-up: validates (plan_channels), writes 0 V, drives the enable line low, sets up the
   // counters (s626), reads the encoders once. Throws HalError with one clear line.
-  ComediHal(const ComediConfig& cfg, std::unique_ptr<ComediDevice> device);
+  ComediHal(const ComediConfig& cfg, std::unique_ptr<ComediDevice> device,
+            SetupMode mode = SetupMode::kFull);
   ~ComediHal() override;
 
   [[nodiscard]] const char* name() const noexcept override { return "comedi"; }
@@ -103,7 +109,7 @@ class ComediHal final : public Hal {
  private:
   void set_error(const char* what, const char* detail) noexcept;
   [[nodiscard]] HalStatus write_codes(const char* what) noexcept;
-  void setup();
+  void setup(SetupMode mode);
 
   std::unique_ptr<ComediDevice> device_;
   ChannelPlan plan_;
@@ -116,11 +122,13 @@ class ComediHal final : public Hal {
   Sample enable_data_ = 0;
   std::array<CountUnwrapper, 2> unwrap_;
   std::array<char, 256> error_{};
+  bool outputs_only_ = false;
 };
 
 // Opens cfg.hal.comedi.device through libcomedi and builds the backend (set-up half; throws
 // HalError, e.g. "cannot open /dev/comedi0: No such file or directory (is the s626 module
 // loaded? is this user in group iocard?)").
-[[nodiscard]] std::unique_ptr<ComediHal> make_comedi_hal(const ComediConfig& cfg);
+[[nodiscard]] std::unique_ptr<ComediHal> make_comedi_hal(const ComediConfig& cfg,
+                                                         SetupMode mode = SetupMode::kFull);
 
 }  // namespace armctl::comedi

@@ -30,7 +30,7 @@ int zero_outputs(const std::string& path) {
     return 2;
   }
   try {
-    auto hal = armctl::make_hal(*r.config);
+    auto hal = armctl::make_hal(*r.config, armctl::HalUse::kZeroOutputs);
     const armctl::HalStatus z = hal->write_zero();
     const armctl::HalStatus e = hal->set_enable(false);
     if (z != armctl::HalStatus::kOk || e != armctl::HalStatus::kOk) {

@@ -180,6 +180,26 @@ TEST(ComediSetup, GenericProfileTakesTheFirstCodeAsThePreloadAndWritesItsZeroCod
   EXPECT_NEAR(m.q(1), 90.0 * kDeg + 6 * kCount, 1e-12);
 }
 
+TEST(ComediSetup, OutputsOnlyZeroesAndDisablesButLeavesTheCountersAlone) {
+  // armctld --zero-outputs: also safe beside a running daemon, whose counts must not jump.
+  FakeComediDevice f(s626_device_info());
+  f.set_value(5, 0, 4242);
+  f.set_value(1, 0, 0x3000);
+  f.set_value(2, 5, 1);
+  ComediConfig c = rig_config();
+  c.has_enable = true;
+  c.enable = ComediChannel{2, 5, 0, 1.0};
+  auto hal = std::make_unique<ComediHal>(c, std::make_unique<Borrowed>(f), SetupMode::kOutputsOnly);
+  for (const LoggedInsn& l : f.log()) EXPECT_NE(l.subdev, 5u) << "touched the counters";
+  EXPECT_EQ(f.value(5, 0), 4242u);
+  EXPECT_EQ(f.value(1, 0), 0x1fffu);
+  EXPECT_EQ(f.value(2, 5), 0u);
+  HalReading m;
+  EXPECT_EQ(hal->read(m), HalStatus::kReadFailed);
+  EXPECT_EQ(hal->write_zero(), HalStatus::kOk);
+  EXPECT_EQ(hal->set_enable(false), HalStatus::kOk);
+}
+
 // ---- Real-time half --------------------------------------------------------------------------
 
 TEST(ComediRealtime, ReadUnwrapsTwentyFourBitCountsWithSignAndOffset) {

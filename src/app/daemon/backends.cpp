@@ -8,11 +8,14 @@
 
 namespace armctl {
 
-std::unique_ptr<Hal> make_hal(const Config& cfg) {
+std::unique_ptr<Hal> make_hal(const Config& cfg, HalUse use) {
   if (cfg.hal.backend == "sim") return std::make_unique<SimHal>(sim_plant_params(cfg));
 #ifdef ARMCTL_HAVE_COMEDI
-  return comedi::make_comedi_hal(cfg.hal.comedi);
+  return comedi::make_comedi_hal(cfg.hal.comedi, use == HalUse::kZeroOutputs
+                                                     ? comedi::SetupMode::kOutputsOnly
+                                                     : comedi::SetupMode::kFull);
 #else
+  (void)use;
   // Built without libcomedi (ARMCTL_WITH_COMEDI off or comedilib not found): say so instead of
   // pretending.
   throw HalError("hal.backend: comedi: this armctld was built without the Comedi backend");
