@@ -13,7 +13,8 @@
 // Either way the counts are unwrapped modulo maxdata + 1 into 64-bit totals and
 //   q_i = q0_i + sign_i * 2 pi * counts_i / counts_per_rev_i                   [rad]
 // with q0_i = hal.comedi.encoders[i].q0_deg (default plant.q0_deg, the paper's q(0)): the arm
-// must stand in that posture when the daemon starts.
+// must stand in that posture when the daemon starts. HalReading::counts carries counts_i as the
+// counter counts them (before sign), for wiring and counts-per-revolution checks.
 //
 // Real-time half: read() is one comedi_do_insnlist of two INSN_READs, write() one of two
 // INSN_WRITEs, set_enable() one of one INSN_WRITE, all built at set-up on member buffers: no
