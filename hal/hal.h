@@ -5,12 +5,11 @@
 // The loop cannot tell the simulated plant from the rig: both sit behind this interface.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace armctl {
 

@@ -11,20 +11,20 @@
 namespace armctl {
 
 struct SimPlantParams {
-  ThetaVector theta = kPaperTheta;   // the plant's own theta: differs from the controller's for
-                                     // model-mismatch studies
+  ThetaVector theta = kPaperTheta;  // the plant's own theta: differs from the controller's for
+                                    // model-mismatch studies
   Eigen::Vector2d q0_rad{M_PI / 4.0, M_PI / 2.0};  // q(0) = [45, 90] deg (Section 4.2)
   Eigen::Vector2d qdot0_rad_s = Eigen::Vector2d::Zero();
-  double period_s = 1e-3;            // T [s]
-  int substeps = 10;                 // RK4 steps per sample
+  double period_s = 1e-3;  // T [s]
+  int substeps = 10;       // RK4 steps per sample
   // Encoder: counts = floor((q - q0) / delta + phase), delta = 2 pi / counts_per_rev. The
   // counter is preloaded at q0; phase in [0, 1) is where the first edge lies (0.5 = rounding).
   // counts_per_rev <= 0 means exact (unquantised) positions.
   int counts_per_rev = 2000;
   Eigen::Vector2d encoder_phase{0.5, 0.5};
-  double noise_std_rad = 0.0;        // white Gaussian noise on q before quantisation [rad]
+  double noise_std_rad = 0.0;  // white Gaussian noise on q before quantisation [rad]
   std::uint64_t noise_seed = 1;
-  double u_limit_V = 10.0;           // D/A range +-10 V
+  double u_limit_V = 10.0;  // D/A range +-10 V
 };
 
 class SimPlant {

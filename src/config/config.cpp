@@ -221,8 +221,9 @@ void read_gains(Reader& r, const YAML::Node& root, ControllerConfig& c, double p
     const double a_max = 2.0 / period_s;
     char what[96];
     std::snprintf(what, sizeof what, "numbers a with 0 < a T < 2, i.e. 0 < a < %g [1/s]", a_max);
-    r.vec2(sv, q, "A", c.synthetic_velocity.a, [a_max](double v) { return v > 0.0 && v < a_max; },
-           what);
+    r.vec2(
+        sv, q, "A", c.synthetic_velocity.a, [a_max](double v) { return v > 0.0 && v < a_max; },
+        what);
   }
   const YAML::Node id = n["inverse_dynamics"];
   if (id.IsDefined() && r.section(id, p + ".inverse_dynamics", {"Kp", "Kv"})) {
@@ -236,8 +237,7 @@ void read_gains(Reader& r, const YAML::Node& root, ControllerConfig& c, double p
 // encoders' counts_per_rev and q0_deg, the D/As' limit_V), so that the channel is checked in
 // place and its errors keep their positions.
 bool read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, ComediChannel& ch,
-                         bool has_range, bool has_sign,
-                         const std::set<std::string>& extra = {}) {
+                         bool has_range, bool has_sign, const std::set<std::string>& extra = {}) {
   std::set<std::string> keys{"subdevice", "channel"};
   if (has_range) keys.insert("range");
   if (has_sign) keys.insert("sign");
@@ -248,7 +248,8 @@ bool read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, C
   r.integer(n, p, "channel", ch.channel, nonneg, "a channel index 0..255");
   if (has_range) r.integer(n, p, "range", ch.range, nonneg, "a range index 0..255");
   if (has_sign)
-    r.number(n, p, "sign", ch.sign, [](double v) { return v == 1.0 || v == -1.0; }, "1 or -1");
+    r.number(
+        n, p, "sign", ch.sign, [](double v) { return v == 1.0 || v == -1.0; }, "1 or -1");
   return true;
 }
 
@@ -279,17 +280,18 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h, std::array<bool, 
         if (!read_comedi_channel(r, l[i], ip, h.comedi.encoders[i], false, true,
                                  {"counts_per_rev", "q0_deg"}))
           continue;
-        r.integer(l[i], ip, "counts_per_rev", h.comedi.encoder_counts_per_rev[i],
-                  [](long long v) { return v > 0 && v <= 1 << 24; }, "a positive count");
+        r.integer(
+            l[i], ip, "counts_per_rev", h.comedi.encoder_counts_per_rev[i],
+            [](long long v) { return v > 0 && v <= 1 << 24; }, "a positive count");
         q0_given[i] = l[i]["q0_deg"].IsDefined();
         r.number(l[i], ip, "q0_deg", h.comedi.encoder_q0_deg[i], kAny,
                  "a joint angle [deg] (the angle at the preload count)");
       } else {
-        if (!read_comedi_channel(r, l[i], ip, h.comedi.dacs[i], true, true, {"limit_V"}))
-          continue;
-        r.number(l[i], ip, "limit_V", h.comedi.dac_limit_V[i],
-                 [](double v) { return v > 0.0 && v <= 100.0; },
-                 "a voltage in (0, 100] [V] (the output's |u| clamp)");
+        if (!read_comedi_channel(r, l[i], ip, h.comedi.dacs[i], true, true, {"limit_V"})) continue;
+        r.number(
+            l[i], ip, "limit_V", h.comedi.dac_limit_V[i],
+            [](double v) { return v > 0.0 && v <= 100.0; },
+            "a voltage in (0, 100] [V] (the output's |u| clamp)");
       }
     }
   }
@@ -306,22 +308,25 @@ void read_plant(Reader& r, const YAML::Node& root, PlantConfig& pl, const ThetaV
   if (!n.IsDefined()) return;
   const std::string p = "plant";
   if (!r.section(n, p,
-                 {"theta", "q0_deg", "substeps", "counts_per_rev", "encoder_phase",
-                  "noise_std_rad", "noise_seed"}))
+                 {"theta", "q0_deg", "substeps", "counts_per_rev", "encoder_phase", "noise_std_rad",
+                  "noise_seed"}))
     return;
   r.numbers<12>(n, p, "theta", pl.theta, kPositive, "positive numbers (Table 1, theta_1..12)");
   r.vec2(n, p, "q0_deg", pl.q0_deg, kAny, "numbers [deg]");
-  r.integer(n, p, "substeps", pl.substeps, [](long long v) { return v >= 1 && v <= 1000; },
-            "an integer 1..1000");
-  r.integer(n, p, "counts_per_rev", pl.counts_per_rev,
-            [](long long v) { return v >= 0 && v <= 1 << 24; },
-            "a count 0..16777216 (0: exact positions)");
-  r.vec2(n, p, "encoder_phase", pl.encoder_phase, [](double v) { return v >= 0.0 && v < 1.0; },
-         "phases in [0, 1)");
+  r.integer(
+      n, p, "substeps", pl.substeps, [](long long v) { return v >= 1 && v <= 1000; },
+      "an integer 1..1000");
+  r.integer(
+      n, p, "counts_per_rev", pl.counts_per_rev, [](long long v) { return v >= 0 && v <= 1 << 24; },
+      "a count 0..16777216 (0: exact positions)");
+  r.vec2(
+      n, p, "encoder_phase", pl.encoder_phase, [](double v) { return v >= 0.0 && v < 1.0; },
+      "phases in [0, 1)");
   r.number(n, p, "noise_std_rad", pl.noise_std_rad, kNonNegative, "a non-negative number [rad]");
   int seed = static_cast<int>(pl.noise_seed);
-  r.integer(n, p, "noise_seed", seed, [](long long v) { return v >= 0 && v < (1ll << 31); },
-            "a non-negative integer");
+  r.integer(
+      n, p, "noise_seed", seed, [](long long v) { return v >= 0 && v < (1ll << 31); },
+      "a non-negative integer");
   pl.noise_seed = static_cast<std::uint64_t>(seed);
 }
 
@@ -333,8 +338,9 @@ void read_limits(Reader& r, const YAML::Node& root, LimitsConfig& l) {
                  {"u_max_V", "u_policy", "q_min_deg", "q_max_deg", "workspace_r_min_m",
                   "workspace_r_max_m", "det_j_min_m2", "max_joint_speed_rad_s"}))
     return;
-  r.vec2(n, p, "u_max_V", l.u_max_V, [](double v) { return v > 0.0 && v <= 10.0; },
-         "voltages in (0, 10] (the D/A range is +-10 V)");
+  r.vec2(
+      n, p, "u_max_V", l.u_max_V, [](double v) { return v > 0.0 && v <= 10.0; },
+      "voltages in (0, 10] (the D/A range is +-10 V)");
   std::string policy = l.u_policy == VoltagePolicy::kFault ? "fault" : "saturate";
   r.choice(n, p, "u_policy", {"saturate", "fault"}, policy);
   l.u_policy = policy == "fault" ? VoltagePolicy::kFault : VoltagePolicy::kSaturate;
@@ -386,8 +392,8 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
   if (r_hi > kin.reach_max() || r_lo < kin.reach_min()) {
     char buf[160];
     std::snprintf(buf, sizeof buf,
-                  "the circle spans |y| in [%.4f, %.4f] m, outside the reach [%.4f, %.4f] m",
-                  r_lo, r_hi, kin.reach_min(), kin.reach_max());
+                  "the circle spans |y| in [%.4f, %.4f] m, outside the reach [%.4f, %.4f] m", r_lo,
+                  r_hi, kin.reach_min(), kin.reach_max());
     r.error(mark_of("trajectory"), "trajectory", buf);
     return;
   }
@@ -402,8 +408,8 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
   bool out_of_joint_limits = false;
   for (int k = 0; k < 6284; ++k) {
     const double phase = k * 1e-3;  // [rad] along the circle
-    const Vec2 y = c.trajectory.centre_m +
-                   c.trajectory.radius_m * Vec2(std::sin(phase), std::cos(phase));
+    const Vec2 y =
+        c.trajectory.centre_m + c.trajectory.radius_m * Vec2(std::sin(phase), std::cos(phase));
     Vec2 q;
     if (!kin.inverse(y, q)) continue;
     det_min = std::min(det_min, std::abs(kin.jacobian_det(q)));
@@ -467,23 +473,28 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
     if (const YAML::Node n = root["loop"];
         n.IsDefined() &&
         r.section(n, "loop", {"period_s", "priority", "cpu", "realtime", "overrun_limit"})) {
-      r.number(n, "loop", "period_s", cfg->loop.period_s,
-               [](double v) { return v >= 1e-5 && v <= 0.1; }, "a period in [1e-5, 0.1] s");
-      r.integer(n, "loop", "priority", cfg->loop.priority,
-                [](long long v) { return v >= 1 && v <= 99; }, "a SCHED_FIFO priority 1..99");
-      r.integer(n, "loop", "cpu", cfg->loop.cpu, [](long long v) { return v >= -1 && v < 1024; },
-                "a CPU index, or -1 for no pinning");
+      r.number(
+          n, "loop", "period_s", cfg->loop.period_s, [](double v) { return v >= 1e-5 && v <= 0.1; },
+          "a period in [1e-5, 0.1] s");
+      r.integer(
+          n, "loop", "priority", cfg->loop.priority, [](long long v) { return v >= 1 && v <= 99; },
+          "a SCHED_FIFO priority 1..99");
+      r.integer(
+          n, "loop", "cpu", cfg->loop.cpu, [](long long v) { return v >= -1 && v < 1024; },
+          "a CPU index, or -1 for no pinning");
       std::string rt = cfg->loop.realtime == RealtimePolicy::kEnforce ? "enforce" : "warn";
       r.choice(n, "loop", "realtime", {"enforce", "warn"}, rt);
       cfg->loop.realtime = rt == "enforce" ? RealtimePolicy::kEnforce : RealtimePolicy::kWarn;
-      r.integer(n, "loop", "overrun_limit", cfg->loop.overrun_limit,
-                [](long long v) { return v >= 1 && v <= 1000; }, "an integer 1..1000");
+      r.integer(
+          n, "loop", "overrun_limit", cfg->loop.overrun_limit,
+          [](long long v) { return v >= 1 && v <= 1000; }, "an integer 1..1000");
     }
     if (const YAML::Node n = root["run"];
         n.IsDefined() && r.section(n, "run", {"autostart", "stop_ramp_s"})) {
       r.boolean(n, "run", "autostart", cfg->run.autostart);
-      r.number(n, "run", "stop_ramp_s", cfg->run.stop_ramp_s,
-               [](double v) { return v >= 0.0 && v <= 5.0; }, "a duration in [0, 5] s");
+      r.number(
+          n, "run", "stop_ramp_s", cfg->run.stop_ramp_s,
+          [](double v) { return v >= 0.0 && v <= 5.0; }, "a duration in [0, 5] s");
     }
     std::array<bool, 2> q0_given{false, false};
     read_hal(r, root, cfg->hal, q0_given);
@@ -511,8 +522,9 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
     if (const YAML::Node n = root["telemetry"];
         n.IsDefined() && r.section(n, "telemetry", {"path", "decimation"})) {
       r.string(n, "telemetry", "path", cfg->telemetry.path);
-      r.integer(n, "telemetry", "decimation", cfg->telemetry.decimation,
-                [](long long v) { return v >= 1 && v <= 1000000; }, "an integer >= 1");
+      r.integer(
+          n, "telemetry", "decimation", cfg->telemetry.decimation,
+          [](long long v) { return v >= 1 && v <= 1000000; }, "an integer >= 1");
     }
     if (const YAML::Node n = root["socket"];
         n.IsDefined() && r.section(n, "socket", {"path", "mode", "group"})) {
@@ -530,8 +542,8 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
         if (good)
           cfg->socket.mode = static_cast<unsigned>(v);
         else
-          r.error(m.Mark(), "socket.mode", "expected an octal file mode like \"0660\", got " +
-                                               render(m));
+          r.error(m.Mark(), "socket.mode",
+                  "expected an octal file mode like \"0660\", got " + render(m));
       }
       r.string(n, "socket", "group", cfg->socket.group);
       if (cfg->socket.path.empty() || cfg->socket.path.size() >= 108) {

@@ -21,16 +21,16 @@ enum class RealtimePolicy : std::uint8_t { kEnforce, kWarn };
 enum class VoltagePolicy : std::uint8_t { kSaturate, kFault };
 
 struct LoopConfig {
-  double period_s = 1e-3;         // T [s]
-  int priority = 80;              // SCHED_FIFO priority of the loop thread only
-  int cpu = -1;                   // CPU the loop thread is pinned to; -1: not pinned
+  double period_s = 1e-3;  // T [s]
+  int priority = 80;       // SCHED_FIFO priority of the loop thread only
+  int cpu = -1;            // CPU the loop thread is pinned to; -1: not pinned
   RealtimePolicy realtime = RealtimePolicy::kWarn;
-  int overrun_limit = 3;          // consecutive overruns that make a fault
+  int overrun_limit = 3;  // consecutive overruns that make a fault
 };
 
 struct RunConfig {
-  bool autostart = false;         // enter Running when the daemon starts
-  double stop_ramp_s = 0.05;      // output ramp to 0 V on a stop [s]
+  bool autostart = false;     // enter Running when the daemon starts
+  double stop_ramp_s = 0.05;  // output ramp to 0 V on a stop [s]
 };
 
 struct ComediChannel {
@@ -43,7 +43,7 @@ struct ComediChannel {
 
 struct ComediConfig {
   std::string device = "/dev/comedi0";
-  std::string board = "s626";     // s626 | generic
+  std::string board = "s626";  // s626 | generic
   std::array<ComediChannel, 2> encoders{};
   std::array<int, 2> encoder_counts_per_rev{2000, 2000};
   // Joint angle at the counters' preload count [deg] (encoders[i].q0_deg); when absent, the
@@ -58,17 +58,17 @@ struct ComediConfig {
 };
 
 struct HalConfig {
-  std::string backend = "sim";    // sim | comedi
+  std::string backend = "sim";  // sim | comedi
   ComediConfig comedi;
 };
 
 struct PlantConfig {
-  ThetaVector theta = kPaperTheta;        // the plant's theta (model mismatch if != model's)
-  Vec2 q0_deg{45.0, 90.0};                // initial posture, also the encoders' preload posture
-  int substeps = 10;                      // RK4 steps per sample
-  int counts_per_rev = 2000;              // 2000: s626 driver counts x1; 8000: x4; 0: exact
-  Vec2 encoder_phase{0.5, 0.5};           // first-edge phase per joint, [0, 1)
-  double noise_std_rad = 0.0;             // [rad]
+  ThetaVector theta = kPaperTheta;  // the plant's theta (model mismatch if != model's)
+  Vec2 q0_deg{45.0, 90.0};          // initial posture, also the encoders' preload posture
+  int substeps = 10;                // RK4 steps per sample
+  int counts_per_rev = 2000;        // 2000: s626 driver counts x1; 8000: x4; 0: exact
+  Vec2 encoder_phase{0.5, 0.5};     // first-edge phase per joint, [0, 1)
+  double noise_std_rad = 0.0;       // [rad]
   std::uint64_t noise_seed = 1;
 };
 
@@ -79,30 +79,30 @@ struct ControllerConfig {
 };
 
 struct LimitsConfig {
-  Vec2 u_max_V{10.0, 10.0};               // |u_i| <= u_max_i [V], within the D/A's +-10 V
+  Vec2 u_max_V{10.0, 10.0};  // |u_i| <= u_max_i [V], within the D/A's +-10 V
   VoltagePolicy u_policy = VoltagePolicy::kSaturate;
-  Vec2 q_min_deg{-180.0, 5.0};            // joint limits on the measured position [deg]
+  Vec2 q_min_deg{-180.0, 5.0};  // joint limits on the measured position [deg]
   Vec2 q_max_deg{180.0, 175.0};
-  double workspace_r_min_m = 0.03;        // tip distance from the base axis [m]
+  double workspace_r_min_m = 0.03;  // tip distance from the base axis [m]
   double workspace_r_max_m = 0.24;
-  double det_j_min_m2 = 1.5e-3;           // |det J| floor [m^2] (0.1 l1 l2 at the paper's arm)
-  double max_joint_speed_rad_s = 30.0;    // a larger step between samples is an encoder glitch
+  double det_j_min_m2 = 1.5e-3;         // |det J| floor [m^2] (0.1 l1 l2 at the paper's arm)
+  double max_joint_speed_rad_s = 30.0;  // a larger step between samples is an encoder glitch
 };
 
 struct TelemetryConfig {
-  std::string path;                       // CSV file; empty: no telemetry file
-  int decimation = 1;                     // write every n-th tick
+  std::string path;    // CSV file; empty: no telemetry file
+  int decimation = 1;  // write every n-th tick
 };
 
 struct SocketConfig {
   std::string path = "/run/armctl/armctl.sock";
   unsigned mode = 0660;
-  std::string group;                      // empty: the daemon's own group
+  std::string group;  // empty: the daemon's own group
 };
 
 struct Config {
-  std::string source_path;                // the file it was read from
-  std::string hash;                       // FNV-1a 64 of the file's bytes, 16 hex digits
+  std::string source_path;  // the file it was read from
+  std::string hash;         // FNV-1a 64 of the file's bytes, 16 hex digits
   LoopConfig loop;
   RunConfig run;
   HalConfig hal;
@@ -116,8 +116,8 @@ struct Config {
 };
 
 struct ConfigResult {
-  std::shared_ptr<const Config> config;   // null if there were errors
-  std::vector<std::string> errors;        // "file:line:col: key.path: what was expected, got X"
+  std::shared_ptr<const Config> config;  // null if there were errors
+  std::vector<std::string> errors;       // "file:line:col: key.path: what was expected, got X"
 };
 
 // Reads and validates a whole file; never throws.

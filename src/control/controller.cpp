@@ -15,7 +15,8 @@ const char* to_string(ControllerKind kind) noexcept {
 }
 
 bool parse_controller_kind(const char* text, ControllerKind& kind) noexcept {
-  if (std::strcmp(text, "synthetic-velocity") == 0 || std::strcmp(text, "synthetic_velocity") == 0) {
+  if (std::strcmp(text, "synthetic-velocity") == 0 ||
+      std::strcmp(text, "synthetic_velocity") == 0) {
     kind = ControllerKind::kSyntheticVelocity;
     return true;
   }

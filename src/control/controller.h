@@ -15,8 +15,8 @@ enum class ControllerKind : std::uint8_t { kSyntheticVelocity, kInverseDynamics 
 [[nodiscard]] bool parse_controller_kind(const char* text, ControllerKind& kind) noexcept;
 
 struct ControlInput {
-  double t_s = 0.0;         // time on the trajectory [s]
-  Vec2 q = Vec2::Zero();    // measured joint position [rad]
+  double t_s = 0.0;       // time on the trajectory [s]
+  Vec2 q = Vec2::Zero();  // measured joint position [rad]
   // Exact joint velocity [rad/s], only for studies in simulation (the rig cannot measure it).
   // When set, the inverse-dynamics controller uses it instead of the Euler difference (56).
   bool has_exact_qdot = false;
@@ -24,14 +24,14 @@ struct ControlInput {
 };
 
 struct ControlOutput {
-  Vec2 u = Vec2::Zero();         // command [V], before the safety layer's limits
-  Vec2 y = Vec2::Zero();         // h(q) [m]
-  Vec2 yd = Vec2::Zero();        // y_d(t) [m]
-  double det_j = 0.0;            // det J(q) [m^2]
+  Vec2 u = Vec2::Zero();   // command [V], before the safety layer's limits
+  Vec2 y = Vec2::Zero();   // h(q) [m]
+  Vec2 yd = Vec2::Zero();  // y_d(t) [m]
+  double det_j = 0.0;      // det J(q) [m^2]
   // Synthetic-velocity internals (zero for inverse dynamics):
-  Vec2 omega_d = Vec2::Zero();   // desired joint velocity (17) [rad/s]
-  Vec2 theta = Vec2::Zero();     // synthetic velocity (16) [rad/s]
-  Vec2 xi = Vec2::Zero();        // integrator state (58) [rad]
+  Vec2 omega_d = Vec2::Zero();  // desired joint velocity (17) [rad/s]
+  Vec2 theta = Vec2::Zero();    // synthetic velocity (16) [rad/s]
+  Vec2 xi = Vec2::Zero();       // integrator state (58) [rad]
   // Inverse-dynamics internals (zero for synthetic velocity):
   Vec2 qd = Vec2::Zero();        // q_d (50) [rad]
   Vec2 qdot_est = Vec2::Zero();  // joint velocity used, (56) or exact [rad/s]

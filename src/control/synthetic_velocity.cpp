@@ -61,7 +61,7 @@ void SyntheticVelocityController::step(const ControlInput& in, ControlOutput& ou
     return;
   }
   const Vec2 theta = omega_d + gains_.a.cwiseProduct(x_ + in.q);  // (16)
-  const Vec2 xi_dot = omega_d - theta;                              // (58)
+  const Vec2 xi_dot = omega_d - theta;                            // (58)
   out.u = dyn_.inertia(in.q) * omegadot_d + dyn_.nonlinear_terms(in.q, omega_d) +
           gains_.kp.cwiseProduct(xi_dot) + gains_.ki.cwiseProduct(xi_);  // (57)
   out.omega_d = omega_d;
@@ -74,6 +74,5 @@ void SyntheticVelocityController::step(const ControlInput& in, ControlOutput& ou
   x_ -= period_s_ * theta;  // (15)
   xi_ += period_s_ * xi_dot;
 }
-
 
 }  // namespace armctl

@@ -19,10 +19,10 @@
 namespace armctl {
 
 struct SyntheticVelocityGains {
-  Vec2 kp{0.8, 0.8};    // Kp' [V s/rad]
-  Vec2 ki{8.0, 8.0};    // Ki' [V/rad]
-  Vec2 a{500.0, 500.0}; // A [1/s]
-  Vec2 ko{8.0, 6.0};    // Ko [1/s]
+  Vec2 kp{0.8, 0.8};     // Kp' [V s/rad]
+  Vec2 ki{8.0, 8.0};     // Ki' [V/rad]
+  Vec2 a{500.0, 500.0};  // A [1/s]
+  Vec2 ko{8.0, 6.0};     // Ko [1/s]
 };
 
 class SyntheticVelocityController {

@@ -15,10 +15,10 @@ class Dynamics {
  public:
   explicit Dynamics(const ThetaVector& theta) noexcept : th_(theta) {}
 
-  [[nodiscard]] Mat2 inertia(const Vec2& q) const noexcept;                    // M-bar (44)
+  [[nodiscard]] Mat2 inertia(const Vec2& q) const noexcept;                     // M-bar (44)
   [[nodiscard]] Mat2 coriolis(const Vec2& q, const Vec2& qdot) const noexcept;  // C-bar (45)
-  [[nodiscard]] Mat2 viscous() const noexcept;                                 // Fv-bar (46)
-  [[nodiscard]] Vec2 coulomb(const Vec2& qdot) const noexcept;                 // f_cl (47)
+  [[nodiscard]] Mat2 viscous() const noexcept;                                  // Fv-bar (46)
+  [[nodiscard]] Vec2 coulomb(const Vec2& qdot) const noexcept;                  // f_cl (47)
 
   // Everything but the inertial term: C(q, w) w + Fv w + f_cl(w)  [V]
   [[nodiscard]] Vec2 nonlinear_terms(const Vec2& q, const Vec2& w) const noexcept;

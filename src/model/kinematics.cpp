@@ -44,8 +44,8 @@ bool Kinematics::inverse(const Vec2& y, Vec2& q) const noexcept {
   return true;
 }
 
-bool joint_reference(const Kinematics& kin, const Vec2& yd, const Vec2& yd_dot,
-                     const Vec2& yd_ddot, JointReference& out) noexcept {
+bool joint_reference(const Kinematics& kin, const Vec2& yd, const Vec2& yd_dot, const Vec2& yd_ddot,
+                     JointReference& out) noexcept {
   Vec2 q;
   if (!kin.inverse(yd, q)) return false;
   const Mat2 j_inv = kin.jacobian(q).inverse();

@@ -48,9 +48,9 @@ class Kinematics {
 // qdot_d = J(q_d)^-1 ydot_d, qddot_d = d/dt(J^-1) ydot_d + J^-1 yddot_d
 // with d/dt(J^-1) = -J^-1 Jdot(q_d, qdot_d) J^-1 (J is square, NOTES.md).
 struct JointReference {
-  Vec2 q;       // [rad]
-  Vec2 qdot;    // [rad/s]
-  Vec2 qddot;   // [rad/s^2]
+  Vec2 q;      // [rad]
+  Vec2 qdot;   // [rad/s]
+  Vec2 qddot;  // [rad/s^2]
 };
 [[nodiscard]] bool joint_reference(const Kinematics& kin, const Vec2& yd, const Vec2& yd_dot,
                                    const Vec2& yd_ddot, JointReference& out) noexcept;

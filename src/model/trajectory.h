@@ -13,9 +13,9 @@ struct CircleParams {
 };
 
 struct CartesianReference {
-  Vec2 y;       // [m]
-  Vec2 ydot;    // [m/s]
-  Vec2 yddot;   // [m/s^2]
+  Vec2 y;      // [m]
+  Vec2 ydot;   // [m/s]
+  Vec2 yddot;  // [m/s^2]
 };
 
 class CircleTrajectory {

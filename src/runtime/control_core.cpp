@@ -56,7 +56,8 @@ void put(Pair& dst, const Vec2& v) noexcept { dst = {v(0), v(1)}; }
 double encoder_resolution(const Config& c) noexcept {
   int counts = c.plant.counts_per_rev;
   if (c.hal.backend == "comedi") {
-    counts = std::min(c.hal.comedi.encoder_counts_per_rev[0], c.hal.comedi.encoder_counts_per_rev[1]);
+    counts =
+        std::min(c.hal.comedi.encoder_counts_per_rev[0], c.hal.comedi.encoder_counts_per_rev[1]);
   }
   return counts > 0 ? 2.0 * M_PI / counts : 0.0;
 }
@@ -202,7 +203,8 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   const Vec2 y = kin.forward(reading_.q);
   put(rec.y, y);
   rec.ec_m = circle.contouring_error(y);
-  if (reading_.has_exact_qdot) rec.ec_true_m = circle.contouring_error(kin.forward(reading_.exact_q));
+  if (reading_.has_exact_qdot)
+    rec.ec_true_m = circle.contouring_error(kin.forward(reading_.exact_q));
   rec.det_j = kin.jacobian_det(reading_.q);
 
   Vec2 u = Vec2::Zero();

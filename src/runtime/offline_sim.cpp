@@ -31,8 +31,8 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt) {
   if (!opt.telemetry_path.empty()) {
     csv.reset(std::fopen(opt.telemetry_path.c_str(), "w"));
     if (!csv) {
-      throw std::runtime_error(opt.telemetry_path + ": cannot write telemetry: " +
-                               std::strerror(errno));
+      throw std::runtime_error(opt.telemetry_path +
+                               ": cannot write telemetry: " + std::strerror(errno));
     }
     write_csv_header(csv.get(), false);
   }

@@ -13,8 +13,8 @@ namespace armctl {
 struct SimulationOptions {
   double duration_s = 10.0;
   double settle_s = 2.0;
-  std::string telemetry_path;  // empty: none
-  bool exact_velocity = false; // inverse dynamics with the plant's exact qdot (a study)
+  std::string telemetry_path;   // empty: none
+  bool exact_velocity = false;  // inverse dynamics with the plant's exact qdot (a study)
 };
 
 struct SimulationResult {

@@ -41,8 +41,7 @@ bool PeriodicLoop::one_tick() noexcept {
   if (!telemetry_.push(rec_)) bump(counters_.telemetry_dropped);
   snapshot_.store(rec_);
   if (rec_.state != last_state_ || rec_.config_applied) {
-    const LoopEvent ev{rec_.tick, rec_.state, rec_.fault, rec_.config_applied,
-                       rec_.config_version};
+    const LoopEvent ev{rec_.tick, rec_.state, rec_.fault, rec_.config_applied, rec_.config_version};
     if (!events_.push(ev)) bump(counters_.events_dropped);
     last_state_ = rec_.state;
   }

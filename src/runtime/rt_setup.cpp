@@ -1,10 +1,10 @@
 #include "runtime/rt_setup.h"
 
+#include <alloca.h>
 #include <fcntl.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
-#include <alloca.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -32,8 +32,8 @@ ProcessRt setup_process_realtime(std::size_t heap_bytes) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     out.steps.push_back({"mlockall", true, "MCL_CURRENT|MCL_FUTURE"});
   } else {
-    out.steps.push_back({"mlockall", false,
-                         errno_text(errno) + " (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)"});
+    out.steps.push_back(
+        {"mlockall", false, errno_text(errno) + " (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)"});
   }
   // Keep freed memory in the process (no trim, no mmap for large blocks), then touch a block
   // of heap_bytes and free it: later allocations off the loop reuse locked, mapped pages.

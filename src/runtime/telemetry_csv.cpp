@@ -17,9 +17,9 @@ void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing) {
                "%.6g,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g",
                static_cast<unsigned long long>(r.tick), r.t_s, to_string(r.state),
                static_cast<int>(r.fault), r.config_version, r.config_applied ? 1 : 0, r.q[0],
-               r.q[1], r.y[0], r.y[1], r.yd[0], r.yd[1], r.u[0], r.u[1], r.ec_m, r.ec_true_m, r.det_j,
-               r.omega_d[0], r.omega_d[1], r.theta[0], r.theta[1], r.xi[0], r.xi[1], r.qd[0],
-               r.qd[1], r.qdot_est[0], r.qdot_est[1]);
+               r.q[1], r.y[0], r.y[1], r.yd[0], r.yd[1], r.u[0], r.u[1], r.ec_m, r.ec_true_m,
+               r.det_j, r.omega_d[0], r.omega_d[1], r.theta[0], r.theta[1], r.xi[0], r.xi[1],
+               r.qd[0], r.qd[1], r.qdot_est[0], r.qdot_est[1]);
   if (with_timing) std::fprintf(f, ",%.3f,%.3f", r.wake_latency_us, r.exec_us);
   std::fputc('\n', f);
 }

@@ -24,7 +24,9 @@ TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& 
 
 TelemetryWriter::~TelemetryWriter() { stop(); }
 
-void TelemetryWriter::start() { thread_ = std::thread([this] { body(); }); }
+void TelemetryWriter::start() {
+  thread_ = std::thread([this] { body(); });
+}
 
 void TelemetryWriter::drain() {
   TickRecord r;

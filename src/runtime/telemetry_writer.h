@@ -37,7 +37,9 @@ class TelemetryWriter {
   [[nodiscard]] double contour_true_pp_m() const noexcept {
     return true_pp_.load(std::memory_order_relaxed);
   }
-  [[nodiscard]] double max_abs_u_V() const noexcept { return umax_.load(std::memory_order_relaxed); }
+  [[nodiscard]] double max_abs_u_V() const noexcept {
+    return umax_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
 
  private:

@@ -63,8 +63,8 @@ void print_human_status(const YAML::Node& s) {
     std::printf("\n");
   }
   std::printf("config       %s  hash %s  version %s (applied at tick %s)\n",
-              get("config_file").c_str(), get("config_hash").c_str(),
-              get("config_version").c_str(), get("config_applied_tick").c_str());
+              get("config_file").c_str(), get("config_hash").c_str(), get("config_version").c_str(),
+              get("config_applied_tick").c_str());
   std::printf("latency [us] %s\n", timing("wake_latency_us").c_str());
   std::printf("exec    [us] %s\n", timing("exec_us").c_str());
   std::printf("overruns     %s   missed periods %s   telemetry dropped %s   loop allocations %s\n",
@@ -74,8 +74,7 @@ void print_human_status(const YAML::Node& s) {
   std::printf("y [m]        %s   y_d %s\n", pair("y").c_str(), pair("y_d").c_str());
   std::printf("u [V]        %s\n", pair("u").c_str());
   std::printf("contouring   e_c %s m   p-p %s m   rms %s m (after %s s)\n", get("ec_m").c_str(),
-              get("contour_pp_m").c_str(), get("contour_rms_m").c_str(),
-              get("settle_s").c_str());
+              get("contour_pp_m").c_str(), get("contour_rms_m").c_str(), get("settle_s").c_str());
 }
 }  // namespace
 

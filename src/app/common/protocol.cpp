@@ -53,8 +53,7 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
     error = "malformed JSON: " + e.msg;
     return std::nullopt;
   }
-  static const std::set<std::string> kCommands{"status", "start", "stop", "clear-fault",
-                                               "reload"};
+  static const std::set<std::string> kCommands{"status", "start", "stop", "clear-fault", "reload"};
   if (req.cmd.empty()) {
     error = "missing field 'cmd'";
     return std::nullopt;

@@ -56,8 +56,8 @@ int simulate_main(const std::vector<std::string>& argv) {
   Config cfg = *base;
   if (const auto c = args.get("--controller")) {
     if (!parse_controller_kind(c->c_str(), cfg.controller.type)) {
-      throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
-                       *c + "'");
+      throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" + *c +
+                       "'");
     }
   }
   if (const auto n = args.integer("--counts-per-rev", 0, 1 << 24)) {
@@ -126,9 +126,11 @@ int compare_main(const std::vector<std::string>& argv) {
   std::vector<Row> rows;
   const double cfg_phase = base->plant.encoder_phase(0);
   const double other_phase = cfg_phase == 0.0 ? 0.5 : 0.0;
-  for (const auto& [counts, phase] : std::vector<std::pair<int, double>>{
-           {2000, cfg_phase}, {8000, cfg_phase}, {2000, other_phase}, {8000, other_phase},
-           {0, NAN}}) {
+  for (const auto& [counts, phase] : std::vector<std::pair<int, double>>{{2000, cfg_phase},
+                                                                         {8000, cfg_phase},
+                                                                         {2000, other_phase},
+                                                                         {8000, other_phase},
+                                                                         {0, NAN}}) {
     Config cfg = *base;
     cfg.plant.counts_per_rev = counts;
     if (!std::isnan(phase)) cfg.plant.encoder_phase << phase, phase;
@@ -157,22 +159,23 @@ int compare_main(const std::vector<std::string>& argv) {
         .add("duration_s", opt.duration_s)
         .add("settle_s", opt.settle_s)
         .raw("simulation", list)
-        .raw("paper_experiment",
-             JsonObject()
-                 .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
-                 .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
-                 .add("improvement_pct",
-                      improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp))
-                 .str());
+        .raw("paper_experiment", JsonObject()
+                                     .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
+                                     .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
+                                     .add("improvement_pct", improvement(kPaperInverseDynamicsPp,
+                                                                         kPaperSyntheticVelocityPp))
+                                     .str());
     std::cout << top.str() << "\n";
     return 0;
   }
-  std::printf("Section 4.5: peak-to-peak contouring error e_C after %.1f s of settling, %.1f s runs\n",
-              opt.settle_s, opt.duration_s);
+  std::printf(
+      "Section 4.5: peak-to-peak contouring error e_C after %.1f s of settling, %.1f s runs\n",
+      opt.settle_s, opt.duration_s);
   std::printf("config %s, %d RK4 steps per %.0f ms sample\n", path.c_str(), base->plant.substeps,
               base->loop.period_s * 1e3);
-  std::printf("measured: e_C of the encoder-measured position (what the rig, and the paper, see)\n"
-              "true:     e_C of the plant's true position (only a simulation can know it)\n\n");
+  std::printf(
+      "measured: e_C of the encoder-measured position (what the rig, and the paper, see)\n"
+      "true:     e_C of the plant's true position (only a simulation can know it)\n\n");
   std::printf("%-34s %9s %9s %7s   %9s %9s   %s\n", "", "inv. dyn.", "syn. vel.", "improv.",
               "inv. dyn.", "syn. vel.", "max|u| [V]");
   std::printf("%-34s %9s %9s %7s   %9s %9s\n", "source", "meas. [m]", "meas. [m]", "", "true [m]",
@@ -185,8 +188,7 @@ int compare_main(const std::vector<std::string>& argv) {
     if (row.counts == 0) {
       std::snprintf(label, sizeof label, "model, exact positions");
     } else {
-      std::snprintf(label, sizeof label, "model, %d counts/rev, phase %.2f", row.counts,
-                    row.phase);
+      std::snprintf(label, sizeof label, "model, %d counts/rev, phase %.2f", row.counts, row.phase);
     }
     std::printf("%-34s %9.4f %9.4f %6.0f%%   %9.4f %9.4f   %4.2f / %4.2f\n", label,
                 row.id.contour_pp_m, row.sv.contour_pp_m,
@@ -194,7 +196,8 @@ int compare_main(const std::vector<std::string>& argv) {
                 row.sv.contour_true_pp_m, row.id.max_abs_u_V, row.sv.max_abs_u_V);
   }
   std::printf(
-      "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged: it lacks the rig's\n"
+      "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged: it lacks the "
+      "rig's\n"
       "unmodelled effects (amplifier dynamics and PWM, cogging, parameter error, flexibility),\n"
       "so its errors are smaller than the experiment's. Phase is where the first encoder edge\n"
       "lies (0.5 = rounding, 0 = truncation). See README, \"Simulation against the paper\".\n");

@@ -203,8 +203,7 @@ bool Daemon::open_socket() {
   // A stale socket file from a crash is removed; a live one means another daemon runs.
   if (access(s.path.c_str(), F_OK) == 0) {
     const int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    const bool alive =
-        connect(probe, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+    const bool alive = connect(probe, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
     close(probe);
     if (alive) {
       spdlog::error("socket.path {}: another armctld is already listening there", s.path);
@@ -289,11 +288,7 @@ std::string Daemon::reload(const std::string& file) {
     spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
                  res.errors.size());
     for (const auto& e : res.errors) spdlog::warn("  {}", e);
-    return JsonObject()
-        .add("ok", false)
-        .add("error", res.errors.front())
-        .raw("errors", list)
-        .str();
+    return JsonObject().add("ok", false).add("error", res.errors.front()).raw("errors", list).str();
   }
   if (std::string why = restart_only_change(*active_, *res.config); !why.empty()) {
     spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
@@ -317,14 +312,16 @@ std::string Daemon::reload(const std::string& file) {
     return error_response("the loop has not taken the previous configuration yet");
   }
   // The loop takes it at the start of its next tick; wait at most 100 periods for that.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(
-      static_cast<int>(std::ceil(active_->loop.period_s * 1e5)));
+  const auto deadline =
+      std::chrono::steady_clock::now() +
+      std::chrono::milliseconds(static_cast<int>(std::ceil(active_->loop.period_s * 1e5)));
   while (core_->config_version() == before && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   if (core_->config_version() == before) {
-    return error_response("the loop did not take the new configuration in time; it will when "
-                          "it next ticks");
+    return error_response(
+        "the loop did not take the new configuration in time; it will when "
+        "it next ticks");
   }
   finish_reload();
   const auto tick = static_cast<unsigned long long>(core_->applied_tick());
@@ -476,9 +473,9 @@ void Daemon::shutdown_loop() {
   if (s == LoopState::kRunning) core_->command(Command::kStop);
   // The ramp takes run.stop_ramp_s; allow a second more before forcing the loop out (it writes
   // 0 V on its way out in any case).
-  const auto limit = std::chrono::steady_clock::now() +
-                     std::chrono::milliseconds(static_cast<int>(active_->run.stop_ramp_s * 1e3) +
-                                               1000);
+  const auto limit =
+      std::chrono::steady_clock::now() +
+      std::chrono::milliseconds(static_cast<int>(active_->run.stop_ramp_s * 1e3) + 1000);
   while (std::chrono::steady_clock::now() < limit) {
     const LoopState now = core_->state();
     if (now == LoopState::kReady || now == LoopState::kFault) break;
@@ -504,8 +501,8 @@ int Daemon::run() {
 
   setup_logging();
   const Config& cfg = *active_;
-  spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path,
-               cfg.hash, cfg.hal.backend, to_string(cfg.controller.type));
+  spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path, cfg.hash,
+               cfg.hal.backend, to_string(cfg.controller.type));
 
   try {
     hal_ = make_hal(cfg);
