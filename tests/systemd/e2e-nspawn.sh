@@ -22,6 +22,8 @@
 #   stop       armctl start, systemctl stop: exit 0, ramp to 0 V, telemetry flushed (rows on
 #              disk = rows the daemon counted), ExecStopPost zeroed the outputs
 #   cpu        CPU-isolation drop-in + loop.cpu 1: loop thread on CPU 1, the rest on CPU 0
+#   upgrade    dpkg -i over a running daemon: not restarted, edited conffile kept
+#   purge      apt-get purge while running: safe stop, --zero-outputs, nothing left behind
 #
 # Exits 0 when every check passed, 1 on a failure. It prints "SKIP: ..." and exits 77 only when
 # this machine cannot run it at all (not root, no namespaces, tools neither present nor
@@ -365,6 +367,26 @@ if [ "$(nproc)" -ge 2 ]; then
 else
   log "one CPU only: CPU-isolation check skipped"
 fi
+
+# --- upgrade and purge ---------------------------------------------------------------------------------------
+ct timeout 40 systemctl start armctld.service || fail "start before the upgrade"
+pid=$(show MainPID)
+ct dpkg -i /root/armctl.deb >"$WORK/upgrade.log" 2>&1 || { cat "$WORK/upgrade.log" >&2; fail "dpkg -i over the installed package"; }
+[ "$(show MainPID)" = "$pid" ] || fail "the upgrade restarted armctld"
+grep -q 'still runs version' "$WORK/upgrade.log" || fail "the upgrade did not say that the old daemon still runs"
+ct grep -q '^    Ki: \[9.5, 9.5\]' /etc/armctl/bench.yaml || fail "the upgrade replaced the edited conffile"
+ok "upgrade over a running daemon: not restarted (told so), edited conffile kept"
+cursor=$(ct journalctl -u armctld.service -n 0 --show-cursor --no-pager | sed -n 's/^-- cursor: //p')
+ct apt-get purge -y armctl >"$WORK/purge.log" 2>&1 || { cat "$WORK/purge.log" >&2; fail "apt-get purge armctl"; }
+ct journalctl -u armctld.service --after-cursor="$cursor" --no-pager -o cat >"$WORK/journal-purge.txt"
+grep -q 'armctld: stopped at 0 V' "$WORK/journal-purge.txt" || fail "purge did not stop the daemon safely"
+grep -q 'armctld --zero-outputs' "$WORK/journal-purge.txt" || fail "no --zero-outputs when the package was removed"
+for f in /lib/systemd/system/armctld.service /var/lib/armctl /etc/armctl \
+  /etc/systemd/system/armctld.service.d/bench.conf /usr/sbin/armctld; do
+  if ct test -e "$f" || ct test -L "$f"; then fail "$f still there after purge"; fi
+done
+[ "$(ct systemctl show -p LoadState --value armctld.service)" = not-found ] || fail "unit still loaded after purge"
+ok "purge of a running service: safe stop, --zero-outputs, files, state and drop-in links gone"
 
 ct journalctl -u armctld.service --no-pager -o short-monotonic >"$WORK/journal-armctld.txt" || true
 ct journalctl -b -p warning --no-pager -o short-monotonic >"$WORK/journal-warnings.txt" || true
