@@ -77,9 +77,12 @@ file(GLOB ARMCTL_APP_SOURCES CONFIGURE_DEPENDS src/app/common/*.cpp)
 add_library(armctl_app STATIC ${ARMCTL_APP_SOURCES})
 target_include_directories(armctl_app PUBLIC src)
 target_link_libraries(armctl_app PUBLIC armctl_runtime PRIVATE yaml-cpp)
-# Where `armctl compare` finds the bench config when --config is not given.
+# Where `armctl compare` finds the bench config when --config is not given: the source tree's
+# when run from a build, else the installed copy.
+include(GNUInstallDirs)
 target_compile_definitions(armctl_app PRIVATE
-  ARMCTL_DEFAULT_SIM_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.yaml")
+  ARMCTL_DEFAULT_SIM_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.yaml"
+  ARMCTL_INSTALLED_SIM_CONFIG="${CMAKE_INSTALL_FULL_DATADIR}/armctl/sim.yaml")
 target_compile_options(armctl_app PRIVATE ${ARMCTL_WARNINGS})
 
 add_executable(armctl src/app/armctl_main.cpp)

@@ -29,5 +29,6 @@ foreach(script ${ARMCTL_E2E_TESTS})
   if(timeout_line)
     string(REGEX REPLACE "^# ctest-timeout: " "" timeout "${timeout_line}")
   endif()
-  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT ${timeout})
+  # Exit status 77: the environment cannot run the test (it says why); CTest shows it skipped.
+  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT ${timeout} SKIP_RETURN_CODE 77)
 endforeach()

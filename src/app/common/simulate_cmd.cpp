@@ -1,5 +1,7 @@
 #include "app/common/simulate_cmd.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -111,7 +113,9 @@ int simulate_main(const std::vector<std::string>& argv) {
 
 int compare_main(const std::vector<std::string>& argv) {
   const Args args(argv, {"--config", "--duration", "--settle"}, {"--json"});
-  const std::string path = args.get("--config").value_or(ARMCTL_DEFAULT_SIM_CONFIG);
+  std::string path = ARMCTL_DEFAULT_SIM_CONFIG;
+  if (access(path.c_str(), R_OK) != 0) path = ARMCTL_INSTALLED_SIM_CONFIG;
+  if (const auto given = args.get("--config")) path = *given;
   const auto base = load_or_throw(path);
   SimulationOptions opt;
   opt.duration_s = args.positive("--duration").value_or(10.0);
