@@ -26,7 +26,8 @@ SimPlantParams sim_plant_params(const Config& cfg) {
   return p;
 }
 
-SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt) {
+SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
+                             const std::function<void(const TickRecord&)>& observe) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> csv(nullptr, &std::fclose);
   if (!opt.telemetry_path.empty()) {
     csv.reset(std::fopen(opt.telemetry_path.c_str(), "w"));
@@ -54,6 +55,7 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt) {
     core.tick(k, rec);
     ++res.ticks;
     if (csv) write_csv_row(csv.get(), rec, false);
+    if (observe) observe(rec);
     if (rec.state == LoopState::kFault) {
       res.fault = rec.fault;
       res.fault_t_s = static_cast<double>(k) * cfg.loop.period_s;

@@ -2,6 +2,7 @@
 // clock (tick k is time k T), as fast as the CPU allows.
 #pragma once
 
+#include <functional>
 #include <string>
 
 #include "config/config.h"
@@ -33,7 +34,10 @@ struct SimulationResult {
 
 [[nodiscard]] SimPlantParams sim_plant_params(const Config& cfg);
 
-// Throws std::runtime_error if the telemetry file cannot be written.
-[[nodiscard]] SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt);
+// Throws std::runtime_error if the telemetry file cannot be written. `observe`, if given, sees
+// every tick's record (the faulting one too), for studies that need more than the result.
+[[nodiscard]] SimulationResult run_offline(
+    const Config& cfg, const SimulationOptions& opt,
+    const std::function<void(const TickRecord&)>& observe = {});
 
 }  // namespace armctl

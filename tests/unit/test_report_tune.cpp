@@ -3,6 +3,7 @@
 // ranking, rejection of saturating gains, and the gains fragment merged into a configuration.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -178,29 +179,45 @@ TEST(Report, SizeAndLabels) {
 
 // ---- tune: evaluation ------------------------------------------------------------------------
 
-TEST(TuneEvaluate, EqualsRunOfflineBitForBit) {
+TEST(TuneEvaluate, WholeRunPeakAndSaturationMatchTheTelemetry) {
+  // evaluate_offline() is run_offline() watching every tick; its whole-run figures must equal
+  // what the same run's telemetry file shows, row by row.
   for (const ControllerKind kind :
        {ControllerKind::kSyntheticVelocity, ControllerKind::kInverseDynamics}) {
-    for (const int counts : {2000, 0}) {
-      Config cfg = sim_config();
-      cfg.controller.type = kind;
-      cfg.plant.counts_per_rev = counts;
-      for (double& th : cfg.plant.theta) th *= 1.1;  // a mismatched plant
-      SimulationOptions opt;
-      opt.duration_s = 3.0;
-      const SimulationResult a = run_offline(cfg, opt);
-      const Evaluation b = evaluate_offline(cfg, opt);
-      EXPECT_EQ(a.contour_pp_m, b.sim.contour_pp_m);
-      EXPECT_EQ(a.contour_rms_m, b.sim.contour_rms_m);
-      EXPECT_EQ(a.max_abs_u_V, b.sim.max_abs_u_V);
-      EXPECT_TRUE(a.contour_true_pp_m == b.sim.contour_true_pp_m ||
-                  (std::isnan(a.contour_true_pp_m) && std::isnan(b.sim.contour_true_pp_m)));
-      EXPECT_EQ(a.ticks, b.sim.ticks);
-      EXPECT_EQ(a.fault, b.sim.fault);
-      EXPECT_EQ(a.fault_t_s, b.sim.fault_t_s);
-      // The whole-run peak includes the start transient, so it bounds the settled maximum.
-      EXPECT_GE(std::max(b.peak_abs_u_V[0], b.peak_abs_u_V[1]), a.max_abs_u_V);
+    Config cfg = sim_config();
+    cfg.controller.type = kind;
+    cfg.limits.u_max_V << 3.0, 3.0;                // low enough that the start transient saturates
+    for (double& th : cfg.plant.theta) th *= 1.1;  // a mismatched plant
+    SimulationOptions opt;
+    opt.duration_s = 3.0;
+    const Evaluation ev = evaluate_offline(cfg, opt);
+    opt.telemetry_path = ::testing::TempDir() + "tune_eval.csv";
+    const SimulationResult res = run_offline(cfg, opt);
+    EXPECT_EQ(res.contour_pp_m, ev.sim.contour_pp_m);
+    EXPECT_EQ(res.ticks, ev.sim.ticks);
+    std::ifstream csv(opt.telemetry_path);
+    std::string line;
+    std::getline(csv, line);  // header: u1, u2 are columns 12 and 13
+    std::array<double, 2> peak{0.0, 0.0};
+    std::array<std::uint64_t, 2> saturated{0, 0};
+    while (std::getline(csv, line)) {
+      std::stringstream row(line);
+      std::string cell;
+      for (int c = 0; std::getline(row, cell, ','); ++c) {
+        if (c == 12 || c == 13) {
+          const double u = std::abs(std::stod(cell));
+          const std::size_t j = static_cast<std::size_t>(c - 12);
+          peak[j] = std::max(peak[j], u);
+          if (u >= 3.0 - 1e-9) ++saturated[j];
+        }
+      }
     }
+    for (std::size_t j = 0; j < 2; ++j) {
+      EXPECT_NEAR(ev.peak_abs_u_V[j], peak[j], 1e-5 * peak[j]);  // the CSV prints 6 digits
+      EXPECT_EQ(ev.saturated_ticks[j], saturated[j]);
+    }
+    EXPECT_GT(saturated[0] + saturated[1], 0u) << "the transient must reach the 3 V limit";
+    EXPECT_GE(std::max(ev.peak_abs_u_V[0], ev.peak_abs_u_V[1]), ev.sim.max_abs_u_V);
   }
 }
 

@@ -547,45 +547,19 @@ void apply_gains(const GainSpace& space, const std::vector<double>& point, Contr
 // ---- evaluation ------------------------------------------------------------------------------
 
 Evaluation evaluate_offline(const Config& cfg, const SimulationOptions& opt) {
-  // Mirrors run_offline() (runtime/offline_sim.cpp) step for step; a unit test holds the two
-  // to bit-identical results.
-  SimHal hal(sim_plant_params(cfg));
-  ControlCore core(cfg, hal);
-  core.use_exact_velocity(opt.exact_velocity);
-  core.prime();
-  core.command(Command::kStart);
-  ContourStats stats(opt.settle_s);
+  // run_offline() itself, watching every tick: the whole-run peak |u| and the saturated ticks
+  // (max_abs_u_V only counts after the settle time).
   Evaluation ev;
-  SimulationResult& res = ev.sim;
-  res.controller = cfg.controller.type;
-  res.duration_s = opt.duration_s;
-  res.settle_s = opt.settle_s;
-  res.counts_per_rev = cfg.plant.counts_per_rev;
-  const auto n = static_cast<std::uint64_t>(std::llround(opt.duration_s / cfg.loop.period_s));
-  TickRecord rec;
-  for (std::uint64_t k = 0; k <= n; ++k) {
-    core.tick(k, rec);
-    ++res.ticks;
-    for (int j = 0; j < 2; ++j) {
-      const double u = std::abs(rec.u[static_cast<std::size_t>(j)]);
-      if (u > ev.peak_abs_u_V[static_cast<std::size_t>(j)]) {
-        ev.peak_abs_u_V[static_cast<std::size_t>(j)] = u;
-        ev.peak_t_s[static_cast<std::size_t>(j)] = static_cast<double>(k) * cfg.loop.period_s;
+  ev.sim = run_offline(cfg, opt, [&](const TickRecord& rec) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      const double u = std::abs(rec.u[j]);
+      if (u > ev.peak_abs_u_V[j]) {
+        ev.peak_abs_u_V[j] = u;
+        ev.peak_t_s[j] = static_cast<double>(rec.tick) * cfg.loop.period_s;
       }
-      if (u >= cfg.limits.u_max_V(j) - kSaturationTol_V)
-        ++ev.saturated_ticks[static_cast<std::size_t>(j)];
+      if (u >= cfg.limits.u_max_V(static_cast<int>(j)) - kSaturationTol_V) ++ev.saturated_ticks[j];
     }
-    if (rec.state == LoopState::kFault) {
-      res.fault = rec.fault;
-      res.fault_t_s = static_cast<double>(k) * cfg.loop.period_s;
-      break;
-    }
-    stats.add(rec);
-  }
-  res.contour_pp_m = stats.peak_to_peak_m();
-  res.contour_rms_m = stats.rms_m();
-  res.contour_true_pp_m = stats.true_peak_to_peak_m();
-  res.max_abs_u_V = stats.max_abs_u_V();
+  });
   return ev;
 }
 
