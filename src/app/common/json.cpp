@@ -1,5 +1,7 @@
 #include "app/common/json.h"
 
+#include "runtime/histogram.h"
+
 namespace armctl {
 
 std::string json_escape(std::string_view s) {
@@ -33,6 +35,18 @@ std::string json_escape(std::string_view s) {
     }
   }
   return out;
+}
+
+std::string timing_json(const TimingSummary& s) {
+  return JsonObject()
+      .add("min", s.min_us)
+      .add("mean", s.mean_us)
+      .add("p50", s.p50_us)
+      .add("p99", s.p99_us)
+      .add("p999", s.p999_us)
+      .add("max", s.max_us)
+      .add("samples", static_cast<unsigned long long>(s.samples))
+      .str();
 }
 
 JsonObject& JsonObject::raw(std::string_view key, std::string_view json) {

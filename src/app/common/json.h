@@ -11,6 +11,10 @@ namespace armctl {
 
 [[nodiscard]] std::string json_escape(std::string_view s);
 
+struct TimingSummary;
+// {min, mean, p50, p99, p999, max, samples} [us], as status, summaries and reports print them.
+[[nodiscard]] std::string timing_json(const TimingSummary& s);
+
 class JsonObject {
  public:
   JsonObject& add(std::string_view key, double v) {

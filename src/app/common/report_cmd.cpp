@@ -151,18 +151,6 @@ struct ReportOptions {
   bool plots = true;
 };
 
-std::string timing_json(const TimingSummary& s) {
-  return JsonObject()
-      .add("min", s.min_us)
-      .add("mean", s.mean_us)
-      .add("p50", s.p50_us)
-      .add("p99", s.p99_us)
-      .add("p999", s.p999_us)
-      .add("max", s.max_us)
-      .add("samples", static_cast<unsigned long long>(s.samples))
-      .str();
-}
-
 std::string pair_json(const std::array<std::uint64_t, 2>& p) {
   return "[" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "]";
 }

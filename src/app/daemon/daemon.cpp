@@ -63,16 +63,19 @@ void notify(const std::string& msg) {
 #endif
 }
 
-std::string timing_json(const TimingSummary& s) {
-  return JsonObject()
-      .add("min", s.min_us)
-      .add("mean", s.mean_us)
-      .add("p50", s.p50_us)
-      .add("p99", s.p99_us)
-      .add("p999", s.p999_us)
-      .add("max", s.max_us)
-      .add("samples", static_cast<unsigned long long>(s.samples))
-      .str();
+// Logs each real-time set-up step; false if any failed (an error under enforce, else a warning).
+bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce) {
+  bool ok = true;
+  for (const RtStep& s : steps) {
+    if (s.ok) {
+      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
+    } else {
+      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
+                  s.name, s.detail);
+      ok = false;
+    }
+  }
+  return ok;
 }
 
 std::string gains_json(const ControllerConfig& c) {
@@ -519,16 +522,7 @@ int Daemon::run() {
 #else
   ProcessRt prt = setup_process_realtime(kHeapPrefault);
 #endif
-  bool rt_ok = true;
-  for (const RtStep& s : prt.steps) {
-    if (s.ok) {
-      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
-    } else {
-      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
-                  s.name, s.detail);
-      rt_ok = false;
-    }
-  }
+  bool rt_ok = log_rt_steps(prt.steps, enforce);
   if (!rt_ok && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
     spdlog::shutdown();
@@ -572,15 +566,7 @@ int Daemon::run() {
     faults_end_ = thread_page_faults();
   });
   ready.wait();
-  for (const RtStep& s : thread_steps_) {
-    if (s.ok) {
-      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
-    } else {
-      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
-                  s.name, s.detail);
-      rt_ok = false;
-    }
-  }
+  rt_ok = log_rt_steps(thread_steps_, enforce) && rt_ok;
   if (!rt_ok && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
     loop_->request_exit();
