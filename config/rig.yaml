@@ -11,6 +11,7 @@ loop:
 run:
   autostart: false       # rig: the service never starts motion by itself; `armctl start` does
   stop_ramp_s: 0.05      # ramp the output to 0 V over this time on a stop [s]
+  reload_on_change: false  # true: reload when this file is written (inotify); else SIGHUP or armctl reload
 
 hal:
   backend: comedi        # sim | comedi                                    (restart-only)

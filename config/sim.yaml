@@ -11,6 +11,7 @@ loop:
 run:
   autostart: true        # bench: start tracking as soon as the daemon is up
   stop_ramp_s: 0.05      # ramp the output to 0 V over this time on a stop [s]
+  reload_on_change: false  # true: reload when this file is written (inotify); else SIGHUP or armctl reload
 
 hal:
   backend: sim           # sim | comedi                                    (restart-only)

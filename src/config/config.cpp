@@ -490,8 +490,9 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
           [](long long v) { return v >= 1 && v <= 1000; }, "an integer 1..1000");
     }
     if (const YAML::Node n = root["run"];
-        n.IsDefined() && r.section(n, "run", {"autostart", "stop_ramp_s"})) {
+        n.IsDefined() && r.section(n, "run", {"autostart", "stop_ramp_s", "reload_on_change"})) {
       r.boolean(n, "run", "autostart", cfg->run.autostart);
+      r.boolean(n, "run", "reload_on_change", cfg->run.reload_on_change);
       r.number(
           n, "run", "stop_ramp_s", cfg->run.stop_ramp_s,
           [](double v) { return v >= 0.0 && v <= 5.0; }, "a duration in [0, 5] s");

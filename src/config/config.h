@@ -29,8 +29,9 @@ struct LoopConfig {
 };
 
 struct RunConfig {
-  bool autostart = false;     // enter Running when the daemon starts
-  double stop_ramp_s = 0.05;  // output ramp to 0 V on a stop [s]
+  bool autostart = false;         // enter Running when the daemon starts
+  double stop_ramp_s = 0.05;      // output ramp to 0 V on a stop [s]
+  bool reload_on_change = false;  // reload when the config file is written (inotify)
 };
 
 struct ComediChannel {

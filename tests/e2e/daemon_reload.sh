@@ -113,4 +113,28 @@ assert step(tick) <= ordinary + 1e-9, f"step {step(tick)} V at the reload, ordin
 marked = [t for t, row in rows.items() if row["config_applied"] == "1"]
 assert len(marked) == 52, len(marked)  # 1 + SIGHUP + 50
 PY
+# 6. run.reload_on_change: writing the file (as an editor does: a new file renamed over it)
+#    reloads it; a bad write is refused and changes nothing.
+sed -e 's/^  reload_on_change: false.*/  reload_on_change: true/' "$WORK/original.yaml" >"$CFG"
+"$BIN/armctld" --config "$CFG" >"$WORK/out2" 2>"$WORK/err" &
+DPID=$!
+for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
+[ -S "$SOCK" ] || fail "no socket (watch)"
+sleep 0.5
+[ "$(get '["config_version"]')" = 1 ] || fail "watch: version is not 1 at start"
+sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [9.0, 9.0]/' -e 's/^  reload_on_change: false.*/  reload_on_change: true/' \
+  "$WORK/original.yaml" >"$CFG.new"
+mv "$CFG.new" "$CFG"
+for _ in $(seq 60); do [ "$(get '["config_version"]')" = 2 ] && break; sleep 0.05; done
+[ "$(get '["config_version"]')" = 2 ] || fail "writing the file did not reload it"
+[ "$(get '["gains"]["Ki"]')" = "[9, 9]" ] || fail "watch: gains not in force"
+sed -i -e 's/^    Ki: \[9.0, 9.0\]/    Ki: [9.0, -9.0]/' "$CFG"
+sleep 0.6
+[ "$(get '["config_version"]')" = 2 ] || fail "a bad write changed the configuration"
+grep -q "controller.synthetic_velocity.Ki: expected 2 positive numbers" "$WORK/err" || fail "bad write not logged"
+kill -TERM "$DPID"
+rc=0
+wait "$DPID" || rc=$?
+DPID=
+[ "$rc" = 0 ] || fail "exit $rc (watch)"
 echo "daemon_reload: ok"

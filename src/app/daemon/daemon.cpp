@@ -8,6 +8,7 @@
 #include <spdlog/async.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <sys/inotify.h>
 #include <sys/signalfd.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -107,6 +108,7 @@ std::string restart_only_change(const Config& a, const Config& b) {
            differ("hal.comedi", a.hal.comedi, b.hal.comedi),
            differ("loop.overrun_limit", a.loop.overrun_limit, b.loop.overrun_limit),
            differ("telemetry.decimation", a.telemetry.decimation, b.telemetry.decimation),
+           differ("run.reload_on_change", a.run.reload_on_change, b.run.reload_on_change),
            differ("socket.path", a.socket.path, b.socket.path),
            differ("socket.mode", a.socket.mode, b.socket.mode),
            differ("socket.group", a.socket.group, b.socket.group),
@@ -161,6 +163,8 @@ class Daemon {
   void drain_events();
   void live_line();
   void shutdown_loop();
+  void watch_config();
+  void config_changed();
 
   DaemonOptions opts_;
   std::shared_ptr<const Config> active_;
@@ -180,6 +184,10 @@ class Daemon {
   std::uint64_t allocs_begin_ = 0;
   int listen_fd_ = -1;
   int signal_fd_ = -1;
+  int inotify_fd_ = -1;  // run.reload_on_change: the config file's directory
+  std::string watched_name_;
+  std::chrono::steady_clock::time_point reload_due_{};
+  bool reload_pending_ = false;
   std::vector<Client> clients_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::string telemetry_path_;
@@ -471,6 +479,41 @@ void Daemon::live_line() {
   std::fflush(stdout);
 }
 
+// run.reload_on_change: watch the directory, not the file, because editors save by writing a
+// new file and renaming it over the old one.
+void Daemon::watch_config() {
+  const std::string& path = active_->source_path;
+  const auto slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  watched_name_ = slash == std::string::npos ? path : path.substr(slash + 1);
+  inotify_fd_ = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
+  if (inotify_fd_ < 0 ||
+      inotify_add_watch(inotify_fd_, dir.c_str(), IN_CLOSE_WRITE | IN_MOVED_TO) < 0) {
+    spdlog::warn("run.reload_on_change: cannot watch {}: {}; reload by SIGHUP or armctl reload",
+                 dir, std::strerror(errno));
+    if (inotify_fd_ >= 0) close(inotify_fd_);
+    inotify_fd_ = -1;
+    return;
+  }
+  spdlog::info("run.reload_on_change: reloading {} when it is written", path);
+}
+
+void Daemon::config_changed() {
+  alignas(inotify_event) char buf[4096];
+  ssize_t n;
+  while ((n = read(inotify_fd_, buf, sizeof buf)) > 0) {
+    for (char* p = buf; p < buf + n;) {
+      const auto* ev = reinterpret_cast<const inotify_event*>(p);
+      if (ev->len > 0 && watched_name_ == ev->name) {
+        // An editor may write in several steps; reload once it has been quiet for 200 ms.
+        reload_pending_ = true;
+        reload_due_ = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
+      }
+      p += sizeof(inotify_event) + ev->len;
+    }
+  }
+}
+
 void Daemon::shutdown_loop() {
   const LoopState s = core_->state();
   if (s == LoopState::kRunning) core_->command(Command::kStop);
@@ -583,6 +626,7 @@ int Daemon::run() {
   } else {
     spdlog::info("Ready at 0 V; `armctl start` begins tracking (run.autostart is false)");
   }
+  if (cfg.run.reload_on_change) watch_config();
   notify("READY=1\nSTATUS=Ready");
 
   std::uint64_t watchdog_usec = 0;
@@ -598,6 +642,7 @@ int Daemon::run() {
     std::vector<pollfd> fds;
     fds.push_back({signal_fd_, POLLIN, 0});
     fds.push_back({listen_fd_, POLLIN, 0});
+    fds.push_back({inotify_fd_, POLLIN, 0});  // poll ignores a negative fd
     for (const Client& c : clients_) {
       fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
     }
@@ -616,8 +661,14 @@ int Daemon::run() {
       }
     }
     if (fds[1].revents & POLLIN) accept_clients();
-    for (std::size_t i = 0; i < clients_.size() && i + 2 < fds.size(); ++i) {
-      if (fds[i + 2].revents) service_client(clients_[i], fds[i + 2].revents);
+    if (fds[2].revents & POLLIN) config_changed();
+    if (reload_pending_ && std::chrono::steady_clock::now() >= reload_due_) {
+      reload_pending_ = false;
+      spdlog::info("{} changed: reloading", active_->source_path);
+      spdlog::info("reload: {}", reload(""));
+    }
+    for (std::size_t i = 0; i < clients_.size() && i + 3 < fds.size(); ++i) {
+      if (fds[i + 3].revents) service_client(clients_[i], fds[i + 3].revents);
     }
     std::erase_if(clients_, [](const Client& c) { return c.fd < 0; });
     finish_reload();
@@ -679,6 +730,7 @@ int Daemon::run() {
   std::fflush(stdout);
   for (Client& c : clients_) close(c.fd);
   close(listen_fd_);
+  if (inotify_fd_ >= 0) close(inotify_fd_);
   unlink(active_->socket.path.c_str());
   if (prt.dma_latency_fd >= 0) close(prt.dma_latency_fd);
   spdlog::info("armctld: exit {}", exit_code);
