@@ -17,7 +17,8 @@ void usage(std::FILE* f) {
   std::fputs(
       "usage: armctl simulate --config FILE [--controller synthetic-velocity|inverse-dynamics]\n"
       "                       [--duration S] [--settle S] [--counts-per-rev N]\n"
-      "                       [--encoder-phase P] [--exact-velocity] [--telemetry FILE.csv] [--json]\n"
+      "                       [--encoder-phase P] [--exact-velocity] [--telemetry FILE.csv] "
+      "[--json]\n"
       "       armctl compare [--config FILE] [--duration S] [--settle S] [--json]\n"
       "       armctl report RUN.csv [RUN2.csv ...] --out DIR [--settle S] [--u-limit V]\n"
       "                     [--labels A,B,...] [--summary S.json,...] [--period S]\n"

@@ -51,9 +51,9 @@ int zero_outputs(const std::string& path) {
 int main(int argc, char** argv) {
   const std::vector<std::string> args_in(argv + 1, argv + argc);
   try {
-    const armctl::Args args(args_in,
-                            {"--config", "--duration", "--summary", "--telemetry", "--check-config"},
-                            {"--live", "--help", "--zero-outputs"});
+    const armctl::Args args(
+        args_in, {"--config", "--duration", "--summary", "--telemetry", "--check-config"},
+        {"--live", "--help", "--zero-outputs"});
     if (args.has("--help")) {
       usage(stdout);
       return 0;
