@@ -159,4 +159,16 @@ assert s["loop_allocations"] == 0, s["loop_allocations"]
 assert 0 < s["contour_pp_m"] < 0.01, s["contour_pp_m"]
 PY
 grep -q "stopped at 0 V" "$WORK/out" || fail "no exit summary printed"
+
+# Phase C: a bounded run that faults ends with exit 1 (it could never reach its duration):
+# a command beyond limits.u_max_V under u_policy fault.
+sed -e 's/^  u_max_V: \[10.0, 10.0\].*/  u_max_V: [0.1, 0.1]/' -e 's/^  u_policy: saturate.*/  u_policy: fault/' \
+  "$WORK/sim.yaml" >"$WORK/fault.yaml"
+rc=0
+timeout 20 "$BIN/armctld" --config "$WORK/fault.yaml" --duration 30 --summary "$WORK/fault.json" \
+  >/dev/null 2>"$WORK/err" || rc=$?
+[ "$rc" = 1 ] || fail "a faulted --duration run exited $rc, expected 1"
+grep -q "ended by a fault: command beyond limits.u_max_V" "$WORK/err" || fail "fault not named"
+python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['state']=='Fault' and s['u']==[0,0], s" \
+  "$WORK/fault.json" || fail "faulted summary wrong"
 echo "daemon_sim: ok"

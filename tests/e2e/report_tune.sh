@@ -27,7 +27,9 @@ ok() { echo "ok: $*"; }
 
 command -v gnuplot >/dev/null || { echo "FAIL: gnuplot is not installed (scripts/setup)" >&2; exit 1; }
 SOCK=$WORK/armctl.sock
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
+# Shared, noisy machines: a burst of overruns must not fault the daemon runs here.
+sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
 grep -q "$SOCK" "$WORK/sim.yaml" || { echo "FAIL: could not point the config at $SOCK" >&2; exit 1; }
 
 # ---- report: metrics equal simulate --json ---------------------------------------------------

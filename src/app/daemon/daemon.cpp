@@ -691,6 +691,11 @@ int Daemon::run() {
       if (loop_->last_record(r) && r.state == LoopState::kRunning && r.t_s >= opts_.duration_s) {
         spdlog::info("--duration {} s reached: stopping safely", opts_.duration_s);
         exiting_ = true;
+      } else if (core_->state() == LoopState::kFault) {
+        // A bounded run that faulted cannot reach its duration: end it (outputs are at 0 V).
+        spdlog::error("--duration run ended by a fault: {}", to_string(core_->fault()));
+        exiting_ = true;
+        exit_code = 1;
       }
     }
   }
