@@ -469,11 +469,18 @@ void Daemon::live_line() {
   if (!loop_->last_record(r)) return;
   const TimingSummary lat = loop_->wake_latency().summary();
   const TimingSummary ex = loop_->exec_time().summary();
+  const double pp = writer_->contour_pp_m();
+  char pp_text[32];
+  if (std::isnan(pp)) {
+    std::snprintf(pp_text, sizeof pp_text, "(settling) ");  // no sample after settle_s yet
+  } else {
+    std::snprintf(pp_text, sizeof pp_text, "%.6f m", pp);
+  }
   std::printf(
-      "[%7.1f s] %-8s tick %8llu  t %6.2f s  ec %+9.6f m  p-p %8.6f m  latency p99 %4.0f us  "
+      "[%7.1f s] %-8s tick %8llu  t %6.2f s  ec %+9.6f m  p-p %s  latency p99 %4.0f us  "
       "exec p99 %3.0f us  overruns %llu  drops %llu\n",
       elapsed_s(started_), to_string(r.state), static_cast<unsigned long long>(r.tick), r.t_s,
-      r.ec_m, writer_->contour_pp_m(), lat.p99_us, ex.p99_us,
+      r.ec_m, pp_text, lat.p99_us, ex.p99_us,
       static_cast<unsigned long long>(loop_->counters().overruns.load()),
       static_cast<unsigned long long>(loop_->counters().telemetry_dropped.load()));
   std::fflush(stdout);
