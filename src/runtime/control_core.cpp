@@ -121,7 +121,8 @@ void ControlCore::start_running(std::uint64_t k) noexcept {
   state_.store(LoopState::kRunning, std::memory_order_release);
 }
 
-FaultCode ControlCore::check_measurement(const HalReading& m, std::uint64_t k) const noexcept {
+FaultCode ControlCore::check_measurement(const HalReading& m, const Vec2& y,
+                                         std::uint64_t k) const noexcept {
   const LimitsConfig& l = cfg_->limits;
   if (!m.q.allFinite()) return FaultCode::kHalRead;
   if (have_last_q_) {
@@ -137,10 +138,11 @@ FaultCode ControlCore::check_measurement(const HalReading& m, std::uint64_t k) c
     const double q_deg = m.q(i) / kDeg;
     if (q_deg < l.q_min_deg(i) || q_deg > l.q_max_deg(i)) return FaultCode::kJointLimit;
   }
-  const Kinematics kin(cfg_->model);
-  const double r = kin.forward(m.q).norm();
+  const double r = y.norm();
   if (r < l.workspace_r_min_m || r > l.workspace_r_max_m) return FaultCode::kWorkspace;
-  if (std::abs(kin.jacobian_det(m.q)) < l.det_j_min_m2) return FaultCode::kSingular;
+  if (std::abs(Kinematics(cfg_->model).jacobian_det(m.q)) < l.det_j_min_m2) {
+    return FaultCode::kSingular;
+  }
   return FaultCode::kNone;
 }
 
@@ -180,8 +182,11 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
 
   if (hal_.read(reading_) != HalStatus::kOk) return enter_fault(FaultCode::kHalRead, rec);
   put(rec.q, reading_.q);
+  const Kinematics kin(cfg_->model);
+  const Vec2 y = kin.forward(reading_.q);  // once per tick: limits, record, contouring error
+  put(rec.y, y);
   if (ext != FaultCode::kNone) return enter_fault(ext, rec);
-  if (const FaultCode f = check_measurement(reading_, k); f != FaultCode::kNone) {
+  if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) {
     return enter_fault(f, rec);
   }
   last_q_ = reading_.q;
@@ -198,10 +203,7 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
     s = LoopState::kStopping;
   }
 
-  const Kinematics kin(cfg_->model);
   const CircleTrajectory circle(cfg_->trajectory);
-  const Vec2 y = kin.forward(reading_.q);
-  put(rec.y, y);
   rec.ec_m = circle.contouring_error(y);
   if (reading_.has_exact_qdot)
     rec.ec_true_m = circle.contouring_error(kin.forward(reading_.exact_q));

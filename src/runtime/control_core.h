@@ -64,7 +64,9 @@ class ControlCore {
   void enter_fault(FaultCode f, TickRecord& rec) noexcept;
   void start_running(std::uint64_t k) noexcept;
   void apply_config(const Config& next) noexcept;
-  [[nodiscard]] FaultCode check_measurement(const HalReading& m, std::uint64_t k) const noexcept;
+  // y = h(m.q), computed once per tick by the caller.
+  [[nodiscard]] FaultCode check_measurement(const HalReading& m, const Vec2& y,
+                                            std::uint64_t k) const noexcept;
   void build_controllers() noexcept;
 
   const Config* cfg_;
