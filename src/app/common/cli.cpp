@@ -2,7 +2,19 @@
 
 #include <cmath>
 
+#include "config/config.h"
+
 namespace armctl {
+
+std::shared_ptr<const Config> load_config_or_throw(const std::string& path) {
+  ConfigResult r = load_config(path);
+  if (!r.config) {
+    std::string all;
+    for (const auto& e : r.errors) all += (all.empty() ? "" : "\n") + e;
+    throw UsageError(all);
+  }
+  return r.config;
+}
 
 Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& value_flags,
            const std::set<std::string>& switch_flags, std::size_t max_positional) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -15,6 +16,11 @@ class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+struct Config;
+// Loads and validates a configuration file; every error of the file, one per line, in a
+// UsageError (exit status 2).
+[[nodiscard]] std::shared_ptr<const Config> load_config_or_throw(const std::string& path);
 
 class Args {
  public:

@@ -20,16 +20,6 @@ namespace {
 constexpr double kPaperInverseDynamicsPp = 0.0071;
 constexpr double kPaperSyntheticVelocityPp = 0.0022;
 
-std::shared_ptr<const Config> load_or_throw(const std::string& path) {
-  ConfigResult r = load_config(path);
-  if (!r.config) {
-    std::string all;
-    for (const auto& e : r.errors) all += (all.empty() ? "" : "\n") + e;
-    throw UsageError(all);
-  }
-  return r.config;
-}
-
 std::string result_json(const SimulationResult& r) {
   JsonObject o;
   o.add("controller", to_string(r.controller))
@@ -54,7 +44,7 @@ int simulate_main(const std::vector<std::string>& argv) {
                   {"--json", "--exact-velocity"});
   const auto path = args.get("--config");
   if (!path) throw UsageError("--config: expected a configuration file (--config FILE)");
-  auto base = load_or_throw(*path);
+  auto base = load_config_or_throw(*path);
   Config cfg = *base;
   if (const auto c = args.get("--controller")) {
     if (!parse_controller_kind(c->c_str(), cfg.controller.type)) {
@@ -116,7 +106,7 @@ int compare_main(const std::vector<std::string>& argv) {
   std::string path = ARMCTL_DEFAULT_SIM_CONFIG;
   if (access(path.c_str(), R_OK) != 0) path = ARMCTL_INSTALLED_SIM_CONFIG;
   if (const auto given = args.get("--config")) path = *given;
-  const auto base = load_or_throw(path);
+  const auto base = load_config_or_throw(path);
   SimulationOptions opt;
   opt.duration_s = args.positive("--duration").value_or(10.0);
   opt.settle_s = args.positive("--settle", true).value_or(2.0);

@@ -117,16 +117,6 @@ void write_file(const std::string& path, const std::string& text, const char* fl
   if (!f) throw UsageError(std::string(flag) + ": cannot write '" + path + "'");
 }
 
-std::shared_ptr<const Config> load_or_throw(const std::string& path) {
-  ConfigResult r = load_config(path);
-  if (!r.config) {
-    std::string all;
-    for (const auto& e : r.errors) all += (all.empty() ? "" : "\n") + e;
-    throw UsageError(all);
-  }
-  return r.config;
-}
-
 // ---- the line-preserving merge ---------------------------------------------------------------
 
 int indent_of(const std::string& l) {
@@ -790,7 +780,7 @@ int tune_main(const std::vector<std::string>& argv) {
   if (!cfg_path) throw UsageError("--config: expected a configuration file (--config FILE)");
   const auto grid = args.get("--grid");
   if (!grid) throw UsageError("--grid: expected the gains to search, e.g. --grid \"Ko=4:16:4\"");
-  const auto loaded = load_or_throw(*cfg_path);
+  const auto loaded = load_config_or_throw(*cfg_path);
   Config base = *loaded;
   if (const auto c = args.get("--controller")) {
     if (!parse_controller_kind(c->c_str(), base.controller.type)) {
