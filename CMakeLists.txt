@@ -22,6 +22,12 @@ option(ARMCTL_WITH_COMEDI "Build the Sensoray 626 / Comedi backend" ${COMEDI_FOU
 option(ARMCTL_BUILD_TESTS "Build the tests" ON)
 option(ARMCTL_BUILD_BENCH "Build the benchmarks" ON)
 
+# Unity builds compile several sources per translation unit: the heavy headers (Eigen, gtest,
+# yaml-cpp, spdlog) are parsed once per batch, which halves the build and so CI's time.
+# clang-tidy and cppcheck read a non-unity compile database (scripts/lint).
+option(ARMCTL_UNITY_BUILD "Build with CMake unity builds" ON)
+set(CMAKE_UNITY_BUILD ${ARMCTL_UNITY_BUILD})
+
 set(ARMCTL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 # -DARMCTL_SANITIZE=address builds everything with AddressSanitizer (and LeakSanitizer) for the

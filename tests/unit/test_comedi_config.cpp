@@ -5,15 +5,12 @@
 #include <string>
 
 #include "config/config.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& e : v) s += e + "\n";
-  return s;
-}
+using test::joined;
 
 TEST(ComediConfig, EncoderStartAngleDefaultsToThePlantStartPosture) {
   const ConfigResult r = parse_config(

@@ -8,9 +8,12 @@
 #include <vector>
 
 #include "config/config.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
+
+using test::joined;
 
 std::string source(const std::string& rel) { return std::string(ARMCTL_SOURCE_DIR) + "/" + rel; }
 
@@ -19,12 +22,6 @@ std::string read_text(const std::string& path) {
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-std::string joined(const std::vector<std::string>& errors) {
-  std::string all;
-  for (const auto& e : errors) all += e + "\n";
-  return all;
 }
 
 // Parses an inline document named "sim.yaml" and expects exactly one error.

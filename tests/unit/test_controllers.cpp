@@ -15,19 +15,16 @@
 #include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
 #include "support/alloc_counter.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
 
-constexpr double kEps = std::numeric_limits<double>::epsilon();
+using test::kEps;
+using test::shipped_sim_config;
+
 constexpr double kT = 1e-3;  // [s]
 const Vec2 kQ0(M_PI / 4.0, M_PI / 2.0);
-
-std::shared_ptr<const Config> shipped_sim_config() {
-  const ConfigResult r = load_config(std::string(ARMCTL_SOURCE_DIR) + "/config/sim.yaml");
-  EXPECT_TRUE(r.errors.empty()) << (r.errors.empty() ? "" : r.errors.front());
-  return r.config;
-}
 
 // The filter alone: with a motionless reference (v0 = 0) and Ko = 0 the secondary loop gives
 // omega_d = 0 and omegadot_d* = 0, so theta is the filter's response to q only.

@@ -12,11 +12,12 @@
 #include "model/kinematics.h"
 #include "model/rig_params.h"
 #include "model/trajectory.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
 
-constexpr double kEps = std::numeric_limits<double>::epsilon();
+using test::kEps;
 
 const RigParams kRig{};
 

@@ -10,17 +10,14 @@
 #include "config/config.h"
 #include "hal/sim/sim_plant.h"
 #include "runtime/offline_sim.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
 
-using Eigen::Vector2d;
+using test::shipped_sim_config;
 
-std::shared_ptr<const Config> shipped_sim_config() {
-  const ConfigResult r = load_config(std::string(ARMCTL_SOURCE_DIR) + "/config/sim.yaml");
-  EXPECT_TRUE(r.errors.empty()) << (r.errors.empty() ? "" : r.errors.front());
-  return r.config;
-}
+using Eigen::Vector2d;
 
 // --- Energy ------------------------------------------------------------------------------------
 //
