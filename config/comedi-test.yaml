@@ -10,6 +10,7 @@ loop:
   cpu: -1
   realtime: warn         # the VM may refuse some real-time steps; timing is not under test there
   overrun_limit: 3       # under QEMU -icount the guest's clock is steady (scripts/qemu-comedi-test)
+  stall_limit_ms: 20     # a wake-up this late after its deadline is a fault (loop stopped) [ms]
 
 run:
   autostart: true        # start tracking as soon as the daemon is up
@@ -68,6 +69,8 @@ limits:
   workspace_r_max_m: 0.24
   det_j_min_m2: 0.0015
   max_joint_speed_rad_s: 30
+  encoder_frozen_s: 0.15    # a joint whose count stays put longer than this [s] ...
+  encoder_frozen_u_V: 0.5   # ... with |u_j| >= this [V] has a frozen encoder
 
 telemetry:
   path: ""

@@ -7,6 +7,7 @@ loop:
   cpu: -1                # pin the loop thread to this CPU; -1: no pinning (restart-only)
   realtime: enforce      # enforce: a failed real-time set-up step is fatal; warn: log and go on
   overrun_limit: 3       # this many consecutive missed deadlines is a fault
+  stall_limit_ms: 20     # a wake-up this late after its deadline is a fault (loop stopped) [ms]
 
 run:
   autostart: false       # rig: the service never starts motion by itself; `armctl start` does
@@ -66,6 +67,8 @@ limits:
   workspace_r_max_m: 0.24
   det_j_min_m2: 0.0015       # |det J| = l1 l2 |sin q2| floor [m^2]
   max_joint_speed_rad_s: 30  # a larger step between two samples is an encoder glitch
+  encoder_frozen_s: 0.15    # a joint whose count stays put longer than this [s] ...
+  encoder_frozen_u_V: 0.5   # ... with |u_j| >= this [V] has a frozen encoder
 
 telemetry:
   path: /var/lib/armctl/telemetry.csv  # CSV written by the daemon; "" = none

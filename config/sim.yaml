@@ -7,6 +7,7 @@ loop:
   cpu: -1                # pin the loop thread to this CPU; -1: no pinning (restart-only)
   realtime: warn         # enforce: a failed real-time set-up step is fatal; warn: log and go on
   overrun_limit: 3       # this many consecutive missed deadlines is a fault
+  stall_limit_ms: 20     # a wake-up this late after its deadline is a fault (loop stopped) [ms]
 
 run:
   autostart: true        # bench: start tracking as soon as the daemon is up
@@ -31,6 +32,7 @@ plant:                   # the simulated arm (sim backend only)
   encoder_phase: [0.5, 0.5]  # where the first edge lies, in counts; 0.5 = rounding
   noise_std_rad: 0.0     # Gaussian noise on q before quantisation [rad]
   noise_seed: 1
+  faults: []             # injected faults (sim only), e.g. [{kind: encoder_freeze, at_s: 2.0, joint: 1}]
 
 controller:
   type: synthetic-velocity   # synthetic-velocity (57)-(58) | inverse-dynamics (55)-(56)
@@ -57,6 +59,8 @@ limits:
   workspace_r_max_m: 0.24
   det_j_min_m2: 0.0015       # |det J| = l1 l2 |sin q2| floor [m^2]
   max_joint_speed_rad_s: 30  # a larger step between two samples is an encoder glitch
+  encoder_frozen_s: 0.15    # a joint whose count stays put longer than this [s] ...
+  encoder_frozen_u_V: 0.5   # ... with |u_j| >= this [V] has a frozen encoder
 
 telemetry:
   path: ""                   # CSV file written by the daemon; "" = none (or --telemetry)

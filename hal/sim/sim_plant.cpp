@@ -50,6 +50,31 @@ void SimPlant::measure(HalReading& out) noexcept {
 
 HalStatus SimHal::read(HalReading& out) noexcept {
   plant_.measure(out);
+  if (!armed_) return HalStatus::kOk;
+  const SimPlantParams& p = plant_.params();
+  const double delta = p.counts_per_rev > 0 ? 2.0 * M_PI / p.counts_per_rev : 0.0;  // [rad]
+  for (std::size_t i = 0; i < p.fault_count; ++i) {
+    const SimFault& f = p.faults[i];
+    if (fired_[i] || plant_k_ < enable_k_ + f.at_periods) continue;
+    const auto j = static_cast<std::size_t>(f.joint);
+    if (f.kind == SimFaultKind::kEncoderGlitch) {
+      // One reading off by `counts`: the counter itself is intact, so the next read is right.
+      out.counts[j] += f.counts;
+      out.q(f.joint) += static_cast<double>(f.counts) * delta;
+      fired_[i] = true;
+    } else if (f.kind == SimFaultKind::kEncoderFreeze) {
+      frozen_[j] = true;
+      frozen_counts_[j] = out.counts[j];
+      frozen_q_(f.joint) = out.q(f.joint);
+      fired_[i] = true;
+    }
+  }
+  // The true state (exact_q, exact_qdot) moves on: only the encoder is stuck.
+  for (int j = 0; j < 2; ++j) {
+    if (!frozen_[static_cast<std::size_t>(j)]) continue;
+    out.counts[static_cast<std::size_t>(j)] = frozen_counts_[static_cast<std::size_t>(j)];
+    out.q(j) = frozen_q_(j);
+  }
   return HalStatus::kOk;
 }
 
@@ -70,10 +95,38 @@ void SimHal::on_tick(std::uint64_t k) noexcept {
 }
 
 HalStatus SimHal::write(const Eigen::Vector2d& u_V) noexcept {
+  if (armed_) {
+    const SimPlantParams& p = plant_.params();
+    for (std::size_t i = 0; i < p.fault_count; ++i) {
+      const SimFault& f = p.faults[i];
+      if (f.kind != SimFaultKind::kDacWriteFail || fired_[i] || plant_k_ < enable_k_ + f.at_periods)
+        continue;
+      // The D/A keeps its previous value, as a card does when a write does not reach it.
+      fired_[i] = true;
+      last_error_ = "injected fault: D/A write failed (plant.faults dac_write_fail)";
+      return HalStatus::kWriteFailed;
+    }
+  }
   held_u_ = u_V;
   return HalStatus::kOk;
 }
 
-HalStatus SimHal::write_zero() noexcept { return write(Eigen::Vector2d::Zero()); }
+// Never fails, not even under an injected D/A fault: the fault path's 0 V must reach the plant.
+HalStatus SimHal::write_zero() noexcept {
+  held_u_.setZero();
+  return HalStatus::kOk;
+}
+
+HalStatus SimHal::set_enable(bool on) noexcept {
+  if (on && !armed_) {
+    armed_ = true;
+    enable_k_ = plant_k_;
+    fired_.fill(false);
+  } else if (!on) {
+    armed_ = false;
+    frozen_.fill(false);
+  }
+  return HalStatus::kOk;
+}
 
 }  // namespace armctl

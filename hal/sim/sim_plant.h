@@ -3,12 +3,29 @@
 // D/A saturation, incremental-encoder quantisation, optional noise and model mismatch.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <random>
 
 #include "hal/hal.h"
 #include "model/dynamics.h"
 
 namespace armctl {
+
+// Faults the simulated rig injects into its own I/O (configured as plant.faults). Each is armed
+// when the amplifier is enabled (the loop enters Running) and fires `at_periods` periods later.
+enum class SimFaultKind : std::uint8_t {
+  kEncoderGlitch,  // one read: `joint`'s count jumps by `counts` (noise on the encoder lines)
+  kEncoderFreeze,  // every read from then on, until the amplifier is disabled: the count stays
+  kDacWriteFail,   // one write() of a command fails; write_zero() still works
+};
+struct SimFault {
+  SimFaultKind kind = SimFaultKind::kEncoderGlitch;
+  std::uint64_t at_periods = 0;  // periods after the amplifier was enabled
+  int joint = 0;                 // 0 or 1
+  std::int64_t counts = 0;       // glitch size [counts], signed
+};
+inline constexpr std::size_t kMaxSimFaults = 8;
 
 struct SimPlantParams {
   ThetaVector theta = kPaperTheta;  // the plant's own theta: differs from the controller's for
@@ -24,7 +41,9 @@ struct SimPlantParams {
   Eigen::Vector2d encoder_phase{0.5, 0.5};
   double noise_std_rad = 0.0;  // white Gaussian noise on q before quantisation [rad]
   std::uint64_t noise_seed = 1;
-  double u_limit_V = 10.0;  // D/A range +-10 V
+  double u_limit_V = 10.0;                       // D/A range +-10 V
+  std::array<SimFault, kMaxSimFaults> faults{};  // the first fault_count are active
+  std::size_t fault_count = 0;
 };
 
 class SimPlant {
@@ -58,6 +77,9 @@ class SimPlant {
 // on_tick(k) integrates the plant with that u up to time k T (several periods if the loop
 // skipped some, as the real arm would move on), read() samples the encoders. The daemon drives
 // it exactly as it drives the Comedi card.
+//
+// Injected faults (SimPlantParams::faults) act inside read() and write() only, on state sized
+// here at construction: nothing is allocated on the loop thread.
 class SimHal final : public Hal {
  public:
   explicit SimHal(const SimPlantParams& p) : plant_(p) {}
@@ -66,6 +88,9 @@ class SimHal final : public Hal {
   [[nodiscard]] HalStatus read(HalReading& out) noexcept override;
   [[nodiscard]] HalStatus write(const Eigen::Vector2d& u_V) noexcept override;
   [[nodiscard]] HalStatus write_zero() noexcept override;
+  // The rising edge arms the injected faults (Running begins); the falling edge ends a freeze.
+  [[nodiscard]] HalStatus set_enable(bool on) noexcept override;
+  [[nodiscard]] const char* last_error() const noexcept override { return last_error_; }
   [[nodiscard]] Eigen::Vector2d reference_posture() const noexcept override {
     return plant_.params().q0_rad;
   }
@@ -76,6 +101,14 @@ class SimHal final : public Hal {
   Eigen::Vector2d held_u_ = Eigen::Vector2d::Zero();
   std::uint64_t plant_k_ = 0;
   bool started_ = false;
+  // Fault injection: armed at the enable's rising edge, at period enable_k_.
+  bool armed_ = false;
+  std::uint64_t enable_k_ = 0;
+  std::array<bool, kMaxSimFaults> fired_{};
+  std::array<bool, 2> frozen_{};
+  std::array<std::int64_t, 2> frozen_counts_{};
+  Eigen::Vector2d frozen_q_ = Eigen::Vector2d::Zero();
+  const char* last_error_ = "";
 };
 
 }  // namespace armctl

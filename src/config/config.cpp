@@ -25,6 +25,20 @@ std::string fnv1a_hex(const std::string& bytes) {
   return buf;
 }
 
+const char* to_string(InjectedFaultKind k) noexcept {
+  switch (k) {
+    case InjectedFaultKind::kEncoderGlitch:
+      return "encoder_glitch";
+    case InjectedFaultKind::kEncoderFreeze:
+      return "encoder_freeze";
+    case InjectedFaultKind::kDacWriteFail:
+      return "dac_write_fail";
+    case InjectedFaultKind::kCorruptParameter:
+      return "corrupt_parameter";
+  }
+  return "unknown";
+}
+
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
@@ -302,14 +316,103 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h, std::array<bool, 
   }
 }
 
-void read_plant(Reader& r, const YAML::Node& root, PlantConfig& pl, const ThetaVector& model) {
+// plant.faults: a list of {kind, at_s, ...} mappings, each checked in place. Each kind admits
+// only its own keys, so a `counts` on a freeze is an error rather than silently ignored.
+void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal,
+                 int counts_per_rev, std::vector<InjectedFault>& out) {
+  if (!n.IsSequence()) {
+    r.error(
+        n.Mark(), p,
+        "expected a list of faults like {kind: encoder_glitch, at_s: 2.0, ...}, got " + render(n));
+    return;
+  }
+  if (hal.backend != "sim") {
+    // Injected faults belong to the simulated plant; on the rig they must never be active.
+    r.error(n.Mark(), p,
+            "fault injection is for the sim backend only, but hal.backend is " + hal.backend);
+    return;
+  }
+  if (n.size() > kMaxInjectedFaults) {
+    r.error(n.Mark(), p,
+            "expected at most " + std::to_string(kMaxInjectedFaults) + " faults, got " +
+                std::to_string(n.size()));
+    return;
+  }
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node f = n[i];
+    const std::string ip = p + "[" + std::to_string(i) + "]";
+    if (!f.IsMap()) {
+      r.error(f.Mark(), ip, "expected a mapping {kind: ..., at_s: ...}, got " + render(f));
+      continue;
+    }
+    const YAML::Node kn = f["kind"];
+    if (!kn.IsDefined()) {
+      r.error(f.Mark(), ip + ".kind",
+              "missing (one of encoder_glitch | encoder_freeze | dac_write_fail | "
+              "corrupt_parameter)");
+      continue;
+    }
+    std::string kind;
+    r.choice(f, ip, "kind",
+             {"encoder_glitch", "encoder_freeze", "dac_write_fail", "corrupt_parameter"}, kind);
+    if (kind.empty()) continue;
+    InjectedFault fault;
+    std::set<std::string> keys{"kind", "at_s"};
+    if (kind == "encoder_glitch") {
+      fault.kind = InjectedFaultKind::kEncoderGlitch;
+      keys.insert({"joint", "counts"});
+    } else if (kind == "encoder_freeze") {
+      fault.kind = InjectedFaultKind::kEncoderFreeze;
+      keys.insert("joint");
+    } else if (kind == "dac_write_fail") {
+      fault.kind = InjectedFaultKind::kDacWriteFail;
+    } else {
+      fault.kind = InjectedFaultKind::kCorruptParameter;
+      keys.insert("joint");
+    }
+    r.section(f, ip, keys);
+    // corrupt_parameter's joint defaults to 1; the encoder faults must say which joint.
+    std::vector<const char*> required{"at_s"};
+    if (fault.kind == InjectedFaultKind::kEncoderGlitch) required = {"at_s", "joint", "counts"};
+    if (fault.kind == InjectedFaultKind::kEncoderFreeze) required = {"at_s", "joint"};
+    for (const char* key : required) {
+      if (!f[key].IsDefined()) {
+        r.error(f.Mark(), ip + "." + key, std::string("missing (required for ") + kind + ")");
+      }
+    }
+    fault.at_s = -1.0;
+    r.number(
+        f, ip, "at_s", fault.at_s, [](double v) { return v >= 0.0 && v <= 1e6; },
+        "a time in [0, 1e6] s after entering Running");
+    int joint = 1;
+    r.integer(
+        f, ip, "joint", joint, [](long long v) { return v == 1 || v == 2; }, "a joint, 1 or 2");
+    fault.joint = joint - 1;
+    if (fault.kind == InjectedFaultKind::kEncoderGlitch) {
+      int counts = 0;
+      r.integer(
+          f, ip, "counts", counts,
+          [](long long v) { return v != 0 && v >= -(1ll << 24) && v <= (1ll << 24); },
+          "a non-zero jump in counts, |counts| <= 16777216");
+      fault.counts = counts;
+      if (counts_per_rev == 0 && f["counts"].IsDefined()) {
+        r.error(f["counts"].Mark(), ip + ".counts",
+                "an encoder glitch needs a quantised encoder, but plant.counts_per_rev is 0");
+      }
+    }
+    out.push_back(fault);
+  }
+}
+
+void read_plant(Reader& r, const YAML::Node& root, PlantConfig& pl, const ThetaVector& model,
+                const HalConfig& hal) {
   pl.theta = model;
   const YAML::Node n = root["plant"];
   if (!n.IsDefined()) return;
   const std::string p = "plant";
   if (!r.section(n, p,
                  {"theta", "q0_deg", "substeps", "counts_per_rev", "encoder_phase", "noise_std_rad",
-                  "noise_seed"}))
+                  "noise_seed", "faults"}))
     return;
   r.numbers<12>(n, p, "theta", pl.theta, kPositive, "positive numbers (Table 1, theta_1..12)");
   r.vec2(n, p, "q0_deg", pl.q0_deg, kAny, "numbers [deg]");
@@ -328,6 +431,9 @@ void read_plant(Reader& r, const YAML::Node& root, PlantConfig& pl, const ThetaV
       n, p, "noise_seed", seed, [](long long v) { return v >= 0 && v < (1ll << 31); },
       "a non-negative integer");
   pl.noise_seed = static_cast<std::uint64_t>(seed);
+  if (const YAML::Node f = n["faults"]; f.IsDefined()) {
+    read_faults(r, f, p + ".faults", hal, pl.counts_per_rev, pl.faults);
+  }
 }
 
 void read_limits(Reader& r, const YAML::Node& root, LimitsConfig& l) {
@@ -336,7 +442,8 @@ void read_limits(Reader& r, const YAML::Node& root, LimitsConfig& l) {
   const std::string p = "limits";
   if (!r.section(n, p,
                  {"u_max_V", "u_policy", "q_min_deg", "q_max_deg", "workspace_r_min_m",
-                  "workspace_r_max_m", "det_j_min_m2", "max_joint_speed_rad_s"}))
+                  "workspace_r_max_m", "det_j_min_m2", "max_joint_speed_rad_s", "encoder_frozen_s",
+                  "encoder_frozen_u_V"}))
     return;
   r.vec2(
       n, p, "u_max_V", l.u_max_V, [](double v) { return v > 0.0 && v <= 10.0; },
@@ -351,6 +458,12 @@ void read_limits(Reader& r, const YAML::Node& root, LimitsConfig& l) {
   r.number(n, p, "det_j_min_m2", l.det_j_min_m2, kPositive, "a positive number [m^2]");
   r.number(n, p, "max_joint_speed_rad_s", l.max_joint_speed_rad_s, kPositive,
            "a positive speed [rad/s]");
+  r.number(
+      n, p, "encoder_frozen_s", l.encoder_frozen_s, [](double v) { return v > 0.0 && v <= 60.0; },
+      "a duration in (0, 60] s");
+  r.number(
+      n, p, "encoder_frozen_u_V", l.encoder_frozen_u_V,
+      [](double v) { return v > 0.0 && v <= 10.0; }, "a voltage in (0, 10] V");
 }
 
 // Cross-field checks, once every field has been read.
@@ -472,7 +585,8 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
 
     if (const YAML::Node n = root["loop"];
         n.IsDefined() &&
-        r.section(n, "loop", {"period_s", "priority", "cpu", "realtime", "overrun_limit"})) {
+        r.section(n, "loop",
+                  {"period_s", "priority", "cpu", "realtime", "overrun_limit", "stall_limit_ms"})) {
       r.number(
           n, "loop", "period_s", cfg->loop.period_s, [](double v) { return v >= 1e-5 && v <= 0.1; },
           "a period in [1e-5, 0.1] s");
@@ -488,6 +602,9 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
       r.integer(
           n, "loop", "overrun_limit", cfg->loop.overrun_limit,
           [](long long v) { return v >= 1 && v <= 1000; }, "an integer 1..1000");
+      r.number(
+          n, "loop", "stall_limit_ms", cfg->loop.stall_limit_ms,
+          [](double v) { return v >= 1.0 && v <= 10000.0; }, "a duration in [1, 10000] ms");
     }
     if (const YAML::Node n = root["run"];
         n.IsDefined() && r.section(n, "run", {"autostart", "stop_ramp_s", "reload_on_change"})) {
@@ -506,7 +623,7 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
       r.numbers<12>(n, "model", "theta", cfg->model.theta, kPositive,
                     "positive numbers (Table 1, theta_1..12)");
     }
-    read_plant(r, root, cfg->plant, cfg->model.theta);
+    read_plant(r, root, cfg->plant, cfg->model.theta, cfg->hal);
     for (std::size_t i = 0; i < 2; ++i) {
       if (!q0_given[i]) cfg->hal.comedi.encoder_q0_deg[i] = cfg->plant.q0_deg(static_cast<int>(i));
     }

@@ -3,6 +3,8 @@
 // errors of a file are reported together (see load_config).
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -26,6 +28,9 @@ struct LoopConfig {
   int cpu = -1;            // CPU the loop thread is pinned to; -1: not pinned
   RealtimePolicy realtime = RealtimePolicy::kWarn;
   int overrun_limit = 3;  // consecutive overruns that make a fault
+  // A tick that wakes this long after its deadline is a fault (kStalled): the loop was stopped
+  // (SIGSTOP, a debugger, a hung CPU) for longer than the arm may go uncontrolled [ms].
+  double stall_limit_ms = 20.0;
 };
 
 struct RunConfig {
@@ -63,6 +68,25 @@ struct HalConfig {
   ComediConfig comedi;
 };
 
+// A fault the sim backend injects (plant.faults), for testing the safety layer end to end.
+// Never on the rig: the validator rejects plant.faults unless hal.backend is sim.
+enum class InjectedFaultKind : std::uint8_t {
+  kEncoderGlitch,     // one read: joint's count jumps by `counts` (trips the encoder-jump check)
+  kEncoderFreeze,     // from at_s on, the joint's count stops changing (a stuck counter)
+  kDacWriteFail,      // one write of a command fails (HalStatus::kWriteFailed)
+  kCorruptParameter,  // the running controller's Kp'[joint] becomes NaN (corrupted memory)
+};
+[[nodiscard]] const char* to_string(InjectedFaultKind k) noexcept;
+
+struct InjectedFault {
+  InjectedFaultKind kind = InjectedFaultKind::kEncoderGlitch;
+  double at_s = 0.0;        // time after entering Running [s] (re-armed by every start)
+  int joint = 0;            // 0-based joint index (the file says joint: 1 | 2)
+  std::int64_t counts = 0;  // encoder_glitch: the jump [counts], signed
+  bool operator==(const InjectedFault&) const = default;
+};
+inline constexpr std::size_t kMaxInjectedFaults = 8;
+
 struct PlantConfig {
   ThetaVector theta = kPaperTheta;  // the plant's theta (model mismatch if != model's)
   Vec2 q0_deg{45.0, 90.0};          // initial posture, also the encoders' preload posture
@@ -71,6 +95,7 @@ struct PlantConfig {
   Vec2 encoder_phase{0.5, 0.5};     // first-edge phase per joint, [0, 1)
   double noise_std_rad = 0.0;       // [rad]
   std::uint64_t noise_seed = 1;
+  std::vector<InjectedFault> faults;  // at most kMaxInjectedFaults; sim backend only
 };
 
 struct ControllerConfig {
@@ -88,6 +113,12 @@ struct LimitsConfig {
   double workspace_r_max_m = 0.24;
   double det_j_min_m2 = 1.5e-3;         // |det J| floor [m^2] (0.1 l1 l2 at the paper's arm)
   double max_joint_speed_rad_s = 30.0;  // a larger step between samples is an encoder glitch
+  // A joint whose measured angle has not changed for longer than encoder_frozen_s and whose
+  // command is |u_j| >= encoder_frozen_u_V has a frozen encoder. On the shipped circle (both
+  // controllers, 2000 and 8000 counts/rev, 30 s offline) a joint sits on one count for at most
+  // 34 ms, with or without |u_j| >= 0.5 V: the default time leaves a margin of 4.4.
+  double encoder_frozen_s = 0.15;   // [s]
+  double encoder_frozen_u_V = 0.5;  // [V]
 };
 
 struct TelemetryConfig {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace armctl {
 
@@ -43,6 +44,11 @@ const char* to_string(FaultCode f) noexcept {
       return "reference unreachable";
     case FaultCode::kOverrun:
       return "consecutive deadline overruns reached loop.overrun_limit";
+    case FaultCode::kEncoderFrozen:
+      return "encoder frozen: count unchanged beyond limits.encoder_frozen_s under |u| >= "
+             "limits.encoder_frozen_u_V";
+    case FaultCode::kStalled:
+      return "loop stalled beyond loop.stall_limit_ms";
   }
   return "unknown";
 }
@@ -63,8 +69,82 @@ double encoder_resolution(const Config& c) noexcept {
 }
 }  // namespace
 
+void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept {
+  for (const InjectedFault& f : cfg.plant.faults) {
+    if (p.fault_count == p.faults.size()) break;  // the validator allows no more
+    SimFault s;
+    switch (f.kind) {
+      case InjectedFaultKind::kEncoderGlitch:
+        s.kind = SimFaultKind::kEncoderGlitch;
+        break;
+      case InjectedFaultKind::kEncoderFreeze:
+        s.kind = SimFaultKind::kEncoderFreeze;
+        break;
+      case InjectedFaultKind::kDacWriteFail:
+        s.kind = SimFaultKind::kDacWriteFail;
+        break;
+      case InjectedFaultKind::kCorruptParameter:
+        continue;  // not the HAL's: see ControlCore::plan_corruption()
+    }
+    s.at_periods = static_cast<std::uint64_t>(std::llround(f.at_s / cfg.loop.period_s));
+    s.joint = f.joint;
+    s.counts = f.counts;
+    p.faults[p.fault_count++] = s;
+  }
+}
+
 ControlCore::ControlCore(const Config& cfg, Hal& hal) : cfg_(&cfg), hal_(hal) {
   build_controllers();
+  plan_corruption();
+}
+
+void ControlCore::plan_corruption() noexcept {
+  has_corruption_ = false;
+  for (const InjectedFault& f : cfg_->plant.faults) {
+    if (f.kind != InjectedFaultKind::kCorruptParameter) continue;
+    has_corruption_ = true;
+    corrupt_after_ticks_ = static_cast<std::uint64_t>(std::llround(f.at_s / cfg_->loop.period_s));
+    corrupt_joint_ = f.joint;
+  }
+}
+
+void ControlCore::corrupt_running_controller() noexcept {
+  // A copy of the gains in force with one value NaN, handed over exactly as a reload's are: the
+  // controller's own arithmetic must then produce the non-finite command the safety layer sees.
+  if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
+    SyntheticVelocityGains g = sv_->gains();
+    g.kp(corrupt_joint_) = std::numeric_limits<double>::quiet_NaN();
+    sv_->set_gains(g);
+  } else {
+    InverseDynamicsGains g = id_->gains();
+    g.kp(corrupt_joint_) = std::numeric_limits<double>::quiet_NaN();
+    id_->set_gains(g);
+  }
+}
+
+bool ControlCore::encoder_frozen(const HalReading& m, std::uint64_t k) noexcept {
+  const LimitsConfig& l = cfg_->limits;
+  bool frozen = false;
+  for (int j = 0; j < 2; ++j) {
+    const auto i = static_cast<std::size_t>(j);
+    // A quantised reading repeats exactly (the same count gives the same angle); an exact one
+    // never does while the arm moves. The stretch starts at the last reading that differed.
+    if (!have_last_q_ || m.q(j) != last_q_(j)) {
+      still_[i] = false;
+      continue;
+    }
+    if (!still_[i]) {
+      still_[i] = true;
+      still_since_[i] = last_q_tick_;
+    }
+    // Still for too long while the D/A holds a voltage that moves the arm (last_u_: what it held
+    // since the last reading). Judged on the present |u| only: a controller facing a frozen
+    // reading swings its command through zero, and a continuous-|u| rule would restart its
+    // clock at every crossing (0.36-0.40 s to detect instead of 0.10-0.25 s, measured).
+    const double still_s = static_cast<double>(k - still_since_[i]) * cfg_->loop.period_s;
+    if (still_s > l.encoder_frozen_s && std::abs(last_u_(j)) >= l.encoder_frozen_u_V) frozen = true;
+  }
+  return frozen;
 }
 
 void ControlCore::build_controllers() noexcept {
@@ -90,6 +170,7 @@ void ControlCore::apply_config(const Config& next) noexcept {
   } else {
     build_controllers();
   }
+  plan_corruption();
 }
 
 void ControlCore::prime() noexcept {
@@ -112,6 +193,8 @@ void ControlCore::enter_fault(FaultCode f, TickRecord& rec) noexcept {
 
 void ControlCore::start_running(std::uint64_t k) noexcept {
   start_tick_ = k;
+  corruption_armed_ = has_corruption_;
+  still_ = {false, false};
   ControlInput in;
   in.t_s = 0.0;
   in.q = reading_.q;
@@ -174,6 +257,10 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
       fault_.store(FaultCode::kNone, std::memory_order_release);
       state_.store(LoopState::kReady, std::memory_order_release);
       have_last_q_ = false;  // the arm may have been moved by hand while faulted
+      still_ = {false, false};
+      // The controllers come back from the configuration, which also undoes an injected
+      // corrupt_parameter (the next start resets their states in any case).
+      build_controllers();
     }
     rec.state = state();
     rec.fault = fault();
@@ -189,6 +276,7 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) {
     return enter_fault(f, rec);
   }
+  if (encoder_frozen(reading_, k)) return enter_fault(FaultCode::kEncoderFrozen, rec);
   last_q_ = reading_.q;
   last_q_tick_ = k;
   have_last_q_ = true;
@@ -217,6 +305,11 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
     in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
     in.exact_qdot = reading_.exact_qdot;
     ControlOutput out;
+    // plant.faults corrupt_parameter: one flag test per tick when none is configured.
+    if (corruption_armed_ && k - start_tick_ >= corrupt_after_ticks_) {
+      corruption_armed_ = false;
+      corrupt_running_controller();
+    }
     if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
       sv_->step(in, out);
     } else {

@@ -12,11 +12,17 @@
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
 #include "hal/hal.h"
+#include "hal/sim/sim_plant.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
 
 enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault };
+
+// The sim backend's share of plant.faults (encoder glitch and freeze, D/A write failure) into
+// the plant's parameters, at_s rounded to whole periods. corrupt_parameter stays with the
+// ControlCore, which owns the controllers. Set-up half: call before constructing the SimHal.
+void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept;
 
 class ControlCore {
  public:
@@ -68,6 +74,12 @@ class ControlCore {
   [[nodiscard]] FaultCode check_measurement(const HalReading& m, const Vec2& y,
                                             std::uint64_t k) const noexcept;
   void build_controllers() noexcept;
+  // plant.faults' corrupt_parameter, if any, into corrupt_*_ (set-up and config swap).
+  void plan_corruption() noexcept;
+  // Kp'[joint] of the running controller set to NaN, through the same set_gains() a reload uses.
+  void corrupt_running_controller() noexcept;
+  // limits.encoder_frozen_*: true if a joint's reading has been still for too long under voltage.
+  [[nodiscard]] bool encoder_frozen(const HalReading& m, std::uint64_t k) noexcept;
 
   const Config* cfg_;
   Hal& hal_;
@@ -91,6 +103,15 @@ class ControlCore {
   std::uint64_t start_tick_ = 0;
   std::uint64_t stop_tick_ = 0;
   bool exact_velocity_ = false;
+  // Frozen-encoder watch: per joint, whether the reading has been still under |u| >= the limit
+  // since tick still_since_.
+  std::array<bool, 2> still_{};
+  std::array<std::uint64_t, 2> still_since_{};
+  // Injected corrupt_parameter (plant.faults): armed by every start, fires once.
+  bool has_corruption_ = false;
+  bool corruption_armed_ = false;
+  std::uint64_t corrupt_after_ticks_ = 0;
+  int corrupt_joint_ = 0;
 };
 
 }  // namespace armctl

@@ -4,11 +4,12 @@ namespace armctl {
 
 PeriodicLoop::PeriodicLoop(ControlCore& core, LoopClock& clock, std::int64_t period_ns,
                            int overrun_limit, SpscRing<TickRecord>& telemetry,
-                           SpscRing<LoopEvent>& events)
+                           SpscRing<LoopEvent>& events, std::int64_t stall_limit_ns)
     : core_(core),
       clock_(clock),
       period_ns_(period_ns),
       overrun_limit_(overrun_limit),
+      stall_limit_ns_(stall_limit_ns),
       telemetry_(telemetry),
       events_(events) {}
 
@@ -29,6 +30,10 @@ bool PeriodicLoop::one_tick() noexcept {
   const std::int64_t deadline = t0 + static_cast<std::int64_t>(k_) * period_ns_;
   clock_.sleep_until_ns(deadline);
   const std::int64_t wake = clock_.now_ns();
+  // A wake-up this late means the loop did not run for that long (SIGSTOP, a debugger, a
+  // starved CPU): the arm went uncontrolled. Raised before the tick so that this very tick
+  // latches the fault and writes 0 V. An overrun alone skips periods and carries on.
+  if (wake - deadline > stall_limit_ns_) core_.raise_fault(FaultCode::kStalled);
 
   core_.tick(k_, rec_);
 
@@ -57,6 +62,11 @@ bool PeriodicLoop::one_tick() noexcept {
     }
   } else {
     consecutive_overruns_ = 0;
+  }
+  // Stalled inside the tick instead: its output went out late; the next tick faults (after the
+  // overrun count, so that the more specific reason wins).
+  if (end - deadline > stall_limit_ns_ && rec_.state != LoopState::kFault) {
+    core_.raise_fault(FaultCode::kStalled);
   }
   k_ = plan.next_k;
   return true;

@@ -31,10 +31,17 @@ struct LoopCounters {
   std::atomic<std::uint64_t> events_dropped{0};
 };
 
+// loop.stall_limit_ms's default [ns].
+inline constexpr std::int64_t kDefaultStallLimitNs = 20'000'000;
+
 class PeriodicLoop {
  public:
+  // stall_limit_ns: a tick that wakes later than this past its deadline is a fault (kStalled)
+  // in that same tick; a tick that ends later than this past its deadline (stalled while
+  // running) faults the next one.
   PeriodicLoop(ControlCore& core, LoopClock& clock, std::int64_t period_ns, int overrun_limit,
-               SpscRing<TickRecord>& telemetry, SpscRing<LoopEvent>& events);
+               SpscRing<TickRecord>& telemetry, SpscRing<LoopEvent>& events,
+               std::int64_t stall_limit_ns = kDefaultStallLimitNs);
 
   // Runs until request_exit(); then writes 0 V once more and returns. Call on the loop thread.
   void run() noexcept;
@@ -57,6 +64,7 @@ class PeriodicLoop {
   LoopClock& clock_;
   const std::int64_t period_ns_;
   const int overrun_limit_;
+  const std::int64_t stall_limit_ns_;
   SpscRing<TickRecord>& telemetry_;
   SpscRing<LoopEvent>& events_;
   std::atomic<bool> exit_{false};

@@ -24,6 +24,8 @@ enum class FaultCode : std::uint8_t {
   kEncoderJump,
   kUnreachable,
   kOverrun,
+  kEncoderFrozen,  // a count unchanged too long under voltage (limits.encoder_frozen_*)
+  kStalled,        // a wake-up later than loop.stall_limit_ms past its deadline
 };
 [[nodiscard]] const char* to_string(FaultCode f) noexcept;
 

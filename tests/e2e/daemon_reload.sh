@@ -23,6 +23,7 @@ CFG=$WORK/sim.yaml
 # The machines that run the tests are shared and noisy: a burst of overruns must not fault the
 # run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
 sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
   "$SRC/config/sim.yaml" >"$CFG"
 cp "$CFG" "$WORK/original.yaml"
 "$BIN/armctld" --config "$CFG" --telemetry "$WORK/run.csv" --summary "$WORK/summary.json" \

@@ -22,6 +22,7 @@ SOCK=$WORK/armctl.sock
 # The machines that run the tests are shared and noisy: a burst of overruns must not fault the
 # run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
 sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
   "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
 grep -q "$SOCK" "$WORK/sim.yaml" || fail "could not point the config at $SOCK"
 

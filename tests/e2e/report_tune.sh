@@ -29,6 +29,7 @@ command -v gnuplot >/dev/null || { echo "FAIL: gnuplot is not installed (scripts
 SOCK=$WORK/armctl.sock
 # Shared, noisy machines: a burst of overruns must not fault the daemon runs here.
 sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
   "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
 grep -q "$SOCK" "$WORK/sim.yaml" || { echo "FAIL: could not point the config at $SOCK" >&2; exit 1; }
 

@@ -1,6 +1,7 @@
 #include "app/daemon/backends.h"
 
 #include "hal/sim/sim_plant.h"
+#include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
 #ifdef ARMCTL_HAVE_COMEDI
 #include "hal/comedi/comedi_hal.h"
@@ -9,7 +10,11 @@
 namespace armctl {
 
 std::unique_ptr<Hal> make_hal(const Config& cfg, HalUse use) {
-  if (cfg.hal.backend == "sim") return std::make_unique<SimHal>(sim_plant_params(cfg));
+  if (cfg.hal.backend == "sim") {
+    SimPlantParams p = sim_plant_params(cfg);
+    add_sim_faults(cfg, p);  // plant.faults: the validator admits them on the sim backend only
+    return std::make_unique<SimHal>(p);
+  }
 #ifdef ARMCTL_HAVE_COMEDI
   return comedi::make_comedi_hal(cfg.hal.comedi, use == HalUse::kZeroOutputs
                                                      ? comedi::SetupMode::kOutputsOnly

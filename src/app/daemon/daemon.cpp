@@ -107,6 +107,7 @@ std::string restart_only_change(const Config& a, const Config& b) {
            differ("hal.backend", a.hal.backend, b.hal.backend),
            differ("hal.comedi", a.hal.comedi, b.hal.comedi),
            differ("loop.overrun_limit", a.loop.overrun_limit, b.loop.overrun_limit),
+           differ("loop.stall_limit_ms", a.loop.stall_limit_ms, b.loop.stall_limit_ms),
            differ("telemetry.decimation", a.telemetry.decimation, b.telemetry.decimation),
            differ("run.reload_on_change", a.run.reload_on_change, b.run.reload_on_change),
            differ("socket.path", a.socket.path, b.socket.path),
@@ -123,6 +124,7 @@ std::string restart_only_change(const Config& a, const Config& b) {
       pa.noise_std_rad != pb.noise_std_rad || pa.noise_seed != pb.noise_seed) {
     return "plant differs (the simulated arm) and needs a restart";
   }
+  if (pa.faults != pb.faults) return "plant.faults differs and needs a restart";
   return "";
 }
 
@@ -597,8 +599,9 @@ int Daemon::run() {
   core_ = std::make_unique<ControlCore>(cfg, *hal_);
   core_->prime();
   const auto period_ns = static_cast<std::int64_t>(std::llround(cfg.loop.period_s * 1e9));
-  loop_ = std::make_unique<PeriodicLoop>(*core_, clock_, period_ns, cfg.loop.overrun_limit,
-                                         *telemetry_ring_, *events_);
+  loop_ = std::make_unique<PeriodicLoop>(
+      *core_, clock_, period_ns, cfg.loop.overrun_limit, *telemetry_ring_, *events_,
+      static_cast<std::int64_t>(std::llround(cfg.loop.stall_limit_ms * 1e6)));
   writer_->start();
 
   std::promise<void> thread_ready;
