@@ -21,6 +21,9 @@ endif()
 option(ARMCTL_WITH_COMEDI "Build the Sensoray 626 / Comedi backend" ${COMEDI_FOUND})
 option(ARMCTL_BUILD_TESTS "Build the tests" ON)
 option(ARMCTL_BUILD_BENCH "Build the benchmarks" ON)
+# The verification gates (sanitizer runs, lint, valgrind; see tests/CMakeLists.txt) are CTest
+# tests of the main build; a sanitizer build does not register them again.
+option(ARMCTL_GATES "Register the verification gates as CTest tests" ON)
 
 # Unity builds compile several sources per translation unit: the heavy headers (Eigen, gtest,
 # yaml-cpp, spdlog) are parsed once per batch, which halves the build and so CI's time.
@@ -30,16 +33,26 @@ set(CMAKE_UNITY_BUILD ${ARMCTL_UNITY_BUILD})
 
 set(ARMCTL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
-# -DARMCTL_SANITIZE=address builds everything with AddressSanitizer (and LeakSanitizer) for the
-# reload stress test. The daemon's allocation counter replaces malloc, which ASan also does, so
-# a sanitized armctld counts nothing and says so in its status (loop_allocations: null).
-set(ARMCTL_SANITIZE "" CACHE STRING "Sanitizer for the whole build: empty or address")
+# -DARMCTL_SANITIZE=address builds everything with AddressSanitizer, LeakSanitizer and
+# UndefinedBehaviorSanitizer; =thread with ThreadSanitizer and UBSan (scripts/sanitize runs the
+# suite on both). Any report aborts or fails the process (no recovery). The daemon's allocation
+# counter replaces malloc, which the sanitizers also do, so a sanitized armctld counts nothing
+# and says so in its status (loop_allocations: null); it also skips mlockall, which cannot lock
+# the sanitizers' shadow memory. -O1 -g1: a sanitized build is for finding bugs, not for speed,
+# and it compiles faster.
+set(ARMCTL_SANITIZE "" CACHE STRING "Sanitizers for the whole build: empty, address or thread")
 if(ARMCTL_SANITIZE STREQUAL "address")
-  add_compile_options(-fsanitize=address -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address)
-  add_compile_definitions(ARMCTL_SANITIZED=1)
+  set(ARMCTL_SANITIZER_FLAGS -fsanitize=address,undefined)
+elseif(ARMCTL_SANITIZE STREQUAL "thread")
+  set(ARMCTL_SANITIZER_FLAGS -fsanitize=thread,undefined)
 elseif(NOT ARMCTL_SANITIZE STREQUAL "")
-  message(FATAL_ERROR "ARMCTL_SANITIZE must be empty or address, not ${ARMCTL_SANITIZE}")
+  message(FATAL_ERROR "ARMCTL_SANITIZE must be empty, address or thread, not ${ARMCTL_SANITIZE}")
+endif()
+if(ARMCTL_SANITIZER_FLAGS)
+  add_compile_options(${ARMCTL_SANITIZER_FLAGS} -fno-sanitize-recover=all -fno-omit-frame-pointer
+    -O1 -g1)
+  add_link_options(${ARMCTL_SANITIZER_FLAGS})
+  add_compile_definitions(ARMCTL_SANITIZED=1)
 endif()
 
 # model <- control <- runtime <- app; model <- hal <- app. Controllers never see the HAL.
@@ -95,10 +108,16 @@ add_executable(armctl src/app/armctl_main.cpp)
 target_link_libraries(armctl PRIVATE armctl_app)
 target_compile_options(armctl PRIVATE ${ARMCTL_WARNINGS})
 
+# The allocation counter interposes malloc for the whole process: an object library, so that
+# only the programs that want it (armctld, the unit tests) get it.
+add_library(armctl_alloc_hook OBJECT src/runtime/alloc/alloc_hook.cpp)
+target_include_directories(armctl_alloc_hook PUBLIC src)
+target_compile_options(armctl_alloc_hook PRIVATE ${ARMCTL_WARNINGS})
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/app/armctld_main.cpp)
   file(GLOB ARMCTL_DAEMON_SOURCES CONFIGURE_DEPENDS src/app/daemon/*.cpp)
   add_executable(armctld src/app/armctld_main.cpp ${ARMCTL_DAEMON_SOURCES})
-  target_link_libraries(armctld PRIVATE armctl_app spdlog::spdlog)
+  target_link_libraries(armctld PRIVATE armctl_alloc_hook armctl_app spdlog::spdlog)
   if(SYSTEMD_FOUND)
     target_link_libraries(armctld PRIVATE PkgConfig::SYSTEMD)
     target_compile_definitions(armctld PRIVATE ARMCTL_HAVE_SYSTEMD=1)
@@ -113,6 +132,16 @@ endif()
 # Extra targets kept in their own files (the Comedi test tools; install rules and packaging).
 include(cmake/Comedi.cmake OPTIONAL)
 include(cmake/Packaging.cmake OPTIONAL)
+
+# The fuzz targets are built by scripts/fuzz with clang's libFuzzer; this never-built object
+# library only puts them in the compile database, so that scripts/lint checks them too.
+option(ARMCTL_FUZZ_OBJECTS "List the fuzz targets in the compile database (for lint)" OFF)
+if(ARMCTL_FUZZ_OBJECTS)
+  file(GLOB ARMCTL_FUZZ_SOURCES CONFIGURE_DEPENDS tests/fuzz/*.cpp)
+  add_library(armctl_fuzz_lint OBJECT EXCLUDE_FROM_ALL ${ARMCTL_FUZZ_SOURCES})
+  target_include_directories(armctl_fuzz_lint PRIVATE tests)
+  target_link_libraries(armctl_fuzz_lint PRIVATE armctl_app yaml-cpp)
+endif()
 
 if(ARMCTL_BUILD_TESTS)
   enable_testing()

@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 #include <time.h>
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -63,7 +64,7 @@ Recording record_closed_loop(const Config& cfg) {
   ControlCore core(cfg, hal);
   core.prime();
   core.command(Command::kStart);
-  const auto n = static_cast<std::uint64_t>(kSimDuration_s / cfg.loop.period_s + 0.5);
+  const auto n = static_cast<std::uint64_t>(std::llround(kSimDuration_s / cfg.loop.period_s));
   rec.q.reserve(n + 1);
   rec.u.reserve(n + 1);
   TickRecord tr;

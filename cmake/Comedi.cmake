@@ -26,5 +26,5 @@ if(ARMCTL_BUILD_TESTS AND TARGET armctld)
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/qemu-comedi-test
       --bin-dir $<TARGET_FILE_DIR:armctld> --source-dir ${PROJECT_SOURCE_DIR})
   set_tests_properties(comedi_qemu PROPERTIES
-    LABELS "e2e;comedi;qemu" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+    LABELS "e2e;comedi;qemu;no-sanitize" TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()

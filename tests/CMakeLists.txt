@@ -1,12 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Unit tests: one binary, every tests/unit/*.cpp, with the allocation counter linked in.
+# Unit tests: one binary, every tests/unit/*.cpp, with the daemon's allocation hook linked in.
 file(GLOB ARMCTL_UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
-add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS} support/alloc_counter.cpp)
+add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS})
 target_include_directories(armctl_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(armctl_unit_tests PRIVATE armctl_app GTest::gtest GTest::gtest_main
-  yaml-cpp)
+target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_app GTest::gtest
+  GTest::gtest_main yaml-cpp)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The Comedi backend's logic runs against its fake device (tests/unit/test_comedi_*.cpp);
@@ -17,18 +17,43 @@ if(TARGET armctl_hal_comedi)
 endif()
 gtest_discover_tests(armctl_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
-# End-to-end tests drive the built programs as a user would.
+# End-to-end tests drive the built programs as a user would. Header lines of a script:
+#   "# ctest-timeout: SECONDS"   a longer timeout than 300 s;
+#   "# ctest-labels: L1 L2"      more labels (no-sanitize: not run on the sanitizer builds);
+#   "# ctest-run-serial"         never beside another test (it loads the machine, or measures).
 file(GLOB ARMCTL_E2E_TESTS CONFIGURE_DEPENDS e2e/*.sh)
 foreach(script ${ARMCTL_E2E_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME e2e_${name}
     COMMAND bash ${script} $<TARGET_FILE_DIR:armctl> ${PROJECT_SOURCE_DIR})
-  # A script may ask for a longer timeout with a line "# ctest-timeout: SECONDS".
   file(STRINGS ${script} timeout_line REGEX "^# ctest-timeout: [0-9]+$")
   set(timeout 300)
   if(timeout_line)
     string(REGEX REPLACE "^# ctest-timeout: " "" timeout "${timeout_line}")
   endif()
+  set(labels e2e)
+  file(STRINGS ${script} labels_line REGEX "^# ctest-labels: [a-z0-9 -]+$")
+  if(labels_line)
+    string(REGEX REPLACE "^# ctest-labels: " "" extra "${labels_line}")
+    separate_arguments(extra)
+    list(APPEND labels ${extra})
+  endif()
   # Exit status 77: the environment cannot run the test (it says why); CTest shows it skipped.
-  set_tests_properties(e2e_${name} PROPERTIES LABELS e2e TIMEOUT ${timeout} SKIP_RETURN_CODE 77)
+  set_tests_properties(e2e_${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout}
+    SKIP_RETURN_CODE 77)
+  file(STRINGS ${script} serial_line REGEX "^# ctest-run-serial$")
+  if(serial_line)
+    set_tests_properties(e2e_${name} PROPERTIES RUN_SERIAL TRUE)
+  endif()
 endforeach()
+
+# The verification gates (README, "Verification"): static analysis, the suite on two sanitizer
+# builds, and the offline simulation under valgrind. Each script fails on any finding.
+if(ARMCTL_GATES)
+  add_test(NAME gate_lint COMMAND ${PROJECT_SOURCE_DIR}/scripts/lint)
+  add_test(NAME gate_sanitize_address COMMAND ${PROJECT_SOURCE_DIR}/scripts/sanitize address)
+  add_test(NAME gate_sanitize_thread COMMAND ${PROJECT_SOURCE_DIR}/scripts/sanitize thread)
+  add_test(NAME gate_valgrind COMMAND ${PROJECT_SOURCE_DIR}/scripts/valgrind-sim)
+  set_tests_properties(gate_lint gate_sanitize_address gate_sanitize_thread gate_valgrind
+    PROPERTIES LABELS gate TIMEOUT 1500 ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}")
+endif()

@@ -11,6 +11,7 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -21,6 +22,9 @@ std::string errno_text(int e) { return std::strerror(e); }
 
 // Touches a stack region so its pages are mapped (and locked by MCL_FUTURE) before the loop.
 __attribute__((noinline)) void prefault_stack(std::size_t bytes) {
+  // alloca on purpose: the point is to grow this thread's own stack, which no other allocator
+  // touches.
+  // cppcheck-suppress allocaCalled
   volatile unsigned char* buf = static_cast<volatile unsigned char*>(alloca(bytes));
   const long page = sysconf(_SC_PAGESIZE);
   for (std::size_t i = 0; i < bytes; i += static_cast<std::size_t>(page)) buf[i] = 0;
@@ -92,6 +96,26 @@ std::vector<RtStep> setup_thread_realtime(int priority, int cpu, std::size_t sta
   prefault_stack(stack_bytes);
   steps.push_back({"stack prefault", true, std::to_string(stack_bytes >> 10) + " KiB"});
   return steps;
+}
+
+std::optional<PageFaults> task_page_faults(int tid) {
+  const std::string path = "/proc/self/task/" + std::to_string(tid) + "/stat";
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (f == nullptr) return std::nullopt;
+  char buf[1024];
+  const std::size_t n = std::fread(buf, 1, sizeof buf - 1, f);
+  std::fclose(f);
+  buf[n] = '\0';
+  // The command name (field 2) is in parentheses and may hold spaces: count from its end.
+  const char* p = std::strrchr(buf, ')');
+  if (p == nullptr) return std::nullopt;
+  // After ") ": 3 state, 4 ppid, 5 pgrp, 6 session, 7 tty_nr, 8 tpgid, 9 flags, 10 minflt,
+  // 11 cminflt, 12 majflt.
+  long field[13] = {};
+  const int got = std::sscanf(p + 2, "%*c %*d %*d %*d %*d %*d %*u %ld %ld %ld", &field[10],
+                              &field[11], &field[12]);
+  if (got != 3) return std::nullopt;
+  return PageFaults{field[10], field[12]};
 }
 
 PageFaults thread_page_faults() noexcept {

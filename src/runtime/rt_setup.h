@@ -4,6 +4,7 @@
 // failed step is fatal for the daemon.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,5 +36,8 @@ struct PageFaults {
   long major = 0;
 };
 [[nodiscard]] PageFaults thread_page_faults() noexcept;
+// The same counters of thread `tid` of this process, read by another thread from
+// /proc/self/task/TID/stat (fields 10 and 12); nullopt if that cannot be read. Not for the loop.
+[[nodiscard]] std::optional<PageFaults> task_page_faults(int tid);
 
 }  // namespace armctl

@@ -233,6 +233,7 @@ TEST(ComediRealtime, ReadUnwrapsTwentyFourBitCountsWithSignAndOffset) {
 }
 
 TEST(ComediRealtime, OneInstructionListPerCallAndNoAllocation) {
+  ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   FakeComediDevice f(s626_device_info());
   ComediConfig c = rig_config();
   c.has_enable = true;

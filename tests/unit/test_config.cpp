@@ -144,7 +144,8 @@ TEST(ConfigErrors, WrongValueInTheShippedFileIsReportedAtItsLine) {
   const std::size_t at = text.find(good);
   ASSERT_NE(at, std::string::npos);
   text.replace(at, good.size(), "    Kp: [-1, 0.8]");
-  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+  const int line = 1 + static_cast<int>(std::count(
+                           text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
   EXPECT_EQ(single_error(text), "sim.yaml:" + std::to_string(line) +
                                     ":9: controller.synthetic_velocity.Kp: expected 2 positive "
                                     "numbers [V s/rad], got [-1, 0.8]");

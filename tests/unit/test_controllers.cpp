@@ -337,6 +337,7 @@ TEST(ClosedLoop, InverseDynamicsWithExactVelocityIsExactUpToTheSampling) {
 // --- No allocation on the real-time paths after warm-up --------------------------------------
 
 TEST(RealTime, NoAllocationAfterWarmUp) {
+  ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
   SyntheticVelocityController sv(cfg->model, cfg->trajectory, cfg->controller.synthetic_velocity,
@@ -346,7 +347,7 @@ TEST(RealTime, NoAllocationAfterWarmUp) {
   pp.noise_std_rad = 1e-5;  // exercise the noise path too
   SimPlant plant(pp);
   SimHal hal(pp);
-  Config core_cfg = *cfg;
+  const Config& core_cfg = *cfg;
   SimHal core_hal(sim_plant_params(core_cfg));
   ControlCore core(core_cfg, core_hal);
   core.prime();

@@ -390,7 +390,7 @@ TEST(SimPlantNoise, FixedSeedIsDeterministic) {
     }
     clean.step(Vector2d(0.5, -0.5));
   }
-  const double n = 2.0 * a.size();
+  const double n = 2.0 * static_cast<double>(a.size());
   const double mean = sum / n, sd = std::sqrt(sum_sq / n - mean * mean);
   EXPECT_NEAR(sd, 1e-3, 0.05e-3);  // sd of the sd estimate: 1e-3 / sqrt(2 n) = 1.1e-5
   EXPECT_NEAR(mean, 0.0, 0.1e-3);  // sd of the mean: 1e-3 / sqrt(n) = 1.6e-5

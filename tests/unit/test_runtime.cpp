@@ -74,6 +74,7 @@ TEST(SpscRing, TwoThreadStressLosesNothingAndKeepsOrder) {
 }
 
 TEST(SpscRing, PushAndPopDoNotAllocate) {
+  ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   SpscRing<TickRecord> r(16);
   TickRecord rec{}, out{};
   const std::size_t before = test::allocations_on_this_thread();
@@ -350,6 +351,7 @@ TEST(ControlCore, StopRampsLinearlyToZeroThenReady) {
 }
 
 TEST(ControlCore, TickDoesNotAllocateInAnyState) {
+  ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = bench_config();
   FakeHal hal;
   hal.fail_read_at = 300;

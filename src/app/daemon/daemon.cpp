@@ -31,9 +31,9 @@
 
 #include "app/common/json.h"
 #include "app/common/protocol.h"
-#include "app/daemon/alloc_hook.h"
 #include "app/daemon/backends.h"
 #include "config/config.h"
+#include "runtime/alloc/alloc_hook.h"
 #include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
 #include "runtime/periodic_loop.h"
@@ -160,6 +160,8 @@ class Daemon {
   void service_client(Client& c, short revents);
   std::string handle(const Request& r);
   std::string status_json();
+  // {"minor": N, "major": N}: the loop thread's page faults since it began running.
+  std::string loop_page_faults_json() const;
   std::string reload(const std::string& file);
   void finish_reload();
   void drain_events();
@@ -182,6 +184,8 @@ class Daemon {
   std::thread loop_thread_;
   std::atomic<bool> loop_go_{false};
   std::vector<RtStep> thread_steps_;
+  int loop_tid_ = 0;          // the loop thread's kernel id, for its page-fault counters in /proc
+  bool loop_joined_ = false;  // faults_end_ is final (supervisor thread only)
   PageFaults faults_begin_{}, faults_end_{};
   std::uint64_t allocs_begin_ = 0;
   int listen_fd_ = -1;
@@ -235,15 +239,33 @@ bool Daemon::open_socket() {
     return false;
   }
   if (!s.group.empty()) {
-    const group* g = getgrnam(s.group.c_str());
+    // The reentrant lookup: spdlog's threads run beside this one.
+    group entry{};
+    group* g = nullptr;
+    std::vector<char> buf(16384);
+    const int lookup = getgrnam_r(s.group.c_str(), &entry, buf.data(), buf.size(), &g);
     if (!g || chown(s.path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
-      spdlog::error("socket.group {}: cannot give the socket to this group: {}", s.group,
-                    g ? std::strerror(errno) : "no such group");
+      spdlog::error(
+          "socket.group {}: cannot give the socket to this group: {}", s.group,
+          g ? std::strerror(errno) : (lookup != 0 ? std::strerror(lookup) : "no such group"));
       return false;
     }
   }
   spdlog::info("control socket {} (mode {:04o})", s.path, s.mode);
   return true;
+}
+
+std::string Daemon::loop_page_faults_json() const {
+  PageFaults now = faults_end_;
+  if (!loop_joined_) {
+    const std::optional<PageFaults> live = task_page_faults(loop_tid_);
+    if (!live) return "null";
+    now = *live;
+  }
+  JsonObject o;
+  o.add("minor", static_cast<long long>(now.minor - faults_begin_.minor))
+      .add("major", static_cast<long long>(now.major - faults_begin_.major));
+  return o.str();
 }
 
 std::string Daemon::status_json() {
@@ -266,6 +288,7 @@ std::string Daemon::status_json() {
       .add("telemetry_file", telemetry_path_)
       .raw("loop_allocations",
            allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
+      .raw("loop_page_faults", loop_page_faults_json())
       .add("hal", hal_->name())
       .add("controller", to_string(c.controller.type))
       .raw("gains", gains_json(c.controller))
@@ -385,6 +408,8 @@ std::string Daemon::handle(const Request& r) {
 
 void Daemon::accept_clients() {
   for (;;) {
+    // Null address and length: the peer's address is not wanted (accept(2) allows this).
+    // cppcheck-suppress nullPointer
     const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
     if (fd < 0) return;
     if (clients_.size() >= kMaxClients) {
@@ -538,6 +563,7 @@ void Daemon::shutdown_loop() {
   }
   loop_->request_exit();
   if (loop_thread_.joinable()) loop_thread_.join();
+  loop_joined_ = true;
   drain_events();
   writer_->stop();
 }
@@ -609,10 +635,13 @@ int Daemon::run() {
   loop_thread_ = std::thread([&] {
     pthread_setname_np(pthread_self(), "armctl-loop");
     thread_steps_ = setup_thread_realtime(cfg.loop.priority, cfg.loop.cpu, kStackPrefault);
-    thread_ready.set_value();
-    while (!loop_go_.load(std::memory_order_acquire)) std::this_thread::yield();
+    // The baselines are taken before set_value(), which orders them before every read of them
+    // by the supervisor (status). The thread then only spins until the go, touching nothing new.
+    loop_tid_ = static_cast<int>(gettid());
     faults_begin_ = thread_page_faults();
     allocs_begin_ = counted_allocations();
+    thread_ready.set_value();
+    while (!loop_go_.load(std::memory_order_acquire)) std::this_thread::yield();
     count_allocations_on_this_thread(true);
     loop_->run();
     count_allocations_on_this_thread(false);

@@ -1,10 +1,11 @@
-#include "app/daemon/alloc_hook.h"
+#include "runtime/alloc/alloc_hook.h"
 
 #ifdef ARMCTL_SANITIZED
 // AddressSanitizer owns malloc; nothing is counted in a sanitized build.
 namespace armctl {
 void count_allocations_on_this_thread(bool) noexcept {}
 std::uint64_t counted_allocations() noexcept { return 0; }
+std::uint64_t allocations_on_this_thread() noexcept { return 0; }
 bool allocations_counted() noexcept { return false; }
 }  // namespace armctl
 #else
@@ -14,6 +15,9 @@ bool allocations_counted() noexcept { return false; }
 #include <cstdlib>
 #include <new>
 
+// glibc's own allocator under its exported internal names: an interposing malloc must call
+// these (not dlsym, which itself allocates). Reserved names by necessity, hence the NOLINT block.
+// NOLINTBEGIN(bugprone-reserved-identifier,readability-identifier-naming)
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
@@ -21,12 +25,15 @@ void* __libc_realloc(void*, std::size_t);
 void* __libc_memalign(std::size_t, std::size_t);
 void __libc_free(void*);
 }
+// NOLINTEND(bugprone-reserved-identifier,readability-identifier-naming)
 
 namespace {
 thread_local bool t_counting = false;
+thread_local std::uint64_t t_allocations = 0;
 std::atomic<std::uint64_t> g_allocations{0};
 
 inline void note() noexcept {
+  ++t_allocations;
   if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
@@ -36,6 +43,7 @@ void count_allocations_on_this_thread(bool on) noexcept { t_counting = on; }
 std::uint64_t counted_allocations() noexcept {
   return g_allocations.load(std::memory_order_relaxed);
 }
+std::uint64_t allocations_on_this_thread() noexcept { return t_allocations; }
 bool allocations_counted() noexcept { return true; }
 }  // namespace armctl
 

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# The real-time rules, proven on the running daemon: 60 s (ARMCTL_PROOF_SECONDS) of armctld on
+# the sim backend with SCHED_FIFO and mlockall. After a 5 s warm-up, the loop thread makes no
+# heap allocation (the daemon's malloc hook counts them) and takes no page fault (its counters
+# from /proc and getrusage(RUSAGE_THREAD)); every tick reaches the telemetry, none is dropped.
+#   bash realtime_proof.sh BIN_DIR SOURCE_DIR
+# ctest-timeout: 240
+# ctest-labels: no-sanitize
+set -euo pipefail
+BIN=$1
+SRC=$2
+SECONDS_TO_RUN=${ARMCTL_PROOF_SECONDS:-60}
+WARMUP=5
+WORK=$(mktemp -d)
+DPID=
+cleanup() {
+  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*" >&2
+  tail -20 "$WORK/err" >&2 || true
+  exit 1
+}
+[ "$(id -u)" -eq 0 ] || { echo "SKIP: needs root for SCHED_FIFO and mlockall"; exit 77; }
+
+SOCK=$WORK/armctl.sock
+# Shared, noisy machines: overruns are counted, not faulted (timing is measured elsewhere).
+sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  -e "s/^  stall_limit_ms: [0-9.]* /  stall_limit_ms: 1000 /" -e "s/^  realtime: warn /  realtime: enforce /" \
+  "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
+grep -q "realtime: enforce" "$WORK/sim.yaml" || fail "could not set loop.realtime: enforce"
+
+"$BIN/armctld" --config "$WORK/sim.yaml" --duration "$SECONDS_TO_RUN" --telemetry "$WORK/run.csv" \
+  --summary "$WORK/summary.json" >"$WORK/out" 2>"$WORK/err" &
+DPID=$!
+for _ in $(seq 200); do [ -S "$SOCK" ] && break; sleep 0.05; done
+[ -S "$SOCK" ] || fail "socket did not appear"
+sleep "$WARMUP"
+"$BIN/armctl" status --json --socket "$SOCK" >"$WORK/warm.json" || fail "status after warm-up"
+wait "$DPID" || fail "armctld exited with status $?"
+DPID=
+
+python3 - "$WORK/warm.json" "$WORK/summary.json" "$WORK/run.csv" "$SECONDS_TO_RUN" "$WARMUP" <<'PY'
+import csv, json, sys
+warm, end = (json.load(open(p)) for p in sys.argv[1:3])
+duration, warmup = float(sys.argv[4]), float(sys.argv[5])
+problems = []
+if warm["loop_allocations"] is None:
+    print("SKIP: allocations are not counted in this build (sanitizer)")
+    sys.exit(77)
+allocs = end["loop_allocations"] - warm["loop_allocations"]
+minor = end["loop_page_faults"]["minor"] - warm["loop_page_faults"]["minor"]
+major = end["loop_page_faults"]["major"] - warm["loop_page_faults"]["major"]
+ticks = end["ticks_run"] - warm["ticks_run"]
+print(f"after {warmup:.0f} s warm-up, over {ticks} ticks ({ticks / 1000:.1f} s): "
+      f"{allocs} allocations, {minor} minor / {major} major page faults in the loop thread")
+print(f"from the loop's start: {end['loop_allocations']} allocations, "
+      f"{end['loop_page_faults']['minor']} minor / {end['loop_page_faults']['major']} major "
+      f"page faults, {end['overruns']} overruns, {end['telemetry_dropped']} telemetry drops")
+if allocs != 0: problems.append(f"{allocs} allocations after warm-up")
+if minor != 0 or major != 0: problems.append(f"{minor} minor / {major} major page faults after warm-up")
+if ticks < 0.9 * (duration - warmup) * 1000: problems.append(f"only {ticks} ticks after warm-up")
+if end["telemetry_dropped"] != 0: problems.append(f"{end['telemetry_dropped']} telemetry drops")
+rows = list(csv.DictReader(open(sys.argv[3])))
+if len(rows) != end["ticks_run"]: problems.append(f"{len(rows)} telemetry rows for {end['ticks_run']} ticks")
+faults = [r for r in rows if r["state"] == "Fault"]
+if faults: problems.append(f"a fault at tick {faults[0]['tick']}: {faults[0]['fault']}")
+if problems:
+    print("FAIL: " + "; ".join(problems))
+    sys.exit(1)
+print("PASS: no allocation and no page fault in the loop thread after warm-up")
+PY

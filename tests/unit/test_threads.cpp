@@ -1,0 +1,160 @@
+// The parts that run on more than one thread, each driven the way the daemon drives it, with
+// both sides busy at once: the telemetry writer draining the ring, the status snapshot read
+// while the loop publishes, and configurations handed to a running loop and freed after. They
+// assert what must hold; run under ThreadSanitizer (scripts/sanitize thread) they also prove
+// the handovers free of data races.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "hal/sim/sim_plant.h"
+#include "runtime/control_core.h"
+#include "runtime/offline_sim.h"
+#include "runtime/periodic_loop.h"
+#include "runtime/seqlock.h"
+#include "runtime/spsc_ring.h"
+#include "runtime/telemetry_writer.h"
+#include "support/test_support.h"
+
+namespace armctl {
+namespace {
+
+// Every tick wakes on its deadline: the loop runs as fast as the CPU allows.
+class ThreadsVirtualClock final : public LoopClock {
+ public:
+  std::int64_t now_ns() noexcept override { return now_; }
+  void sleep_until_ns(std::int64_t deadline_ns) noexcept override {
+    if (deadline_ns > now_) now_ = deadline_ns;
+  }
+
+ private:
+  std::int64_t now_ = 1'000'000'000;
+};
+
+TEST(ThreadedTelemetry, WriterThreadWritesEveryRecordTheLoopPushesInOrder) {
+  char dir_template[] = "/tmp/armctl-threads-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string path = std::string(dir_template) + "/run.csv";
+  SpscRing<TickRecord> ring(1024);
+  constexpr std::uint64_t kRecords = 100'000;
+  {
+    TelemetryWriter writer(ring, path, 1, 0.0);
+    writer.start();
+    std::thread loop([&] {
+      TickRecord r;
+      r.state = LoopState::kRunning;
+      for (std::uint64_t k = 0; k < kRecords; ++k) {
+        r.tick = k;
+        r.t_s = static_cast<double>(k) * 1e-3;
+        while (!ring.push(r)) std::this_thread::yield();  // here every record must get through
+      }
+    });
+    loop.join();
+    writer.stop();
+    EXPECT_EQ(writer.rows_written(), kRecords);
+  }
+  std::ifstream in(path);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));  // the header
+  std::uint64_t rows = 0;
+  bool in_order = true;
+  while (std::getline(in, line)) {
+    in_order = in_order && std::strtoull(line.c_str(), nullptr, 10) == rows;
+    ++rows;
+  }
+  EXPECT_EQ(rows, kRecords);
+  EXPECT_TRUE(in_order);
+  std::remove(path.c_str());
+  rmdir(dir_template);
+}
+
+TEST(ThreadedStatus, SnapshotReadsAreNeverTorn) {
+  SeqLock<TickRecord> snapshot;
+  constexpr std::uint64_t kStores = 200'000;
+  std::thread loop([&] {
+    TickRecord r;
+    for (std::uint64_t k = 1; k <= kStores; ++k) {
+      r.tick = k;
+      const auto x = static_cast<double>(k);
+      r.q = {x, -x};
+      r.u = {2.0 * x, 3.0 * x};
+      snapshot.store(r);
+    }
+  });
+  std::uint64_t reads = 0, torn = 0, last = 0, backwards = 0;
+  TickRecord r;
+  while (last < kStores) {
+    if (!snapshot.load(r)) continue;
+    ++reads;
+    const auto x = static_cast<double>(r.tick);
+    if (r.q[0] != x || r.q[1] != -x || r.u[0] != 2.0 * x || r.u[1] != 3.0 * x) ++torn;
+    if (r.tick < last) ++backwards;
+    last = r.tick;
+  }
+  loop.join();
+  EXPECT_EQ(torn, 0u);
+  EXPECT_EQ(backwards, 0u);
+  EXPECT_GT(reads, 0u);
+}
+
+TEST(ThreadedReload, ConfigurationsHandedToARunningLoopAreAppliedAndRetiredOnce) {
+  const auto shipped = test::shipped_sim_config();
+  ASSERT_TRUE(shipped);
+  SimHal hal(sim_plant_params(*shipped));
+  ControlCore core(*shipped, hal);
+  ThreadsVirtualClock clock;
+  SpscRing<TickRecord> telemetry(1024);
+  SpscRing<LoopEvent> events(1024);
+  PeriodicLoop loop(core, clock, 1'000'000, shipped->loop.overrun_limit, telemetry, events);
+  core.prime();
+  core.command(Command::kStart);
+
+  // The supervisor's side: offer a new configuration (a live-reloadable gain changed), wait
+  // until the loop lets go of the old one, free it. The loop thread runs meanwhile.
+  std::atomic<bool> done{false};
+  std::thread loop_thread([&] {
+    while (!done.load(std::memory_order_acquire)) {
+      loop.run_ticks(10);
+      TickRecord r;
+      while (telemetry.pop(r)) {
+      }
+      LoopEvent e;
+      while (events.pop(e)) {
+      }
+    }
+  });
+  constexpr int kReloads = 200;
+  const Config* active = shipped.get();
+  std::vector<std::unique_ptr<Config>> owned;
+  int retired = 0;
+  double last_ki = 0.0;
+  for (int i = 0; i < kReloads; ++i) {
+    auto next = std::make_unique<Config>(*shipped);
+    last_ki = 4.0 + 0.01 * i;
+    next->controller.synthetic_velocity.ki = Vec2(last_ki, last_ki);
+    while (!core.offer_config(next.get())) std::this_thread::yield();
+    const Config* old = nullptr;
+    while ((old = core.take_retired()) == nullptr) std::this_thread::yield();
+    EXPECT_EQ(old, active) << "the loop must retire exactly the configuration it ran";
+    ++retired;
+    active = next.get();
+    owned.push_back(std::move(next));
+  }
+  done.store(true, std::memory_order_release);
+  loop_thread.join();
+  EXPECT_EQ(retired, kReloads);
+  EXPECT_EQ(core.config_version(), static_cast<std::uint32_t>(1 + kReloads));
+  EXPECT_EQ(&core.config(), active);
+  EXPECT_DOUBLE_EQ(core.config().controller.synthetic_velocity.ki(0), last_ki);
+  EXPECT_EQ(core.state(), LoopState::kRunning) << to_string(core.fault());
+}
+
+}  // namespace
+}  // namespace armctl
