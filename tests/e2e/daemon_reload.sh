@@ -88,7 +88,8 @@ done
 [ "$(get '["config_version"]')" = 53 ] || fail "version after 50 good reloads is $(get '["config_version"]')"
 [ "$(get '["state"]')" = Running ] || fail "not Running after the reload storm"
 [ "$(get '["telemetry_dropped"]')" = "$drops0" ] || fail "telemetry dropped during reloads"
-[ "$(get '["loop_allocations"]')" = 0 ] || fail "the loop allocated"
+# None: a sanitizer build, where the sanitizer owns malloc and nothing is counted.
+case "$(get '["loop_allocations"]')" in 0 | None) ;; *) fail "the loop allocated" ;; esac
 
 kill -TERM "$DPID"
 rc=0
