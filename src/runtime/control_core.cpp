@@ -70,6 +70,7 @@ double encoder_resolution(const Config& c) noexcept {
 }  // namespace
 
 void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept {
+  p.fault_count = 0;  // replaces any earlier list: calling it twice must not double a fault
   for (const InjectedFault& f : cfg.plant.faults) {
     if (p.fault_count == p.faults.size()) break;  // the validator allows no more
     SimFault s;

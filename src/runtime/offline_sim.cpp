@@ -23,6 +23,7 @@ SimPlantParams sim_plant_params(const Config& cfg) {
   p.noise_std_rad = cfg.plant.noise_std_rad;
   p.noise_seed = cfg.plant.noise_seed;
   p.u_limit_V = 10.0;
+  add_sim_faults(cfg, p);  // plant.faults act offline exactly as on the daemon's sim backend
   return p;
 }
 

@@ -32,6 +32,7 @@ struct SimulationResult {
   double fault_t_s = 0.0;
 };
 
+// The plant of the sim backend, with plant.faults (add_sim_faults) where configured.
 [[nodiscard]] SimPlantParams sim_plant_params(const Config& cfg);
 
 // Throws std::runtime_error if the telemetry file cannot be written. `observe`, if given, sees

@@ -238,7 +238,7 @@ ct mkdir -p /etc/systemd/system/armctld.service.d
 ct ln -s /usr/share/armctl/systemd/armctld.service.d/bench.conf /etc/systemd/system/armctld.service.d/bench.conf
 # The machines that run the tests are shared and noisy: a burst of overruns must not fault the
 # bench daemon here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
-ct sed -i 's/^  overrun_limit: 3 /  overrun_limit: 1000 /' /etc/armctl/bench.yaml
+ct sed -i -e 's/^  overrun_limit: 3 /  overrun_limit: 1000 /' -e 's/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /' /etc/armctl/bench.yaml
 ct grep -q '^  overrun_limit: 1000 ' /etc/armctl/bench.yaml || fail "could not raise overrun_limit"
 ct useradd --no-create-home --gid users --groups armctl operator
 ct useradd --no-create-home --gid users visitor

@@ -114,7 +114,6 @@ struct FiRun {
 // Ticks 0..n on the config's sim backend, started at tick 0; stops `after` ticks past a fault.
 FiRun fi_run(const Config& cfg, std::uint64_t n, std::uint64_t after = 20) {
   SimPlantParams p = sim_plant_params(cfg);
-  add_sim_faults(cfg, p);
   SimHal sim(p);
   FiSpyHal hal(sim);
   ControlCore core(cfg, hal);
@@ -246,7 +245,6 @@ TEST(FaultInjection, NoFaultsConfiguredRunsTenSecondsClean) {
 TEST(FaultInjection, ClearFaultRestoresTheCorruptedGainAndReArmsOnStart) {
   const auto cfg = fi_config("[{kind: corrupt_parameter, at_s: 0.5}]");
   SimPlantParams p = sim_plant_params(*cfg);
-  add_sim_faults(*cfg, p);
   SimHal hal(p);
   ControlCore core(*cfg, hal);
   core.prime();

@@ -11,9 +11,8 @@ namespace armctl {
 
 std::unique_ptr<Hal> make_hal(const Config& cfg, HalUse use) {
   if (cfg.hal.backend == "sim") {
-    SimPlantParams p = sim_plant_params(cfg);
-    add_sim_faults(cfg, p);  // plant.faults: the validator admits them on the sim backend only
-    return std::make_unique<SimHal>(p);
+    // With plant.faults (the validator admits them on the sim backend only).
+    return std::make_unique<SimHal>(sim_plant_params(cfg));
   }
 #ifdef ARMCTL_HAVE_COMEDI
   return comedi::make_comedi_hal(cfg.hal.comedi, use == HalUse::kZeroOutputs
