@@ -2,11 +2,63 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cstdint>
 #include <set>
 
 #include "app/common/json.h"
 
 namespace armctl {
+
+namespace {
+
+// The length of the UTF-8 character at s[i], or 0 if the bytes there are not one (RFC 3629:
+// no overlong forms, no surrogates, nothing beyond U+10FFFF).
+std::size_t utf8_length(std::string_view s, std::size_t i) {
+  const auto b = static_cast<unsigned char>(s[i]);
+  if (b < 0x80) return 1;
+  std::size_t n = 0;
+  std::uint32_t cp = 0, min = 0;
+  if ((b & 0xE0) == 0xC0) {
+    n = 1, cp = b & 0x1Fu, min = 0x80;
+  } else if ((b & 0xF0) == 0xE0) {
+    n = 2, cp = b & 0x0Fu, min = 0x800;
+  } else if ((b & 0xF8) == 0xF0) {
+    n = 3, cp = b & 0x07u, min = 0x10000;
+  } else {
+    return 0;
+  }
+  if (i + n >= s.size()) return 0;
+  for (std::size_t k = 1; k <= n; ++k) {
+    const auto c = static_cast<unsigned char>(s[i + k]);
+    if ((c & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (c & 0x3Fu);
+  }
+  if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return n + 1;
+}
+
+// JSON text is UTF-8, and the reply echoes parts of the request: a byte that is not UTF-8 would
+// make the daemon's reply invalid JSON for the client.
+bool is_utf8(std::string_view s) {
+  for (std::size_t i = 0, n = 0; i < s.size(); i += n) {
+    if ((n = utf8_length(s, i)) == 0) return false;
+  }
+  return true;
+}
+
+// yaml-cpp's messages quote the offending character, which may be one byte of a multi-byte one
+// ("unknown escape character: \xd8"): such bytes become '?' so that the reply stays valid JSON.
+std::string yaml_message(const YAML::Exception& e) {
+  std::string m = e.msg;
+  for (std::size_t i = 0; i < m.size();) {
+    const std::size_t n = utf8_length(m, i);
+    if (n == 0) m[i] = '?';
+    i += n == 0 ? 1 : n;
+  }
+  return "malformed JSON: " + m;
+}
+
+}  // namespace
 
 std::optional<Request> parse_request(std::string_view line, std::string& error) {
   if (line.size() > kMaxRequestBytes) {
@@ -24,11 +76,15 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
       return std::nullopt;
     }
   }
+  if (!is_utf8(line)) {
+    error = "request is not valid UTF-8";
+    return std::nullopt;
+  }
   YAML::Node root;
   try {
     root = YAML::Load(std::string(line));  // JSON is (for these objects) a subset of YAML
   } catch (const YAML::Exception& e) {
-    error = "malformed JSON: " + e.msg;
+    error = yaml_message(e);
     return std::nullopt;
   }
   if (!root.IsMap()) {
@@ -39,6 +95,12 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
   try {
     for (const auto& kv : root) {
       const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "";
+      // yaml-cpp decodes the escapes "\N" and "\_" (U+0085, U+00A0) to one raw byte, not to
+      // UTF-8, so a valid line can still yield text that is not.
+      if (!is_utf8(key) || (kv.second.IsScalar() && !is_utf8(kv.second.Scalar()))) {
+        error = "a field name or value is not valid UTF-8 once unescaped";
+        return std::nullopt;
+      }
       if (key != "cmd" && key != "file") {
         error = "unknown field '" + key + "' (known: cmd, file)";
         return std::nullopt;
@@ -50,7 +112,7 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
       (key == "cmd" ? req.cmd : req.file) = kv.second.Scalar();
     }
   } catch (const YAML::Exception& e) {
-    error = "malformed JSON: " + e.msg;
+    error = yaml_message(e);
     return std::nullopt;
   }
   static const std::set<std::string> kCommands{"status", "start", "stop", "clear-fault", "reload"};
@@ -60,6 +122,10 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
   }
   if (!kCommands.count(req.cmd)) {
     error = "unknown command '" + req.cmd + "' (known: status, start, stop, clear-fault, reload)";
+    return std::nullopt;
+  }
+  if (req.file.find('\0') != std::string::npos) {
+    error = "field 'file' holds a NUL character";  // "\0" in YAML: no path can
     return std::nullopt;
   }
   if (!req.file.empty() && req.cmd != "reload") {

@@ -1,14 +1,18 @@
 #include "app/common/telemetry_read.h"
 
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 namespace armctl {
 
 namespace {
+
+constexpr float kMaxTiming_us = 1e9f;  // |wake_latency_us|, |exec_us| accepted [us]
 
 // Splits a CSV line without quoting (the telemetry format never quotes).
 void split(std::string_view line, std::vector<std::string_view>& out) {
@@ -50,6 +54,10 @@ bool parse_loop_state(std::string_view text, LoopState& s) noexcept {
 Telemetry read_telemetry_csv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot read telemetry: " + std::strerror(errno));
+  return parse_telemetry_csv(in, path);
+}
+
+Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
   Telemetry t;
   t.path = path;
   std::string line;
@@ -135,6 +143,11 @@ Telemetry read_telemetry_csv(const std::string& path) {
     }
     int fault = 0;
     num(c_fault, fault, "fault");
+    // A code the enum does not name (or 256, which would wrap to "none") is not an armctl row.
+    if (fault < 0 || fault > 255 ||
+        std::string_view(to_string(static_cast<FaultCode>(fault))) == "unknown") {
+      throw bad("column fault: unknown fault code " + std::to_string(fault));
+    }
     r.fault = static_cast<FaultCode>(fault);
     unsigned version = 0;
     num(c_version, version, "config_version");
@@ -152,6 +165,16 @@ Telemetry read_telemetry_csv(const std::string& path) {
     if (t.has_timing) {
       num(c_lat, r.wake_latency_us, "wake_latency_us");
       num(c_exec, r.exec_us, "exec_us");
+      // The daemon measures both from clock readings, so they are finite; beyond 1000 s they
+      // are not a measurement either, and the timing histograms sum them in int64 [ns]: a
+      // few rows of 1e15 us would overflow that sum.
+      for (const auto& [v, name] :
+           {std::pair{r.wake_latency_us, "wake_latency_us"}, std::pair{r.exec_us, "exec_us"}}) {
+        if (!(std::abs(v) <= kMaxTiming_us)) {
+          throw bad(std::string("column ") + name +
+                    ": not a time in [-1e9, 1e9] us: " + std::to_string(v));
+        }
+      }
     }
     t.rows.push_back(r);
   }

@@ -3,6 +3,7 @@
 // merit are computed by the very code the simulation uses (ContourStats).
 #pragma once
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -17,8 +18,14 @@ struct Telemetry {
 };
 
 // Throws std::runtime_error naming the file (and line) if it cannot be read, lacks a required
-// column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has a malformed row.
+// column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has a malformed row: a wrong number
+// of cells, a cell that is not a number, an unknown state or fault code, or a timing value
+// (wake_latency_us, exec_us) that is not finite or beyond 1e9 us.
 [[nodiscard]] Telemetry read_telemetry_csv(const std::string& path);
+
+// The same from a stream already open (what read_telemetry_csv does once the file is open);
+// `path` only names the source in the errors and in the result. The fuzzer's entry point.
+[[nodiscard]] Telemetry parse_telemetry_csv(std::istream& in, const std::string& path);
 
 // "Ready", "Running", ... back to the enum; false if unknown.
 [[nodiscard]] bool parse_loop_state(std::string_view text, LoopState& s) noexcept;
