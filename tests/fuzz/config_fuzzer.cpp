@@ -1,18 +1,11 @@
-// libFuzzer target for the configuration loader: any byte string must give either a valid
-// Config or a list of errors, never a crash, hang, leak or undefined behaviour.
+// libFuzzer entry point for the YAML configuration loader: the body and its contract are
+// fuzz_config() in fuzz_targets.h, shared with the unit suite. Built and run by scripts/fuzz.
 #include <cstddef>
 #include <cstdint>
-#include <string>
 
-#include "config/config.h"
+#include "fuzz/fuzz_targets.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string text(reinterpret_cast<const char*>(data), size);
-  const armctl::ConfigResult r = armctl::parse_config(text, "fuzz.yaml");
-  // The contract: exactly one of the two.
-  if ((r.config == nullptr) == r.errors.empty()) __builtin_trap();
-  for (const std::string& e : r.errors) {
-    if (e.rfind("fuzz.yaml:", 0) != 0) __builtin_trap();  // every error names the file
-  }
+  armctl::fuzz::trap_on_violation(armctl::fuzz::fuzz_config(data, size));
   return 0;
 }

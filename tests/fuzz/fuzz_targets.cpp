@@ -1,0 +1,275 @@
+#include "fuzz/fuzz_targets.h"
+
+#include <algorithm>
+#include <exception>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+
+#include "app/common/json.h"
+#include "app/common/protocol.h"
+#include "app/common/run_metrics.h"
+#include "app/common/telemetry_read.h"
+#include "config/config.h"
+
+// The unit suite includes this file into its unity build: helpers in the anonymous namespace
+// carry an fz_ prefix so that they cannot collide with another test file's.
+namespace armctl::fuzz {
+namespace {
+
+// RFC 3629: no overlong forms, no surrogates, nothing beyond U+10FFFF.
+bool fz_is_utf8(std::string_view s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto b = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    std::uint32_t cp = 0, min = 0;
+    if (b < 0x80) {
+      ++i;
+      continue;
+    } else if ((b & 0xE0) == 0xC0) {
+      n = 1, cp = b & 0x1Fu, min = 0x80;
+    } else if ((b & 0xF0) == 0xE0) {
+      n = 2, cp = b & 0x0Fu, min = 0x800;
+    } else if ((b & 0xF8) == 0xF0) {
+      n = 3, cp = b & 0x07u, min = 0x10000;
+    } else {
+      return false;
+    }
+    if (i + n >= s.size()) return false;  // truncated sequence
+    for (std::size_t k = 1; k <= n; ++k) {
+      const auto c = static_cast<unsigned char>(s[i + k]);
+      if ((c & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (c & 0x3Fu);
+    }
+    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
+// Decodes the JSON string literal whose text starts at `pos` (just after the opening quote) and
+// leaves `pos` after the closing quote. False if it is not a valid JSON string.
+bool fz_decode_json_string(std::string_view s, std::size_t& pos, std::string& out) {
+  out.clear();
+  while (pos < s.size()) {
+    const char c = s[pos++];
+    if (c == '"') return true;
+    if (static_cast<unsigned char>(c) < 0x20) return false;  // must be escaped
+    if (c != '\\') {
+      out += c;
+      continue;
+    }
+    if (pos >= s.size()) return false;
+    const char e = s[pos++];
+    switch (e) {
+      case '"':
+      case '\\':
+      case '/':
+        out += e;
+        break;
+      case 'b':
+        out += '\b';
+        break;
+      case 'f':
+        out += '\f';
+        break;
+      case 'n':
+        out += '\n';
+        break;
+      case 'r':
+        out += '\r';
+        break;
+      case 't':
+        out += '\t';
+        break;
+      case 'u': {
+        if (pos + 4 > s.size()) return false;
+        unsigned v = 0;
+        for (int k = 0; k < 4; ++k) {
+          const char h = s[pos++];
+          v <<= 4;
+          if (h >= '0' && h <= '9') {
+            v |= static_cast<unsigned>(h - '0');
+          } else if (h >= 'a' && h <= 'f') {
+            v |= static_cast<unsigned>(h - 'a' + 10);
+          } else if (h >= 'A' && h <= 'F') {
+            v |= static_cast<unsigned>(h - 'A' + 10);
+          } else {
+            return false;
+          }
+        }
+        // json_escape only writes \u00XX for control characters; decode those exactly and
+        // anything else as UTF-8 of the BMP code point (no surrogate pairs needed here).
+        if (v < 0x80) {
+          out += static_cast<char>(v);
+        } else if (v < 0x800) {
+          out += static_cast<char>(0xC0 | (v >> 6));
+          out += static_cast<char>(0x80 | (v & 0x3F));
+        } else {
+          out += static_cast<char>(0xE0 | (v >> 12));
+          out += static_cast<char>(0x80 | ((v >> 6) & 0x3F));
+          out += static_cast<char>(0x80 | (v & 0x3F));
+        }
+        break;
+      }
+      default:
+        return false;
+    }
+  }
+  return false;
+}
+
+// The daemon writes error_response(message) + "\n" to the client, which reads one line and
+// parses it as JSON: it must be exactly {"ok":false,"error":"..."} on one line, valid UTF-8,
+// and carry the message unchanged.
+std::string fz_check_error_response(const std::string& message) {
+  const std::string r = error_response(message);
+  const std::string_view head = R"({"ok":false,"error":")";
+  if (r.rfind(head, 0) != 0) return "error_response does not start with " + std::string(head);
+  if (r.find('\n') != std::string::npos) return "error_response is not one line: " + r;
+  if (!fz_is_utf8(r)) return "error_response is not valid UTF-8 JSON: " + r;
+  std::size_t pos = head.size();
+  std::string decoded;
+  if (!fz_decode_json_string(r, pos, decoded)) return "error_response: bad JSON string: " + r;
+  if (r.substr(pos) != "}") return "error_response: trailing text after the message: " + r;
+  if (decoded != message) return "error_response does not carry the message back: " + r;
+  return "";
+}
+
+bool fz_known_command(const std::string& cmd) {
+  for (const char* c : {"status", "start", "stop", "clear-fault", "reload"}) {
+    if (cmd == c) return true;
+  }
+  return false;
+}
+
+// Lines as std::getline sees them: a last line without '\n' still counts.
+std::size_t fz_count_lines(const std::string& text) {
+  const auto n = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+  return n + (!text.empty() && text.back() != '\n' ? 1 : 0);
+}
+
+// "fuzz.csv: ..." (the file as a whole) or "fuzz.csv:N: ..." with a line N that exists and is
+// not the header (rows are the only thing judged line by line).
+std::string fz_check_telemetry_error(const std::string& what, const std::string& text) {
+  const std::string_view file = "fuzz.csv:";
+  if (what.rfind(file, 0) != 0) return "telemetry error does not name the file: " + what;
+  if (what.size() > file.size() && what[file.size()] == ' ') return "";
+  std::size_t pos = file.size();
+  std::size_t line = 0;
+  bool digits = false;
+  while (pos < what.size() && what[pos] >= '0' && what[pos] <= '9') {
+    line = line * 10 + static_cast<std::size_t>(what[pos++] - '0');
+    digits = true;
+    if (line > text.size() + 1) break;
+  }
+  if (!digits || pos + 1 >= what.size() || what[pos] != ':' || what[pos + 1] != ' ') {
+    return "telemetry error is neither 'file: ...' nor 'file:line: ...': " + what;
+  }
+  if (line < 2 || line > fz_count_lines(text)) {
+    return "telemetry error names line " + std::to_string(line) + " of " +
+           std::to_string(fz_count_lines(text)) + ": " + what;
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string fuzz_config(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  ConfigResult r;
+  try {
+    r = parse_config(text, "fuzz.yaml");
+  } catch (const std::exception& e) {
+    // A bad file must come back as errors: the daemon's reload would otherwise end it.
+    return std::string("parse_config threw: ") + e.what();
+  }
+  if ((r.config == nullptr) == r.errors.empty()) {
+    return r.config ? "parse_config returned a config and errors"
+                    : "parse_config returned neither a config nor an error";
+  }
+  for (const std::string& e : r.errors) {
+    if (e.rfind("fuzz.yaml:", 0) != 0) return "config error does not name the file: " + e;
+  }
+  return "";
+}
+
+std::string fuzz_request(const std::uint8_t* data, std::size_t size) {
+  const std::string_view line(reinterpret_cast<const char*>(data), size);
+  std::string error;
+  std::optional<Request> req;
+  try {
+    req = parse_request(line, error);
+  } catch (const std::exception& e) {
+    // The daemon calls it without a try: an exception would end the supervisor.
+    return std::string("parse_request threw: ") + e.what();
+  }
+  if (!req) {
+    if (error.empty()) return "parse_request refused the request without an error";
+    return fz_check_error_response(error);
+  }
+  if (!error.empty()) return "parse_request accepted the request and set an error: " + error;
+  if (size > kMaxRequestBytes) return "accepted a request longer than kMaxRequestBytes";
+  if (!fz_known_command(req->cmd)) return "accepted an unknown command '" + req->cmd + "'";
+  if (!req->file.empty() && req->cmd != "reload") return "accepted a file for " + req->cmd;
+  if (req->file.find('\0') != std::string::npos) return "accepted a file name with a NUL";
+  // The client encodes a request with JsonObject (client_cmd.cpp): that text must mean the same
+  // request to the daemon, or a file name would be reloaded as another one.
+  JsonObject o;
+  o.add("cmd", req->cmd);
+  if (!req->file.empty()) o.add("file", req->file);
+  const std::string encoded = o.str();
+  if (encoded.size() <= kMaxRequestBytes) {
+    std::string error2;
+    const std::optional<Request> again = parse_request(encoded, error2);
+    if (!again) return "the client's encoding " + encoded + " of an accepted request: " + error2;
+    if (again->cmd != req->cmd || again->file != req->file) {
+      return "the client's encoding " + encoded + " parses to another request";
+    }
+  }
+  return "";
+}
+
+std::string fuzz_telemetry(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  std::istringstream in(text);
+  Telemetry t;
+  try {
+    t = parse_telemetry_csv(in, "fuzz.csv");
+  } catch (const std::runtime_error& e) {
+    return fz_check_telemetry_error(e.what(), text);
+  } catch (const std::exception& e) {
+    // armctl report turns runtime_error into a usage error; anything else escapes to main.
+    return std::string("parse_telemetry_csv threw other than runtime_error: ") + e.what();
+  }
+  if (t.path != "fuzz.csv") return "telemetry path is '" + t.path + "'";
+  const std::size_t lines = fz_count_lines(text);
+  if (t.rows.size() + 1 > std::max<std::size_t>(lines, 1)) {
+    return std::to_string(t.rows.size()) + " rows from " + std::to_string(lines) + " lines";
+  }
+  for (const TickRecord& r : t.rows) {
+    if (std::string_view(to_string(r.state)) == "unknown") return "a row with an unknown state";
+    if (std::string_view(to_string(r.fault)) == "unknown") {
+      return "a row with an unknown fault code " + std::to_string(static_cast<int>(r.fault));
+    }
+  }
+  RunMetricsOptions opt;
+  opt.timing_columns = t.has_timing;
+  const RunMetrics m = compute_run_metrics(t.rows, opt);
+  if (m.rows != t.rows.size()) return "metrics count another number of rows";
+  if (m.running_rows > m.rows || m.contour_samples > m.running_rows) {
+    return "metrics: more Running or contour samples than rows";
+  }
+  // With no rows compute_run_metrics returns before it looks at the timing columns.
+  if ((!t.rows.empty() && m.has_timing != t.has_timing) ||
+      (t.has_timing && m.latency_us.samples != t.rows.size())) {
+    return "metrics: timing samples do not match the rows";
+  }
+  if (m.missing_after_overrun + m.missing_other != m.missing_ticks || m.gaps > m.rows) {
+    return "metrics: missing ticks do not add up";
+  }
+  return "";
+}
+
+}  // namespace armctl::fuzz

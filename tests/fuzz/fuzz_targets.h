@@ -1,0 +1,45 @@
+// The bodies of the libFuzzer targets, as plain functions so that two callers share them: the
+// libFuzzer entry points (tests/fuzz/*_fuzzer.cpp, built by scripts/fuzz with ASan and UBSan)
+// trap on a broken contract, and the unit suite (tests/unit/test_fuzz_regressions.cpp) runs
+// them over the seed corpus and tests/fuzz/regressions/ and fails the test instead. Each feeds
+// one input to the code under test and checks that code's contract, not only that it returns.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+namespace armctl::fuzz {
+
+// Each returns "" when the contract held for this input, else what was broken.
+
+// parse_config: exactly one of a Config and a list of errors; every error names the file.
+[[nodiscard]] std::string fuzz_config(const std::uint8_t* data, std::size_t size);
+
+// parse_request on one line as the daemon receives it: either a Request with a known command
+// (and a file only for reload) that survives the client's own encoding, or an error message,
+// never both or neither; the error's reply is one line of valid JSON that decodes back to the
+// message.
+[[nodiscard]] std::string fuzz_request(const std::uint8_t* data, std::size_t size);
+
+// parse_telemetry_csv, then the figures of merit of `armctl report` (compute_run_metrics) on
+// what it returned: either rows with known states and fault codes, or a std::runtime_error
+// naming the file (and a line that exists); the metrics' counts agree with the rows.
+[[nodiscard]] std::string fuzz_telemetry(const std::uint8_t* data, std::size_t size);
+
+struct Target {
+  const char* name;  // the directory under tests/fuzz/corpus/ and tests/fuzz/regressions/
+  std::string (*run)(const std::uint8_t* data, std::size_t size);
+};
+inline constexpr Target kTargets[] = {
+    {"config", fuzz_config}, {"request", fuzz_request}, {"telemetry", fuzz_telemetry}};
+
+// For the libFuzzer entry points: a broken contract is a crash, so libFuzzer saves the input.
+inline void trap_on_violation(const std::string& violation) {
+  if (violation.empty()) return;
+  std::fprintf(stderr, "contract violated: %s\n", violation.c_str());
+  __builtin_trap();
+}
+
+}  // namespace armctl::fuzz
