@@ -34,7 +34,7 @@ set(CMAKE_UNITY_BUILD ${ARMCTL_UNITY_BUILD})
 set(ARMCTL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
 # -DARMCTL_SANITIZE=address builds everything with AddressSanitizer, LeakSanitizer and
-# UndefinedBehaviorSanitizer; =thread with ThreadSanitizer and UBSan (scripts/sanitize runs the
+# UndefinedBehaviorSanitizer; =thread with ThreadSanitizer (scripts/sanitize runs the
 # suite on both). Any report aborts or fails the process (no recovery). The daemon's allocation
 # counter replaces malloc, which the sanitizers also do, so a sanitized armctld counts nothing
 # and says so in its status (loop_allocations: null); it also skips mlockall, which cannot lock
@@ -44,7 +44,9 @@ set(ARMCTL_SANITIZE "" CACHE STRING "Sanitizers for the whole build: empty, addr
 if(ARMCTL_SANITIZE STREQUAL "address")
   set(ARMCTL_SANITIZER_FLAGS -fsanitize=address,undefined)
 elseif(ARMCTL_SANITIZE STREQUAL "thread")
-  set(ARMCTL_SANITIZER_FLAGS -fsanitize=thread,undefined)
+  # Without UBSan here: its vptr check probes memory through a pipe(), which TSan reports as
+  # a race between any two threads (a false report). UBSan runs on the address build.
+  set(ARMCTL_SANITIZER_FLAGS -fsanitize=thread)
 elseif(NOT ARMCTL_SANITIZE STREQUAL "")
   message(FATAL_ERROR "ARMCTL_SANITIZE must be empty, address or thread, not ${ARMCTL_SANITIZE}")
 endif()

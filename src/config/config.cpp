@@ -75,7 +75,7 @@ class Reader {
   }
 
   // A mapping with only the listed keys. Returns false (after reporting) if n is not a map.
-  bool section(const YAML::Node& n, const std::string& path, std::set<std::string> keys) {
+  bool section(const YAML::Node& n, const std::string& path, const std::set<std::string>& keys) {
     if (!n.IsMap()) {
       error(n.Mark(), path, "expected a mapping, got " + render(n));
       return false;
@@ -681,6 +681,19 @@ ConfigResult load_config(const std::string& path) {
   if (!in) {
     ConfigResult r;
     r.errors.push_back(path + ": cannot open config file: " + std::strerror(errno));
+    return r;
+  }
+  // A configuration is a few kilobytes. A huge file (a wrong path, a log, an attack through
+  // `armctl reload FILE`) would stall the supervisor while it parses and, under mlockall,
+  // leave its memory locked for good: refuse it before reading it.
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size > static_cast<std::streamoff>(kMaxConfigBytes)) {
+    ConfigResult r;
+    r.errors.push_back(path + ": config file is " + std::to_string(size) +
+                       " bytes, more than the limit of " + std::to_string(kMaxConfigBytes) +
+                       " (is this a configuration file?)");
     return r;
   }
   std::ostringstream ss;

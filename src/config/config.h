@@ -152,6 +152,9 @@ struct ConfigResult {
   std::vector<std::string> errors;       // "file:line:col: key.path: what was expected, got X"
 };
 
+// Files larger than this are refused unread [bytes] (the shipped ones are about 5 KB).
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{256} * 1024;
+
 // Reads and validates a whole file; never throws.
 [[nodiscard]] ConfigResult load_config(const std::string& path);
 // The same from text already read; `name` is used in the messages.

@@ -22,8 +22,10 @@ class SeqLock {
     std::memcpy(words.data(), &v, sizeof(T));
     const std::uint32_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);
-    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_relaxed);
+    // Release on each word (not a standalone fence, which ThreadSanitizer cannot model): a
+    // reader that sees any new word also sees the odd sequence number stored before it. On
+    // x86 these are plain stores.
+    for (std::size_t i = 0; i < kWords; ++i) data_[i].store(words[i], std::memory_order_release);
     seq_.store(s + 2, std::memory_order_release);
   }
 
@@ -34,8 +36,8 @@ class SeqLock {
       const std::uint32_t s1 = seq_.load(std::memory_order_acquire);
       if (s1 == 0) return false;
       if (s1 & 1u) continue;
-      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_relaxed);
-      std::atomic_thread_fence(std::memory_order_acquire);
+      // Acquire on each word keeps the second sequence load after the data loads.
+      for (std::size_t i = 0; i < kWords; ++i) words[i] = data_[i].load(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) == s1) break;
     }
     std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));

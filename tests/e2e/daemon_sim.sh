@@ -159,7 +159,10 @@ assert s["state"] == "Ready" and s["ticks_run"] > 2000, s
 assert s["telemetry_dropped"] == 0, s["telemetry_dropped"]
 # null: a sanitizer build, where the sanitizer owns malloc and nothing is counted.
 assert s["loop_allocations"] in (0, None), s["loop_allocations"]
-assert 0 < s["contour_pp_m"] < 0.01, s["contour_pp_m"]
+# Tracking, as a functional check: 1 cm. A sanitizer build's tick is many times slower and
+# overruns often on a shared machine, so there it only has to track at all (5 cm).
+limit = 0.01 if s["loop_allocations"] is not None else 0.05
+assert 0 < s["contour_pp_m"] < limit, s["contour_pp_m"]
 PY
 grep -q "stopped at 0 V" "$WORK/out" || fail "no exit summary printed"
 

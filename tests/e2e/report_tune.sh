@@ -114,7 +114,7 @@ ok "report usage errors"
   --out "$WORK/drep" >/dev/null 2>"$WORK/err" || fail "report of a daemon run: $(cat "$WORK/err")"
 png_check 960 640 "$WORK/drep/daemon-latency.png" "$WORK/drep/daemon-exec.png" || fail "daemon PNGs"
 python3 - "$WORK" <<'PY' && ok "daemon run: timing from the CSV and the summary" || fail "daemon run metrics"
-import json, sys
+import json, math, sys
 w = sys.argv[1]
 rep = json.load(open(w + "/drep/report.json"))
 d = rep["runs"][0]
@@ -126,8 +126,10 @@ assert d["daemon_summary"]["telemetry_dropped"] == s["telemetry_dropped"]
 # Every tick reached the CSV: the histograms are the daemon's, bin for bin.
 if s["telemetry_rows"] == s["ticks_run"] and s["telemetry_dropped"] == 0:
     for k in ("wake_latency_us", "exec_us"):
+        # Equal, except that a percentile beyond the histogram's range is the maximum itself,
+        # which the CSV holds as a float (7 digits) and the summary as a double.
         for q in ("p50", "p99", "p999", "samples"):
-            assert t[k][q] == s[k][q], (k, q, t[k][q], s[k][q])
+            assert math.isclose(t[k][q], s[k][q], rel_tol=1e-6), (k, q, t[k][q], s[k][q])
     assert t["missing_other"] == 0
 # A row whose latency + exec exceeds T ended past the next deadline, which the daemon checks
 # later still: the CSV's count is a lower bound. Periods skipped after the last row never show

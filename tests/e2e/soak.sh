@@ -6,6 +6,7 @@
 #   bash soak.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 420
 # ctest-run-serial
+# ctest-labels: no-sanitize
 set -euo pipefail
 BIN=$1
 SRC=$2

@@ -2,6 +2,7 @@
 // "file:line:col: key.path: expected ..., got ..." (line and column 1-based), all of them at once.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -272,6 +273,26 @@ TEST(ConfigErrors, EncoderChannelErrorsKeepTheirPositionAndAreReportedOnce) {
   EXPECT_EQ(r.errors[1],
             "rig.yaml:5:24: hal.comedi.encoders[1].chanel: unknown key (known keys: channel, "
             "counts_per_rev, q0_deg, sign, subdevice)");
+}
+
+TEST(ConfigErrors, AnOversizeFileIsRefusedUnread) {
+  const std::string path = ::testing::TempDir() + "armctl-oversize.yaml";
+  {
+    // A valid start, then a comment that makes the file one byte too large: refused for its
+    // size alone, whatever it holds.
+    std::ofstream out(path, std::ios::binary);
+    const std::string head = read_text(source("config/sim.yaml"));
+    out << head << "#" << std::string(kMaxConfigBytes - head.size(), 'x');
+  }
+  const ConfigResult r = load_config(path);
+  std::remove(path.c_str());
+  EXPECT_FALSE(r.config);
+  ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
+  EXPECT_EQ(r.errors[0], path + ": config file is " + std::to_string(kMaxConfigBytes + 1) +
+                             " bytes, more than the limit of " + std::to_string(kMaxConfigBytes) +
+                             " (is this a configuration file?)");
+  // The shipped file itself is far below the limit and loads.
+  EXPECT_TRUE(load_config(source("config/sim.yaml")).config);
 }
 
 }  // namespace

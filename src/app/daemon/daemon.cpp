@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <grp.h>
+#include <malloc.h>
 #include <poll.h>
 #include <pthread.h>
 #include <signal.h>
@@ -289,6 +290,9 @@ std::string Daemon::status_json() {
       .raw("loop_allocations",
            allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
       .raw("loop_page_faults", loop_page_faults_json())
+      // Bytes of heap in use by the whole process (glibc's mallinfo2, on this thread): flat in
+      // steady state, so a soak sees a leak even inside the prefaulted, locked heap.
+      .add("heap_in_use_bytes", static_cast<unsigned long long>(mallinfo2().uordblks))
       .add("hal", hal_->name())
       .add("controller", to_string(c.controller.type))
       .raw("gains", gains_json(c.controller))
