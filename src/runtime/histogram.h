@@ -27,7 +27,12 @@ class TimingHistogram {
     bin.store(bin.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
     if (ns < min_ns_.load(std::memory_order_relaxed)) min_ns_.store(ns, std::memory_order_relaxed);
     if (ns > max_ns_.load(std::memory_order_relaxed)) max_ns_.store(ns, std::memory_order_relaxed);
-    sum_ns_.store(sum_ns_.load(std::memory_order_relaxed) + ns, std::memory_order_relaxed);
+    // Saturating: a sum past int64 (292 years of nanoseconds, or garbage fed by a telemetry
+    // file) must pin the mean high, not wrap it negative.
+    const std::int64_t sum = sum_ns_.load(std::memory_order_relaxed);
+    const std::int64_t room = std::numeric_limits<std::int64_t>::max() - sum;
+    sum_ns_.store(ns > room ? std::numeric_limits<std::int64_t>::max() : sum + ns,
+                  std::memory_order_relaxed);
     count_.store(count_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
   }
 

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # ctest-timeout: 300
+# ctest-labels: no-sanitize
 # CTest wrapper: libFuzzer on the three parsers of outside input (config, request, telemetry),
 # ARMCTL_FUZZ_SECONDS each (default 30), after building them into BIN_DIR/fuzz; fails on any
 # crash, contract violation, hang, leak or sanitizer report (scripts/fuzz). The three targets

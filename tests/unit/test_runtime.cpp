@@ -110,6 +110,17 @@ TEST(TimingHistogram, PercentileInTheOverflowReportsTheMaximum) {
   EXPECT_DOUBLE_EQ(s.p999_us, 12000.0);
 }
 
+TEST(TimingHistogram, TheSumSaturatesInsteadOfWrapping) {
+  TimingHistogram h;
+  const std::int64_t big = std::numeric_limits<std::int64_t>::max() / 2 + 1;
+  h.record(big);
+  h.record(big);  // the sum would pass int64's maximum
+  const TimingSummary s = h.summary();
+  EXPECT_GT(s.mean_us, 0.0);
+  EXPECT_DOUBLE_EQ(s.mean_us,
+                   static_cast<double>(std::numeric_limits<std::int64_t>::max()) / 1e3 / 2.0);
+}
+
 // ---- Deadlines -------------------------------------------------------------------------------
 
 TEST(Deadlines, OnTimeGoesToTheNextPeriod) {
