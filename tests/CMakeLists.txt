@@ -3,7 +3,9 @@ include(GoogleTest)
 
 # Unit tests: one binary, every tests/unit/*.cpp, with the daemon's allocation hook linked in.
 file(GLOB ARMCTL_UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
-add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS})
+# fuzz/fuzz_targets.cpp: the fuzz targets' contracts, which the unit suite replays over the seed
+# corpus and the regression inputs (scripts/fuzz builds the same file into the fuzzers).
+add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS} fuzz/fuzz_targets.cpp)
 target_include_directories(armctl_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_app GTest::gtest
   GTest::gtest_main yaml-cpp)
@@ -20,7 +22,7 @@ gtest_discover_tests(armctl_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 
 # End-to-end tests drive the built programs as a user would. Header lines of a script:
 #   "# ctest-timeout: SECONDS"   a longer timeout than 300 s;
 #   "# ctest-labels: L1 L2"      more labels (no-sanitize: not run on the sanitizer builds);
-#   "# ctest-run-serial"         never beside another test (it loads the machine, or measures).
+#   "# ctest-run-serial[: why]"  never beside another test (it loads the machine, or measures).
 file(GLOB ARMCTL_E2E_TESTS CONFIGURE_DEPENDS e2e/*.sh)
 foreach(script ${ARMCTL_E2E_TESTS})
   get_filename_component(name ${script} NAME_WE)
@@ -41,7 +43,7 @@ foreach(script ${ARMCTL_E2E_TESTS})
   # Exit status 77: the environment cannot run the test (it says why); CTest shows it skipped.
   set_tests_properties(e2e_${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout}
     SKIP_RETURN_CODE 77)
-  file(STRINGS ${script} serial_line REGEX "^# ctest-run-serial$")
+  file(STRINGS ${script} serial_line REGEX "^# ctest-run-serial(:.*)?$")
   if(serial_line)
     set_tests_properties(e2e_${name} PROPERTIES RUN_SERIAL TRUE)
   endif()

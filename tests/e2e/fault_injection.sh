@@ -5,6 +5,7 @@
 # telemetry row of the fault tick has u = 0 V, every tick is in the CSV (no gap but the stall's
 # skipped periods), no telemetry dropped, and SIGTERM ends the daemon with exit 0.
 #   bash fault_injection.sh BIN_DIR SOURCE_DIR
+# ctest-run-serial: the stall case keeps the shipped 20 ms stall limit, which a loaded CPU could trip early
 set -euo pipefail
 BIN=$1
 SRC=$2

@@ -12,12 +12,10 @@
 #include "app/common/telemetry_read.h"
 #include "config/config.h"
 
-// The unit suite includes this file into its unity build: helpers in the anonymous namespace
-// carry an fz_ prefix so that they cannot collide with another test file's.
+// The unit suite builds this file beside its own (a unity build): helpers in the anonymous
+// namespace carry an fz_ prefix so that they cannot collide with a test file's.
 namespace armctl::fuzz {
-namespace {
 
-// RFC 3629: no overlong forms, no surrogates, nothing beyond U+10FFFF.
 bool fz_is_utf8(std::string_view s) {
   std::size_t i = 0;
   while (i < s.size()) {
@@ -47,6 +45,8 @@ bool fz_is_utf8(std::string_view s) {
   }
   return true;
 }
+
+namespace {
 
 // Decodes the JSON string literal whose text starts at `pos` (just after the opening quote) and
 // leaves `pos` after the closing quote. False if it is not a valid JSON string.
@@ -150,6 +150,8 @@ std::size_t fz_count_lines(const std::string& text) {
   return n + (!text.empty() && text.back() != '\n' ? 1 : 0);
 }
 
+}  // namespace
+
 // "fuzz.csv: ..." (the file as a whole) or "fuzz.csv:N: ..." with a line N that exists and is
 // not the header (rows are the only thing judged line by line).
 std::string fz_check_telemetry_error(const std::string& what, const std::string& text) {
@@ -173,8 +175,6 @@ std::string fz_check_telemetry_error(const std::string& what, const std::string&
   }
   return "";
 }
-
-}  // namespace
 
 std::string fuzz_config(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <string_view>
 
 namespace armctl::fuzz {
 
@@ -27,6 +28,14 @@ namespace armctl::fuzz {
 // what it returned: either rows with known states and fault codes, or a std::runtime_error
 // naming the file (and a line that exists); the metrics' counts agree with the rows.
 [[nodiscard]] std::string fuzz_telemetry(const std::uint8_t* data, std::size_t size);
+
+// The contract checks, exposed for the unit suite's tests of the checks themselves.
+// RFC 3629: no overlong forms, no surrogates, nothing beyond U+10FFFF.
+[[nodiscard]] bool fz_is_utf8(std::string_view s);
+// "" if `what` is a telemetry error of the right form for `text`: "fuzz.csv: ..." (the file
+// as a whole) or "fuzz.csv:N: ..." with a line N that exists and is not the header.
+[[nodiscard]] std::string fz_check_telemetry_error(const std::string& what,
+                                                   const std::string& text);
 
 struct Target {
   const char* name;  // the directory under tests/fuzz/corpus/ and tests/fuzz/regressions/

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-// Compiled in here rather than listed in tests/CMakeLists.txt: the unit binary already links
-// everything the targets call, and the fuzz build compiles the same file on its own.
-#include "fuzz/fuzz_targets.cpp"
+#include "app/common/protocol.h"
+#include "app/common/telemetry_read.h"
+#include "fuzz/fuzz_targets.h"
 
 namespace armctl {
 namespace {
