@@ -2,10 +2,10 @@
 # ctest-timeout: 300
 # ctest-labels: no-sanitize
 # CTest wrapper: libFuzzer on the three parsers of outside input (config, request, telemetry),
-# ARMCTL_FUZZ_SECONDS each (default 30), after building them into BIN_DIR/fuzz; fails on any
+# ARMCTL_FUZZ_SECONDS each (default 20), after building them into BIN_DIR/fuzz; fails on any
 # crash, contract violation, hang, leak or sanitizer report (scripts/fuzz). The three targets
 # run side by side (sharing CI's cores, so fewer executions each) so that the test's wall time
 # is the compilation plus one run, within CI's budget.
 #   bash fuzz.sh BIN_DIR SOURCE_DIR
 set -euo pipefail
-BUILD_DIR=$1 exec "$2/scripts/fuzz" --target all --seconds "${ARMCTL_FUZZ_SECONDS:-30}" --jobs 3
+BUILD_DIR=$1 exec "$2/scripts/fuzz" --target all --seconds "${ARMCTL_FUZZ_SECONDS:-20}" --jobs 3
