@@ -58,4 +58,8 @@ if(ARMCTL_GATES)
   add_test(NAME gate_valgrind COMMAND ${PROJECT_SOURCE_DIR}/scripts/valgrind-sim)
   set_tests_properties(gate_lint gate_sanitize_address gate_sanitize_thread gate_valgrind
     PROPERTIES LABELS gate TIMEOUT 1500 ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}")
+  # The long, CPU-bound gates first (CTest starts the costliest first when it has no timings
+  # yet), so that the tests that mostly wait on a running daemon fill the other CPU meanwhile.
+  set_tests_properties(gate_sanitize_address gate_sanitize_thread PROPERTIES COST 1000)
+  set_tests_properties(gate_lint PROPERTIES COST 900)
 endif()
