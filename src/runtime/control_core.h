@@ -12,17 +12,11 @@
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
 #include "hal/hal.h"
-#include "hal/sim/sim_plant.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
 
 enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault };
-
-// The sim backend's share of plant.faults (encoder glitch and freeze, D/A write failure) into
-// the plant's parameters, at_s rounded to whole periods. corrupt_parameter stays with the
-// ControlCore, which owns the controllers. Set-up half: call before constructing the SimHal.
-void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept;
 
 class ControlCore {
  public:

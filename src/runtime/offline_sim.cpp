@@ -12,6 +12,31 @@
 
 namespace armctl {
 
+void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept {
+  p.fault_count = 0;  // replaces any earlier list: calling it twice must not double a fault
+  for (const InjectedFault& f : cfg.plant.faults) {
+    if (p.fault_count == p.faults.size()) break;  // the validator allows no more
+    SimFault s;
+    switch (f.kind) {
+      case InjectedFaultKind::kEncoderGlitch:
+        s.kind = SimFaultKind::kEncoderGlitch;
+        break;
+      case InjectedFaultKind::kEncoderFreeze:
+        s.kind = SimFaultKind::kEncoderFreeze;
+        break;
+      case InjectedFaultKind::kDacWriteFail:
+        s.kind = SimFaultKind::kDacWriteFail;
+        break;
+      case InjectedFaultKind::kCorruptParameter:
+        continue;  // not the HAL's: see ControlCore::plan_corruption()
+    }
+    s.at_periods = static_cast<std::uint64_t>(std::llround(f.at_s / cfg.loop.period_s));
+    s.joint = f.joint;
+    s.counts = f.counts;
+    p.faults[p.fault_count++] = s;
+  }
+}
+
 SimPlantParams sim_plant_params(const Config& cfg) {
   SimPlantParams p;
   p.theta = cfg.plant.theta;

@@ -19,25 +19,13 @@
 namespace armctl {
 namespace {
 
-// Time advances only by sleeping: every tick wakes exactly on its deadline, never overruns.
-class ProofVirtualClock final : public LoopClock {
- public:
-  std::int64_t now_ns() noexcept override { return now_; }
-  void sleep_until_ns(std::int64_t deadline_ns) noexcept override {
-    if (deadline_ns > now_) now_ = deadline_ns;
-  }
-
- private:
-  std::int64_t now_ = 1'000'000'000;
-};
-
 TEST(RealTimeProof, MillionTicksAllocateNothingAndFaultNoPageAfterWarmUp) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = test::shipped_sim_config();
   ASSERT_TRUE(cfg);
   SimHal hal(sim_plant_params(*cfg));
   ControlCore core(*cfg, hal);
-  ProofVirtualClock clock;
+  test::VirtualClock clock;
   SpscRing<TickRecord> telemetry(4096);
   SpscRing<LoopEvent> events(64);
   PeriodicLoop loop(core, clock, 1'000'000, cfg->loop.overrun_limit, telemetry, events);

@@ -11,6 +11,7 @@
 #include "runtime/periodic_loop.h"
 #include "runtime/spsc_ring.h"
 #include "support/alloc_counter.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
@@ -188,14 +189,10 @@ class FakeHal final : public Hal {
   std::int64_t exec_ns = 10'000;
 };
 
-std::shared_ptr<const Config> bench_config() {
-  ConfigResult r = load_config(ARMCTL_SOURCE_DIR "/config/sim.yaml");
-  EXPECT_TRUE(r.config) << (r.errors.empty() ? "" : r.errors.front());
-  return r.config;
-}
+using test::shipped_sim_config;
 
 TEST(ControlCore, ReadFailureFaultsAndWritesZeroInTheSameTick) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   hal.fail_read_at = 4;
   ControlCore core(*cfg, hal);
@@ -229,7 +226,7 @@ TEST(ControlCore, ReadFailureFaultsAndWritesZeroInTheSameTick) {
 }
 
 TEST(ControlCore, WriteFailureFaultsAndWritesZero) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   hal.fail_write_at = 3;
   ControlCore core(*cfg, hal);
@@ -248,7 +245,7 @@ TEST(ControlCore, WriteFailureFaultsAndWritesZero) {
 }
 
 TEST(ControlCore, EncoderJumpIsAFault) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   ControlCore core(*cfg, hal);
   core.command(Command::kStart);
@@ -262,7 +259,7 @@ TEST(ControlCore, EncoderJumpIsAFault) {
 }
 
 TEST(ControlCore, SkippedPeriodsWidenTheJumpAllowance) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   ControlCore core(*cfg, hal);
   core.command(Command::kStart);
@@ -274,7 +271,7 @@ TEST(ControlCore, SkippedPeriodsWidenTheJumpAllowance) {
 }
 
 TEST(ControlCore, WorkspaceAndSingularityFaults) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   {
     FakeHal hal;
     hal.q << M_PI / 4, 0.02;  // nearly stretched: r close to l1 + l2 and det J near 0
@@ -299,7 +296,7 @@ TEST(ControlCore, WorkspaceAndSingularityFaults) {
 }
 
 TEST(ControlCore, VoltagePolicyFaultRefusesWhatSaturateClips) {
-  auto base = bench_config();
+  auto base = shipped_sim_config();
   Config c = *base;
   c.limits.u_max_V << 0.1, 0.1;  // the start transient needs more than this
   FakeHal hal;
@@ -322,7 +319,7 @@ TEST(ControlCore, VoltagePolicyFaultRefusesWhatSaturateClips) {
 }
 
 TEST(ControlCore, ReadyWritesZeroAndDoesNotMoveUntilStarted) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   ControlCore core(*cfg, hal);
   TickRecord rec;
@@ -335,7 +332,7 @@ TEST(ControlCore, ReadyWritesZeroAndDoesNotMoveUntilStarted) {
 }
 
 TEST(ControlCore, StopRampsLinearlyToZeroThenReady) {
-  auto base = bench_config();
+  auto base = shipped_sim_config();
   Config c = *base;
   c.run.stop_ramp_s = 0.010;  // 10 ticks
   FakeHal hal;
@@ -363,7 +360,7 @@ TEST(ControlCore, StopRampsLinearlyToZeroThenReady) {
 
 TEST(ControlCore, TickDoesNotAllocateInAnyState) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   hal.fail_read_at = 300;
   ControlCore core(*cfg, hal);
@@ -382,7 +379,7 @@ TEST(ControlCore, TickDoesNotAllocateInAnyState) {
 // ---- The periodic loop with an injected clock ---------------------------------------------
 
 TEST(PeriodicLoop, MeasuresLatencyAndExecutionLikeCyclictest) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   FakeClock clock;
   hal.clock = &clock;
@@ -408,7 +405,7 @@ TEST(PeriodicLoop, MeasuresLatencyAndExecutionLikeCyclictest) {
 }
 
 TEST(PeriodicLoop, OverrunsSkipPeriodsAndTheLimitFaults) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   FakeClock clock;
   hal.clock = &clock;
@@ -447,7 +444,7 @@ TEST(PeriodicLoop, OverrunsSkipPeriodsAndTheLimitFaults) {
 }
 
 TEST(PeriodicLoop, FullTelemetryRingDropsAndCountsNeverBlocks) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   FakeHal hal;
   FakeClock clock;
   ControlCore core(*cfg, hal);
@@ -460,7 +457,7 @@ TEST(PeriodicLoop, FullTelemetryRingDropsAndCountsNeverBlocks) {
 }
 
 TEST(PeriodicLoop, ConfigurationSwapIsTakenAtTheStartOfATick) {
-  const auto cfg = bench_config();
+  const auto cfg = shipped_sim_config();
   Config next = *cfg;
   next.controller.synthetic_velocity.ki << 16.0, 16.0;
   FakeHal hal;

@@ -26,18 +26,6 @@
 namespace armctl {
 namespace {
 
-// Every tick wakes on its deadline: the loop runs as fast as the CPU allows.
-class ThreadsVirtualClock final : public LoopClock {
- public:
-  std::int64_t now_ns() noexcept override { return now_; }
-  void sleep_until_ns(std::int64_t deadline_ns) noexcept override {
-    if (deadline_ns > now_) now_ = deadline_ns;
-  }
-
- private:
-  std::int64_t now_ = 1'000'000'000;
-};
-
 TEST(ThreadedTelemetry, WriterThreadWritesEveryRecordTheLoopPushesInOrder) {
   char dir_template[] = "/tmp/armctl-threads-XXXXXX";
   ASSERT_NE(mkdtemp(dir_template), nullptr);
@@ -109,7 +97,7 @@ TEST(ThreadedReload, ConfigurationsHandedToARunningLoopAreAppliedAndRetiredOnce)
   ASSERT_TRUE(shipped);
   SimHal hal(sim_plant_params(*shipped));
   ControlCore core(*shipped, hal);
-  ThreadsVirtualClock clock;
+  test::VirtualClock clock;
   SpscRing<TickRecord> telemetry(1024);
   SpscRing<LoopEvent> events(1024);
   PeriodicLoop loop(core, clock, 1'000'000, shipped->loop.overrun_limit, telemetry, events);
