@@ -52,7 +52,12 @@ bool PeriodicLoop::one_tick() noexcept {
   }
   bump(counters_.ticks);
 
-  const DeadlinePlan plan = plan_next_deadline(t0, period_ns_, k_, clock_.now_ns());
+  // Judged at `end`, the instant the telemetry row's exec_us ends, so that an overrun is exactly
+  // a row with latency + exec >= T and a skipped period exactly a tick-number gap after such a
+  // row (`armctl report` relies on it). Pushing and publishing after `end` take well under a
+  // microsecond; should they ever run past the next deadline, the next tick wakes that late
+  // and its own row shows it.
+  const DeadlinePlan plan = plan_next_deadline(t0, period_ns_, k_, end);
   if (plan.overrun) {
     bump(counters_.overruns);
     bump(counters_.missed_periods, plan.skipped);

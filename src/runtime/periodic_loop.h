@@ -25,7 +25,7 @@ struct LoopEvent {
 
 struct LoopCounters {
   std::atomic<std::uint64_t> ticks{0};           // ticks run
-  std::atomic<std::uint64_t> overruns{0};        // ticks that ended past the next deadline
+  std::atomic<std::uint64_t> overruns{0};        // ticks with latency + exec >= T
   std::atomic<std::uint64_t> missed_periods{0};  // periods skipped after overruns
   std::atomic<std::uint64_t> telemetry_dropped{0};
   std::atomic<std::uint64_t> events_dropped{0};

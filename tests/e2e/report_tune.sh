@@ -114,7 +114,7 @@ ok "report usage errors"
   --out "$WORK/drep" >/dev/null 2>"$WORK/err" || fail "report of a daemon run: $(cat "$WORK/err")"
 png_check 960 640 "$WORK/drep/daemon-latency.png" "$WORK/drep/daemon-exec.png" || fail "daemon PNGs"
 python3 - "$WORK" <<'PY' && ok "daemon run: timing from the CSV and the summary" || fail "daemon run metrics"
-import json, math, sys
+import csv, json, math, sys
 w = sys.argv[1]
 rep = json.load(open(w + "/drep/report.json"))
 d = rep["runs"][0]
@@ -130,15 +130,23 @@ if s["telemetry_rows"] == s["ticks_run"] and s["telemetry_dropped"] == 0:
         # which the CSV holds as a float (7 digits) and the summary as a double.
         for q in ("p50", "p99", "p999", "samples"):
             assert math.isclose(t[k][q], s[k][q], rel_tol=1e-6), (k, q, t[k][q], s[k][q])
-    assert t["missing_other"] == 0
-# A row whose latency + exec exceeds T ended past the next deadline, which the daemon checks
-# later still: the CSV's count is a lower bound. Periods skipped after the last row never show
-# as a gap in the CSV.
-assert t["overrun_rows"] <= s["overruns"], (t["overrun_rows"], s["overruns"])
-assert t["missing_after_overrun"] <= s["missed_periods"], (t, s["missed_periods"])
+    # The daemon's overrun is a tick with latency + exec >= T, the same rule as the CSV's, and
+    # every period it skips is a gap right after that row.
+    assert t["overrun_rows"] == s["overruns"], (t["overrun_rows"], s["overruns"])
+    # ... except the periods skipped after the last row, which no later row shows.
+    last = list(csv.DictReader(open(w + "/d.csv")))[-1]
+    last_overran = round(float(last["wake_latency_us"]) * 1e3) + round(float(last["exec_us"]) * 1e3) >= 1e6
+    if last_overran:
+        assert t["missing_after_overrun"] <= s["missed_periods"], (t, s["missed_periods"])
+    else:
+        assert t["missing_after_overrun"] == s["missed_periods"], (t, s["missed_periods"])
+    assert t["missing_other"] == 0, t
+else:
+    # Rows lost to a full ring hide overruns; lost rows also make gaps of their own.
+    assert t["overrun_rows"] <= s["overruns"], (t["overrun_rows"], s["overruns"])
 # The daemon's writer uses the same ContourStats with the same 2 s settle time.
 assert abs(d["contour_pp_m"] - s["contour_pp_m"]) <= 1e-10, (d["contour_pp_m"], s["contour_pp_m"])
-print(f"  overruns {s['overruns']} (CSV estimate {t['overrun_rows']}), missed {s['missed_periods']}, "
+print(f"  overruns {s['overruns']} (CSV {t['overrun_rows']}), missed {s['missed_periods']} (CSV {t['missing_after_overrun']}), "
       f"latency p99 {t['wake_latency_us']['p99']} us")
 PY
 

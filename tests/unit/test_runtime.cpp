@@ -5,6 +5,7 @@
 #include <thread>
 #include <vector>
 
+#include "app/common/run_metrics.h"
 #include "runtime/control_core.h"
 #include "runtime/histogram.h"
 #include "runtime/loop_clock.h"
@@ -148,7 +149,11 @@ TEST(Deadlines, OverrunSkipsWholePeriodsNeverBursts) {
 // costs the tick `exec_ns[k]` of work.
 class FakeClock final : public LoopClock {
  public:
-  std::int64_t now_ns() noexcept override { return now_; }
+  std::int64_t now_ns() noexcept override {
+    const std::int64_t t = now_;
+    now_ += per_read_ns;
+    return t;
+  }
   void sleep_until_ns(std::int64_t d) noexcept override {
     if (d > now_) now_ = d;
     now_ += latency_ns;
@@ -156,6 +161,7 @@ class FakeClock final : public LoopClock {
   void work(std::int64_t ns) noexcept { now_ += ns; }
   std::int64_t now_ = 1'000'000'000;
   std::int64_t latency_ns = 5'000;
+  std::int64_t per_read_ns = 0;  // time that passes between two clock reads
 };
 
 // A HAL that holds the arm at rest at q(0) and fails the Nth read or write (1-based).
@@ -441,6 +447,46 @@ TEST(PeriodicLoop, OverrunsSkipPeriodsAndTheLimitFaults) {
   bool saw_fault = false;
   while (events.pop(ev)) saw_fault = saw_fault || ev.state == LoopState::kFault;
   EXPECT_TRUE(saw_fault);
+}
+
+// `armctl report` counts the daemon's overruns and missed periods from the CSV alone: a row
+// with latency + exec >= T, and the tick-number gap right after it. That holds only if the loop
+// judges the overrun at the instant its exec_us ends, not at a later clock read.
+TEST(PeriodicLoop, TelemetryRowsShowEveryOverrunAndEveryMissedPeriod) {
+  const auto cfg = shipped_sim_config();
+  FakeHal hal;
+  FakeClock clock;
+  hal.clock = &clock;
+  clock.latency_ns = 3'000;
+  clock.per_read_ns = 2'000;  // so that "end" and any later clock read differ
+  ControlCore core(*cfg, hal);
+  core.command(Command::kStart);
+  SpscRing<TickRecord> ring(1024);
+  SpscRing<LoopEvent> events(1024);
+  PeriodicLoop loop(core, clock, 1'000'000, 1000, ring, events);
+  // Latency + exec sweeps [T - 8 us, T + 4 us] in 1 us steps, with a 2.7 T tick now and then.
+  for (int i = 0; i < 400; ++i) {
+    hal.exec_ns = i % 37 == 5 ? 2'700'000 : 985'000 + 1'000 * (i % 13);
+    loop.run_ticks(1);
+  }
+  hal.exec_ns = 10'000;  // the last tick skips nothing: no gap goes unseen
+  loop.run_ticks(1);
+  std::vector<TickRecord> rows;
+  TickRecord r;
+  while (ring.pop(r)) rows.push_back(r);
+  ASSERT_EQ(rows.size(), 401u);
+  RunMetricsOptions mo;
+  mo.settle_s = 0.0;
+  mo.period_s = 1e-3;
+  mo.timing_columns = true;
+  const RunMetrics m = compute_run_metrics(rows, mo);
+  const std::uint64_t overruns = loop.counters().overruns.load();
+  ASSERT_GT(overruns, 50u);
+  ASSERT_LT(overruns, 350u);
+  EXPECT_EQ(m.overrun_rows, overruns);
+  EXPECT_EQ(m.missing_after_overrun, loop.counters().missed_periods.load());
+  EXPECT_GT(m.missing_after_overrun, 0u);
+  EXPECT_EQ(m.missing_other, 0u);
 }
 
 TEST(PeriodicLoop, FullTelemetryRingDropsAndCountsNeverBlocks) {

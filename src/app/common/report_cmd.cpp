@@ -557,7 +557,7 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
         [&](const Run& r) { return r.m.has_timing ? t(r.m.latency_us) : std::string("-"); });
     row("execution p50/p99/p99.9/max/mean [us] (CSV)",
         [&](const Run& r) { return r.m.has_timing ? t(r.m.exec_us) : std::string("-"); });
-    row("rows with latency + exec > T (CSV estimate)", [](const Run& r) {
+    row("overruns: rows with latency + exec >= T (CSV)", [](const Run& r) {
       return r.m.has_timing ? std::to_string(static_cast<unsigned long long>(r.m.overrun_rows))
                             : std::string("-");
     });
@@ -589,12 +589,11 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
         return strf("%.0f / %.0f / %.0f / %.0f", s.p50_us, s.p99_us, s.p999_us, s.max_us);
       });
     }
-    md << "\nTiming from the CSV covers only the rows in the file. An overrun in the daemon is a "
-          "tick that ends after the next deadline, measured after the telemetry push, so "
-          "\"latency + exec > T\" from the CSV is a slightly low estimate; a missed period shows "
-          "as a tick-number gap after such a row, a telemetry drop (ring full) as any other "
-          "gap. With decimation the CSV cannot tell either. The exact counters are in the "
-          "daemon's `--summary` JSON (pass it with `--summary`).\n";
+    md << "\nTiming from the CSV covers only the rows in the file. An overrun in the daemon is "
+          "exactly a row with latency + exec >= T; the periods it skips show as a tick-number "
+          "gap right after that row, and a telemetry drop (ring full) as any other gap. With "
+          "decimation the CSV cannot tell either. The daemon's own counters are in its "
+          "`--summary` JSON (pass it with `--summary`).\n";
   }
   md << "\n## Figures\n\n";
   for (const std::string& f : overlays) md << "![" << f << "](" << f << ")\n\n";

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <memory>
@@ -80,7 +81,7 @@ RunMetrics compute_run_metrics(const std::vector<TickRecord>& rows, const RunMet
   double t_run_first = NAN, t_run_last = NAN;
   auto latency = std::make_unique<TimingHistogram>();
   auto exec = std::make_unique<TimingHistogram>();
-  const double period_us = m.period_s * 1e6;
+  const std::int64_t period_ns = std::llround(m.period_s * 1e9);
   bool prev_overrun = false;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const TickRecord& r = rows[i];
@@ -114,9 +115,13 @@ RunMetrics compute_run_metrics(const std::vector<TickRecord>& rows, const RunMet
       }
     }
     if (any) ++m.saturated_rows_any;
+    // The daemon's figures are whole nanoseconds, printed to the nanosecond: rounding recovers
+    // them exactly (below 16 ms, where a float still resolves 0.5 ns; beyond, >= T anyway).
+    const std::int64_t latency_ns = std::llround(static_cast<double>(r.wake_latency_us) * 1e3);
+    const std::int64_t exec_ns = std::llround(static_cast<double>(r.exec_us) * 1e3);
     if (m.has_timing) {
-      latency->record(std::llround(static_cast<double>(r.wake_latency_us) * 1e3));
-      exec->record(std::llround(static_cast<double>(r.exec_us) * 1e3));
+      latency->record(latency_ns);
+      exec->record(exec_ns);
     }
     const double busy = static_cast<double>(r.wake_latency_us) + static_cast<double>(r.exec_us);
     m.max_busy_us = std::max(m.max_busy_us, busy);
@@ -126,7 +131,8 @@ RunMetrics compute_run_metrics(const std::vector<TickRecord>& rows, const RunMet
       ++m.gaps;
       (prev_overrun ? m.missing_after_overrun : m.missing_other) += missing;
     }
-    prev_overrun = m.has_timing && busy > period_us;
+    // The daemon's own rule (PeriodicLoop): an overrun is a tick with latency + exec >= T.
+    prev_overrun = m.has_timing && latency_ns + exec_ns >= period_ns;
     if (prev_overrun) ++m.overrun_rows;
   }
   m.contour_samples = stats.samples();

@@ -54,7 +54,7 @@ struct RunMetrics {
   // Daemon runs (wake_latency_us and exec_us columns).
   bool has_timing = false;
   TimingSummary latency_us, exec_us;  // same 1 us bins and percentile rule as the daemon
-  std::uint64_t overrun_rows = 0;     // rows with wake latency + execution > T (an estimate)
+  std::uint64_t overrun_rows = 0;     // rows with wake latency + execution >= T: overruns
   double max_busy_us = 0.0;           // max of wake latency + execution [us]
   // Ticks absent from the CSV. Only meaningful when tick_step == 1 (no decimation).
   std::uint64_t missing_ticks = 0, gaps = 0;
