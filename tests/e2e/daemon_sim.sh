@@ -122,6 +122,37 @@ for bad, expect in [(b"garbage\n", "JSON object"),
                     (b"\x00\xff\xfe\n", "")]:
     r = ask(bad)
     assert r["ok"] is False and expect in r["error"], (bad[:20], r)
+# The tail of an oversize line, arriving in a later read, is no request: here a stop.
+s = socket.socket(socket.AF_UNIX)
+s.settimeout(5)
+s.connect(path)
+s.sendall(b" " * 4097)
+time.sleep(0.3)
+s.sendall(b'{"cmd": "stop"}\n{"cmd": "status"}\n')
+data = b""
+while data.count(b"\n") < 2:
+    chunk = s.recv(65536)
+    assert chunk, data
+    data += chunk
+s.close()
+first, second = (json.loads(x) for x in data.decode().splitlines()[:2])
+assert first["ok"] is False and "4096" in first["error"], first
+assert second["ok"] is True and second["state"] == "Running", second
+# A client that shuts its side down after the request (socat, nc -N) still gets the answer.
+s = socket.socket(socket.AF_UNIX)
+s.settimeout(5)
+s.connect(path)
+s.sendall(b'{"cmd": "status"}\n')
+s.shutdown(socket.SHUT_WR)
+data = b""
+while True:
+    chunk = s.recv(65536)
+    if not chunk:
+        break
+    data += chunk
+s.close()
+r = json.loads(data.decode())
+assert r["ok"] is True and r["state"] == "Running", r
 r = ask(b'{"cmd": "status"}\n')
 assert r["ok"] is True and r["state"] == "Running", r
 r = ask(b'{"cmd": "clear-fault"}\n')

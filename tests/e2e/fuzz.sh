@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # ctest-timeout: 300
 # ctest-labels: no-sanitize
-# CTest wrapper: libFuzzer on the three parsers of outside input (config, request, telemetry),
+# CTest wrapper: libFuzzer on the parsers of outside input (config, request, framer, telemetry),
 # ARMCTL_FUZZ_SECONDS each (default 20), after building them into BIN_DIR/fuzz; fails on any
-# crash, contract violation, hang, leak or sanitizer report (scripts/fuzz). The three targets
+# crash, contract violation, hang, leak or sanitizer report (scripts/fuzz). The four targets
 # run side by side (sharing CI's cores, so fewer executions each) so that the test's wall time
 # is the compilation plus one run, within CI's budget.
 #   bash fuzz.sh BIN_DIR SOURCE_DIR
 set -euo pipefail
-BUILD_DIR=$1 exec "$2/scripts/fuzz" --target all --seconds "${ARMCTL_FUZZ_SECONDS:-20}" --jobs 3
+BUILD_DIR=$1 exec "$2/scripts/fuzz" --target all --seconds "${ARMCTL_FUZZ_SECONDS:-20}" --jobs 4

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string_view>
+#include <vector>
 
 #include "app/common/json.h"
 #include "app/common/protocol.h"
@@ -226,6 +227,52 @@ std::string fuzz_request(const std::uint8_t* data, std::size_t size) {
     if (!again) return "the client's encoding " + encoded + " of an accepted request: " + error2;
     if (again->cmd != req->cmd || again->file != req->file) {
       return "the client's encoding " + encoded + " parses to another request";
+    }
+  }
+  return "";
+}
+
+std::string fuzz_framer(const std::uint8_t* data, std::size_t size) {
+  if (size < 2) return "";
+  const std::size_t limit = 1 + data[0] % 32;
+  std::uint32_t chunk_seed = data[1];
+  const std::string_view stream(reinterpret_cast<const char*>(data + 2), size - 2);
+
+  // The reference: split the whole stream at once.
+  std::vector<RequestFramer::Item> want;
+  std::size_t begin = 0;
+  for (;;) {
+    const std::size_t nl = stream.find('\n', begin);
+    const std::size_t len = (nl == std::string_view::npos ? stream.size() : nl) - begin;
+    if (len > limit) {
+      want.push_back({true, {}});
+    } else if (nl != std::string_view::npos) {
+      want.push_back({false, std::string(stream.substr(begin, len))});
+    }
+    if (nl == std::string_view::npos) break;
+    begin = nl + 1;
+  }
+
+  RequestFramer framer(limit);
+  std::vector<RequestFramer::Item> got;
+  for (std::size_t at = 0; at < stream.size();) {
+    chunk_seed = chunk_seed * 1103515245u + 12345u;  // chunks of 1..16 bytes, as recv() may cut
+    const std::size_t n = std::min<std::size_t>(1 + (chunk_seed >> 16) % 16, stream.size() - at);
+    framer.feed(stream.substr(at, n), got);
+    at += n;
+    if (framer.pending_bytes() > limit) {
+      return "the framer holds " + std::to_string(framer.pending_bytes()) + " bytes, limit " +
+             std::to_string(limit);
+    }
+  }
+  if (got.size() != want.size()) {
+    return std::to_string(got.size()) + " items, a plain split gives " +
+           std::to_string(want.size());
+  }
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    if (got[i].oversize != want[i].oversize || got[i].line != want[i].line) {
+      return "item " + std::to_string(i) + " differs from a plain split: '" + got[i].line +
+             "' against '" + want[i].line + "'";
     }
   }
   return "";

@@ -29,6 +29,13 @@ namespace armctl::fuzz {
 // naming the file (and a line that exists); the metrics' counts agree with the rows.
 [[nodiscard]] std::string fuzz_telemetry(const std::uint8_t* data, std::size_t size);
 
+// RequestFramer, as the daemon feeds it from recv(): the input's first byte sets the line limit
+// (1..32 bytes, so that short inputs reach it), the second the chunk sizes, the rest is the
+// stream. The items must equal those of a plain split of the whole stream at '\n' (a line within
+// the limit as itself, a longer one, finished or not, as one refusal), whatever the chunking;
+// the framer never holds more than the limit.
+[[nodiscard]] std::string fuzz_framer(const std::uint8_t* data, std::size_t size);
+
 // The contract checks, exposed for the unit suite's tests of the checks themselves.
 // RFC 3629: no overlong forms, no surrogates, nothing beyond U+10FFFF.
 [[nodiscard]] bool fz_is_utf8(std::string_view s);
@@ -41,8 +48,10 @@ struct Target {
   const char* name;  // the directory under tests/fuzz/corpus/ and tests/fuzz/regressions/
   std::string (*run)(const std::uint8_t* data, std::size_t size);
 };
-inline constexpr Target kTargets[] = {
-    {"config", fuzz_config}, {"request", fuzz_request}, {"telemetry", fuzz_telemetry}};
+inline constexpr Target kTargets[] = {{"config", fuzz_config},
+                                      {"request", fuzz_request},
+                                      {"framer", fuzz_framer},
+                                      {"telemetry", fuzz_telemetry}};
 
 // For the libFuzzer entry points: a broken contract is a crash, so libFuzzer saves the input.
 inline void trap_on_violation(const std::string& violation) {

@@ -77,7 +77,8 @@ TEST_P(FuzzRegressions, FoundCrashesStayFixed) {
   fz_run_all(t, fz_files_in(fz_fuzz_dir / "regressions" / t.name));
 }
 
-INSTANTIATE_TEST_SUITE_P(Fuzz, FuzzRegressions, ::testing::Values("config", "request", "telemetry"),
+INSTANTIATE_TEST_SUITE_P(Fuzz, FuzzRegressions,
+                         ::testing::Values("config", "request", "framer", "telemetry"),
                          [](const auto& info) { return std::string(info.param); });
 
 // The checks themselves must bite, or the two tests above prove nothing.

@@ -139,4 +139,25 @@ std::string error_response(std::string_view message) {
   return JsonObject().add("ok", false).add("error", message).str();
 }
 
+void RequestFramer::feed(std::string_view bytes, std::vector<Item>& out) {
+  while (!bytes.empty()) {
+    const std::size_t nl = bytes.find('\n');
+    const std::string_view piece = bytes.substr(0, nl);
+    if (!discarding_) {
+      if (partial_.size() + piece.size() > max_line_bytes_) {
+        out.push_back({true, {}});
+        partial_.clear();
+        discarding_ = true;
+      } else {
+        partial_.append(piece);
+      }
+    }
+    if (nl == std::string_view::npos) return;
+    if (!discarding_) out.push_back({false, std::move(partial_)});
+    partial_.clear();
+    discarding_ = false;
+    bytes.remove_prefix(nl + 1);
+  }
+}
+
 }  // namespace armctl

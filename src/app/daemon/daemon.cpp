@@ -144,7 +144,7 @@ std::string motion_only_change(const Config& a, const Config& b) {
 
 struct Client {
   int fd = -1;
-  std::string in;
+  RequestFramer in;
   std::string out;
 };
 
@@ -422,40 +422,44 @@ void Daemon::accept_clients() {
       close(fd);
       continue;
     }
-    clients_.push_back(Client{fd, {}, {}});
+    clients_.push_back(Client{fd, RequestFramer{}, {}});
   }
 }
 
 void Daemon::service_client(Client& c, short revents) {
+  bool peer_done = false;
   if (revents & POLLIN) {
     char buf[4096];
-    for (;;) {
+    std::vector<RequestFramer::Item> items;
+    // At most 16 reads per wake-up: a client that never stops sending cannot hold the
+    // supervisor here; poll() brings it back for the rest.
+    for (int reads = 0; reads < 16; ++reads) {
       const ssize_t n = recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
       if (n > 0) {
-        c.in.append(buf, static_cast<std::size_t>(n));
-        if (c.in.size() > 4 * kMaxRequestBytes) break;
+        c.in.feed({buf, static_cast<std::size_t>(n)}, items);
         continue;
       }
-      if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+      if (n == 0) {
+        // End of the client's stream (`socat`, `nc -N` shut their side down after the
+        // request): what it sent before is still answered, then the connection closes.
+        peer_done = true;
+      } else if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
         close(c.fd);
         c.fd = -1;
         return;
       }
       break;
     }
-    std::size_t nl;
-    while ((nl = c.in.find('\n')) != std::string::npos) {
-      const std::string line = c.in.substr(0, nl);
-      c.in.erase(0, nl + 1);
+    for (const RequestFramer::Item& item : items) {
+      if (item.oversize) {
+        c.out += error_response("request longer than 4096 bytes") + "\n";
+        spdlog::warn("control socket: oversized request dropped");
+        continue;
+      }
       std::string err;
-      const auto req = parse_request(line, err);
+      const auto req = parse_request(item.line, err);
       c.out += (req ? handle(*req) : error_response(err)) + "\n";
       if (!req) spdlog::warn("control socket: bad request: {}", err);
-    }
-    if (c.in.size() > kMaxRequestBytes) {
-      c.out += error_response("request longer than 4096 bytes") + "\n";
-      c.in.clear();
-      spdlog::warn("control socket: oversized request dropped");
     }
   }
   if (!c.out.empty()) {
@@ -467,7 +471,7 @@ void Daemon::service_client(Client& c, short revents) {
       return;
     }
   }
-  if (revents & (POLLHUP | POLLERR)) {
+  if (peer_done || (revents & (POLLHUP | POLLERR))) {
     close(c.fd);
     c.fd = -1;
   }
