@@ -89,6 +89,12 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
     }
     stats.add(rec);
   }
+  // A full disk shows only here (the writes are buffered): a truncated file is an error.
+  errno = 0;
+  if (csv && (std::fflush(csv.get()) != 0 || std::ferror(csv.get()) != 0)) {
+    throw std::runtime_error(opt.telemetry_path + ": telemetry write failed: " +
+                             std::strerror(errno != 0 ? errno : EIO));
+  }
   res.contour_pp_m = stats.peak_to_peak_m();
   res.contour_rms_m = stats.rms_m();
   res.contour_true_pp_m = stats.true_peak_to_peak_m();

@@ -29,6 +29,7 @@ void TelemetryWriter::start() {
 }
 
 void TelemetryWriter::drain() {
+  std::uint64_t unflushed_rows = 0;
   TickRecord r;
   while (ring_.pop(r)) {
     stats_.add(r);
@@ -38,7 +39,19 @@ void TelemetryWriter::drain() {
     prev_state_ = r.state;
     if (file_ && (event || r.tick % static_cast<std::uint64_t>(decimation_) == 0)) {
       write_csv_row(file_, r, true);
-      rows_.fetch_add(1, std::memory_order_release);
+      ++unflushed_rows;
+    }
+  }
+  // Flushed every drain (20 ms): a crash loses at most that much, and a failed write (disk
+  // full, I/O error) shows within 20 ms. rows_written() counts only rows that reached the file.
+  if (file_ && unflushed_rows > 0) {
+    errno = 0;
+    if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
+      error_errno_.store(errno != 0 ? errno : EIO, std::memory_order_release);
+      std::fclose(file_);  // what cannot be written is dropped; the statistics go on
+      file_ = nullptr;
+    } else {
+      rows_.fetch_add(unflushed_rows, std::memory_order_release);
     }
   }
   pp_.store(stats_.peak_to_peak_m(), std::memory_order_relaxed);
@@ -64,10 +77,16 @@ void TelemetryWriter::stop() {
     drain();
   }
   if (file_) {
-    std::fflush(file_);
-    std::fclose(file_);
+    std::fclose(file_);  // drain() flushed and checked every row
     file_ = nullptr;
   }
+}
+
+std::string TelemetryWriter::error() const {
+  const int e = error_errno_.load(std::memory_order_acquire);
+  if (e == 0) return "";
+  return path_ + ": telemetry write failed (" + std::strerror(e) +
+         "); writing stopped, rows after " + std::to_string(rows_written()) + " are lost";
 }
 
 }  // namespace armctl

@@ -41,6 +41,9 @@ class TelemetryWriter {
     return umax_.load(std::memory_order_relaxed);
   }
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
+  // "" while every row reached the file; else what failed (the file is closed at that point:
+  // no later row is written, the statistics above go on).
+  [[nodiscard]] std::string error() const;
 
  private:
   void drain();
@@ -54,6 +57,7 @@ class TelemetryWriter {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> rows_{0};
+  std::atomic<int> error_errno_{0};  // the errno of the first failed write, 0 none
   std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
   LoopState prev_state_ = LoopState::kReady;
 };

@@ -43,6 +43,11 @@ expect_usage_error() {
 expect_usage_error "missing config file" "$WORK/no-such.yaml" \
   simulate --config "$WORK/no-such.yaml"
 
+# A full disk (/dev/full fails every write): the run fails naming the file and the reason
+# instead of leaving a truncated CSV behind as if it were whole.
+expect_usage_error "telemetry on a full disk" "/dev/full: telemetry write failed: No space left on device" \
+  simulate --config "$CONFIG" --duration 1 --settle 0.5 --telemetry /dev/full
+
 printf 'loop:\n  period_s: 0.001\n  priority: [80\n' >"$WORK/malformed.yaml"
 expect_usage_error "malformed YAML" "$WORK/malformed.yaml:4:1:" \
   simulate --config "$WORK/malformed.yaml"

@@ -208,4 +208,19 @@ timeout 20 "$BIN/armctld" --config "$WORK/fault.yaml" --duration 30 --summary "$
 grep -q "ended by a fault: command beyond limits.u_max_V" "$WORK/err" || fail "fault not named"
 python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['state']=='Fault' and s['u']==[0,0], s" \
   "$WORK/fault.json" || fail "faulted summary wrong"
+# Phase D: telemetry onto a full disk (/dev/full). The loop runs on (the writer is another
+# thread); the error is logged, in the status, and fails the run at its end.
+rc=0
+timeout 20 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry /dev/full \
+  --summary "$WORK/full.json" >/dev/null 2>"$WORK/err" || rc=$?
+[ "$rc" = 1 ] || fail "a run whose telemetry could not be written exited $rc, expected 1"
+grep -q "/dev/full: telemetry write failed (No space left on device)" "$WORK/err" ||
+  fail "telemetry write failure not named: $(tail -3 "$WORK/err")"
+python3 - "$WORK/full.json" <<'PY' || fail "summary of the full-disk run wrong"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert "No space left on device" in s["telemetry_error"], s["telemetry_error"]
+assert s["telemetry_rows"] == 0 and s["ticks_run"] > 900 and s["state"] == "Ready", s
+assert s["fault"] == "none", s["fault"]
+PY
 echo "daemon_sim: ok"

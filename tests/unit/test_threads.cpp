@@ -26,6 +26,30 @@
 namespace armctl {
 namespace {
 
+// A disk that fills up (here /dev/full: every write fails with ENOSPC) must not go unnoticed:
+// the writer says what failed, counts only rows that reached the file and keeps its
+// statistics; the loop never waits for it.
+TEST(ThreadedTelemetry, AFailedWriteIsReportedAndNotCountedAsWritten) {
+  SpscRing<TickRecord> ring(1024);
+  TelemetryWriter writer(ring, "/dev/full", 1, 0.0);
+  EXPECT_EQ(writer.error(), "");
+  writer.start();
+  TickRecord r;
+  r.state = LoopState::kRunning;
+  for (std::uint64_t k = 0; k < 500; ++k) {
+    r.tick = k;
+    r.ec_m = k % 2 ? 1e-3 : -1e-3;
+    while (!ring.push(r)) std::this_thread::yield();
+  }
+  writer.stop();
+  EXPECT_EQ(writer.rows_written(), 0u);
+  EXPECT_NE(writer.error().find("/dev/full: telemetry write failed (No space left on device)"),
+            std::string::npos)
+      << writer.error();
+  EXPECT_DOUBLE_EQ(writer.contour_pp_m(), 2e-3) << "the statistics go on without the file";
+  EXPECT_EQ(ring.size(), 0u) << "the writer kept draining the ring";
+}
+
 TEST(ThreadedTelemetry, WriterThreadWritesEveryRecordTheLoopPushesInOrder) {
   char dir_template[] = "/tmp/armctl-threads-XXXXXX";
   ASSERT_NE(mkdtemp(dir_template), nullptr);

@@ -199,6 +199,7 @@ class Daemon {
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::string telemetry_path_;
   bool exiting_ = false;
+  bool telemetry_error_logged_ = false;
   std::string last_fault_;
   LoopState last_logged_state_ = LoopState::kReady;
 };
@@ -287,6 +288,7 @@ std::string Daemon::status_json() {
       .add("telemetry_dropped", static_cast<unsigned long long>(n.telemetry_dropped.load()))
       .add("telemetry_rows", static_cast<unsigned long long>(writer_->rows_written()))
       .add("telemetry_file", telemetry_path_)
+      .add("telemetry_error", writer_->error())
       .raw("loop_allocations",
            allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
       .raw("loop_page_faults", loop_page_faults_json())
@@ -720,6 +722,12 @@ int Daemon::run() {
     std::erase_if(clients_, [](const Client& c) { return c.fd < 0; });
     finish_reload();
     drain_events();
+    if (!telemetry_error_logged_) {
+      if (const std::string e = writer_->error(); !e.empty()) {
+        spdlog::error("{}", e);  // the loop goes on; status and the exit status tell it too
+        telemetry_error_logged_ = true;
+      }
+    }
     if (const Config* stray = core_->take_retired()) (void)stray;  // none expected
 
     const std::uint64_t ticks = loop_->counters().ticks.load();
@@ -780,6 +788,11 @@ int Daemon::run() {
                             : "(not counted: sanitizer build)",
       faults_end_.minor - faults_begin_.minor, faults_end_.major - faults_begin_.major);
   std::fflush(stdout);
+  if (const std::string e = writer_->error(); !e.empty()) {
+    // The run's record is incomplete: say so at the end too, and fail the run.
+    spdlog::error("{}", e);
+    exit_code = 1;
+  }
   for (Client& c : clients_) close(c.fd);
   close(listen_fd_);
   if (inotify_fd_ >= 0) close(inotify_fd_);
