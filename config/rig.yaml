@@ -73,6 +73,8 @@ limits:
 telemetry:
   path: /var/lib/armctl/telemetry.csv  # CSV written by the daemon; "" = none
   decimation: 1              # write every n-th tick
+  max_mb: 1024               # at this size [MiB] the file moves to path.1 and a new one starts; 0 = no limit
+  keep: 3                    # moved-aside files kept: path.1 (newest) ... path.3; a restart moves one too
 
 socket:
   path: /run/armctl/armctl.sock  # control socket (armctl talks to it)       (restart-only)

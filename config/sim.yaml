@@ -65,6 +65,8 @@ limits:
 telemetry:
   path: ""                   # CSV file written by the daemon; "" = none (or --telemetry)
   decimation: 1              # write every n-th tick
+  max_mb: 1024               # at this size [MiB] the file moves to path.1 and a new one starts; 0 = no limit
+  keep: 3                    # moved-aside files kept: path.1 (newest) ... path.3; a restart moves one too
 
 socket:
   path: /tmp/armctl-sim.sock # control socket (armctl talks to it)           (restart-only)

@@ -638,11 +638,18 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
     }
     read_limits(r, root, cfg->limits);
     if (const YAML::Node n = root["telemetry"];
-        n.IsDefined() && r.section(n, "telemetry", {"path", "decimation"})) {
+        n.IsDefined() && r.section(n, "telemetry", {"path", "decimation", "max_mb", "keep"})) {
       r.string(n, "telemetry", "path", cfg->telemetry.path);
       r.integer(
           n, "telemetry", "decimation", cfg->telemetry.decimation,
           [](long long v) { return v >= 1 && v <= 1000000; }, "an integer >= 1");
+      r.integer(
+          n, "telemetry", "max_mb", cfg->telemetry.max_mb,
+          [](long long v) { return v >= 0 && v <= 1048576; },
+          "a size in MiB, 0..1048576 (0: no limit)");
+      r.integer(
+          n, "telemetry", "keep", cfg->telemetry.keep,
+          [](long long v) { return v >= 1 && v <= 100; }, "a number of files, 1..100");
     }
     if (const YAML::Node n = root["socket"];
         n.IsDefined() && r.section(n, "socket", {"path", "mode", "group"})) {

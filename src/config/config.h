@@ -124,6 +124,8 @@ struct LimitsConfig {
 struct TelemetryConfig {
   std::string path;    // CSV file; empty: no telemetry file
   int decimation = 1;  // write every n-th tick
+  int max_mb = 1024;   // a file this large [MiB] is moved aside to path.1; 0: no limit
+  int keep = 3;        // moved-aside files kept (path.1 newest ... path.<keep>)
 };
 
 struct SocketConfig {

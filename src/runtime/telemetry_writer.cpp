@@ -1,5 +1,7 @@
 #include "runtime/telemetry_writer.h"
 
+#include <sys/stat.h>
+
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -10,16 +12,50 @@
 namespace armctl {
 
 TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& path,
-                                 int decimation, double settle_s)
-    : ring_(ring), path_(path), decimation_(decimation < 1 ? 1 : decimation), stats_(settle_s) {
-  if (!path_.empty()) {
-    file_ = std::fopen(path_.c_str(), "w");
-    if (!file_) {
-      throw std::runtime_error(path_ + ": cannot write telemetry: " + std::strerror(errno));
-    }
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 20);
-    write_csv_header(file_, true);
+                                 int decimation, double settle_s, TelemetryFiles files)
+    : ring_(ring),
+      path_(path),
+      decimation_(decimation < 1 ? 1 : decimation),
+      files_(files),
+      stats_(settle_s) {
+  if (files_.keep < 1) files_.keep = 1;
+  if (path_.empty()) return;
+  struct stat st {};
+  const bool exists = ::stat(path_.c_str(), &st) == 0;
+  // Only a regular file is rotated: a FIFO or a device (/dev/null) is written as it is.
+  rotating_ = files_.max_bytes > 0 && (!exists || S_ISREG(st.st_mode));
+  if (rotating_ && exists && st.st_size > 0 && !shift_files()) {
+    throw std::runtime_error(path_ + ": cannot keep the previous telemetry as " + path_ +
+                             ".1: " + std::strerror(errno));
   }
+  if (!open_file()) {
+    throw std::runtime_error(path_ + ": cannot write telemetry: " + std::strerror(errno));
+  }
+}
+
+bool TelemetryWriter::open_file() {
+  file_ = std::fopen(path_.c_str(), "w");
+  if (!file_) return false;
+  // Our own buffer: glibc ignores setvbuf's size without one (it takes st_blksize, 4 KiB).
+  if (!buffer_) buffer_ = std::make_unique<char[]>(kBufferBytes);
+  std::setvbuf(file_, buffer_.get(), _IOFBF, kBufferBytes);
+  write_csv_header(file_, true);
+  return true;
+}
+
+bool TelemetryWriter::shift_files() const {
+  const auto name = [this](int i) { return i == 0 ? path_ : path_ + "." + std::to_string(i); };
+  // The oldest (PATH.<keep>) is replaced by rename; ENOENT: that one does not exist yet.
+  for (int i = files_.keep - 1; i >= 0; --i) {
+    if (std::rename(name(i).c_str(), name(i + 1).c_str()) != 0 && errno != ENOENT) return false;
+  }
+  return true;
+}
+
+void TelemetryWriter::fail_file(int err) {
+  error_errno_.store(err != 0 ? err : EIO, std::memory_order_release);
+  if (file_) std::fclose(file_);  // what cannot be written is dropped; the statistics go on
+  file_ = nullptr;
 }
 
 TelemetryWriter::~TelemetryWriter() { stop(); }
@@ -38,8 +74,14 @@ void TelemetryWriter::drain() {
     const bool event = r.config_applied || r.state != prev_state_;
     prev_state_ = r.state;
     if (file_ && (event || r.tick % static_cast<std::uint64_t>(decimation_) == 0)) {
+      errno = 0;
       write_csv_row(file_, r, true);
-      ++unflushed_rows;
+      // A full buffer is written out inside the row's fprintf: its errno is the one to keep.
+      if (std::ferror(file_) != 0) {
+        fail_file(errno);
+      } else {
+        ++unflushed_rows;
+      }
     }
   }
   // Flushed every drain (20 ms): a crash loses at most that much, and a failed write (disk
@@ -47,11 +89,20 @@ void TelemetryWriter::drain() {
   if (file_ && unflushed_rows > 0) {
     errno = 0;
     if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
-      error_errno_.store(errno != 0 ? errno : EIO, std::memory_order_release);
-      std::fclose(file_);  // what cannot be written is dropped; the statistics go on
-      file_ = nullptr;
+      fail_file(errno);
     } else {
       rows_.fetch_add(unflushed_rows, std::memory_order_release);
+      const long size = rotating_ ? std::ftell(file_) : -1;
+      if (size >= 0 && static_cast<std::uint64_t>(size) >= files_.max_bytes) {
+        std::fclose(file_);
+        file_ = nullptr;
+        errno = 0;
+        if (shift_files() && open_file()) {
+          rotations_.fetch_add(1, std::memory_order_release);
+        } else {
+          fail_file(errno);
+        }
+      }
     }
   }
   pp_.store(stats_.peak_to_peak_m(), std::memory_order_relaxed);

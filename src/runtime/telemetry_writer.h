@@ -3,7 +3,9 @@
 #pragma once
 
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <thread>
 
@@ -13,11 +15,21 @@
 
 namespace armctl {
 
+// Bounds the disk a long run takes (a day at 1 kHz is ~30 GB): once the file reaches max_bytes
+// it becomes PATH.1 (PATH.1 becomes PATH.2, ... up to PATH.<keep>; the oldest is deleted) and a
+// new PATH starts, with its own header. A regular file already there at start is kept the same
+// way, so a restart never overwrites the last run. Pipes and devices are written as they are.
+struct TelemetryFiles {
+  std::uint64_t max_bytes = 0;  // 0: no limit, no rotation
+  int keep = 1;                 // rotated files kept, >= 1
+};
+
 class TelemetryWriter {
  public:
-  // path empty: statistics only. Throws std::runtime_error if the file cannot be opened.
+  // path empty: statistics only. Throws std::runtime_error if the file cannot be opened (or an
+  // existing one cannot be moved aside).
   TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& path, int decimation,
-                  double settle_s);
+                  double settle_s, TelemetryFiles files = {});
   ~TelemetryWriter();
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
@@ -44,20 +56,34 @@ class TelemetryWriter {
   // "" while every row reached the file; else what failed (the file is closed at that point:
   // no later row is written, the statistics above go on).
   [[nodiscard]] std::string error() const;
+  // How many times the file reached max_bytes and was moved aside.
+  [[nodiscard]] std::uint64_t rotations() const noexcept {
+    return rotations_.load(std::memory_order_acquire);
+  }
 
  private:
   void drain();
   void body();
+  // PATH -> PATH.1 -> ... -> PATH.<keep>; false with errno set if a rename failed.
+  bool shift_files() const;
+  bool open_file();         // a new PATH with its header; false with errno set
+  void fail_file(int err);  // records the first failure, closes the file: no more rows
+
+  static constexpr std::size_t kBufferBytes = 1 << 20;  // a whole drain's rows, even after a stall
 
   SpscRing<TickRecord>& ring_;
   std::string path_;
   int decimation_;
+  std::unique_ptr<char[]> buffer_;  // the stdio buffer of file_ (outlives it: see stop())
   std::FILE* file_ = nullptr;
+  TelemetryFiles files_;
+  bool rotating_ = false;  // a regular file with a size limit
   ContourStats stats_;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> rows_{0};
   std::atomic<int> error_errno_{0};  // the errno of the first failed write, 0 none
+  std::atomic<std::uint64_t> rotations_{0};
   std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
   LoopState prev_state_ = LoopState::kReady;
 };

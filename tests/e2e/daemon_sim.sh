@@ -223,4 +223,10 @@ assert "No space left on device" in s["telemetry_error"], s["telemetry_error"]
 assert s["telemetry_rows"] == 0 and s["ticks_run"] > 900 and s["state"] == "Ready", s
 assert s["fault"] == "none", s["fault"]
 PY
+# Phase E: a second run onto the same telemetry file keeps the first as run.csv.1.
+rows_before=$(wc -l <"$WORK/run.csv")
+timeout 20 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry "$WORK/run.csv" \
+  >/dev/null 2>"$WORK/err" || fail "second run onto run.csv: $(tail -3 "$WORK/err")"
+[ "$(wc -l <"$WORK/run.csv.1")" = "$rows_before" ] || fail "the first run's telemetry was not kept as run.csv.1"
+[ "$(wc -l <"$WORK/run.csv")" -lt "$rows_before" ] || fail "run.csv is not the new, shorter run"
 echo "daemon_sim: ok"

@@ -57,6 +57,8 @@ TEST(ConfigShipped, SimYamlLoads) {
   EXPECT_EQ(c.controller.inverse_dynamics.kp, Vec2(100.0, 100.0));
   EXPECT_EQ(c.trajectory.centre_m, Vec2(0.1061, 0.1061));
   EXPECT_EQ(c.socket.mode, 0660u);
+  EXPECT_EQ(c.telemetry.max_mb, 1024);
+  EXPECT_EQ(c.telemetry.keep, 3);
   EXPECT_EQ(c.source_path, source("config/sim.yaml"));
   EXPECT_EQ(c.hash, fnv1a_hex(read_text(source("config/sim.yaml"))));
 }
@@ -136,6 +138,11 @@ TEST(ConfigErrors, WrongSizeOrSign) {
             "got 20");
   EXPECT_TRUE(starts_with(single_error("model:\n  theta: [1, 2]\n"),
                           "sim.yaml:2:10: model.theta: expected 12 positive numbers"));
+  EXPECT_EQ(single_error("telemetry:\n  max_mb: -1\n"),
+            "sim.yaml:2:11: telemetry.max_mb: expected a size in MiB, 0..1048576 (0: no limit), "
+            "got -1");
+  EXPECT_EQ(single_error("telemetry:\n  keep: 0\n"),
+            "sim.yaml:2:9: telemetry.keep: expected a number of files, 1..100, got 0");
 }
 
 TEST(ConfigErrors, WrongValueInTheShippedFileIsReportedAtItsLine) {

@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -48,6 +50,82 @@ TEST(ThreadedTelemetry, AFailedWriteIsReportedAndNotCountedAsWritten) {
       << writer.error();
   EXPECT_DOUBLE_EQ(writer.contour_pp_m(), 2e-3) << "the statistics go on without the file";
   EXPECT_EQ(ring.size(), 0u) << "the writer kept draining the ring";
+}
+
+// The ticks in a telemetry file, after checking that it starts with the header.
+std::vector<std::uint64_t> ticks_in(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::uint64_t> ticks;
+  if (!std::getline(in, line) || line.rfind("tick,t,state,", 0) != 0) return ticks;
+  while (std::getline(in, line)) ticks.push_back(std::strtoull(line.c_str(), nullptr, 10));
+  return ticks;
+}
+
+// A long run's telemetry is bounded: at max_bytes the file moves to PATH.1 (PATH.1 to PATH.2,
+// the oldest beyond `keep` goes), and the files left hold the newest rows, whole and in order.
+TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
+  char dir_template[] = "/tmp/armctl-rotate-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string path = std::string(dir_template) + "/run.csv";
+  std::ofstream(path) << "the previous run\n";
+  SpscRing<TickRecord> ring(1024);
+  constexpr std::uint64_t kRecords = 6000;
+  constexpr std::uint64_t kMaxBytes = 64 << 10;
+  {
+    TelemetryWriter writer(ring, path, 1, 0.0, {kMaxBytes, 2});
+    {
+      std::ifstream previous(path + ".1");
+      std::string line;
+      ASSERT_TRUE(std::getline(previous, line));
+      EXPECT_EQ(line, "the previous run") << "a restart keeps the last run's file";
+    }
+    writer.start();
+    TickRecord r;
+    r.state = LoopState::kRunning;
+    for (std::uint64_t k = 0; k < kRecords; ++k) {
+      r.tick = k;
+      while (!ring.push(r)) std::this_thread::yield();
+      if (k % 200 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    writer.stop();
+    EXPECT_EQ(writer.rows_written(), kRecords);
+    EXPECT_GE(writer.rotations(), 3u);
+    EXPECT_EQ(writer.error(), "");
+  }
+  EXPECT_FALSE(std::ifstream(path + ".3").good()) << "only keep = 2 files are kept";
+  const std::vector<std::uint64_t> older = ticks_in(path + ".2"), old = ticks_in(path + ".1"),
+                                   now = ticks_in(path);
+  ASSERT_FALSE(older.empty());
+  ASSERT_FALSE(old.empty());
+  // `now` may hold the header alone: the last drain can end exactly at a rotation.
+  std::vector<std::uint64_t> all = older;
+  all.insert(all.end(), old.begin(), old.end());
+  all.insert(all.end(), now.begin(), now.end());
+  bool consecutive = true;
+  for (std::size_t i = 1; i < all.size(); ++i)
+    consecutive = consecutive && all[i] == all[i - 1] + 1;
+  EXPECT_TRUE(consecutive) << "rows lost or reordered across the files";
+  EXPECT_EQ(all.back(), kRecords - 1);
+  EXPECT_GE(std::filesystem::file_size(path + ".1"), kMaxBytes);
+  EXPECT_GE(std::filesystem::file_size(path + ".2"), kMaxBytes);
+  std::filesystem::remove_all(dir_template);
+}
+
+// A device or a pipe is written as it is: never renamed, whatever the limit.
+TEST(ThreadedTelemetry, ADeviceIsNeverRotated) {
+  SpscRing<TickRecord> ring(1024);
+  TelemetryWriter writer(ring, "/dev/null", 1, 0.0, {1, 2});
+  TickRecord r;
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    r.tick = k;
+    ASSERT_TRUE(ring.push(r));
+  }
+  writer.stop();
+  EXPECT_EQ(writer.rows_written(), 100u);
+  EXPECT_EQ(writer.rotations(), 0u);
+  EXPECT_EQ(writer.error(), "");
+  EXPECT_FALSE(std::filesystem::exists("/dev/null.1"));
 }
 
 TEST(ThreadedTelemetry, WriterThreadWritesEveryRecordTheLoopPushesInOrder) {

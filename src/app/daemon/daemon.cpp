@@ -110,6 +110,8 @@ std::string restart_only_change(const Config& a, const Config& b) {
            differ("loop.overrun_limit", a.loop.overrun_limit, b.loop.overrun_limit),
            differ("loop.stall_limit_ms", a.loop.stall_limit_ms, b.loop.stall_limit_ms),
            differ("telemetry.decimation", a.telemetry.decimation, b.telemetry.decimation),
+           differ("telemetry.max_mb", a.telemetry.max_mb, b.telemetry.max_mb),
+           differ("telemetry.keep", a.telemetry.keep, b.telemetry.keep),
            differ("run.reload_on_change", a.run.reload_on_change, b.run.reload_on_change),
            differ("socket.path", a.socket.path, b.socket.path),
            differ("socket.mode", a.socket.mode, b.socket.mode),
@@ -289,6 +291,7 @@ std::string Daemon::status_json() {
       .add("telemetry_rows", static_cast<unsigned long long>(writer_->rows_written()))
       .add("telemetry_file", telemetry_path_)
       .add("telemetry_error", writer_->error())
+      .add("telemetry_rotations", static_cast<unsigned long long>(writer_->rotations()))
       .raw("loop_allocations",
            allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
       .raw("loop_page_faults", loop_page_faults_json())
@@ -621,8 +624,10 @@ int Daemon::run() {
   telemetry_ring_ = std::make_unique<SpscRing<TickRecord>>(kTelemetryCapacity);
   events_ = std::make_unique<SpscRing<LoopEvent>>(kEventCapacity);
   try {
+    const TelemetryFiles files{static_cast<std::uint64_t>(cfg.telemetry.max_mb) << 20,
+                               cfg.telemetry.keep};
     writer_ = std::make_unique<TelemetryWriter>(*telemetry_ring_, telemetry_path_,
-                                                cfg.telemetry.decimation, kSettleS);
+                                                cfg.telemetry.decimation, kSettleS, files);
   } catch (const std::exception& e) {
     spdlog::error("telemetry.path: {}", e.what());
     spdlog::shutdown();
