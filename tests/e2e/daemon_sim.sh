@@ -116,7 +116,9 @@ stalled.connect(path)
 stalled.sendall(b'{"cmd": "sta')          # never finishes its line
 for bad, expect in [(b"garbage\n", "JSON object"),
                     (b'{"cmd": "launch"}\n', "unknown command"),
-                    (b'{"cmd": 5, "x": 1}\n', "unknown field"),
+                    (b'{"cmd": "status", "x": 1}\n', "unknown field"),
+                    (b'{"cmd": 5}\n', "must be a string"),
+                    (b'{cmd: status}\n', "column 2"),
                     (b"{not json\n", "malformed"),
                     (b"{" + b" " * 5000 + b"}\n", "4096"),
                     (b"\x00\xff\xfe\n", "")]:

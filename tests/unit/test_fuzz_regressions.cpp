@@ -108,12 +108,13 @@ TEST(FuzzFindings, RefusedWithAMessageThatNamesTheProblem) {
   std::string error;
   EXPECT_FALSE(parse_request("{\"cmd\":\"r\xe9load\"}", error));
   EXPECT_EQ(error, "request is not valid UTF-8");
-  EXPECT_FALSE(parse_request(R"({"cmd":"reload","file":"/tmp/a\0.yaml"})", error));
+  EXPECT_FALSE(parse_request(R"({"cmd":"reload","file":"/tmp/a\u0000.yaml"})", error));
   EXPECT_EQ(error, "field 'file' holds a NUL character");
   EXPECT_FALSE(parse_request("{\"\\\xd8\xa0", error));
   EXPECT_EQ(error.find('\xd8'), std::string::npos) << error;
-  EXPECT_FALSE(parse_request(R"({"cmd":"\N"})", error));  // yaml-cpp: one raw byte 0x85
-  EXPECT_EQ(error, "a field name or value is not valid UTF-8 once unescaped");
+  // yaml-cpp, which read the requests before, decoded this YAML escape to one raw byte 0x85.
+  EXPECT_FALSE(parse_request(R"({"cmd":"\N"})", error));
+  EXPECT_EQ(error, "malformed JSON at column 9: unknown escape in a string");
   EXPECT_TRUE(parse_request(R"({"cmd":"reload","file":"/tmp/\u00e9.yaml"})", error)) << error;
 
   const auto telemetry_error = [](const std::string& text) -> std::string {

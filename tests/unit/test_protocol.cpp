@@ -60,5 +60,53 @@ TEST(RequestFramer, TheLimitItselfIsALine) {
   EXPECT_TRUE(got[1].line.empty());
 }
 
+// The protocol is JSON (RFC 8259), strictly: what yaml-cpp used to let through as YAML is
+// refused, each with the column and what was expected there.
+TEST(ParseRequest, AcceptsJsonWithEscapesInAnyOrder) {
+  std::string error;
+  auto r = parse_request(R"({"cmd":"status"})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->cmd, "status");
+  r = parse_request(R"( { "file" : "/a b/\u00e9\ud83d\ude00\\\"\/.yaml" , "cmd" : "reload" } )",
+                    error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->cmd, "reload");
+  EXPECT_EQ(r->file, "/a b/\xc3\xa9\xf0\x9f\x98\x80\\\"/.yaml");
+  EXPECT_EQ(error, "");
+}
+
+TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
+  const auto refusal = [](const std::string& line) {
+    std::string error;
+    EXPECT_FALSE(parse_request(line, error)) << line;
+    return error;
+  };
+  EXPECT_EQ(refusal("{cmd: status}"),
+            "malformed JSON at column 2: expected a field name in double quotes");
+  EXPECT_EQ(refusal("{'cmd': 'status'}"),
+            "malformed JSON at column 2: expected a field name in double quotes");
+  EXPECT_EQ(refusal(R"({"cmd": stop})"), "malformed JSON at column 9: expected a value");
+  EXPECT_EQ(refusal(R"({"cmd": !!str stop})"), "malformed JSON at column 9: expected a value");
+  EXPECT_EQ(refusal(R"({"cmd":"status",})"),
+            "malformed JSON at column 17: expected a field name in double quotes");
+  EXPECT_EQ(refusal(R"({"cmd":"status"} x)"), "malformed JSON at column 18: text after the object");
+  EXPECT_EQ(refusal(R"({"cmd":"status")"), "malformed JSON at column 16: expected ',' or '}'");
+  EXPECT_EQ(refusal("{\"cmd\":\"st\tatus\"}"),
+            "malformed JSON at column 11: control character in a string");
+  EXPECT_EQ(refusal(R"({"cmd":"\ud800"})"),
+            "malformed JSON at column 15: a high surrogate without its low half");
+  EXPECT_EQ(refusal(R"({"cmd":"\udc00x"})"), "malformed JSON at column 15: a lone low surrogate");
+  EXPECT_EQ(refusal(R"({"cmd":"\u12g4"})"),
+            "malformed JSON at column 14: expected 4 hex digits after \\u");
+  EXPECT_EQ(refusal(R"({"x":-})"), "malformed JSON at column 7: expected a value");
+  EXPECT_EQ(refusal(R"({"cmd":"status","cmd":"stop"})"), "field 'cmd' given twice");
+  EXPECT_EQ(refusal(R"({"cmd":5})"), "field 'cmd' must be a string");
+  EXPECT_EQ(refusal(R"({"cmd":"status","x":[1,-2.5e3,true,null,{"a":[]}]})"),
+            "unknown field 'x' (known: cmd, file)");
+  // Nesting is bounded: a deep value is refused, never recursed into without end.
+  EXPECT_EQ(refusal(R"({"x":)" + std::string(100, '[') + std::string(100, ']') + "}"),
+            "malformed JSON at column 39: nested too deeply");
+}
+
 }  // namespace
 }  // namespace armctl

@@ -1,9 +1,9 @@
 #include "app/common/protocol.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cstdint>
+#include <optional>
 #include <set>
+#include <string>
 
 #include "app/common/json.h"
 
@@ -46,21 +46,229 @@ bool is_utf8(std::string_view s) {
   return true;
 }
 
-// yaml-cpp's messages quote the offending character, which may be one byte of a multi-byte one
-// ("unknown escape character: \xd8"): such bytes become '?' so that the reply stays valid JSON.
-std::string yaml_message(const YAML::Exception& e) {
-  std::string m = e.msg;
-  for (std::size_t i = 0; i < m.size();) {
-    const std::size_t n = utf8_length(m, i);
-    if (n == 0) m[i] = '?';
-    i += n == 0 ? 1 : n;
+// A strict reader of one JSON object (RFC 8259) whose members the protocol knows: string
+// values are decoded, any other value is checked and skipped so that the error can say what
+// was wrong with it. Errors give the 1-based column of the offending byte.
+class JsonObjectReader {
+ public:
+  explicit JsonObjectReader(std::string_view text) : s_(text) {}
+
+  // Calls member(key, string value or nullopt for a non-string value) for each member, in
+  // order; false with `error` set on malformed text.
+  template <typename Member>
+  bool read(Member&& member, std::string& error) {
+    skip_ws();
+    if (!eat('{')) return fail("expected '{'", error);
+    skip_ws();
+    if (eat('}')) return end(error);
+    for (;;) {
+      std::string key;
+      skip_ws();
+      if (peek() != '"') return fail("expected a field name in double quotes", error);
+      if (!string(key, error)) return false;
+      skip_ws();
+      if (!eat(':')) return fail("expected ':' after the field name", error);
+      skip_ws();
+      std::optional<std::string> value;
+      if (peek() == '"') {
+        value.emplace();
+        if (!string(*value, error)) return false;
+      } else if (!skip_value(0, error)) {
+        return false;
+      }
+      if (!member(key, value)) return true;  // the caller has its answer (and its error)
+      skip_ws();
+      if (eat('}')) return end(error);
+      if (!eat(',')) return fail("expected ',' or '}'", error);
+    }
   }
-  return "malformed JSON: " + m;
-}
+
+ private:
+  static constexpr int kMaxDepth = 32;
+
+  [[nodiscard]] char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
+  bool eat(char c) {
+    if (i_ < s_.size() && s_[i_] == c) {
+      ++i_;
+      return true;
+    }
+    return false;
+  }
+  void skip_ws() {
+    while (i_ < s_.size() &&
+           (s_[i_] == ' ' || s_[i_] == '\t' || s_[i_] == '\r' || s_[i_] == '\n')) {
+      ++i_;
+    }
+  }
+  bool fail(const char* what, std::string& error) const {
+    error = "malformed JSON at column " + std::to_string(i_ + 1) + ": " + what;
+    return false;
+  }
+  bool end(std::string& error) {
+    skip_ws();
+    return i_ == s_.size() || fail("text after the object", error);
+  }
+  bool hex4(std::uint32_t& v) {
+    if (i_ + 4 > s_.size()) return false;
+    v = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = s_[i_++];
+      v <<= 4;
+      if (c >= '0' && c <= '9') {
+        v |= static_cast<std::uint32_t>(c - '0');
+      } else if (c >= 'a' && c <= 'f') {
+        v |= static_cast<std::uint32_t>(c - 'a' + 10);
+      } else if (c >= 'A' && c <= 'F') {
+        v |= static_cast<std::uint32_t>(c - 'A' + 10);
+      } else {
+        return false;
+      }
+    }
+    return true;
+  }
+  static void append_utf8(std::string& out, std::uint32_t cp) {
+    if (cp < 0x80) {
+      out += static_cast<char>(cp);
+    } else if (cp < 0x800) {
+      out += static_cast<char>(0xC0 | (cp >> 6));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
+      out += static_cast<char>(0xE0 | (cp >> 12));
+      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else {
+      out += static_cast<char>(0xF0 | (cp >> 18));
+      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
+      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    }
+  }
+  // At the opening quote. The line is valid UTF-8 already (parse_request checks first), so
+  // only the escapes need decoding.
+  bool string(std::string& out, std::string& error) {
+    ++i_;
+    for (;;) {
+      if (i_ >= s_.size()) return fail("unterminated string", error);
+      const char c = s_[i_];
+      if (c == '"') {
+        ++i_;
+        return true;
+      }
+      if (static_cast<unsigned char>(c) < 0x20) return fail("control character in a string", error);
+      if (c != '\\') {
+        out += c;
+        ++i_;
+        continue;
+      }
+      ++i_;
+      const char e = peek();
+      ++i_;
+      switch (e) {
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
+        case 'u': {
+          std::uint32_t cp = 0;
+          if (!hex4(cp)) return fail("expected 4 hex digits after \\u", error);
+          if (cp >= 0xDC00 && cp <= 0xDFFF) return fail("a lone low surrogate", error);
+          if (cp >= 0xD800 && cp <= 0xDBFF) {
+            std::uint32_t lo = 0;
+            if (!eat('\\') || !eat('u') || !hex4(lo) || lo < 0xDC00 || lo > 0xDFFF) {
+              return fail("a high surrogate without its low half", error);
+            }
+            cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
+          }
+          append_utf8(out, cp);
+          break;
+        }
+        default:
+          i_ -= 2;  // the column of the backslash
+          return fail("unknown escape in a string", error);
+      }
+    }
+  }
+  bool literal(std::string_view word) {
+    if (s_.substr(i_, word.size()) != word) return false;
+    i_ += word.size();
+    return true;
+  }
+  bool digits() {
+    const std::size_t from = i_;
+    while (i_ < s_.size() && s_[i_] >= '0' && s_[i_] <= '9') ++i_;
+    return i_ > from;
+  }
+  bool number() {
+    eat('-');
+    if (!eat('0') && !digits()) return false;
+    if (eat('.') && !digits()) return false;
+    if (eat('e') || eat('E')) {
+      if (!eat('+')) eat('-');
+      if (!digits()) return false;
+    }
+    return true;
+  }
+  bool skip_value(int depth, std::string& error) {
+    if (depth > kMaxDepth) return fail("nested too deeply", error);
+    const char c = peek();
+    if (c == '"') {
+      std::string ignored;
+      return string(ignored, error);
+    }
+    if (c == '{' || c == '[') {
+      const char close = c == '{' ? '}' : ']';
+      ++i_;
+      skip_ws();
+      if (eat(close)) return true;
+      for (;;) {
+        skip_ws();
+        if (c == '{') {
+          std::string ignored;
+          if (peek() != '"') return fail("expected a field name in double quotes", error);
+          if (!string(ignored, error)) return false;
+          skip_ws();
+          if (!eat(':')) return fail("expected ':' after the field name", error);
+          skip_ws();
+        }
+        if (!skip_value(depth + 1, error)) return false;
+        skip_ws();
+        if (eat(close)) return true;
+        if (!eat(',')) return fail(c == '{' ? "expected ',' or '}'" : "expected ',' or ']'", error);
+      }
+    }
+    if (literal("true") || literal("false") || literal("null")) return true;
+    if ((c == '-' || (c >= '0' && c <= '9')) && number()) return true;
+    return fail("expected a value", error);
+  }
+
+  std::string_view s_;
+  std::size_t i_ = 0;
+};
 
 }  // namespace
 
 std::optional<Request> parse_request(std::string_view line, std::string& error) {
+  error.clear();
   if (line.size() > kMaxRequestBytes) {
     error = "request longer than 4096 bytes";
     return std::nullopt;
@@ -80,41 +288,29 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
     error = "request is not valid UTF-8";
     return std::nullopt;
   }
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(line));  // JSON is (for these objects) a subset of YAML
-  } catch (const YAML::Exception& e) {
-    error = yaml_message(e);
-    return std::nullopt;
-  }
-  if (!root.IsMap()) {
-    error = "expected a JSON object";
-    return std::nullopt;
-  }
   Request req;
-  try {
-    for (const auto& kv : root) {
-      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "";
-      // yaml-cpp decodes the escapes "\N" and "\_" (U+0085, U+00A0) to one raw byte, not to
-      // UTF-8, so a valid line can still yield text that is not.
-      if (!is_utf8(key) || (kv.second.IsScalar() && !is_utf8(kv.second.Scalar()))) {
-        error = "a field name or value is not valid UTF-8 once unescaped";
-        return std::nullopt;
-      }
-      if (key != "cmd" && key != "file") {
-        error = "unknown field '" + key + "' (known: cmd, file)";
-        return std::nullopt;
-      }
-      if (!kv.second.IsScalar()) {
-        error = "field '" + key + "' must be a string";
-        return std::nullopt;
-      }
-      (key == "cmd" ? req.cmd : req.file) = kv.second.Scalar();
-    }
-  } catch (const YAML::Exception& e) {
-    error = yaml_message(e);
-    return std::nullopt;
-  }
+  bool have_cmd = false, have_file = false;
+  const bool well_formed = JsonObjectReader(line).read(
+      [&](const std::string& key, const std::optional<std::string>& value) {
+        if (key != "cmd" && key != "file") {
+          error = "unknown field '" + key + "' (known: cmd, file)";
+          return false;
+        }
+        if (!value) {
+          error = "field '" + key + "' must be a string";
+          return false;
+        }
+        bool& seen = key == "cmd" ? have_cmd : have_file;
+        if (seen) {
+          error = "field '" + key + "' given twice";
+          return false;
+        }
+        seen = true;
+        (key == "cmd" ? req.cmd : req.file) = *value;
+        return true;
+      },
+      error);
+  if (!well_formed || !error.empty()) return std::nullopt;
   static const std::set<std::string> kCommands{"status", "start", "stop", "clear-fault", "reload"};
   if (req.cmd.empty()) {
     error = "missing field 'cmd'";
@@ -125,7 +321,7 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
     return std::nullopt;
   }
   if (req.file.find('\0') != std::string::npos) {
-    error = "field 'file' holds a NUL character";  // "\0" in YAML: no path can
+    error = "field 'file' holds a NUL character";  // "\u0000": no path can
     return std::nullopt;
   }
   if (!req.file.empty() && req.cmd != "reload") {
