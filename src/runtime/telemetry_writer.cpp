@@ -58,6 +58,27 @@ void TelemetryWriter::fail_file(int err) {
   file_ = nullptr;
 }
 
+// Every drain (20 ms): a crash loses at most that much, and a failed write (disk full, I/O
+// error) shows within 20 ms. rows_written() counts only rows that reached the file.
+void TelemetryWriter::flush(std::uint64_t rows) {
+  errno = 0;
+  if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
+    fail_file(errno);
+    return;
+  }
+  rows_.fetch_add(rows, std::memory_order_release);
+  const long size = rotating_ ? std::ftell(file_) : -1;
+  if (size < 0 || static_cast<std::uint64_t>(size) < files_.max_bytes) return;
+  std::fclose(file_);
+  file_ = nullptr;
+  errno = 0;
+  if (!shift_files() || !open_file()) {
+    fail_file(errno);
+    return;
+  }
+  rotations_.fetch_add(1, std::memory_order_release);
+}
+
 TelemetryWriter::~TelemetryWriter() { stop(); }
 
 void TelemetryWriter::start() {
@@ -84,27 +105,7 @@ void TelemetryWriter::drain() {
       }
     }
   }
-  // Flushed every drain (20 ms): a crash loses at most that much, and a failed write (disk
-  // full, I/O error) shows within 20 ms. rows_written() counts only rows that reached the file.
-  if (file_ && unflushed_rows > 0) {
-    errno = 0;
-    if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
-      fail_file(errno);
-    } else {
-      rows_.fetch_add(unflushed_rows, std::memory_order_release);
-      const long size = rotating_ ? std::ftell(file_) : -1;
-      if (size >= 0 && static_cast<std::uint64_t>(size) >= files_.max_bytes) {
-        std::fclose(file_);
-        file_ = nullptr;
-        errno = 0;
-        if (shift_files() && open_file()) {
-          rotations_.fetch_add(1, std::memory_order_release);
-        } else {
-          fail_file(errno);
-        }
-      }
-    }
-  }
+  if (file_ && unflushed_rows > 0) flush(unflushed_rows);
   pp_.store(stats_.peak_to_peak_m(), std::memory_order_relaxed);
   rms_.store(stats_.rms_m(), std::memory_order_relaxed);
   umax_.store(stats_.max_abs_u_V(), std::memory_order_relaxed);

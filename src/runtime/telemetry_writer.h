@@ -66,8 +66,9 @@ class TelemetryWriter {
   void body();
   // PATH -> PATH.1 -> ... -> PATH.<keep>; false with errno set if a rename failed.
   bool shift_files() const;
-  bool open_file();         // a new PATH with its header; false with errno set
-  void fail_file(int err);  // records the first failure, closes the file: no more rows
+  bool open_file();                // a new PATH with its header; false with errno set
+  void fail_file(int err);         // records the first failure, closes the file: no more rows
+  void flush(std::uint64_t rows);  // the drain's rows to the file, then rotate if it is full
 
   static constexpr std::size_t kBufferBytes = 1 << 20;  // a whole drain's rows, even after a stall
 

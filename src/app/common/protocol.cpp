@@ -54,7 +54,8 @@ class JsonObjectReader {
   explicit JsonObjectReader(std::string_view text) : s_(text) {}
 
   // Calls member(key, string value or nullopt for a non-string value) for each member, in
-  // order; false with `error` set on malformed text.
+  // order. False with `error` set on malformed text, or as soon as member() refuses one (it
+  // sets `error` itself).
   template <typename Member>
   bool read(Member&& member, std::string& error) {
     skip_ws();
@@ -76,7 +77,7 @@ class JsonObjectReader {
       } else if (!skip_value(0, error)) {
         return false;
       }
-      if (!member(key, value)) return true;  // the caller has its answer (and its error)
+      if (!member(key, value)) return false;
       skip_ws();
       if (eat('}')) return end(error);
       if (!eat(',')) return fail("expected ',' or '}'", error);
@@ -290,7 +291,7 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
   }
   Request req;
   bool have_cmd = false, have_file = false;
-  const bool well_formed = JsonObjectReader(line).read(
+  const bool taken = JsonObjectReader(line).read(
       [&](const std::string& key, const std::optional<std::string>& value) {
         if (key != "cmd" && key != "file") {
           error = "unknown field '" + key + "' (known: cmd, file)";
@@ -310,7 +311,7 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
         return true;
       },
       error);
-  if (!well_formed || !error.empty()) return std::nullopt;
+  if (!taken) return std::nullopt;
   static const std::set<std::string> kCommands{"status", "start", "stop", "clear-fault", "reload"};
   if (req.cmd.empty()) {
     error = "missing field 'cmd'";
