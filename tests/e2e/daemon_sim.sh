@@ -42,10 +42,12 @@ field() { "$BIN/armctl" status --json --socket "$SOCK" | python3 -c "import json
 if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Ready was accepted"; fi
 "$BIN/armctl" start --socket "$SOCK" >/dev/null || fail "armctl start failed"
 sleep 1
-[ "$(field '["state"]')" = Running ] || fail "state after start is $(field '["state"]')"
+# On a failure, which fault and what the daemon logged about it.
+why() { echo "fault $(field '["fault"]'); daemon: $(grep -m3 -E 'FAULT|error' "$WORK/err" | tr '\n' ' ')"; }
+[ "$(field '["state"]')" = Running ] || fail "state after start is $(field '["state"]') ($(why))"
 "$BIN/armctl" stop --socket "$SOCK" >/dev/null || fail "armctl stop failed"
 sleep 0.15
-[ "$(field '["state"]')" = Ready ] || fail "state after stop is $(field '["state"]')"
+[ "$(field '["state"]')" = Ready ] || fail "state after stop is $(field '["state"]') ($(why))"
 [ "$(field '["u"]')" = "[0, 0]" ] || fail "stopped but u = $(field '["u"]')"
 kill -TERM "$DPID"
 rc=0
