@@ -1,6 +1,8 @@
 #include "runtime/telemetry_writer.h"
 
+#include <pthread.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
@@ -23,7 +25,8 @@ TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& 
   struct stat st {};
   const bool exists = ::stat(path_.c_str(), &st) == 0;
   // Only a regular file is rotated: a FIFO or a device (/dev/null) is written as it is.
-  rotating_ = files_.max_bytes > 0 && (!exists || S_ISREG(st.st_mode));
+  regular_ = !exists || S_ISREG(st.st_mode);
+  rotating_ = files_.max_bytes > 0 && regular_;
   if (rotating_ && exists && st.st_size > 0 && !shift_files()) {
     throw std::runtime_error(path_ + ": cannot keep the previous telemetry as " + path_ +
                              ".1: " + std::strerror(errno));
@@ -40,6 +43,8 @@ bool TelemetryWriter::open_file() {
   if (!buffer_) buffer_ = std::make_unique<char[]>(kBufferBytes);
   std::setvbuf(file_, buffer_.get(), _IOFBF, kBufferBytes);
   write_csv_header(file_, true);
+  bytes_in_file_ = csv_header_bytes(true);
+  committed_bytes_ = bytes_in_file_;  // the header is whole once any byte after it is written
   return true;
 }
 
@@ -54,35 +59,60 @@ bool TelemetryWriter::shift_files() const {
 
 void TelemetryWriter::fail_file(int err) {
   error_errno_.store(err != 0 ? err : EIO, std::memory_order_release);
-  if (file_) std::fclose(file_);  // what cannot be written is dropped; the statistics go on
+  if (file_) {
+    // What stdio wrote of the failed buffer may end inside a row: a regular file is cut back
+    // to the end of the last row that was flushed whole, so a reader never meets half a row.
+    // A file shorter than that never got its whole header: nothing of it is kept.
+    struct stat st {};
+    if (regular_ && ::fstat(fileno(file_), &st) == 0) {
+      const auto size = static_cast<std::uint64_t>(st.st_size);
+      (void)::ftruncate(fileno(file_),
+                        static_cast<off_t>(size >= committed_bytes_ ? committed_bytes_ : 0));
+    }
+    std::fclose(file_);  // what cannot be written is dropped; the statistics go on
+  }
   file_ = nullptr;
 }
 
-// Every drain (20 ms): a crash loses at most that much, and a failed write (disk full, I/O
-// error) shows within 20 ms. rows_written() counts only rows that reached the file.
-void TelemetryWriter::flush(std::uint64_t rows) {
+// Every drain (20 ms) and before a rotation: a crash loses at most that much, and a failed
+// write (disk full, I/O error) shows within 20 ms. rows_written() counts only rows that
+// reached the file.
+bool TelemetryWriter::flush(std::uint64_t rows) {
   errno = 0;
   if (std::fflush(file_) != 0 || std::ferror(file_) != 0) {
     fail_file(errno);
-    return;
+    return false;
   }
+  committed_bytes_ = bytes_in_file_;
   rows_.fetch_add(rows, std::memory_order_release);
-  const long size = rotating_ ? std::ftell(file_) : -1;
-  if (size < 0 || static_cast<std::uint64_t>(size) < files_.max_bytes) return;
+  return true;
+}
+
+// Called after every row: the row that takes the file to max_bytes is the last one in it, so
+// a rotated file holds at least max_bytes and less than max_bytes + one row, whatever the
+// machine's speed or the drain's timing.
+bool TelemetryWriter::rotate_if_full(std::uint64_t& unflushed_rows) {
+  if (!rotating_ || bytes_in_file_ < files_.max_bytes) return true;
+  if (!flush(unflushed_rows)) return false;
+  unflushed_rows = 0;
   std::fclose(file_);
   file_ = nullptr;
   errno = 0;
   if (!shift_files() || !open_file()) {
     fail_file(errno);
-    return;
+    return false;
   }
   rotations_.fetch_add(1, std::memory_order_release);
+  return true;
 }
 
 TelemetryWriter::~TelemetryWriter() { stop(); }
 
 void TelemetryWriter::start() {
-  thread_ = std::thread([this] { body(); });
+  thread_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "armctl-telem");
+    body();
+  });
 }
 
 void TelemetryWriter::drain() {
@@ -95,17 +125,20 @@ void TelemetryWriter::drain() {
     const bool event = r.config_applied || r.state != prev_state_;
     prev_state_ = r.state;
     if (file_ && (event || r.tick % static_cast<std::uint64_t>(decimation_) == 0)) {
+      char row[kCsvRowMaxBytes];
+      const std::size_t len = format_csv_row(row, r, true);
       errno = 0;
-      write_csv_row(file_, r, true);
-      // A full buffer is written out inside the row's fprintf: its errno is the one to keep.
-      if (std::ferror(file_) != 0) {
+      // A full buffer is written out inside the row's fwrite: its errno is the one to keep.
+      if (std::fwrite(row, 1, len, file_) != len || std::ferror(file_) != 0) {
         fail_file(errno);
       } else {
+        bytes_in_file_ += len;
         ++unflushed_rows;
+        (void)rotate_if_full(unflushed_rows);
       }
     }
   }
-  if (file_ && unflushed_rows > 0) flush(unflushed_rows);
+  if (file_ && unflushed_rows > 0) (void)flush(unflushed_rows);
   pp_.store(stats_.peak_to_peak_m(), std::memory_order_relaxed);
   rms_.store(stats_.rms_m(), std::memory_order_relaxed);
   umax_.store(stats_.max_abs_u_V(), std::memory_order_relaxed);

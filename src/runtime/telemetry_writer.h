@@ -66,9 +66,14 @@ class TelemetryWriter {
   void body();
   // PATH -> PATH.1 -> ... -> PATH.<keep>; false with errno set if a rename failed.
   bool shift_files() const;
-  bool open_file();                // a new PATH with its header; false with errno set
-  void fail_file(int err);         // records the first failure, closes the file: no more rows
-  void flush(std::uint64_t rows);  // the drain's rows to the file, then rotate if it is full
+  bool open_file();  // a new PATH with its header; false with errno set
+  // Records the first failure, cuts the file back to its last whole row, closes it: no more
+  // rows.
+  void fail_file(int err);
+  // The unflushed rows to the file; false (and the file closed) if that failed.
+  bool flush(std::uint64_t rows);
+  // A file that reached max_bytes is flushed and moved aside, a new one opened.
+  bool rotate_if_full(std::uint64_t& unflushed_rows);
 
   static constexpr std::size_t kBufferBytes = 1 << 20;  // a whole drain's rows, even after a stall
 
@@ -78,7 +83,10 @@ class TelemetryWriter {
   std::unique_ptr<char[]> buffer_;  // the stdio buffer of file_ (outlives it: see stop())
   std::FILE* file_ = nullptr;
   TelemetryFiles files_;
-  bool rotating_ = false;  // a regular file with a size limit
+  bool rotating_ = false;              // a regular file with a size limit
+  bool regular_ = false;               // a regular file (may be cut back to its last whole row)
+  std::uint64_t bytes_in_file_ = 0;    // written to the current file, buffered or not
+  std::uint64_t committed_bytes_ = 0;  // of those, flushed whole (the end of a row)
   ContourStats stats_;
   std::thread thread_;
   std::atomic<bool> stop_{false};

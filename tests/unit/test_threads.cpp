@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "runtime/periodic_loop.h"
 #include "runtime/seqlock.h"
 #include "runtime/spsc_ring.h"
+#include "runtime/telemetry_csv.h"
 #include "runtime/telemetry_writer.h"
 #include "support/test_support.h"
 
@@ -62,8 +64,27 @@ std::vector<std::uint64_t> ticks_in(const std::string& path) {
   return ticks;
 }
 
+// How many times a file rotates when these records are written at this limit: the row that
+// takes a file to max_bytes is the last in it (TelemetryWriter's guarantee, independent of
+// how fast or how often the writer drains).
+std::uint64_t expected_rotations(const std::vector<TickRecord>& records, std::uint64_t max_bytes) {
+  std::uint64_t rotations = 0;
+  std::uint64_t bytes = csv_header_bytes(true);
+  char row[kCsvRowMaxBytes];
+  for (const TickRecord& r : records) {
+    bytes += format_csv_row(row, r, true);
+    if (bytes >= max_bytes) {
+      ++rotations;
+      bytes = csv_header_bytes(true);
+    }
+  }
+  return rotations;
+}
+
 // A long run's telemetry is bounded: at max_bytes the file moves to PATH.1 (PATH.1 to PATH.2,
 // the oldest beyond `keep` goes), and the files left hold the newest rows, whole and in order.
+// The writer drains on its own schedule while the producer pauses now and then; the outcome
+// must not depend on either.
 TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
   char dir_template[] = "/tmp/armctl-rotate-XXXXXX";
   ASSERT_NE(mkdtemp(dir_template), nullptr);
@@ -72,6 +93,15 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
   SpscRing<TickRecord> ring(1024);
   constexpr std::uint64_t kRecords = 6000;
   constexpr std::uint64_t kMaxBytes = 64 << 10;
+  std::vector<TickRecord> records(kRecords);
+  for (std::uint64_t k = 0; k < kRecords; ++k) {
+    records[k].state = LoopState::kRunning;
+    records[k].tick = k;
+    records[k].t_s = static_cast<double>(k) * 1e-3;
+    records[k].u = {std::sin(0.01 * static_cast<double>(k)), 0.5};
+  }
+  const std::uint64_t expected = expected_rotations(records, kMaxBytes);
+  ASSERT_GE(expected, 3u) << "the test must rotate past keep = 2";
   {
     TelemetryWriter writer(ring, path, 1, 0.0, {kMaxBytes, 2});
     {
@@ -81,16 +111,13 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
       EXPECT_EQ(line, "the previous run") << "a restart keeps the last run's file";
     }
     writer.start();
-    TickRecord r;
-    r.state = LoopState::kRunning;
     for (std::uint64_t k = 0; k < kRecords; ++k) {
-      r.tick = k;
-      while (!ring.push(r)) std::this_thread::yield();
-      if (k % 200 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      while (!ring.push(records[k])) std::this_thread::yield();
+      if (k % 1000 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     writer.stop();
     EXPECT_EQ(writer.rows_written(), kRecords);
-    EXPECT_GE(writer.rotations(), 3u);
+    EXPECT_EQ(writer.rotations(), expected);
     EXPECT_EQ(writer.error(), "");
   }
   EXPECT_FALSE(std::ifstream(path + ".3").good()) << "only keep = 2 files are kept";
@@ -98,7 +125,7 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
                                    now = ticks_in(path);
   ASSERT_FALSE(older.empty());
   ASSERT_FALSE(old.empty());
-  // `now` may hold the header alone: the last drain can end exactly at a rotation.
+  // `now` may hold the header alone: the last row can end exactly at a rotation.
   std::vector<std::uint64_t> all = older;
   all.insert(all.end(), old.begin(), old.end());
   all.insert(all.end(), now.begin(), now.end());
@@ -107,8 +134,13 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
     consecutive = consecutive && all[i] == all[i - 1] + 1;
   EXPECT_TRUE(consecutive) << "rows lost or reordered across the files";
   EXPECT_EQ(all.back(), kRecords - 1);
-  EXPECT_GE(std::filesystem::file_size(path + ".1"), kMaxBytes);
-  EXPECT_GE(std::filesystem::file_size(path + ".2"), kMaxBytes);
+  for (const std::string& rotated : {path + ".1", path + ".2"}) {
+    const std::uintmax_t size = std::filesystem::file_size(rotated);
+    EXPECT_GE(size, kMaxBytes) << rotated;
+    EXPECT_LT(size, kMaxBytes + kCsvRowMaxBytes)
+        << rotated << ": past the limit by more than a row";
+  }
+  EXPECT_LT(std::filesystem::file_size(path), kMaxBytes);
   std::filesystem::remove_all(dir_template);
 }
 
