@@ -4,7 +4,7 @@
 loop:
   period_s: 0.001        # T: 1 kHz sampling, as on the rig [s]            (restart-only)
   priority: 80           # SCHED_FIFO priority of the loop thread          (restart-only)
-  cpu: -1                # pin the loop thread to this CPU; -1: no pinning (restart-only)
+  cpu: auto              # auto: the last CPU allowed (none on one CPU); N: that CPU; -1: not pinned (restart-only)
   realtime: enforce      # enforce: a failed real-time set-up step is fatal; warn: log and go on
   overrun_limit: 3       # this many consecutive missed deadlines is a fault
   stall_limit_ms: 20     # a wake-up this late after its deadline is a fault (loop stopped) [ms]

@@ -593,9 +593,13 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
       r.integer(
           n, "loop", "priority", cfg->loop.priority, [](long long v) { return v >= 1 && v <= 99; },
           "a SCHED_FIFO priority 1..99");
-      r.integer(
-          n, "loop", "cpu", cfg->loop.cpu, [](long long v) { return v >= -1 && v < 1024; },
-          "a CPU index, or -1 for no pinning");
+      if (const YAML::Node c = n["cpu"]; c.IsDefined() && c.IsScalar() && c.Scalar() == "auto") {
+        cfg->loop.cpu = LoopConfig::kCpuAuto;
+      } else {
+        r.integer(
+            n, "loop", "cpu", cfg->loop.cpu, [](long long v) { return v >= -1 && v < 1024; },
+            "auto, a CPU index, or -1 for no pinning");
+      }
       std::string rt = cfg->loop.realtime == RealtimePolicy::kEnforce ? "enforce" : "warn";
       r.choice(n, "loop", "realtime", {"enforce", "warn"}, rt);
       cfg->loop.realtime = rt == "enforce" ? RealtimePolicy::kEnforce : RealtimePolicy::kWarn;

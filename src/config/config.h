@@ -25,7 +25,11 @@ enum class VoltagePolicy : std::uint8_t { kSaturate, kFault };
 struct LoopConfig {
   double period_s = 1e-3;  // T [s]
   int priority = 80;       // SCHED_FIFO priority of the loop thread only
-  int cpu = -1;            // CPU the loop thread is pinned to; -1: not pinned
+  // loop.cpu: auto picks the last CPU the process may use when it may use more than one
+  // (none on one CPU); -1: not pinned; else that CPU. The daemon's other threads run on the
+  // CPUs the process may use minus the loop's (see runtime/cpu_sets.h).
+  static constexpr int kCpuAuto = -2;
+  int cpu = kCpuAuto;
   RealtimePolicy realtime = RealtimePolicy::kWarn;
   int overrun_limit = 3;  // consecutive overruns that make a fault
   // A tick that wakes this long after its deadline is a fault (kStalled): the loop was stopped

@@ -91,7 +91,7 @@ std::vector<RtStep> setup_thread_realtime(int priority, int cpu, std::size_t sta
       steps.push_back({"affinity", false, "CPU " + std::to_string(cpu) + ": " + errno_text(e)});
     }
   } else {
-    steps.push_back({"affinity", true, "not pinned (loop.cpu = -1)"});
+    steps.push_back({"affinity", true, "not pinned (loop.cpu -1, or auto with one CPU)"});
   }
   prefault_stack(stack_bytes);
   steps.push_back({"stack prefault", true, std::to_string(stack_bytes >> 10) + " KiB"});

@@ -37,6 +37,21 @@ bool starts_with(const std::string& s, const std::string& prefix) {
   return s.rfind(prefix, 0) == 0;
 }
 
+TEST(ConfigLoopCpu, AutoANumberOrMinusOne) {
+  const auto cpu_of = [](const std::string& text) {
+    const ConfigResult r = parse_config(text, "sim.yaml");
+    EXPECT_TRUE(r.config) << joined(r.errors);
+    return r.config ? r.config->loop.cpu : -100;
+  };
+  EXPECT_EQ(cpu_of("loop: {cpu: auto}\n"), LoopConfig::kCpuAuto);
+  EXPECT_EQ(cpu_of("loop: {cpu: 1}\n"), 1);
+  EXPECT_EQ(cpu_of("loop: {cpu: -1}\n"), -1);
+  EXPECT_EQ(cpu_of("loop: {period_s: 0.001}\n"), LoopConfig::kCpuAuto) << "auto is the default";
+  EXPECT_EQ(single_error("loop: {cpu: automatic}\n"),
+            "sim.yaml:1:13: loop.cpu: expected auto, a CPU index, or -1 for no pinning, got "
+            "automatic");
+}
+
 // --- The shipped files -------------------------------------------------------------------------
 
 TEST(ConfigShipped, SimYamlLoads) {
@@ -58,6 +73,7 @@ TEST(ConfigShipped, SimYamlLoads) {
   EXPECT_EQ(c.trajectory.centre_m, Vec2(0.1061, 0.1061));
   EXPECT_EQ(c.socket.mode, 0660u);
   EXPECT_EQ(c.telemetry.max_mb, 1024);
+  EXPECT_EQ(c.loop.cpu, LoopConfig::kCpuAuto) << "the shipped bench config gives the loop a CPU";
   EXPECT_EQ(c.telemetry.keep, 3);
   EXPECT_EQ(c.source_path, source("config/sim.yaml"));
   EXPECT_EQ(c.hash, fnv1a_hex(read_text(source("config/sim.yaml"))));

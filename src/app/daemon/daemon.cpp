@@ -36,6 +36,7 @@
 #include "config/config.h"
 #include "runtime/alloc/alloc_hook.h"
 #include "runtime/control_core.h"
+#include "runtime/cpu_sets.h"
 #include "runtime/offline_sim.h"
 #include "runtime/periodic_loop.h"
 #include "runtime/rt_setup.h"
@@ -187,6 +188,7 @@ class Daemon {
   std::thread loop_thread_;
   std::atomic<bool> loop_go_{false};
   std::vector<RtStep> thread_steps_;
+  CpuPlan cpus_;              // the loop's CPU and everyone else's
   int loop_tid_ = 0;          // the loop thread's kernel id, for its page-fault counters in /proc
   bool loop_joined_ = false;  // faults_end_ is final (supervisor thread only)
   PageFaults faults_begin_{}, faults_end_{};
@@ -207,7 +209,8 @@ class Daemon {
 };
 
 void Daemon::setup_logging() {
-  spdlog::init_thread_pool(8192, 1);
+  // The logger's thread inherits the supervisor's housekeeping CPUs; named for ps -L / top -H.
+  spdlog::init_thread_pool(8192, 1, [] { pthread_setname_np(pthread_self(), "armctl-log"); });
   auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
   log_ = std::make_shared<spdlog::async_logger>("armctld", sink, spdlog::thread_pool(),
                                                 spdlog::async_overflow_policy::overrun_oldest);
@@ -298,6 +301,9 @@ std::string Daemon::status_json() {
       // Bytes of heap in use by the whole process (glibc's mallinfo2, on this thread): flat in
       // steady state, so a soak sees a leak even inside the prefaulted, locked heap.
       .add("heap_in_use_bytes", static_cast<unsigned long long>(mallinfo2().uordblks))
+      .raw("loop_cpu", cpus_.loop_cpu >= 0 ? std::to_string(cpus_.loop_cpu) : "null")
+      .add("housekeeping_cpus", cpu_list_text(cpus_.housekeeping))
+      .add("allowed_cpus", cpu_list_text(cpus_.allowed))
       .add("hal", hal_->name())
       .add("controller", to_string(c.controller.type))
       .raw("gains", gains_json(c.controller))
@@ -593,8 +599,12 @@ int Daemon::run() {
   signal(SIGPIPE, SIG_IGN);
   signal_fd_ = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
 
-  setup_logging();
+  // Before any other thread starts, so that each inherits it: this (the supervisor) and every
+  // thread but the loop run off the loop's CPU.
   const Config& cfg = *active_;
+  cpus_ = plan_cpus(cfg.loop.cpu, allowed_cpus());
+  const int housekeeping_err = set_thread_cpus(cpus_.housekeeping);
+  setup_logging();
   spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path, cfg.hash,
                cfg.hal.backend, to_string(cfg.controller.type));
 
@@ -613,6 +623,16 @@ int Daemon::run() {
 #else
   ProcessRt prt = setup_process_realtime(kHeapPrefault);
 #endif
+  if (housekeeping_err != 0) {
+    prt.steps.push_back(
+        {"housekeeping affinity", false,
+         "CPUs " + cpu_list_text(cpus_.housekeeping) + ": " + std::strerror(housekeeping_err)});
+  } else {
+    prt.steps.push_back({"housekeeping affinity", true,
+                         "supervisor, telemetry, logger on CPUs " +
+                             cpu_list_text(cpus_.housekeeping) +
+                             (cpus_.shared ? " (the loop's CPU is the only one: shared)" : "")});
+  }
   bool rt_ok = log_rt_steps(prt.steps, enforce);
   if (!rt_ok && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
@@ -649,7 +669,7 @@ int Daemon::run() {
   auto ready = thread_ready.get_future();
   loop_thread_ = std::thread([&] {
     pthread_setname_np(pthread_self(), "armctl-loop");
-    thread_steps_ = setup_thread_realtime(cfg.loop.priority, cfg.loop.cpu, kStackPrefault);
+    thread_steps_ = setup_thread_realtime(cfg.loop.priority, cpus_.loop_cpu, kStackPrefault);
     // The baselines are taken before set_value(), which orders them before every read of them
     // by the supervisor (status). The thread then only spins until the go, touching nothing new.
     loop_tid_ = static_cast<int>(gettid());

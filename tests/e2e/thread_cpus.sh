@@ -1,0 +1,141 @@
+#!/usr/bin/env bash
+# End-to-end: the loop thread has its CPU to itself. Every other thread of a running armctld
+# (supervisor, telemetry writer, logger) is kept off the loop's CPU; `loop.cpu: auto` takes the
+# last CPU the process may use, or none when it may use only one (under taskset -c 0); every
+# thread is named. Read from /proc/PID/task/*/status, as ps -L and top -H show them.
+#   bash thread_cpus.sh BIN_DIR SOURCE_DIR
+set -euo pipefail
+BIN=$1
+SRC=$2
+WORK=$(mktemp -d)
+DPID=
+cleanup() {
+  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*" >&2
+  echo "--- daemon stderr" >&2
+  tail -30 "$WORK/err" >&2 || true
+  exit 1
+}
+
+SOCK=$WORK/armctl.sock
+# Not a timing test: a burst of overruns on a loaded machine must not fault the run.
+sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
+  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" "$SRC/config/sim.yaml" >"$WORK/auto.yaml"
+grep -q "^  cpu: auto" "$WORK/auto.yaml" || fail "the shipped sim.yaml does not say loop.cpu: auto"
+
+# start CONFIG [launcher...]: runs armctld and waits (up to 60 s: a sanitized build is slow)
+# until its loop thread exists and has ticked.
+start() {
+  local cfg=$1
+  shift
+  "$@" "$BIN/armctld" --config "$cfg" --telemetry /dev/null >"$WORK/out" 2>"$WORK/err" &
+  DPID=$!
+  for _ in $(seq 600); do
+    if [ -S "$SOCK" ] && grep -qx armctl-loop /proc/"$DPID"/task/*/comm 2>/dev/null &&
+      "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null | grep -q '"ticks_run":[1-9]'; then
+      return 0
+    fi
+    kill -0 "$DPID" 2>/dev/null || fail "armctld exited during start-up"
+    sleep 0.1
+  done
+  fail "armctld did not come up within 60 s"
+}
+stop() {
+  kill -TERM "$DPID"
+  local rc=0
+  wait "$DPID" || rc=$?
+  DPID=
+  [ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM"
+}
+
+# check EXPECTED_LOOP_CPU ("none" or N) EXPECTED_OTHERS (a cpu list, e.g. 0 or 0-2)
+check() {
+  "$BIN/armctl" status --json --socket "$SOCK" >"$WORK/status.json"
+  python3 - "$DPID" "$1" "$2" "$WORK/status.json" <<'PY'
+import glob, json, sys
+
+pid, want_loop, want_others, status_path = sys.argv[1:5]
+
+def cpus(text):
+    out = set()
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out.update(range(int(lo), int(hi or lo) + 1))
+    return out
+
+threads = []
+for path in glob.glob(f"/proc/{pid}/task/*/status"):
+    fields = dict(line.split(":\t", 1) for line in open(path).read().splitlines() if ":\t" in line)
+    threads.append((fields["Name"].strip(), cpus(fields["Cpus_allowed_list"].strip())))
+names = sorted(n for n, _ in threads)
+for need in ("armctld", "armctl-loop", "armctl-telem", "armctl-log"):
+    assert need in names, f"no thread named {need}: {names}"
+loop = [c for n, c in threads if n == "armctl-loop"]
+assert len(loop) == 1, names
+others = [(n, c) for n, c in threads if n != "armctl-loop"]
+status = json.load(open(status_path))
+if want_loop == "none":
+    assert status["loop_cpu"] is None, status["loop_cpu"]
+    assert loop[0] == cpus(want_others), f"unpinned loop on {sorted(loop[0])}"
+else:
+    cpu = int(want_loop)
+    assert status["loop_cpu"] == cpu, f"status loop_cpu {status['loop_cpu']}, expected {cpu}"
+    assert loop[0] == {cpu}, f"loop thread allowed on {sorted(loop[0])}, expected {{{cpu}}}"
+    for name, c in others:
+        assert cpu not in c, f"thread {name} may run on the loop's CPU {cpu}: {sorted(c)}"
+for name, c in others:
+    assert c == cpus(want_others), f"thread {name} on {sorted(c)}, expected {want_others}"
+assert status["housekeeping_cpus"] == want_others, status["housekeeping_cpus"]
+print(f"ok: loop {want_loop}, others {want_others}: " +
+      ", ".join(f"{n}={sorted(c)}" for n, c in sorted(threads)))
+PY
+}
+
+allowed=$(python3 -c 'import os; print(" ".join(map(str, sorted(os.sched_getaffinity(0)))))')
+read -r -a allowed_cpus <<<"$allowed"
+n=${#allowed_cpus[@]}
+# cpu_list EXCLUDED CPU...: the CPUs but EXCLUDED, in the kernel's cpu-list notation ("0-2,5").
+cpu_list() {
+  python3 - "$@" <<'PY'
+import sys
+a = [int(x) for x in sys.argv[2:] if x != sys.argv[1]]
+out, i = [], 0
+while i < len(a):
+    j = i
+    while j + 1 < len(a) and a[j + 1] == a[j] + 1:
+        j += 1
+    out.append(str(a[i]) if i == j else f"{a[i]}-{a[j]}")
+    i = j + 1
+print(",".join(out))
+PY
+}
+if [ "$n" -ge 2 ]; then
+  # auto: the last allowed CPU is the loop's; the rest is everyone else's.
+  last=${allowed_cpus[$((n - 1))]}
+  others=$(cpu_list "$last" $allowed)
+  start "$WORK/auto.yaml"
+  check "$last" "$others" || fail "loop.cpu auto on CPUs $allowed"
+  grep -q "real-time: housekeeping affinity: ok (supervisor, telemetry, logger on CPUs $others)" \
+    "$WORK/err" || fail "the housekeeping CPUs are not logged"
+  stop
+  # An explicit CPU (the first allowed one) keeps working, and is taken out of housekeeping.
+  first=${allowed_cpus[0]}
+  sed -e "s/^  cpu: auto .*/  cpu: $first/" "$WORK/auto.yaml" >"$WORK/first.yaml"
+  start "$WORK/first.yaml"
+  check "$first" "$(cpu_list "$first" $allowed)" || fail "loop.cpu: $first"
+  stop
+else
+  echo "one CPU allowed: the two-CPU checks are not possible here"
+fi
+
+# One CPU allowed (taskset -c CPU): auto pins nothing, and nothing is moved.
+one=${allowed_cpus[0]}
+start "$WORK/auto.yaml" taskset -c "$one"
+check none "$one" || fail "loop.cpu auto under taskset -c $one"
+grep -q "real-time: affinity: ok (not pinned" "$WORK/err" || fail "an unpinned loop is not logged"
+stop
+echo "thread_cpus: ok"
