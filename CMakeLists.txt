@@ -69,7 +69,7 @@ add_library(armctl_control STATIC
 target_link_libraries(armctl_control PUBLIC armctl_model)
 target_compile_options(armctl_control PRIVATE ${ARMCTL_WARNINGS})
 
-add_library(armctl_config STATIC src/config/config.cpp)
+add_library(armctl_config STATIC src/config/config.cpp src/config/input_file.cpp)
 target_link_libraries(armctl_config PUBLIC armctl_control PRIVATE yaml-cpp)
 target_compile_options(armctl_config PRIVATE ${ARMCTL_WARNINGS})
 

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "config/input_file.h"
 #include "model/kinematics.h"
 
 namespace armctl {
@@ -688,28 +689,19 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
 }
 
 ConfigResult load_config(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    ConfigResult r;
-    r.errors.push_back(path + ": cannot open config file: " + std::strerror(errno));
-    return r;
-  }
   // A configuration is a few kilobytes. A huge file (a wrong path, a log, an attack through
   // `armctl reload FILE`) would stall the supervisor while it parses and, under mlockall,
-  // leave its memory locked for good: refuse it before reading it.
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  if (size > static_cast<std::streamoff>(kMaxConfigBytes)) {
+  // leave its memory locked for good; a FIFO or a device would block or never end: only a
+  // regular file of at most kMaxConfigBytes is read (config/input_file.h).
+  std::string error;
+  const std::optional<std::string> text =
+      read_input_file(path, kMaxConfigBytes, "config file", error);
+  if (!text) {
     ConfigResult r;
-    r.errors.push_back(path + ": config file is " + std::to_string(size) +
-                       " bytes, more than the limit of " + std::to_string(kMaxConfigBytes) +
-                       " (is this a configuration file?)");
+    r.errors.push_back(error);
     return r;
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  return parse_config(*text, path);
 }
 
 }  // namespace armctl

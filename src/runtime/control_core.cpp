@@ -49,6 +49,8 @@ const char* to_string(FaultCode f) noexcept {
              "limits.encoder_frozen_u_V";
     case FaultCode::kStalled:
       return "loop stalled beyond loop.stall_limit_ms";
+    case FaultCode::kFatalSignal:
+      return "the process is dying (fatal signal or abort)";
   }
   return "unknown";
 }

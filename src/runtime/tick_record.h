@@ -26,6 +26,7 @@ enum class FaultCode : std::uint8_t {
   kOverrun,
   kEncoderFrozen,  // a count unchanged too long under voltage (limits.encoder_frozen_*)
   kStalled,        // a wake-up later than loop.stall_limit_ms past its deadline
+  kFatalSignal,    // the process is dying (a crash, an abort): runtime/last_resort.h
 };
 [[nodiscard]] const char* to_string(FaultCode f) noexcept;
 

@@ -313,7 +313,7 @@ TEST(ConfigErrors, AnOversizeFileIsRefusedUnread) {
   ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
   EXPECT_EQ(r.errors[0], path + ": config file is " + std::to_string(kMaxConfigBytes + 1) +
                              " bytes, more than the limit of " + std::to_string(kMaxConfigBytes) +
-                             " (is this a configuration file?)");
+                             " (is this the right file?)");
   // The shipped file itself is far below the limit and loads.
   EXPECT_TRUE(load_config(source("config/sim.yaml")).config);
 }

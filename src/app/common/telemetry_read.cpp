@@ -3,10 +3,13 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <ext/stdio_filebuf.h>
 #include <fstream>
 #include <stdexcept>
 #include <string_view>
 #include <utility>
+
+#include "config/input_file.h"
 
 namespace armctl {
 
@@ -52,8 +55,11 @@ bool parse_loop_state(std::string_view text, LoopState& s) noexcept {
 }
 
 Telemetry read_telemetry_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot read telemetry: " + std::strerror(errno));
+  // Only a regular file, opened without blocking (a FIFO or a device would hang or never end).
+  InputFile f(path, "telemetry");
+  if (!f.ok()) throw std::runtime_error(f.error());
+  __gnu_cxx::stdio_filebuf<char> buf(f.release(), std::ios::in);  // closes the descriptor
+  std::istream in(&buf);
   return parse_telemetry_csv(in, path);
 }
 

@@ -25,6 +25,7 @@
 
 #include "app/common/cli.h"
 #include "app/common/json.h"
+#include "config/input_file.h"
 #include "runtime/control_core.h"
 #include "runtime/metrics.h"
 
@@ -102,12 +103,13 @@ std::string plant_label(double scale) {
   return buf;
 }
 
+// A fragment or a config to merge into: a regular file of configuration size, never a FIFO
+// or a device (config/input_file.h).
 std::string read_file(const std::string& path, const char* flag) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw UsageError(std::string(flag) + ": cannot read '" + path + "'");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
+  std::string error;
+  std::optional<std::string> text = read_input_file(path, kMaxConfigBytes, "file", error);
+  if (!text) throw UsageError(std::string(flag) + ": " + error);
+  return std::move(*text);
 }
 
 void write_file(const std::string& path, const std::string& text, const char* flag) {

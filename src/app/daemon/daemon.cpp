@@ -37,6 +37,7 @@
 #include "runtime/alloc/alloc_hook.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
+#include "runtime/last_resort.h"
 #include "runtime/offline_sim.h"
 #include "runtime/periodic_loop.h"
 #include "runtime/rt_setup.h"
@@ -660,6 +661,9 @@ int Daemon::run() {
   core_ = std::make_unique<ControlCore>(cfg, *hal_);
   core_->prime();
   const auto period_ns = static_cast<std::int64_t>(std::llround(cfg.loop.period_s * 1e9));
+  // From here to the orderly end, a crash or an abort on any thread writes 0 V first.
+  last_resort_alt_stack();
+  arm_last_resort(hal_.get(), core_.get(), cfg.socket.path.c_str(), period_ns);
   loop_ = std::make_unique<PeriodicLoop>(
       *core_, clock_, period_ns, cfg.loop.overrun_limit, *telemetry_ring_, *events_,
       static_cast<std::int64_t>(std::llround(cfg.loop.stall_limit_ms * 1e6)));
@@ -670,6 +674,7 @@ int Daemon::run() {
   loop_thread_ = std::thread([&] {
     pthread_setname_np(pthread_self(), "armctl-loop");
     thread_steps_ = setup_thread_realtime(cfg.loop.priority, cpus_.loop_cpu, kStackPrefault);
+    last_resort_alt_stack();
     // The baselines are taken before set_value(), which orders them before every read of them
     // by the supervisor (status). The thread then only spins until the go, touching nothing new.
     loop_tid_ = static_cast<int>(gettid());
@@ -689,7 +694,10 @@ int Daemon::run() {
     loop_->request_exit();
     loop_go_.store(true);
     loop_thread_.join();
+    disarm_last_resort();
     writer_->stop();
+    close(listen_fd_);
+    unlink(cfg.socket.path.c_str());
     spdlog::shutdown();
     return 2;
   }
@@ -782,6 +790,8 @@ int Daemon::run() {
 
   notify("STOPPING=1");
   shutdown_loop();
+  // The loop wrote 0 V on its way out; the HAL stays open until the process ends, so a crash
+  // from here on still writes 0 V (harmless twice).
   const std::string summary = status_json();
   const TimingSummary lat = loop_->wake_latency().summary();
   const TimingSummary ex = loop_->exec_time().summary();
@@ -821,6 +831,7 @@ int Daemon::run() {
   for (Client& c : clients_) close(c.fd);
   close(listen_fd_);
   if (inotify_fd_ >= 0) close(inotify_fd_);
+  disarm_last_resort();  // hal_ goes with this object
   unlink(active_->socket.path.c_str());
   if (prt.dma_latency_fd >= 0) close(prt.dma_latency_fd);
   spdlog::info("armctld: exit {}", exit_code);
