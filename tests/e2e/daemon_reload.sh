@@ -3,6 +3,8 @@
 # (and shows in the telemetry there), a bad file or a restart-only change changes nothing,
 # SIGHUP reloads, and 100 alternating reloads leave the loop running with no drops.
 #   bash daemon_reload.sh BIN_DIR SOURCE_DIR
+# ctest-timeout: 900
+# (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
 set -euo pipefail
 BIN=$1
 SRC=$2
@@ -20,6 +22,26 @@ fail() {
 }
 SOCK=$WORK/armctl.sock
 CFG=$WORK/sim.yaml
+# Every wait below is for a condition, with a deadline generous enough for a sanitizer build on a
+# loaded machine (it only runs out when something is wrong).
+# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first.
+wait_until() {
+  local deadline=$((SECONDS + $1))
+  shift
+  until "$@"; do
+    ((SECONDS < deadline)) || return 1
+    sleep 0.05
+  done
+}
+# status_is PYEXPR: the daemon's status `s` satisfies the Python expression.
+status_is() {
+  "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null |
+    python3 -c "import json,sys; s=json.load(sys.stdin); sys.exit(0 if ($1) else 1)" 2>/dev/null
+}
+answering() {
+  kill -0 "$DPID" 2>/dev/null || fail "armctld exited before it answered on $SOCK"
+  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1
+}
 # The machines that run the tests are shared and noisy: a burst of overruns must not fault the
 # run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
 sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
@@ -29,9 +51,10 @@ cp "$CFG" "$WORK/original.yaml"
 "$BIN/armctld" --config "$CFG" --telemetry "$WORK/run.csv" --summary "$WORK/summary.json" \
   >"$WORK/out" 2>"$WORK/err" &
 DPID=$!
-for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
-[ -S "$SOCK" ] || fail "no socket"
-sleep 2.5
+wait_until 60 answering || fail "no answer on $SOCK"
+# Tracking for more than a second (the reload's step is compared with the second before it).
+wait_until 60 status_is 's["state"] not in ("Ready", "Running") or s["t_s"] >= 2.5' ||
+  fail "not 2.5 s into the run"
 status() { "$BIN/armctl" status --json --socket "$SOCK"; }
 get() { status | python3 -c "import json,sys; s=json.load(sys.stdin); print(s$1)"; }
 hash0=$(get '["config_hash"]')
@@ -71,21 +94,37 @@ after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["c
 # 4. SIGHUP reloads the daemon's own file.
 sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [10.0, 10.0]/' "$WORK/original.yaml" >"$CFG"
 kill -HUP "$DPID"
-for _ in $(seq 50); do [ "$(get '["config_version"]')" = 3 ] && break; sleep 0.05; done
-[ "$(get '["config_version"]')" = 3 ] || fail "SIGHUP did not reload"
+wait_until 30 status_is 's["config_version"] == 3' || fail "SIGHUP did not reload"
 [ "$(get '["gains"]["Ki"]')" = "[10, 10]" ] || fail "SIGHUP gains not in force"
 
 # 5. 100 reloads, valid and invalid alternating.
 cp "$WORK/original.yaml" "$WORK/good.yaml"
 sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [8.0, -8.0]/' "$WORK/original.yaml" >"$WORK/bad.yaml"
 drops0=$(get '["telemetry_dropped"]')
+# reload_good FILE: a valid reload, applied. The daemon waits 100 periods for the loop to take it;
+# on a loaded machine the loop can miss that ("did not take the new configuration in time; it
+# will when it next ticks": applied, later) and the next reload is then answered "still being
+# applied; try again" (documented answers: retried, as a client does).
+reload_good() {
+  local out
+  for _ in $(seq 100); do
+    out=$("$BIN/armctl" reload "$1" --socket "$SOCK" 2>&1) && return 0
+    case "$out" in
+      *"in time; it will when it next ticks"*) return 0 ;;
+      *"try again"*) sleep 0.1 ;;
+      *) echo "$out" >&2; return 1 ;;
+    esac
+  done
+  return 1
+}
 ok=0 refused=0
 for i in $(seq 50); do
-  if "$BIN/armctl" reload "$WORK/good.yaml" --socket "$SOCK" >/dev/null; then ok=$((ok + 1)); fi
+  if reload_good "$WORK/good.yaml"; then ok=$((ok + 1)); fi
   if ! "$BIN/armctl" reload "$WORK/bad.yaml" --socket "$SOCK" 2>/dev/null; then refused=$((refused + 1)); fi
 done
 [ "$ok" = 50 ] && [ "$refused" = 50 ] || fail "100 reloads: $ok applied, $refused refused"
-[ "$(get '["config_version"]')" = 53 ] || fail "version after 50 good reloads is $(get '["config_version"]')"
+wait_until 30 status_is 's["config_version"] == 53' ||
+  fail "version after 50 good reloads is $(get '["config_version"]')"
 [ "$(get '["state"]')" = Running ] || fail "not Running after the reload storm"
 [ "$(get '["telemetry_dropped"]')" = "$drops0" ] || fail "telemetry dropped during reloads"
 # None: a sanitizer build, where the sanitizer owns malloc and nothing is counted.
@@ -107,33 +146,40 @@ assert rows[prev]["config_version"] == "1", rows[prev]
 def step(t):
     before = max(b for b in rows if b < t)  # periods skipped after an overrun have no row
     return max(abs(float(rows[t][c]) - float(rows[before][c])) for c in ("u1", "u2"))
+marked = sorted(t for t, row in rows.items() if row["config_applied"] == "1")
+assert len(marked) == 52, len(marked)  # 1 + SIGHUP + 50
+assert marked[0] == tick, (marked[0], tick)
 # One encoder count moves Kp' xidot = -Kp' A (x + q) by Kp' A delta = 0.8 * 500 * 2pi/2000
 # = 1.26 V, so u steps that much between ordinary ticks. The reload must not step more than the
 # ordinary ticks of the second before it (the exact bound is in tests/unit/test_reload.cpp).
-ordinary = max(step(t) for t in range(tick - 1000, tick) if t in rows and t - 1 in rows)
-assert step(tick) <= ordinary + 1e-9, f"step {step(tick)} V at the reload, ordinary {ordinary} V"
-marked = [t for t, row in rows.items() if row["config_applied"] == "1"]
-assert len(marked) == 52, len(marked)  # 1 + SIGHUP + 50
+# That compares one period's step: if a loaded machine skipped periods right before the reload's
+# tick, its step spans several and proves nothing, and the next reload that changes the gains
+# is compared instead (SIGHUP's: Ki' and Ko back; then the first of the 50: Ki').
+compared = [t for t in marked[:3] if t - 1 in rows]
+assert compared, f"periods skipped before each of the reloads at ticks {marked[:3]}"
+t = compared[0]
+ordinary = max(step(o) for o in range(t - 1000, t) if o in rows and o - 1 in rows)
+assert step(t) <= ordinary + 1e-9, f"step {step(t)} V at the reload at tick {t}, ordinary {ordinary} V"
 PY
 # 6. run.reload_on_change: writing the file (as an editor does: a new file renamed over it)
 #    reloads it; a bad write is refused and changes nothing.
 sed -e 's/^  reload_on_change: false.*/  reload_on_change: true/' "$WORK/original.yaml" >"$CFG"
 "$BIN/armctld" --config "$CFG" >"$WORK/out2" 2>"$WORK/err" &
 DPID=$!
-for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
-[ -S "$SOCK" ] || fail "no socket (watch)"
+wait_until 60 answering || fail "no answer on $SOCK (watch)"
 sleep 0.5
 [ "$(get '["config_version"]')" = 1 ] || fail "watch: version is not 1 at start"
 sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [9.0, 9.0]/' -e 's/^  reload_on_change: false.*/  reload_on_change: true/' \
   "$WORK/original.yaml" >"$CFG.new"
 mv "$CFG.new" "$CFG"
-for _ in $(seq 60); do [ "$(get '["config_version"]')" = 2 ] && break; sleep 0.05; done
-[ "$(get '["config_version"]')" = 2 ] || fail "writing the file did not reload it"
+wait_until 30 status_is 's["config_version"] == 2' || fail "writing the file did not reload it"
 [ "$(get '["gains"]["Ki"]')" = "[9, 9]" ] || fail "watch: gains not in force"
 sed -i -e 's/^    Ki: \[9.0, 9.0\]/    Ki: [9.0, -9.0]/' "$CFG"
-sleep 0.6
+# The daemon reloads after 200 ms of quiet and logs the refusal: wait for that log line (the
+# reload has then been tried), then nothing may have changed.
+wait_until 30 grep -q "controller.synthetic_velocity.Ki: expected 2 positive numbers" "$WORK/err" ||
+  fail "bad write not logged"
 [ "$(get '["config_version"]')" = 2 ] || fail "a bad write changed the configuration"
-grep -q "controller.synthetic_velocity.Ki: expected 2 positive numbers" "$WORK/err" || fail "bad write not logged"
 kill -TERM "$DPID"
 rc=0
 wait "$DPID" || rc=$?

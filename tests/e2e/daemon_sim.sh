@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # End-to-end: the built armctld on the simulated rig, driven as a user would drive it.
 #   bash daemon_sim.sh BIN_DIR SOURCE_DIR
+# ctest-timeout: 900
+# (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
 set -euo pipefail
 BIN=$1
 SRC=$2
@@ -19,6 +21,27 @@ fail() {
 }
 
 SOCK=$WORK/armctl.sock
+# Every wait below is for a condition, with a deadline generous enough for a sanitizer build on a
+# loaded machine (it only runs out when something is wrong).
+# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first.
+wait_until() {
+  local deadline=$((SECONDS + $1))
+  shift
+  until "$@"; do
+    ((SECONDS < deadline)) || return 1
+    sleep 0.05
+  done
+}
+# status_is PYEXPR: the daemon's status `s` satisfies the Python expression.
+status_is() {
+  "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null |
+    python3 -c "import json,sys; s=json.load(sys.stdin); sys.exit(0 if ($1) else 1)" 2>/dev/null
+}
+# The daemon answers on its socket (then the socket's mode is set and the loop has begun).
+answering() {
+  kill -0 "$DPID" 2>/dev/null || fail "armctld exited before it answered on $SOCK"
+  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1
+}
 # The machines that run the tests are shared and noisy: a burst of overruns must not fault the
 # run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
 sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
@@ -30,25 +53,37 @@ grep -q "$SOCK" "$WORK/sim.yaml" || fail "could not point the config at $SOCK"
 
 # Phase A, as on the rig: autostart false. The daemon comes up Ready at 0 V and moves only on
 # `armctl start`; `armctl stop` ramps to 0 V and returns to Ready.
-sed -e 's/^  autostart: true.*/  autostart: false/' "$WORK/sim.yaml" >"$WORK/manual.yaml"
+# In Ready the amplifier is off and the arm coasts: from the shipped 0.3 m/s circle it coasts out
+# of limits.workspace_* 0.3-2.3 s after the stop from most points of the circle (a Fault, as the
+# limits say), so the state a moment after the stop would depend on where on the circle the
+# stop landed, i.e. on timing. From the circle at 0.05 m/s it comes to rest inside the limits
+# wherever it stops.
+sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
+  "$WORK/sim.yaml" >"$WORK/manual.yaml"
+grep -q "^  speed_mps: 0.05" "$WORK/manual.yaml" || fail "could not slow the circle for the manual phase"
 "$BIN/armctld" --config "$WORK/manual.yaml" --telemetry "$WORK/manual.csv" >"$WORK/out" 2>"$WORK/err" &
 DPID=$!
-for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
-[ -S "$SOCK" ] || fail "socket $SOCK did not appear"
+wait_until 60 answering || fail "armctld did not answer on $SOCK"
 sleep 0.5
 field() { "$BIN/armctl" status --json --socket "$SOCK" | python3 -c "import json,sys; print(json.load(sys.stdin)$1)"; }
 [ "$(field '["state"]')" = Ready ] || fail "autostart false: state is not Ready"
 [ "$(field '["u"]')" = "[0, 0]" ] || fail "Ready but u = $(field '["u"]')"
 if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Ready was accepted"; fi
 "$BIN/armctl" start --socket "$SOCK" >/dev/null || fail "armctl start failed"
-sleep 1
 # On a failure, which fault and what the daemon logged about it.
 why() { echo "fault $(field '["fault"]'); daemon: $(grep -m3 -E 'FAULT|error' "$WORK/err" | tr '\n' ' ')"; }
+# The loop takes a command at its next tick (however late a loaded machine runs it); then
+# tracking for 1 s of trajectory time, past the approach from q(0), before the stop.
+wait_until 30 status_is 's["state"] != "Ready"' || fail "the start was not taken"
 [ "$(field '["state"]')" = Running ] || fail "state after start is $(field '["state"]') ($(why))"
+wait_until 60 status_is 's["state"] != "Running" or s["t_s"] >= 1.0' || fail "not 1 s into the run"
+[ "$(field '["state"]')" = Running ] || fail "state before the stop is $(field '["state"]') ($(why))"
 "$BIN/armctl" stop --socket "$SOCK" >/dev/null || fail "armctl stop failed"
-sleep 0.15
+# The ramp takes run.stop_ramp_s (50 periods) of the wall clock after the stop is taken.
+wait_until 30 status_is 's["state"] not in ("Running", "Stopping")' || fail "the stop did not end"
 [ "$(field '["state"]')" = Ready ] || fail "state after stop is $(field '["state"]') ($(why))"
-[ "$(field '["u"]')" = "[0, 0]" ] || fail "stopped but u = $(field '["u"]')"
+# u is that of the last published tick, which follows the state change by a moment.
+wait_until 10 status_is 's["u"] == [0, 0]' || fail "stopped but u = $(field '["u"]')"
 kill -TERM "$DPID"
 rc=0
 wait "$DPID" || rc=$?
@@ -58,13 +93,21 @@ python3 - "$WORK/manual.csv" <<'PY' || fail "manual-start telemetry wrong"
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 states = [r["state"] for r in rows]
+tick = lambda i: int(rows[i]["tick"])
 first_run = states.index("Running")
-assert first_run > 100, first_run  # Ready first, for the 0.5 s before `start`
+# Ready first, for the 0.5 s before `start`: counted in periods (tick numbers follow the wall
+# clock), not rows, of which a loaded machine skips some.
+assert tick(first_run) - tick(0) > 100, (tick(0), tick(first_run))
 assert all(float(r["u1"]) == 0 and float(r["u2"]) == 0 for r in rows[:first_run])
 stop = states.index("Stopping")
 ready = states.index("Ready", stop)
 ramp = [abs(float(r["u1"])) + abs(float(r["u2"])) for r in rows[stop:ready]]
-assert 40 <= len(ramp) <= 60, len(ramp)  # run.stop_ramp_s = 0.05 s at 1 kHz
+# run.stop_ramp_s = 0.05 s = 50 periods from the tick that took the stop: Ready at the first
+# tick 50 periods on, never before (periods skipped under load have no row, so count ticks).
+ramp_periods = 0.05 / 0.001
+assert tick(ready) - tick(stop) >= ramp_periods, (tick(stop), tick(ready))
+assert tick(ready - 1) - tick(stop) < ramp_periods, (tick(stop), tick(ready - 1))
+assert 1 <= len(ramp) <= ramp_periods, len(ramp)
 assert all(b <= a + 1e-9 for a, b in zip(ramp, ramp[1:])), "ramp not monotone"
 assert float(rows[-1]["u1"]) == 0 and float(rows[-1]["u2"]) == 0
 PY
@@ -74,10 +117,12 @@ PY
 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 60 --telemetry "$WORK/run.csv" \
   --summary "$WORK/summary.json" >"$WORK/out" 2>"$WORK/err" &
 DPID=$!
-for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
-[ -S "$SOCK" ] || fail "socket $SOCK did not appear"
+wait_until 60 answering || fail "armctld did not answer on $SOCK"
 [ "$(stat -c %a "$SOCK")" = 660 ] || fail "socket mode is $(stat -c %a "$SOCK"), expected 660"
-sleep 1.5
+# 1.5 s of tracking (trajectory time: the transient from q(0) is over), however late autostart
+# was taken.
+wait_until 60 status_is 's["state"] not in ("Ready", "Running") or s["t_s"] >= 1.5' ||
+  fail "not 1.5 s into the run: state $(field '["state"]'), t $(field '["t_s"]') s"
 
 "$BIN/armctl" status --json --socket "$SOCK" >"$WORK/status.json" || fail "armctl status failed"
 python3 - "$WORK/status.json" <<'PY' || fail "status JSON is wrong"
@@ -164,6 +209,11 @@ assert r["ok"] is False and "no fault" in r["error"], r
 stalled.close()
 PY
 
+# Long enough for the checks below: past the 2 s settle time of the contouring statistics, and
+# over 2000 ticks run (a loaded machine skips periods, so this can take longer than 2 s).
+wait_until 60 status_is 's["state"] != "Running" or (s["t_s"] >= 2.5 and s["ticks_run"] > 2000)' ||
+  fail "the run did not reach 2.5 s and 2000 ticks"
+
 kill -TERM "$DPID"
 rc=0
 wait "$DPID" || rc=$?
@@ -186,9 +236,13 @@ assert all(r["state"] == "Ready" and float(r["u1"]) == 0.0 and float(r["u2"]) ==
            for r in after), after
 running = [r for r in rows if r["state"] == "Running"]
 assert any(abs(float(r["u1"])) > 0.05 for r in running), "the arm never moved"
-# The stop ramp: Stopping rows exist and decrease towards 0 V.
-stopping = [r for r in rows if r["state"] == "Stopping"]
-assert len(stopping) >= 10, len(stopping)
+# The stop ramp: Stopping rows exist and last the ramp's 50 periods (counted in tick numbers:
+# periods skipped under load have no row), and decrease towards 0 V.
+stopping = [int(r["tick"]) for r in rows if r["state"] == "Stopping"]
+assert stopping, "no Stopping row"
+assert int(after[0]["tick"]) - stopping[0] >= 50 > stopping[-1] - stopping[0], (stopping, after[0]["tick"])
+ramp = [abs(float(r["u1"])) + abs(float(r["u2"])) for r in rows if r["state"] == "Stopping"]
+assert all(b <= a + 1e-9 for a, b in zip(ramp, ramp[1:])), "ramp not monotone"
 s = json.load(open(sys.argv[2]))
 assert s["state"] == "Ready" and s["ticks_run"] > 2000, s
 assert s["telemetry_dropped"] == 0, s["telemetry_dropped"]
@@ -205,8 +259,9 @@ grep -q "stopped at 0 V" "$WORK/out" || fail "no exit summary printed"
 # a command beyond limits.u_max_V under u_policy fault.
 sed -e 's/^  u_max_V: \[10.0, 10.0\].*/  u_max_V: [0.1, 0.1]/' -e 's/^  u_policy: saturate.*/  u_policy: fault/' \
   "$WORK/sim.yaml" >"$WORK/fault.yaml"
+# (`timeout` only guards against a hang: a sanitizer build on a loaded machine starts slowly.)
 rc=0
-timeout 20 "$BIN/armctld" --config "$WORK/fault.yaml" --duration 30 --summary "$WORK/fault.json" \
+timeout 120 "$BIN/armctld" --config "$WORK/fault.yaml" --duration 30 --summary "$WORK/fault.json" \
   >/dev/null 2>"$WORK/err" || rc=$?
 [ "$rc" = 1 ] || fail "a faulted --duration run exited $rc, expected 1"
 grep -q "ended by a fault: command beyond limits.u_max_V" "$WORK/err" || fail "fault not named"
@@ -215,7 +270,7 @@ python3 -c "import json,sys; s=json.load(open(sys.argv[1])); assert s['state']==
 # Phase D: telemetry onto a full disk (/dev/full). The loop runs on (the writer is another
 # thread); the error is logged, in the status, and fails the run at its end.
 rc=0
-timeout 20 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry /dev/full \
+timeout 120 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry /dev/full \
   --summary "$WORK/full.json" >/dev/null 2>"$WORK/err" || rc=$?
 [ "$rc" = 1 ] || fail "a run whose telemetry could not be written exited $rc, expected 1"
 grep -q "/dev/full: telemetry write failed (No space left on device)" "$WORK/err" ||
@@ -224,13 +279,24 @@ python3 - "$WORK/full.json" <<'PY' || fail "summary of the full-disk run wrong"
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert "No space left on device" in s["telemetry_error"], s["telemetry_error"]
-assert s["telemetry_rows"] == 0 and s["ticks_run"] > 900 and s["state"] == "Ready", s
+# The loop ran on through the --duration's 1000 periods (ticks run plus periods a loaded machine
+# made it skip; the ticks alone depend on the machine).
+assert s["telemetry_rows"] == 0 and s["ticks_run"] > 0 and s["state"] == "Ready", s
+assert s["ticks_run"] + s["missed_periods"] >= 1000, s
 assert s["fault"] == "none", s["fault"]
 PY
 # Phase E: a second run onto the same telemetry file keeps the first as run.csv.1.
 rows_before=$(wc -l <"$WORK/run.csv")
-timeout 20 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry "$WORK/run.csv" \
-  >/dev/null 2>"$WORK/err" || fail "second run onto run.csv: $(tail -3 "$WORK/err")"
+timeout 120 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry "$WORK/run.csv" \
+  --summary "$WORK/second.json" >/dev/null 2>"$WORK/err" || fail "second run onto run.csv: $(tail -3 "$WORK/err")"
 [ "$(wc -l <"$WORK/run.csv.1")" = "$rows_before" ] || fail "the first run's telemetry was not kept as run.csv.1"
-[ "$(wc -l <"$WORK/run.csv")" -lt "$rows_before" ] || fail "run.csv is not the new, shorter run"
+# run.csv is the new run and only it: its rows are those the second run wrote (a count that does
+# not depend on how long either run took), from its tick 0.
+python3 - "$WORK/run.csv" "$WORK/second.json" <<'PY' || fail "run.csv is not the new run"
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+s = json.load(open(sys.argv[2]))
+assert len(rows) == s["telemetry_rows"] > 0, (len(rows), s["telemetry_rows"])
+assert int(rows[0]["tick"]) == 0, rows[0]["tick"]
+PY
 echo "daemon_sim: ok"

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # End-to-end fault injection (issue 8, item 6): the built armctld on the sim backend, once per
 # fault (plant.faults: encoder glitch, frozen encoder, D/A write failure, corrupted parameter;
-# and SIGSTOP for 50 ms). For each: `armctl status --json` says Fault with the right reason, the
+# and SIGSTOP for 0.5 s). For each: `armctl status --json` says Fault with the right reason, the
 # telemetry row of the fault tick has u = 0 V, every tick is in the CSV (no gap but the stall's
 # skipped periods), no telemetry dropped, and SIGTERM ends the daemon with exit 0.
 #   bash fault_injection.sh BIN_DIR SOURCE_DIR
-# ctest-run-serial: the stall case keeps the shipped 20 ms stall limit, which a loaded CPU could trip early
+# ctest-timeout: 900
+# (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
+# ctest-run-serial: five daemon runs timed by the wall clock (a precaution: the stall case no longer relies on a quiet CPU)
 set -euo pipefail
 BIN=$1
 SRC=$2
@@ -25,8 +27,34 @@ fail() {
 }
 
 SOCK=$WORK/armctl.sock
+# Every wait below is for a condition, with a deadline generous enough for a sanitizer build on a
+# loaded machine (it only runs out when something is wrong).
+# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first.
+wait_until() {
+  local deadline=$((SECONDS + $1))
+  shift
+  until "$@"; do
+    ((SECONDS < deadline)) || return 1
+    sleep 0.05
+  done
+}
+# status_is PYEXPR: the daemon's status `s` satisfies the Python expression.
+status_is() {
+  "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null |
+    python3 -c "import json,sys; s=json.load(sys.stdin); sys.exit(0 if ($1) else 1)" 2>/dev/null
+}
+field() { "$BIN/armctl" status --json --socket "$SOCK" | python3 -c "import json,sys; print(json.load(sys.stdin)$1)"; }
+answering() {
+  kill -0 "$DPID" 2>/dev/null || fail "armctld exited before it answered on $SOCK"
+  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1
+}
+# The stall case: loop.stall_limit_ms and a SIGSTOP well beyond it. The shipped 20 ms is within
+# what a loaded machine's scheduler alone can cause (cyclictest sees 24 ms under stress-ng), so
+# the test uses 100 ms, which it cannot, and stops the daemon for 0.5 s.
+STALL_LIMIT_MS=100
+STALL_STOP_S=0.5
 # Shared, noisy machines: a burst of overruns must not fault these runs, nor a late wake-up
-# (loop.stall_limit_ms 1000), except in the stall case, which keeps the shipped 20 ms.
+# (loop.stall_limit_ms 1000), except in the stall case (STALL_LIMIT_MS).
 sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
   -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
   "$SRC/config/sim.yaml" >"$WORK/base.yaml"
@@ -38,38 +66,39 @@ run() {
   local name=$1 faults=$2 reason=$3 stall=${4:-}
   local cfg=$WORK/$name.yaml csv=$WORK/$name.csv
   sed -e "s/^  faults: \[\]/  faults: $faults/" "$WORK/base.yaml" >"$cfg"
-  [ -n "$stall" ] && sed -i -e "s/^  stall_limit_ms: 1000 /  stall_limit_ms: 20 /" "$cfg"
+  if [ -n "$stall" ]; then
+    sed -i -e "s/^  stall_limit_ms: 1000 /  stall_limit_ms: $STALL_LIMIT_MS /" "$cfg"
+    grep -q "^  stall_limit_ms: $STALL_LIMIT_MS " "$cfg" || fail "$name: could not set stall_limit_ms"
+  fi
   "$BIN/armctld" --check-config "$cfg" >/dev/null || fail "$name: --check-config rejected $faults"
   "$BIN/armctld" --config "$cfg" --telemetry "$csv" --summary "$WORK/$name.json" \
     >"$WORK/out" 2>"$WORK/err" &
   DPID=$!
-  for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
-  [ -S "$SOCK" ] || fail "$name: socket $SOCK did not appear"
+  wait_until 60 answering || fail "$name: no answer on $SOCK"
   if [ -n "$stall" ]; then
-    sleep 1.5
+    # Tracking for a while first, so that the row before the fault is Running.
+    wait_until 60 status_is 's["state"] != "Ready" and (s["state"] != "Running" or s["t_s"] >= 1.0)' ||
+      fail "$name: not Running"
     kill -STOP "$DPID"
-    sleep 0.05
+    sleep "$STALL_STOP_S"
     kill -CONT "$DPID"
   fi
   # The injected faults fire 1.0 s after Running begins; a frozen encoder takes 0.15 s more.
-  local state=
-  for _ in $(seq 60); do
-    state=$("$BIN/armctl" status --json --socket "$SOCK" |
-      python3 -c 'import json,sys; print(json.load(sys.stdin)["state"])')
-    [ "$state" = Fault ] && break
-    sleep 0.1
-  done
-  [ "$state" = Fault ] || fail "$name: state $state, expected Fault"
-  sleep 0.3  # some ticks in Fault after it, for the latching check
+  wait_until 60 status_is 's["state"] == "Fault"' || fail "$name: state $(field '["state"]'), expected Fault"
+  # Some ticks in Fault after it, for the latching check: counted, not timed (a loaded machine
+  # skips periods).
+  local ticks
+  ticks=$(field '["ticks_run"]')
+  wait_until 60 status_is "s['ticks_run'] >= $ticks + 150" || fail "$name: the loop stopped ticking in Fault"
   "$BIN/armctl" status --json --socket "$SOCK" >"$WORK/$name.status"
   kill -TERM "$DPID"
   local rc=0
   wait "$DPID" || rc=$?
   DPID=
   [ "$rc" = 0 ] || fail "$name: armctld exited $rc after SIGTERM"
-  python3 - "$WORK/$name.status" "$WORK/$name.json" "$csv" "$reason" "$name" "$stall" <<'PY' ||
+  python3 - "$WORK/$name.status" "$WORK/$name.json" "$csv" "$reason" "$name" "$stall" "$STALL_LIMIT_MS" <<'PY' ||
 import csv, json, sys
-status, summary, path, reason, name, stall = sys.argv[1:7]
+status, summary, path, reason, name, stall, stall_limit_ms = sys.argv[1:8]
 st = json.load(open(status))
 assert st["state"] == "Fault", st["state"]
 assert st["fault"] == reason, f"reason {st['fault']!r}, expected {reason!r}"
@@ -89,7 +118,7 @@ prev = rows[fault - 1]
 assert prev["state"] == "Running" and (float(prev["u1"]) != 0 or float(prev["u2"]) != 0), prev
 assert all(r["state"] == "Fault" and float(r["u1"]) == 0 and float(r["u2"]) == 0
            for r in rows[fault:]), "not latched at 0 V"
-assert len(rows) - fault > 100, "too few ticks after the fault"
+assert len(rows) - fault > 100, "too few ticks after the fault"  # the script waited for 150
 # Every tick the loop ran is a row; the only gaps are the periods it skipped (overruns on this
 # shared machine, and the stall), exactly as many as it counted.
 assert len(rows) == sm["ticks_run"], (len(rows), sm["ticks_run"])
@@ -97,12 +126,12 @@ gaps = [(a, b) for a, b in zip(ticks, ticks[1:]) if b != a + 1]
 assert all(b > a for a, b in gaps), "ticks out of order"
 assert sum(b - a - 1 for a, b in gaps) == sm["missed_periods"], (gaps, sm["missed_periods"])
 if stall:
-    # The 50 ms stop: one gap of at least 50 periods. The tick that woke late keeps its index
-    # and faults, then the skip follows; if the stop landed inside a tick, the tick after the
-    # skip faults.
+    # The stop: a wake-up (or a tick's end) more than stall_limit_ms after its deadline, so one
+    # gap of more than that many periods. The tick that woke late keeps its index and faults,
+    # then the skip follows; if the stop landed inside a tick, the tick after the skip faults.
     # A busy machine may add long gaps of its own after the fault (the loop runs on, at 0 V);
     # the first long one is the stop's.
-    stop = [(a, b) for a, b in gaps if b - a >= 50]
+    stop = [(a, b) for a, b in gaps if b - a >= int(stall_limit_ms)]
     assert stop and ticks[fault] in stop[0], (gaps, ticks[fault])
 print(f"{name}: Fault '{reason}' at tick {ticks[fault]} (t = {f['t']} s), u = {f['u1']}, {f['u2']} V "
       f"in that row; {len(rows)} rows, {sm['missed_periods']} skipped periods {gaps}, dropped 0")
@@ -123,7 +152,7 @@ run stall "[]" "loop stalled beyond loop.stall_limit_ms" stall
 sed -e "s/^  faults: \[\]/  faults: []/" "$WORK/base.yaml" >"$WORK/reload.yaml"
 "$BIN/armctld" --config "$WORK/reload.yaml" >"$WORK/out" 2>"$WORK/err" &
 DPID=$!
-for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
+wait_until 60 answering || fail "reload: no answer on $SOCK"
 sed -i -e "s/^  faults: \[\]/  faults: [{kind: dac_write_fail, at_s: 1.0}]/" "$WORK/reload.yaml"
 if out=$("$BIN/armctl" reload --socket "$SOCK" 2>&1); then fail "reload changing plant.faults was applied"; fi
 echo "$out" | grep -q "plant.faults differs and needs a restart" || fail "reload refusal: $out"

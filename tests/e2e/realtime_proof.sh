@@ -35,7 +35,12 @@ grep -q "realtime: enforce" "$WORK/sim.yaml" || fail "could not set loop.realtim
 "$BIN/armctld" --config "$WORK/sim.yaml" --duration "$SECONDS_TO_RUN" --telemetry "$WORK/run.csv" \
   --summary "$WORK/summary.json" >"$WORK/out" 2>"$WORK/err" &
 DPID=$!
-for _ in $(seq 200); do [ -S "$SOCK" ] && break; sleep 0.05; done
+# Until it answers (mlockall and the heap prefault come first; a loaded machine is slow at them).
+for _ in $(seq 1200); do
+  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1 && break
+  kill -0 "$DPID" 2>/dev/null || fail "armctld exited at start"
+  sleep 0.05
+done
 [ -S "$SOCK" ] || fail "socket did not appear"
 sleep "$WARMUP"
 "$BIN/armctl" status --json --socket "$SOCK" >"$WORK/warm.json" || fail "status after warm-up"
@@ -54,6 +59,10 @@ allocs = end["loop_allocations"] - warm["loop_allocations"]
 minor = end["loop_page_faults"]["minor"] - warm["loop_page_faults"]["minor"]
 major = end["loop_page_faults"]["major"] - warm["loop_page_faults"]["major"]
 ticks = end["ticks_run"] - warm["ticks_run"]
+missed = end["missed_periods"] - warm["missed_periods"]
+# The periods the proof covers after warm-up: from the warm-up status's trajectory time to the
+# --duration (the run ends when t reaches it).
+periods = (duration - warm["t_s"]) * 1000
 print(f"after {warmup:.0f} s warm-up, over {ticks} ticks ({ticks / 1000:.1f} s): "
       f"{allocs} allocations, {minor} minor / {major} major page faults in the loop thread")
 print(f"from the loop's start: {end['loop_allocations']} allocations, "
@@ -61,7 +70,12 @@ print(f"from the loop's start: {end['loop_allocations']} allocations, "
       f"page faults, {end['overruns']} overruns, {end['telemetry_dropped']} telemetry drops")
 if allocs != 0: problems.append(f"{allocs} allocations after warm-up")
 if minor != 0 or major != 0: problems.append(f"{minor} minor / {major} major page faults after warm-up")
-if ticks < 0.9 * (duration - warmup) * 1000: problems.append(f"only {ticks} ticks after warm-up")
+# The proof must cover the run: the loop ticked on to the end. How many periods a loaded machine
+# makes it skip is timing (reported, and measured by scripts/latency-vs-cyclictest), not asserted
+# here beyond "most of them ran".
+print(f"after warm-up: {ticks} ticks run, {missed} periods skipped, of about {periods:.0f}")
+if ticks + missed < 0.99 * periods: problems.append(f"the loop stopped: {ticks + missed} periods of {periods:.0f} after warm-up")
+if ticks < 0.5 * periods: problems.append(f"only {ticks} ticks after warm-up, {missed} periods skipped")
 if end["telemetry_dropped"] != 0: problems.append(f"{end['telemetry_dropped']} telemetry drops")
 rows = list(csv.DictReader(open(sys.argv[3])))
 if len(rows) != end["ticks_run"]: problems.append(f"{len(rows)} telemetry rows for {end['ticks_run']} ticks")

@@ -7,6 +7,8 @@
 #    reason, and its fragment merged into a copy of config/sim.yaml passes
 #    `armctld --check-config` and is taken by `armctl reload` on a running daemon.
 #   bash report_tune.sh BIN_DIR SOURCE_DIR
+# ctest-timeout: 900
+# (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
 set -uo pipefail
 BIN=$1
 SRC=$2
@@ -210,7 +212,12 @@ PY
 # The merged file, reloaded into a running daemon, is taken.
 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 30 >"$WORK/r.out" 2>&1 &
 DPID=$!
-for _ in $(seq 100); do [ -S "$SOCK" ] && break; sleep 0.05; done
+# Until it answers, with a deadline for a sanitizer build on a loaded machine.
+for _ in $(seq 1200); do
+  [ -S "$SOCK" ] && "$ARMCTL" status --socket "$SOCK" >/dev/null 2>&1 && break
+  kill -0 "$DPID" 2>/dev/null || break
+  sleep 0.05
+done
 if [ -S "$SOCK" ]; then
   sleep 0.3
   "$ARMCTL" reload "$WORK/merged.yaml" --socket "$SOCK" >"$WORK/reload.out" 2>&1 ||

@@ -44,6 +44,15 @@ start() {
   done
   fail "armctld did not come up within 60 s"
 }
+# logged PATTERN: the daemon's log has that line. Its logger is asynchronous (its own thread,
+# which a loaded machine may run late): wait for the line rather than read the log once.
+logged() {
+  for _ in $(seq 300); do
+    grep -q "$1" "$WORK/err" && return 0
+    sleep 0.1
+  done
+  return 1
+}
 stop() {
   kill -TERM "$DPID"
   local rc=0
@@ -119,8 +128,8 @@ if [ "$n" -ge 2 ]; then
   others=$(cpu_list "$last" $allowed)
   start "$WORK/auto.yaml"
   check "$last" "$others" || fail "loop.cpu auto on CPUs $allowed"
-  grep -q "real-time: housekeeping affinity: ok (supervisor, telemetry, logger on CPUs $others)" \
-    "$WORK/err" || fail "the housekeeping CPUs are not logged"
+  logged "real-time: housekeeping affinity: ok (supervisor, telemetry, logger on CPUs $others)" ||
+    fail "the housekeeping CPUs are not logged"
   stop
   # An explicit CPU (the first allowed one) keeps working, and is taken out of housekeeping.
   first=${allowed_cpus[0]}
@@ -136,6 +145,6 @@ fi
 one=${allowed_cpus[0]}
 start "$WORK/auto.yaml" taskset -c "$one"
 check none "$one" || fail "loop.cpu auto under taskset -c $one"
-grep -q "real-time: affinity: ok (not pinned" "$WORK/err" || fail "an unpinned loop is not logged"
+logged "real-time: affinity: ok (not pinned" || fail "an unpinned loop is not logged"
 stop
 echo "thread_cpus: ok"

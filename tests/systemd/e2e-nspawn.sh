@@ -115,6 +115,31 @@ fi
 
 WORK=$(mktemp -d /var/tmp/armctl-e2e.XXXXXX)
 ct() { nsenter -t "$LEADER" -a env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin LANG=C.UTF-8 "$@"; }
+# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first. The waits are
+# for conditions; their deadlines only run out when something is wrong (a loaded machine is slow).
+wait_until() {
+  local deadline=$((SECONDS + $1))
+  shift
+  until "$@"; do
+    ((SECONDS < deadline)) || return 1
+    sleep 0.1
+  done
+}
+# journal_to FILE CURSOR PATTERN...: armctld.service's journal (after CURSOR, if not empty) into
+# FILE, once every PATTERN is in it (up to 30 s; the checks that follow say what is missing).
+# The daemon logs through an asynchronous logger and journald reads the service's streams in its
+# own time, so a line can land a moment after the event the test waited for.
+journal_to() {
+  local file=$1 cursor=$2 p all
+  shift 2
+  for _ in $(seq 300); do
+    ct journalctl -u armctld.service ${cursor:+"--after-cursor=$cursor"} --no-pager -o cat >"$file"
+    all=1
+    for p in "$@"; do grep -q -- "$p" "$file" || all=; done
+    [ -n "$all" ] && return 0
+    sleep 0.1
+  done
+}
 
 # --- the package ------------------------------------------------------------------------------
 if [ -n "${ARMCTL_DEB:-}" ]; then
@@ -183,7 +208,7 @@ echo armctl-e2e >"$WORK/root/etc/hostname"
 systemd-nspawn --quiet --register=no --keep-unit --machine=armctl-e2e -D "$WORK/root" \
   --capability=CAP_IPC_LOCK --console=passive -b >"$WORK/console.log" 2>&1 &
 NSPAWN_PID=$!
-for _ in $(seq 100); do
+for _ in $(seq 600); do
   LEADER=$(pgrep -P "$NSPAWN_PID" | head -1 || true)
   [ -n "$LEADER" ] && [ "$(cat "/proc/$LEADER/comm" 2>/dev/null)" = systemd ] && break
   LEADER=
@@ -193,7 +218,7 @@ done
 [ -n "$LEADER" ] || fail "no systemd inside the container"
 # is-system-running fails until PID 1 listens on its private socket; then it says starting.
 state=
-for _ in $(seq 600); do
+for _ in $(seq 1800); do
   state=$(ct systemctl is-system-running 2>/dev/null || true)
   case "$state" in running | degraded | maintenance | stopping | offline) break ;; esac
   kill -0 "$NSPAWN_PID" 2>/dev/null || { cat "$WORK/console.log" >&2; fail "systemd-nspawn exited"; }
@@ -251,7 +276,7 @@ show() { ct systemctl show -p "$1" --value armctld.service; }
 [ "$(show StatusText)" = Ready ] || fail "STATUS= is '$(show StatusText)', expected Ready"
 [ "$(show Environment)" = ARMCTL_CONFIG=/etc/armctl/bench.yaml ] || fail "bench drop-in not in force: $(show Environment)"
 ok "systemctl start: active (running) after READY=1 in $(awk -v a="$t_start" -v b="$t_ready" 'BEGIN{printf "%.2f", b-a}') s, STATUS=Ready"
-ct journalctl -u armctld.service --no-pager -o cat >"$WORK/journal.txt"
+journal_to "$WORK/journal.txt" "" 'real-time: SCHED_FIFO' 'real-time: mlockall' 'real-time: cpu_dma_latency'
 rt=$(grep -E 'real-time: (mlockall|cpu_dma_latency|SCHED_FIFO)' "$WORK/journal.txt" | sed 's/^<[a-z]*> //' | paste -sd';' -)
 log "real-time set-up as logged: $rt"
 echo "$rt" | grep -q 'SCHED_FIFO: ok' || fail "SCHED_FIFO failed under the service (CAP_SYS_NICE): $rt"
@@ -282,11 +307,9 @@ ki0=$(jget '["gains"]["Ki"]' <<<"$st")
 ct sed -i 's/^    Ki: \[8.0, 8.0\]/    Ki: [9.5, 9.5]/' /etc/armctl/bench.yaml
 ct grep -q '^    Ki: \[9.5, 9.5\]' /etc/armctl/bench.yaml || fail "could not edit Ki in /etc/armctl/bench.yaml"
 ct systemctl reload armctld.service || fail "systemctl reload"
-for _ in $(seq 50); do
-  st=$(status)
-  [ "$(jget '["config_hash"]' <<<"$st")" != "$hash0" ] && break
-  sleep 0.1
-done
+# ExecReload sends SIGHUP and returns: the reload follows.
+hash_changed() { st=$(status) && [ "$(jget '["config_hash"]' <<<"$st")" != "$hash0" ]; }
+wait_until 30 hash_changed || true
 hash1=$(jget '["config_hash"]' <<<"$st")
 ki1=$(jget '["gains"]["Ki"]' <<<"$st")
 [ "$hash1" != "$hash0" ] || fail "config_hash unchanged after reload ($hash0)"
@@ -296,24 +319,28 @@ ok "systemctl reload: Ki $ki0 -> $ki1, config_hash $hash0 -> $hash1, same proces
 
 # --- watchdog -------------------------------------------------------------------------------------------
 as_op armctl start --config /etc/armctl/bench.yaml >/dev/null || fail "armctl start"
-sleep 1
-st=$(status)
+sleep 1  # tracking for a while: the watchdog kill must interrupt a run
+# The loop takes the start at its next tick, and publishes that tick's u just after its state.
+state_is_not() { st=$(status) && [ "$(jget '["state"]' <<<"$st")" != "$1" ]; }
+moving() { st=$(status) && [ "$(jget '["state"]' <<<"$st")" = Running ] && [ "$(jget '["u"]' <<<"$st")" != "[0, 0]" ]; }
+wait_until 30 state_is_not Ready || true
 [ "$(jget '["state"]' <<<"$st")" = Running ] || fail "after armctl start: $(jget '["state"]' <<<"$st")"
-[ "$(jget '["u"]' <<<"$st")" != "[0, 0]" ] || fail "Running with u = [0, 0]"
+wait_until 10 moving || fail "Running with u = $(jget '["u"]' <<<"$st")"
 pid0=$(show MainPID)
 restarts0=$(show NRestarts)
 cursor=$(ct journalctl -u armctld.service -n 0 --show-cursor --no-pager | sed -n 's/^-- cursor: //p')
 t_stop=$(date +%s.%N)
 ct kill -STOP "$pid0"
-for _ in $(seq 200); do
+# WatchdogSec 2 s, TimeoutAbortSec 1 s, ExecStopPost, RestartSec 1 s, then a start to READY=1.
+restarted() {
   [ "$(show NRestarts)" != "$restarts0" ] && [ "$(show ActiveState)" = active ] &&
-    [ "$(show SubState)" = running ] && break
-  sleep 0.1
-done
+    [ "$(show SubState)" = running ]
+}
+wait_until 60 restarted || true
 t_back=$(date +%s.%N)
-[ "$(show NRestarts)" -gt "$restarts0" ] || fail "no restart within 20 s of SIGSTOP"
+[ "$(show NRestarts)" -gt "$restarts0" ] || fail "no restart within 60 s of SIGSTOP"
 [ "$(show MainPID)" != "$pid0" ] || fail "same MainPID after the watchdog"
-ct journalctl -u armctld.service --after-cursor="$cursor" --no-pager -o cat >"$WORK/journal-wd.txt"
+journal_to "$WORK/journal-wd.txt" "$cursor" 'Watchdog timeout' 'armctld --zero-outputs: sim backend: outputs at 0 V'
 grep -q 'Watchdog timeout' "$WORK/journal-wd.txt" || fail "no watchdog timeout in the journal"
 grep -q 'armctld --zero-outputs: sim backend: outputs at 0 V' "$WORK/journal-wd.txt" ||
   fail "ExecStopPost --zero-outputs did not run after the watchdog kill"
@@ -327,14 +354,16 @@ ok "SIGSTOP: watchdog kill, --zero-outputs, restart to Ready at 0 V in $(awk -v 
 
 # --- stop --------------------------------------------------------------------------------------------------
 as_op armctl start --config /etc/armctl/bench.yaml >/dev/null || fail "armctl start (2)"
-sleep 1
-[ "$(jget '["state"]' <<<"$(status)")" = Running ] || fail "not Running before systemctl stop"
+sleep 1  # tracking for a while: the stop must ramp down a run
+wait_until 30 state_is_not Ready || true
+[ "$(jget '["state"]' <<<"$st")" = Running ] || fail "not Running before systemctl stop"
 cursor=$(ct journalctl -u armctld.service -n 0 --show-cursor --no-pager | sed -n 's/^-- cursor: //p')
 ct timeout 20 systemctl stop armctld.service || fail "systemctl stop"
 [ "$(show ActiveState)" = inactive ] || fail "after stop: $(show ActiveState)"
 [ "$(show Result)" = success ] || fail "stop result: $(show Result)"
 [ "$(show ExecMainStatus)" = 0 ] || fail "armctld exited $(show ExecMainStatus) on SIGTERM"
-ct journalctl -u armctld.service --after-cursor="$cursor" --no-pager -o cat >"$WORK/journal-stop.txt"
+journal_to "$WORK/journal-stop.txt" "$cursor" 'stopping safely' 'armctld: stopped at 0 V' 'rows written' \
+  'armctld --zero-outputs: sim backend: outputs at 0 V'
 grep -q 'stopping safely' "$WORK/journal-stop.txt" || fail "no safe stop in the journal"
 grep -q 'armctld: stopped at 0 V' "$WORK/journal-stop.txt" || fail "no stop summary in the journal"
 grep -q 'armctld --zero-outputs: sim backend: outputs at 0 V' "$WORK/journal-stop.txt" ||
@@ -356,7 +385,7 @@ ok "systemctl stop: exit 0, ramp to 0 V, $rows telemetry rows flushed, --zero-ou
 if [ "$(nproc)" -ge 2 ]; then
   ct ln -s /usr/share/armctl/systemd/armctld.service.d/cpu-isolation.conf \
     /etc/systemd/system/armctld.service.d/cpu-isolation.conf
-  ct sed -i 's/^  cpu: -1 /  cpu: 1  /' /etc/armctl/bench.yaml
+  ct sed -i 's/^  cpu: [-a-z0-9]* /  cpu: 1 /' /etc/armctl/bench.yaml
   ct grep -q '^  cpu: 1 ' /etc/armctl/bench.yaml || fail "could not set loop.cpu 1"
   ct systemctl daemon-reload
   ct timeout 40 systemctl start armctld.service || fail "start with the CPU-isolation drop-in"
@@ -382,7 +411,7 @@ ct grep -q '^    Ki: \[9.5, 9.5\]' /etc/armctl/bench.yaml || fail "the upgrade r
 ok "upgrade over a running daemon: not restarted (told so), edited conffile kept"
 cursor=$(ct journalctl -u armctld.service -n 0 --show-cursor --no-pager | sed -n 's/^-- cursor: //p')
 ct apt-get purge -y armctl >"$WORK/purge.log" 2>&1 || { cat "$WORK/purge.log" >&2; fail "apt-get purge armctl"; }
-ct journalctl -u armctld.service --after-cursor="$cursor" --no-pager -o cat >"$WORK/journal-purge.txt"
+journal_to "$WORK/journal-purge.txt" "$cursor" 'armctld: stopped at 0 V' 'armctld --zero-outputs'
 grep -q 'armctld: stopped at 0 V' "$WORK/journal-purge.txt" || fail "purge did not stop the daemon safely"
 grep -q 'armctld --zero-outputs' "$WORK/journal-purge.txt" || fail "no --zero-outputs when the package was removed"
 for f in /lib/systemd/system/armctld.service /var/lib/armctl /etc/armctl \
