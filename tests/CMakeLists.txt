@@ -7,8 +7,8 @@ file(GLOB ARMCTL_UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
 # corpus and the regression inputs (scripts/fuzz builds the same file into the fuzzers).
 add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS} fuzz/fuzz_targets.cpp)
 target_include_directories(armctl_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_app GTest::gtest
-  GTest::gtest_main yaml-cpp)
+target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_app armctl_daemon
+  GTest::gtest GTest::gtest_main yaml-cpp)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The Comedi backend's logic runs against its fake device (tests/unit/test_comedi_*.cpp);
@@ -56,8 +56,10 @@ if(ARMCTL_GATES)
   add_test(NAME gate_sanitize_address COMMAND ${PROJECT_SOURCE_DIR}/scripts/sanitize address)
   add_test(NAME gate_sanitize_thread COMMAND ${PROJECT_SOURCE_DIR}/scripts/sanitize thread)
   add_test(NAME gate_valgrind COMMAND ${PROJECT_SOURCE_DIR}/scripts/valgrind-sim)
+  # TIMEOUT guards against a hang: a sanitizer gate builds the tree and runs the suite 2-10x
+  # slower, beside the other gate: a slow or loaded 2-core machine can need more than 25 min.
   set_tests_properties(gate_lint gate_sanitize_address gate_sanitize_thread gate_valgrind
-    PROPERTIES LABELS gate TIMEOUT 1500 ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}")
+    PROPERTIES LABELS gate TIMEOUT 3600 ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}")
   # The long, CPU-bound gates first (CTest starts the costliest first when it has no timings
   # yet), so that the tests that mostly wait on a running daemon fill the other CPU meanwhile.
   set_tests_properties(gate_sanitize_address gate_sanitize_thread PROPERTIES COST 1000)

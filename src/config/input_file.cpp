@@ -23,6 +23,8 @@ const char* file_kind(unsigned mode) {
       return "a block device";
     case S_IFSOCK:
       return "a socket";
+    case S_IFLNK:
+      return "a symbolic link";
     default:
       return "not a regular file";
   }

@@ -29,6 +29,10 @@ class ControlCore {
 
   // Thread-safe requests, taken at the start of the next tick.
   void command(Command c) noexcept { pending_command_.store(c, std::memory_order_release); }
+  // A command given but not yet taken by a tick.
+  [[nodiscard]] bool command_pending() const noexcept {
+    return pending_command_.load(std::memory_order_acquire) != Command::kNone;
+  }
   // Raised by the timing layer (overrun limit); latched at the next tick.
   void raise_fault(FaultCode f) noexcept { external_fault_.store(f, std::memory_order_release); }
 

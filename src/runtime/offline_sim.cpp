@@ -1,5 +1,8 @@
 #include "runtime/offline_sim.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -56,8 +59,14 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
                              const std::function<void(const TickRecord&)>& observe) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> csv(nullptr, &std::fclose);
   if (!opt.telemetry_path.empty()) {
-    csv.reset(std::fopen(opt.telemetry_path.c_str(), "w"));
+    // Opened without blocking (a FIFO with no reader is refused at once, a non-telemetry file
+    // is not overwritten); then written blocking: offline, a slow reader only slows the run.
+    const TelemetrySink sink = open_telemetry_sink(opt.telemetry_path);
+    if (sink.fd < 0) throw std::runtime_error(sink.error);
+    (void)::fcntl(sink.fd, F_SETFL, ::fcntl(sink.fd, F_GETFL) & ~O_NONBLOCK);
+    csv.reset(fdopen(sink.fd, "w"));
     if (!csv) {
+      ::close(sink.fd);
       throw std::runtime_error(opt.telemetry_path +
                                ": cannot write telemetry: " + std::strerror(errno));
     }

@@ -1,6 +1,11 @@
 #include "runtime/telemetry_csv.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 
 namespace armctl {
@@ -48,6 +53,51 @@ void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing) {
   char buf[kCsvRowMaxBytes];
   const std::size_t len = format_csv_row(buf, r, with_timing);
   std::fwrite(buf, 1, len, f);
+}
+
+bool is_telemetry_or_empty(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return false;
+  char head[16] = {};
+  const ssize_t n = ::read(fd, head, sizeof head - 1);
+  ::close(fd);
+  if (n == 0) return true;
+  // The header's first columns, as write_csv_header writes them.
+  return n > 0 && std::strncmp(head, "tick,t,state,", 13) == 0;
+}
+
+TelemetrySink open_telemetry_sink(const std::string& path) {
+  TelemetrySink sink;
+  struct stat st {};
+  const bool exists = ::stat(path.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) {
+    sink.error = path + ": telemetry path is a directory";
+    return sink;
+  }
+  if (exists && S_ISREG(st.st_mode) && st.st_size > 0 && !is_telemetry_or_empty(path)) {
+    sink.error = path +
+                 ": exists and is not armctl telemetry (its first line is not the telemetry "
+                 "header); refusing to overwrite it";
+    return sink;
+  }
+  const bool stream = exists && !S_ISREG(st.st_mode);
+  // O_NONBLOCK always: a FIFO without a reader fails at once (ENXIO) instead of waiting.
+  const int flags = O_WRONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY | (stream ? 0 : O_CREAT | O_TRUNC);
+  sink.fd = ::open(path.c_str(), flags, 0644);
+  if (sink.fd < 0) {
+    sink.error = errno == ENXIO ? path +
+                                      ": telemetry path is a FIFO with no reader (start the "
+                                      "reader first)"
+                                : path + ": cannot write telemetry: " + std::strerror(errno);
+    return sink;
+  }
+  struct stat opened {};
+  sink.regular = ::fstat(sink.fd, &opened) == 0 && S_ISREG(opened.st_mode);
+  if (sink.regular) {
+    // A regular file never blocks: blocking writes, so that stdio sees no EAGAIN.
+    (void)::fcntl(sink.fd, F_SETFL, ::fcntl(sink.fd, F_GETFL) & ~O_NONBLOCK);
+  }
+  return sink;
 }
 
 }  // namespace armctl

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdio>
+#include <string>
 
 #include "runtime/tick_record.h"
 
@@ -19,5 +20,19 @@ void write_csv_header(std::FILE* f, bool with_timing);
 // Formats one row, newline included, into buf (capacity kCsvRowMaxBytes); returns its length.
 std::size_t format_csv_row(char* buf, const TickRecord& r, bool with_timing);
 void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing);
+
+// Where telemetry goes, opened without ever blocking: a regular file (created or truncated), or
+// a FIFO or a device as it is (non-blocking; a FIFO needs its reader already there). A regular
+// file that is there and holds anything but armctl telemetry (its first line is not our
+// header: a config file given by mistake) is refused, never overwritten.
+struct TelemetrySink {
+  int fd = -1;           // -1: see error
+  bool regular = false;  // a regular file (rotated, cut back on failure); else a stream
+  std::string error;     // "PATH: ...", naming what was wrong
+};
+[[nodiscard]] TelemetrySink open_telemetry_sink(const std::string& path);
+// True if the regular file at path is empty or starts with the telemetry header (a previous
+// run's CSV, safe to move aside or overwrite); false for anything else (or unreadable).
+[[nodiscard]] bool is_telemetry_or_empty(const std::string& path);
 
 }  // namespace armctl

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -24,21 +25,48 @@ TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& 
   if (path_.empty()) return;
   struct stat st {};
   const bool exists = ::stat(path_.c_str(), &st) == 0;
-  // Only a regular file is rotated: a FIFO or a device (/dev/null) is written as it is.
+  // Only a regular file is rotated: a FIFO or a device (/dev/null) is written as it is. What
+  // is moved aside must be telemetry: a config file named by mistake is refused, not renamed.
   regular_ = !exists || S_ISREG(st.st_mode);
   rotating_ = files_.max_bytes > 0 && regular_;
-  if (rotating_ && exists && st.st_size > 0 && !shift_files()) {
-    throw std::runtime_error(path_ + ": cannot keep the previous telemetry as " + path_ +
-                             ".1: " + std::strerror(errno));
+  if (rotating_ && exists && st.st_size > 0) {
+    if (!is_telemetry_or_empty(path_)) {
+      throw std::runtime_error(path_ +
+                               ": exists and is not armctl telemetry (its first line is not the "
+                               "telemetry header); refusing to move it aside or overwrite it");
+    }
+    if (!shift_files()) {
+      throw std::runtime_error(path_ + ": cannot keep the previous telemetry as " + path_ +
+                               ".1: " + std::strerror(errno));
+    }
   }
-  if (!open_file()) {
-    throw std::runtime_error(path_ + ": cannot write telemetry: " + std::strerror(errno));
-  }
+  std::string error;
+  if (!open_file(error)) throw std::runtime_error(error);
 }
 
-bool TelemetryWriter::open_file() {
-  file_ = std::fopen(path_.c_str(), "w");
-  if (!file_) return false;
+bool TelemetryWriter::open_file(std::string& error) {
+  TelemetrySink sink = open_telemetry_sink(path_);
+  if (sink.fd < 0) {
+    error = sink.error;
+    return false;
+  }
+  regular_ = sink.regular;
+  rotating_ = rotating_ && regular_;
+  if (!regular_) {
+    // A stream (FIFO, device): each row is one write(2) of less than PIPE_BUF, whole or not at
+    // all; a full pipe drops the row (counted) rather than block the writer.
+    // The header goes with the first drain, so that a failing device (/dev/full) shows as a
+    // failed write, as a full disk does, not as a failed start.
+    stream_fd_ = sink.fd;
+    stream_header_pending_ = true;
+    return true;
+  }
+  file_ = fdopen(sink.fd, "w");
+  if (!file_) {
+    error = path_ + ": cannot write telemetry: " + std::strerror(errno);
+    ::close(sink.fd);
+    return false;
+  }
   // Our own buffer: glibc ignores setvbuf's size without one (it takes st_blksize, 4 KiB).
   if (!buffer_) buffer_ = std::make_unique<char[]>(kBufferBytes);
   std::setvbuf(file_, buffer_.get(), _IOFBF, kBufferBytes);
@@ -46,6 +74,20 @@ bool TelemetryWriter::open_file() {
   bytes_in_file_ = csv_header_bytes(true);
   committed_bytes_ = bytes_in_file_;  // the header is whole once any byte after it is written
   return true;
+}
+
+bool TelemetryWriter::write_stream(const char* data, std::size_t len, bool is_row) {
+  const ssize_t n = ::write(stream_fd_, data, len);
+  if (n == static_cast<ssize_t>(len)) return true;
+  if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+    if (is_row) sink_dropped_.fetch_add(1, std::memory_order_relaxed);  // the reader is behind
+    return false;
+  }
+  // The reader went away (EPIPE), or an error: writing stops, as for a file.
+  error_errno_.store(n < 0 ? errno : EIO, std::memory_order_release);
+  ::close(stream_fd_);
+  stream_fd_ = -1;
+  return false;
 }
 
 bool TelemetryWriter::shift_files() const {
@@ -98,7 +140,8 @@ bool TelemetryWriter::rotate_if_full(std::uint64_t& unflushed_rows) {
   std::fclose(file_);
   file_ = nullptr;
   errno = 0;
-  if (!shift_files() || !open_file()) {
+  std::string error;
+  if (!shift_files() || !open_file(error)) {
     fail_file(errno);
     return false;
   }
@@ -117,6 +160,17 @@ void TelemetryWriter::start() {
 
 void TelemetryWriter::drain() {
   std::uint64_t unflushed_rows = 0;
+  if (stream_fd_ >= 0 && stream_header_pending_) {
+    char header[kCsvRowMaxBytes];
+    std::FILE* mem = fmemopen(header, sizeof header, "w");
+    if (mem != nullptr) {
+      write_csv_header(mem, true);
+      const long len = std::ftell(mem);
+      std::fclose(mem);
+      if (len > 0) (void)write_stream(header, static_cast<std::size_t>(len), false);
+    }
+    stream_header_pending_ = false;
+  }
   TickRecord r;
   while (ring_.pop(r)) {
     stats_.add(r);
@@ -124,7 +178,12 @@ void TelemetryWriter::drain() {
     // configuration swap), so that decimation never hides an event.
     const bool event = r.config_applied || r.state != prev_state_;
     prev_state_ = r.state;
-    if (file_ && (event || r.tick % static_cast<std::uint64_t>(decimation_) == 0)) {
+    const bool wanted = event || r.tick % static_cast<std::uint64_t>(decimation_) == 0;
+    if (stream_fd_ >= 0 && wanted) {
+      char row[kCsvRowMaxBytes];
+      const std::size_t len = format_csv_row(row, r, true);
+      if (write_stream(row, len, true)) rows_.fetch_add(1, std::memory_order_release);
+    } else if (file_ && wanted) {
       char row[kCsvRowMaxBytes];
       const std::size_t len = format_csv_row(row, r, true);
       errno = 0;
@@ -164,6 +223,10 @@ void TelemetryWriter::stop() {
   if (file_) {
     std::fclose(file_);  // drain() flushed and checked every row
     file_ = nullptr;
+  }
+  if (stream_fd_ >= 0) {
+    ::close(stream_fd_);
+    stream_fd_ = -1;
   }
 }
 

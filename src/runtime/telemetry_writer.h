@@ -56,6 +56,11 @@ class TelemetryWriter {
   // "" while every row reached the file; else what failed (the file is closed at that point:
   // no later row is written, the statistics above go on).
   [[nodiscard]] std::string error() const;
+  // Rows a stream sink (a FIFO) did not take because its reader was behind: lost, not waited
+  // for.
+  [[nodiscard]] std::uint64_t sink_dropped() const noexcept {
+    return sink_dropped_.load(std::memory_order_relaxed);
+  }
   // How many times the file reached max_bytes and was moved aside.
   [[nodiscard]] std::uint64_t rotations() const noexcept {
     return rotations_.load(std::memory_order_acquire);
@@ -66,7 +71,11 @@ class TelemetryWriter {
   void body();
   // PATH -> PATH.1 -> ... -> PATH.<keep>; false with errno set if a rename failed.
   bool shift_files() const;
-  bool open_file();  // a new PATH with its header; false with errno set
+  // A new PATH with its header; false with error (and errno) set.
+  bool open_file(std::string& error);
+  // One row (or the header) to a stream sink, whole or not at all; false if it was dropped
+  // (a row is counted in sink_dropped()) or writing stopped.
+  bool write_stream(const char* data, std::size_t len, bool is_row);
   // Records the first failure, cuts the file back to its last whole row, closes it: no more
   // rows.
   void fail_file(int err);
@@ -82,6 +91,8 @@ class TelemetryWriter {
   int decimation_;
   std::unique_ptr<char[]> buffer_;  // the stdio buffer of file_ (outlives it: see stop())
   std::FILE* file_ = nullptr;
+  int stream_fd_ = -1;  // a FIFO or device sink, written with write(2), non-blocking
+  bool stream_header_pending_ = false;
   TelemetryFiles files_;
   bool rotating_ = false;              // a regular file with a size limit
   bool regular_ = false;               // a regular file (may be cut back to its last whole row)
@@ -93,6 +104,7 @@ class TelemetryWriter {
   std::atomic<std::uint64_t> rows_{0};
   std::atomic<int> error_errno_{0};  // the errno of the first failed write, 0 none
   std::atomic<std::uint64_t> rotations_{0};
+  std::atomic<std::uint64_t> sink_dropped_{0};
   std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
   LoopState prev_state_ = LoopState::kReady;
 };

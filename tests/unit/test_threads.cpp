@@ -4,6 +4,8 @@
 // assert what must hold; run under ThreadSanitizer (scripts/sanitize thread) they also prove
 // the handovers free of data races.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -89,7 +91,8 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
   char dir_template[] = "/tmp/armctl-rotate-XXXXXX";
   ASSERT_NE(mkdtemp(dir_template), nullptr);
   const std::string path = std::string(dir_template) + "/run.csv";
-  std::ofstream(path) << "the previous run\n";
+  const std::string previous_run = "tick,t,state,the previous run\n";
+  std::ofstream(path) << previous_run;
   SpscRing<TickRecord> ring(1024);
   constexpr std::uint64_t kRecords = 6000;
   constexpr std::uint64_t kMaxBytes = 64 << 10;
@@ -108,7 +111,7 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
       std::ifstream previous(path + ".1");
       std::string line;
       ASSERT_TRUE(std::getline(previous, line));
-      EXPECT_EQ(line, "the previous run") << "a restart keeps the last run's file";
+      EXPECT_EQ(line + "\n", previous_run) << "a restart keeps the last run's file";
     }
     writer.start();
     for (std::uint64_t k = 0; k < kRecords; ++k) {
@@ -141,6 +144,69 @@ TEST(ThreadedTelemetry, FilesRotateAtTheLimitKeepingTheNewestInOrder) {
         << rotated << ": past the limit by more than a row";
   }
   EXPECT_LT(std::filesystem::file_size(path), kMaxBytes);
+  std::filesystem::remove_all(dir_template);
+}
+
+// A file that is not telemetry (a config named by mistake) is neither renamed nor overwritten.
+TEST(ThreadedTelemetry, AFileThatIsNotTelemetryIsRefusedAndKept) {
+  char dir_template[] = "/tmp/armctl-notcsv-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string path = std::string(dir_template) + "/sim.yaml";
+  std::ofstream(path) << "loop:\n  period_s: 0.001\n";
+  SpscRing<TickRecord> ring(16);
+  for (const std::uint64_t max_bytes : {std::uint64_t{0}, std::uint64_t{1} << 20}) {
+    try {
+      TelemetryWriter writer(ring, path, 1, 0.0, {max_bytes, 2});
+      ADD_FAILURE() << "accepted a config file as the telemetry path (max_bytes " << max_bytes
+                    << ")";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": exists and is not armctl telemetry"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  std::ifstream in(path);
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, "loop:") << "the file was changed";
+  EXPECT_FALSE(std::filesystem::exists(path + ".1")) << "the file was moved aside";
+  std::filesystem::remove_all(dir_template);
+}
+
+// A FIFO with no reader is refused at once (it would block open(2)); with a reader that never
+// reads, the writer loses rows (counted) instead of blocking, and stop() returns.
+TEST(ThreadedTelemetry, AFifoNeverBlocksTheWriter) {
+  char dir_template[] = "/tmp/armctl-fifo-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string path = std::string(dir_template) + "/fifo";
+  ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+  SpscRing<TickRecord> ring(1024);
+  try {
+    TelemetryWriter writer(ring, path, 1, 0.0);
+    ADD_FAILURE() << "a FIFO with no reader was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": telemetry path is a FIFO with no reader (start the reader first)");
+  }
+  const int reader = ::open(path.c_str(), O_RDONLY | O_NONBLOCK);  // opens, never reads
+  ASSERT_GE(reader, 0);
+  {
+    TelemetryWriter writer(ring, path, 1, 0.0);
+    writer.start();
+    TickRecord r;
+    r.state = LoopState::kRunning;
+    // 5000 rows of ~300 bytes: several times a pipe's 64 KiB.
+    for (std::uint64_t k = 0; k < 5000; ++k) {
+      r.tick = k;
+      while (!ring.push(r)) std::this_thread::yield();
+    }
+    writer.stop();  // returns: nothing blocks on the full pipe
+    EXPECT_GT(writer.sink_dropped(), 0u);
+    EXPECT_EQ(writer.rows_written() + writer.sink_dropped(), 5000u)
+        << "every row is either written whole or counted as dropped";
+    EXPECT_EQ(writer.error(), "");
+  }
+  ::close(reader);
   std::filesystem::remove_all(dir_template);
 }
 

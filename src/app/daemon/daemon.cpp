@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <memory>
 #include <thread>
@@ -33,7 +34,9 @@
 #include "app/common/json.h"
 #include "app/common/protocol.h"
 #include "app/daemon/backends.h"
+#include "app/daemon/control_server.h"
 #include "config/config.h"
+#include "config/input_file.h"
 #include "runtime/alloc/alloc_hook.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
@@ -51,8 +54,6 @@ constexpr std::size_t kTelemetryCapacity = 1u << 15;  // 32 s of ticks at 1 kHz
 constexpr std::size_t kEventCapacity = 256;
 constexpr std::size_t kHeapPrefault = 64u << 20;
 constexpr std::size_t kStackPrefault = 256u << 10;
-constexpr std::size_t kMaxClients = 32;
-constexpr std::size_t kMaxPendingOutput = 64u << 10;
 constexpr double kSettleS = 2.0;  // contouring statistics skip the first 2 s, as simulate does
 
 double elapsed_s(std::chrono::steady_clock::time_point since) {
@@ -146,12 +147,6 @@ std::string motion_only_change(const Config& a, const Config& b) {
   return "";
 }
 
-struct Client {
-  int fd = -1;
-  RequestFramer in;
-  std::string out;
-};
-
 class Daemon {
  public:
   Daemon(const DaemonOptions& opts, std::shared_ptr<const Config> cfg)
@@ -160,18 +155,20 @@ class Daemon {
 
  private:
   void setup_logging();
-  bool open_socket();
-  void accept_clients();
-  void service_client(Client& c, short revents);
-  std::string handle(const Request& r);
+  std::string handle(const Request& r, const PeerCredentials& peer);
   std::string status_json();
   // {"minor": N, "major": N}: the loop thread's page faults since it began running.
   std::string loop_page_faults_json() const;
   std::string reload(const std::string& file);
   void finish_reload();
+  // Waits until the loop has taken what was handed to it (taken() true); false after a bounded
+  // time.
+  bool wait_for_loop(const std::function<bool()>& taken) const;
   void drain_events();
   void live_line();
   void shutdown_loop();
+  // Every wake-up: SIGTERM/SIGINT end the run; any number of SIGHUPs make one reload.
+  void handle_signals();
   void watch_config();
   void config_changed();
 
@@ -194,13 +191,12 @@ class Daemon {
   bool loop_joined_ = false;  // faults_end_ is final (supervisor thread only)
   PageFaults faults_begin_{}, faults_end_{};
   std::uint64_t allocs_begin_ = 0;
-  int listen_fd_ = -1;
+  ControlServer server_;
   int signal_fd_ = -1;
   int inotify_fd_ = -1;  // run.reload_on_change: the config file's directory
   std::string watched_name_;
   std::chrono::steady_clock::time_point reload_due_{};
   bool reload_pending_ = false;
-  std::vector<Client> clients_;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::string telemetry_path_;
   bool exiting_ = false;
@@ -218,49 +214,6 @@ void Daemon::setup_logging() {
   // Under systemd the journal stamps the time; keep the level.
   log_->set_pattern(getenv("JOURNAL_STREAM") ? "<%l> %v" : "%H:%M:%S.%e %^%l%$ %v");
   spdlog::set_default_logger(log_);
-}
-
-bool Daemon::open_socket() {
-  const SocketConfig& s = active_->socket;
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, s.path.c_str(), sizeof(addr.sun_path) - 1);
-  // A stale socket file from a crash is removed; a live one means another daemon runs.
-  if (access(s.path.c_str(), F_OK) == 0) {
-    const int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    const bool alive = connect(probe, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
-    close(probe);
-    if (alive) {
-      spdlog::error("socket.path {}: another armctld is already listening there", s.path);
-      return false;
-    }
-    unlink(s.path.c_str());
-  }
-  listen_fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (listen_fd_ < 0 || bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
-      listen(listen_fd_, 16) != 0) {
-    spdlog::error("socket.path {}: cannot listen: {}", s.path, std::strerror(errno));
-    return false;
-  }
-  if (chmod(s.path.c_str(), s.mode) != 0) {
-    spdlog::error("socket.path {}: chmod {:o}: {}", s.path, s.mode, std::strerror(errno));
-    return false;
-  }
-  if (!s.group.empty()) {
-    // The reentrant lookup: spdlog's threads run beside this one.
-    group entry{};
-    group* g = nullptr;
-    std::vector<char> buf(16384);
-    const int lookup = getgrnam_r(s.group.c_str(), &entry, buf.data(), buf.size(), &g);
-    if (!g || chown(s.path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
-      spdlog::error(
-          "socket.group {}: cannot give the socket to this group: {}", s.group,
-          g ? std::strerror(errno) : (lookup != 0 ? std::strerror(lookup) : "no such group"));
-      return false;
-    }
-  }
-  spdlog::info("control socket {} (mode {:04o})", s.path, s.mode);
-  return true;
 }
 
 std::string Daemon::loop_page_faults_json() const {
@@ -296,6 +249,7 @@ std::string Daemon::status_json() {
       .add("telemetry_file", telemetry_path_)
       .add("telemetry_error", writer_->error())
       .add("telemetry_rotations", static_cast<unsigned long long>(writer_->rotations()))
+      .add("telemetry_sink_dropped", static_cast<unsigned long long>(writer_->sink_dropped()))
       .raw("loop_allocations",
            allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
       .raw("loop_page_faults", loop_page_faults_json())
@@ -363,14 +317,8 @@ std::string Daemon::reload(const std::string& file) {
     pending_.reset();
     return error_response("the loop has not taken the previous configuration yet");
   }
-  // The loop takes it at the start of its next tick; wait at most 100 periods for that.
-  const auto deadline =
-      std::chrono::steady_clock::now() +
-      std::chrono::milliseconds(static_cast<int>(std::ceil(active_->loop.period_s * 1e5)));
-  while (core_->config_version() == before && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
-  }
-  if (core_->config_version() == before) {
+  // The loop takes it at the start of its next tick.
+  if (!wait_for_loop([&] { return core_->config_version() != before; })) {
     return error_response(
         "the loop did not take the new configuration in time; it will when "
         "it next ticks");
@@ -390,6 +338,19 @@ std::string Daemon::reload(const std::string& file) {
       .str();
 }
 
+bool Daemon::wait_for_loop(const std::function<bool()>& taken) const {
+  // A tick normally comes within a period; a loaded machine or a sanitizer build may take far
+  // longer. A stalled loop is a fault of its own (loop.stall_limit_ms), so the wait is bounded.
+  const double limit_s = std::max(1.0, 100.0 * active_->loop.period_s);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::microseconds(static_cast<std::int64_t>(limit_s * 1e6));
+  while (!taken()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  return true;
+}
+
 void Daemon::finish_reload() {
   if (!pending_) return;
   if (const Config* old = core_->take_retired()) {
@@ -399,7 +360,7 @@ void Daemon::finish_reload() {
   }
 }
 
-std::string Daemon::handle(const Request& r) {
+std::string Daemon::handle(const Request& r, const PeerCredentials& /*peer*/) {
   if (r.cmd == "status") return status_json();
   if (r.cmd == "reload") return reload(r.file);
   const LoopState s = core_->state();
@@ -418,75 +379,12 @@ std::string Daemon::handle(const Request& r) {
     if (s != LoopState::kFault) return error_response("no fault to clear");
     core_->command(Command::kClearFault);
   }
+  // The loop takes a command at its next tick. Wait for that, so that the next request,
+  // pipelined or not, sees the state this one left: `start` then `stop` in one write stops the
+  // arm it started.
+  (void)wait_for_loop([&] { return !core_->command_pending(); });
   spdlog::info("command {} accepted", r.cmd);
   return JsonObject().add("ok", true).add("command", r.cmd).str();
-}
-
-void Daemon::accept_clients() {
-  for (;;) {
-    // Null address and length: the peer's address is not wanted (accept(2) allows this).
-    // cppcheck-suppress nullPointer
-    const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-    if (fd < 0) return;
-    if (clients_.size() >= kMaxClients) {
-      const std::string msg = error_response("too many clients") + "\n";
-      (void)send(fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-      close(fd);
-      continue;
-    }
-    clients_.push_back(Client{fd, RequestFramer{}, {}});
-  }
-}
-
-void Daemon::service_client(Client& c, short revents) {
-  bool peer_done = false;
-  if (revents & POLLIN) {
-    char buf[4096];
-    std::vector<RequestFramer::Item> items;
-    // At most 16 reads per wake-up: a client that never stops sending cannot hold the
-    // supervisor here; poll() brings it back for the rest.
-    for (int reads = 0; reads < 16; ++reads) {
-      const ssize_t n = recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
-      if (n > 0) {
-        c.in.feed({buf, static_cast<std::size_t>(n)}, items);
-        continue;
-      }
-      if (n == 0) {
-        // End of the client's stream (`socat`, `nc -N` shut their side down after the
-        // request): what it sent before is still answered, then the connection closes.
-        peer_done = true;
-      } else if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-        close(c.fd);
-        c.fd = -1;
-        return;
-      }
-      break;
-    }
-    for (const RequestFramer::Item& item : items) {
-      if (item.oversize) {
-        c.out += error_response("request longer than 4096 bytes") + "\n";
-        spdlog::warn("control socket: oversized request dropped");
-        continue;
-      }
-      std::string err;
-      const auto req = parse_request(item.line, err);
-      c.out += (req ? handle(*req) : error_response(err)) + "\n";
-      if (!req) spdlog::warn("control socket: bad request: {}", err);
-    }
-  }
-  if (!c.out.empty()) {
-    const ssize_t n = send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-    if (n > 0) c.out.erase(0, static_cast<std::size_t>(n));
-    if ((n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) || c.out.size() > kMaxPendingOutput) {
-      close(c.fd);  // a client that does not read cannot hold the daemon
-      c.fd = -1;
-      return;
-    }
-  }
-  if (peer_done || (revents & (POLLHUP | POLLERR))) {
-    close(c.fd);
-    c.fd = -1;
-  }
 }
 
 void Daemon::drain_events() {
@@ -565,6 +463,25 @@ void Daemon::config_changed() {
       }
       p += sizeof(inotify_event) + ev->len;
     }
+  }
+}
+
+void Daemon::handle_signals() {
+  signalfd_siginfo si{};
+  bool hup = false;
+  // A bounded number per wake-up: a signal storm cannot hold the supervisor here.
+  for (int i = 0; i < 64 && read(signal_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si);
+       ++i) {
+    if (si.ssi_signo == SIGHUP) {
+      hup = true;
+    } else if (!exiting_) {
+      spdlog::info("{}: stopping safely", strsignal(static_cast<int>(si.ssi_signo)));
+      exiting_ = true;
+    }
+  }
+  if (hup && !exiting_) {
+    spdlog::info("SIGHUP: reloading {}", printable(active_->source_path));
+    spdlog::info("reload: {}", reload(""));
   }
 }
 
@@ -654,10 +571,12 @@ int Daemon::run() {
     spdlog::shutdown();
     return 2;
   }
-  if (!open_socket()) {
+  if (std::string error; !server_.open(cfg.socket, error)) {
+    spdlog::error("{}", error);
     spdlog::shutdown();
     return 2;
   }
+  spdlog::info("control socket {} (mode {:04o})", printable(cfg.socket.path), cfg.socket.mode);
   core_ = std::make_unique<ControlCore>(cfg, *hal_);
   core_->prime();
   const auto period_ns = static_cast<std::int64_t>(std::llround(cfg.loop.period_s * 1e9));
@@ -696,8 +615,7 @@ int Daemon::run() {
     loop_thread_.join();
     disarm_last_resort();
     writer_->stop();
-    close(listen_fd_);
-    unlink(cfg.socket.path.c_str());
+    server_.close();
     spdlog::shutdown();
     return 2;
   }
@@ -719,40 +637,27 @@ int Daemon::run() {
   auto last_ping = std::chrono::steady_clock::now();
   auto last_live = std::chrono::steady_clock::now();
   int exit_code = 0;
+  std::vector<pollfd> fds;
 
   while (!exiting_) {
-    std::vector<pollfd> fds;
+    fds.clear();
     fds.push_back({signal_fd_, POLLIN, 0});
-    fds.push_back({listen_fd_, POLLIN, 0});
     fds.push_back({inotify_fd_, POLLIN, 0});  // poll ignores a negative fd
-    for (const Client& c : clients_) {
-      fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
-    }
-    (void)poll(fds.data(), fds.size(), 50);
-    if (fds[0].revents & POLLIN) {
-      signalfd_siginfo si{};
-      while (read(signal_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        if (si.ssi_signo == SIGHUP) {
-          spdlog::info("SIGHUP: reloading {}", active_->source_path);
-          const std::string res = reload("");
-          spdlog::info("reload: {}", res);
-        } else {
-          spdlog::info("{}: stopping safely", strsignal(static_cast<int>(si.ssi_signo)));
-          exiting_ = true;
-        }
-      }
-    }
-    if (fds[1].revents & POLLIN) accept_clients();
-    if (fds[2].revents & POLLIN) config_changed();
+    server_.add_pollfds(fds);
+    // Requests left over from the last wake-up's budget: look at the signals and go on.
+    (void)poll(fds.data(), fds.size(), server_.has_queued_work() ? 0 : 50);
+    if (fds[0].revents & POLLIN) handle_signals();
+    if (fds[1].revents & POLLIN) config_changed();
     if (reload_pending_ && std::chrono::steady_clock::now() >= reload_due_) {
       reload_pending_ = false;
       spdlog::info("{} changed: reloading", active_->source_path);
       spdlog::info("reload: {}", reload(""));
     }
-    for (std::size_t i = 0; i < clients_.size() && i + 3 < fds.size(); ++i) {
-      if (fds[i + 3].revents) service_client(clients_[i], fds[i + 3].revents);
+    if (!exiting_) {
+      server_.service(fds, 2, [this](const Request& r, const PeerCredentials& peer) {
+        return handle(r, peer);
+      });
     }
-    std::erase_if(clients_, [](const Client& c) { return c.fd < 0; });
     finish_reload();
     drain_events();
     if (!telemetry_error_logged_) {
@@ -828,11 +733,9 @@ int Daemon::run() {
     spdlog::error("{}", e);
     exit_code = 1;
   }
-  for (Client& c : clients_) close(c.fd);
-  close(listen_fd_);
+  server_.close();
   if (inotify_fd_ >= 0) close(inotify_fd_);
   disarm_last_resort();  // hal_ goes with this object
-  unlink(active_->socket.path.c_str());
   if (prt.dma_latency_fd >= 0) close(prt.dma_latency_fd);
   spdlog::info("armctld: exit {}", exit_code);
   spdlog::shutdown();
