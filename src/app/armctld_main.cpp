@@ -62,6 +62,9 @@ int main(int argc, char** argv) {
       const armctl::ConfigResult r = armctl::load_config(*file);
       for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
       if (!r.config) return 2;
+      const std::vector<std::string> host = armctl::check_on_this_host(*r.config);
+      for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
+      if (!host.empty()) return 2;
       std::printf("%s: ok (hash %s)\n", file->c_str(), r.config->hash.c_str());
       return 0;
     }

@@ -1,5 +1,6 @@
 #include "config/config.h"
 
+#include <grp.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
@@ -11,6 +12,7 @@
 #include <sstream>
 
 #include "config/input_file.h"
+#include "model/dynamics.h"
 #include "model/kinematics.h"
 
 namespace armctl {
@@ -47,7 +49,10 @@ constexpr double kDeg = M_PI / 180.0;
 // Renders a node compactly for "got ..." in messages.
 std::string render(const YAML::Node& n) {
   if (!n.IsDefined() || n.IsNull()) return "nothing";
-  if (n.IsScalar()) return n.Scalar();
+  if (n.IsScalar()) {
+    // A quoted scalar shows its quotes: "80" where a number belongs is a string.
+    return n.Tag() == "?" ? n.Scalar() : "\"" + n.Scalar() + "\" (a quoted string)";
+  }
   std::string out;
   if (n.IsSequence()) {
     out = "[";
@@ -72,7 +77,8 @@ class Reader {
   void error(const YAML::Mark& m, const std::string& path, const std::string& what) {
     std::ostringstream os;
     os << file_ << ':' << (m.line + 1) << ':' << (m.column + 1) << ": " << path << ": " << what;
-    errors_.push_back(os.str());
+    // Quoted values come from the file: no control character reaches a terminal or a log.
+    errors_.push_back(printable(os.str()));
   }
 
   // A mapping with only the listed keys. Returns false (after reporting) if n is not a map.
@@ -130,7 +136,14 @@ class Reader {
   void boolean(const YAML::Node& parent, const std::string& path, const char* key, bool& out) {
     const YAML::Node n = parent[key];
     if (!n.IsDefined()) return;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, out)) {
+    // YAML 1.2's true and false only: yaml-cpp would also take the YAML 1.1 words (yes, no,
+    // on, off, y, n), which read as strings elsewhere and are easy to write by mistake.
+    const std::string& w = n.IsScalar() ? n.Scalar() : std::string();
+    if (plain(n) && (w == "true" || w == "True" || w == "TRUE")) {
+      out = true;
+    } else if (plain(n) && (w == "false" || w == "False" || w == "FALSE")) {
+      out = false;
+    } else {
       error(n.Mark(), join(path, key), "expected true or false, got " + render(n));
     }
   }
@@ -191,14 +204,17 @@ class Reader {
   const std::string& file() const { return file_; }
 
  private:
+  // A number or a boolean is written plainly: "80" in quotes is a string, and a string where a
+  // number belongs is a mistake to name, not to guess at (yaml-cpp tags a plain scalar "?").
+  static bool plain(const YAML::Node& n) { return n.IsScalar() && n.Tag() == "?"; }
   static bool as_double(const YAML::Node& n, double& v) {
-    if (!n.IsScalar()) return false;
+    if (!plain(n)) return false;
     // yaml-cpp accepts "1e-3", ".inf", ".nan"; a configuration must be finite.
     if (!YAML::convert<double>::decode(n, v)) return false;
     return std::isfinite(v);
   }
   static bool as_int(const YAML::Node& n, long long& v) {
-    if (!n.IsScalar()) return false;
+    if (!plain(n)) return false;
     try {
       std::size_t used = 0;
       // Base 10: base 0 would read "02000" as octal 1024 and accept "0x10".
@@ -468,6 +484,47 @@ void read_limits(Reader& r, const YAML::Node& root, LimitsConfig& l) {
 }
 
 // Cross-field checks, once every field has been read.
+// Can the arm follow the circle at all? Over one lap (1 mrad of phase apart), through the
+// inverse kinematics (50)-(52) and the model's inverse dynamics (55) without feedback: the
+// joint speeds must stay below limits.max_joint_speed_rad_s (faster is what an encoder glitch
+// looks like) and the feedforward voltage below 90 % of limits.u_max_V (the rest is for
+// feedback). A refusal names the time, the joint, the value and the limit.
+void check_circle_feasible(Reader& r, const YAML::Node& root, const Config& c) {
+  const YAML::Node n = root["trajectory"];
+  const YAML::Mark mark = n.IsDefined() ? n.Mark() : root.Mark();
+  const Kinematics kin(c.model);
+  const Dynamics dyn(c.model.theta);
+  const CircleTrajectory circle(c.trajectory);
+  const double lap_s = 2.0 * M_PI * c.trajectory.radius_m / c.trajectory.speed_mps;
+  constexpr double kFeedforwardShare = 0.9;
+  char buf[200];
+  for (int k = 0; k < 6284; ++k) {
+    const double t = lap_s * k / 6284.0;
+    const CartesianReference ref = circle.at(t);
+    JointReference jr;
+    if (!joint_reference(kin, ref.y, ref.ydot, ref.yddot, jr)) continue;  // reach: checked above
+    const Vec2 u = dyn.inertia(jr.q) * jr.qddot + dyn.nonlinear_terms(jr.q, jr.qdot);
+    for (int i = 0; i < 2; ++i) {
+      if (std::abs(jr.qdot(i)) > c.limits.max_joint_speed_rad_s) {
+        std::snprintf(buf, sizeof buf,
+                      "at t = %.3f s joint %d speed %.3g rad/s exceeds "
+                      "limits.max_joint_speed_rad_s = %.3g rad/s (trajectory.speed_mps too high)",
+                      t, i + 1, std::abs(jr.qdot(i)), c.limits.max_joint_speed_rad_s);
+        r.error(mark, "trajectory", buf);
+        return;
+      }
+      if (!(std::abs(u(i)) <= kFeedforwardShare * c.limits.u_max_V(i))) {
+        std::snprintf(buf, sizeof buf,
+                      "at t = %.3f s joint %d needs %.3g V by the model's inverse dynamics, over "
+                      "90 %% of limits.u_max_V = %.3g V (trajectory.speed_mps too high)",
+                      t, i + 1, std::abs(u(i)), c.limits.u_max_V(i));
+        r.error(mark, "trajectory", buf);
+        return;
+      }
+    }
+  }
+}
+
 void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
   const auto mark_of = [&](const char* section) {
     const YAML::Node n = root[section];
@@ -545,6 +602,7 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
     r.error(mark_of("trajectory"), "trajectory",
             "the circle needs joint angles outside limits.q_min_deg/q_max_deg");
   }
+  if (det_min >= l.det_j_min_m2 && !out_of_joint_limits) check_circle_feasible(r, root, c);
   // The start posture must itself be within the limits, or the loop faults on its first tick.
   // On the rig it is where the counters were preloaded (hal.comedi.encoders[].q0_deg).
   const bool rig = c.hal.backend == "comedi";
@@ -566,7 +624,14 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
   Reader r(name, result.errors);
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    // Every document is parsed: yaml-cpp's Load() would silently ignore those after the first.
+    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    if (docs.size() > 1) {
+      r.error(docs[1].Mark(), "(document)",
+              "a second YAML document (after ---); a config file holds exactly one");
+      return result;
+    }
+    if (!docs.empty()) root = docs.front();
   } catch (const YAML::Exception& e) {
     r.error(e.mark, "(document)", "YAML syntax error: " + e.msg);
     return result;
@@ -676,8 +741,10 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
                   "expected an octal file mode like \"0660\", got " + render(m));
       }
       r.string(n, "socket", "group", cfg->socket.group);
-      if (cfg->socket.path.empty() || cfg->socket.path.size() >= 108) {
-        r.error(n.Mark(), "socket.path", "expected a socket path of 1..107 characters");
+      if (cfg->socket.path.empty() || cfg->socket.path.size() >= 108 ||
+          cfg->socket.path.find('\0') != std::string::npos) {
+        r.error(n.Mark(), "socket.path",
+                "expected a socket path of 1..107 characters without NUL bytes");
       }
     }
     if (result.errors.empty()) validate_whole(r, root, *cfg);
@@ -686,6 +753,23 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
   }
   if (result.errors.empty()) result.config = std::move(cfg);
   return result;
+}
+
+std::vector<std::string> check_on_this_host(const Config& c) {
+  std::vector<std::string> errors;
+  if (!c.socket.group.empty()) {
+    group entry{};
+    group* g = nullptr;
+    std::vector<char> buf(16384);
+    const int lookup = getgrnam_r(c.socket.group.c_str(), &entry, buf.data(), buf.size(), &g);
+    if (g == nullptr) {
+      errors.push_back(printable(
+          c.source_path + ": socket.group: no such group on this host: " + c.socket.group +
+          (lookup != 0 ? std::string(" (") + std::strerror(lookup) + ")" : std::string()) +
+          " (the armctl package creates 'armctl')"));
+    }
+  }
+  return errors;
 }
 
 ConfigResult load_config(const std::string& path) {

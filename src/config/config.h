@@ -163,6 +163,10 @@ inline constexpr std::size_t kMaxConfigBytes = std::size_t{256} * 1024;
 
 // Reads and validates a whole file; never throws.
 [[nodiscard]] ConfigResult load_config(const std::string& path);
+
+// What a valid file still needs of the host it runs on (socket.group exists). armctld checks
+// it at start and in --check-config; the file itself stays valid anywhere (tests, packaging).
+[[nodiscard]] std::vector<std::string> check_on_this_host(const Config& c);
 // The same from text already read; `name` is used in the messages.
 [[nodiscard]] ConfigResult parse_config(const std::string& text, const std::string& name);
 

@@ -218,6 +218,12 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
     applied_tick_.store(k, std::memory_order_release);
     version_.fetch_add(1, std::memory_order_acq_rel);
     rec.config_applied = true;
+    // A new run.stop_ramp_s mid-ramp ramps from where the output is now over the new time: a
+    // longer ramp never steps the output back up.
+    if (state() == LoopState::kStopping) {
+      ramp_from_u_ = last_u_;
+      stop_tick_ = k;
+    }
   }
   rec.config_version = version_.load(std::memory_order_relaxed);
   const Command cmd = pending_command_.exchange(Command::kNone, std::memory_order_acq_rel);
@@ -320,7 +326,9 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
       state_.store(LoopState::kReady, std::memory_order_release);
       s = LoopState::kReady;
     } else {
-      u = (1.0 - done) * ramp_from_u_;
+      // limits.u_max_V holds in every state, from the tick a reload lowers it.
+      const Vec2& lim = cfg_->limits.u_max_V;
+      u = ((1.0 - done) * ramp_from_u_).cwiseMax(-lim).cwiseMin(lim);
     }
   }
 

@@ -320,3 +320,76 @@ TEST(ConfigErrors, AnOversizeFileIsRefusedUnread) {
 
 }  // namespace
 }  // namespace armctl
+
+namespace armctl {
+namespace config_strict_test {
+
+std::string only_error(const std::string& text) {
+  const ConfigResult r = parse_config(text, "sim.yaml");
+  EXPECT_FALSE(r.config) << "accepted:\n" << text;
+  return r.errors.empty() ? std::string() : r.errors.front();
+}
+
+// What the adversarial test slipped past the loader, each refused naming the key.
+TEST(ConfigStrict, QuotedNumbersAndYaml11BooleansAreRefused) {
+  EXPECT_EQ(only_error("loop: {priority: \" 80\"}\n"),
+            "sim.yaml:1:18: loop.priority: expected a SCHED_FIFO priority 1..99, got \" 80\" (a "
+            "quoted string)");
+  EXPECT_EQ(only_error("run: {autostart: \"true\"}\n"),
+            "sim.yaml:1:18: run.autostart: expected true or false, got \"true\" (a quoted string)");
+  EXPECT_EQ(only_error("run: {autostart: yes}\n"),
+            "sim.yaml:1:18: run.autostart: expected true or false, got yes");
+  EXPECT_EQ(only_error("loop: {period_s: '0.001'}\n"),
+            "sim.yaml:1:18: loop.period_s: expected a period in [1e-5, 0.1] s, got \"0.001\" (a "
+            "quoted string)");
+  EXPECT_TRUE(parse_config("run: {autostart: true}\nloop: {priority: 80}\n", "sim.yaml").config);
+}
+
+TEST(ConfigStrict, ASecondDocumentIsRefused) {
+  EXPECT_EQ(only_error("loop: {priority: 80}\n---\nloop: {priority: 9}\n"),
+            "sim.yaml:3:1: (document): a second YAML document (after ---); a config file holds "
+            "exactly one");
+}
+
+TEST(ConfigStrict, ASocketPathWithANulIsRefused) {
+  EXPECT_EQ(only_error("socket: {path: \"/tmp/a\\0b.sock\"}\n"),
+            "sim.yaml:1:9: socket.path: expected a socket path of 1..107 characters without NUL "
+            "bytes");
+}
+
+TEST(ConfigStrict, AnInfeasibleSpeedIsRefusedNamingTimeJointValueAndLimit) {
+  const std::string base = test::source_path("config/sim.yaml");
+  std::ifstream in(base);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::string key = "  speed_mps: 0.30";
+  ASSERT_NE(text.find(key), std::string::npos);
+  const std::string fast =
+      std::string(text).replace(text.find(key), key.size(), "  speed_mps: 1e6");
+  const std::string err = only_error(fast);
+  EXPECT_NE(err.find("trajectory: at t = 0.000 s joint 1 speed"), std::string::npos) << err;
+  EXPECT_NE(err.find("exceeds limits.max_joint_speed_rad_s = 30 rad/s"), std::string::npos) << err;
+  const std::string quick = std::string(text).replace(text.find(key), key.size(), "  speed_mps: 3");
+  const std::string err2 = only_error(quick);
+  EXPECT_NE(err2.find("V by the model's inverse dynamics, over 90 % of limits.u_max_V = 10 V"),
+            std::string::npos)
+      << err2;
+  EXPECT_TRUE(parse_config(text, "sim.yaml").config) << "the paper's 0.3 m/s is feasible";
+}
+
+TEST(ConfigStrict, AnUnknownSocketGroupFailsTheHostCheck) {
+  auto cfg = test::shipped_sim_config();
+  Config c = *cfg;
+  c.socket.group = "armctl-no-such-group";
+  const std::vector<std::string> e = check_on_this_host(c);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_NE(e[0].find("socket.group: no such group on this host: armctl-no-such-group"),
+            std::string::npos)
+      << e[0];
+  c.socket.group = "root";
+  EXPECT_TRUE(check_on_this_host(c).empty());
+}
+
+}  // namespace config_strict_test
+}  // namespace armctl

@@ -121,8 +121,7 @@ TEST_F(ControlServerTest, ASecondServerIsRefusedNamingTheFirstsPid) {
   std::filesystem::remove(cfg_.path);
   EXPECT_FALSE(second.open(cfg_, error));
   EXPECT_EQ(error, "socket.path " + cfg_.path + ": another armctld (PID " +
-                       std::to_string(getpid()) + ") is running (it holds " + cfg_.path +
-                       ".lock)");
+                       std::to_string(getpid()) + ") is running (it holds " + cfg_.path + ".lock)");
   first.close();
   ASSERT_TRUE(second.open(cfg_, error)) << error;
 }
@@ -133,8 +132,9 @@ TEST_F(ControlServerTest, OnlyAStaleSocketIsReplaced) {
     std::ofstream(cfg_.path) << "somebody's notes\n";
     ControlServer server;
     EXPECT_FALSE(server.open(cfg_, error));
-    EXPECT_EQ(error, "socket.path " + cfg_.path + " is a regular file, not a socket; refusing to "
-                                                  "replace it");
+    EXPECT_EQ(error, "socket.path " + cfg_.path +
+                         " is a regular file, not a socket; refusing to "
+                         "replace it");
     EXPECT_TRUE(std::filesystem::is_regular_file(cfg_.path)) << "the file was deleted";
     std::filesystem::remove(cfg_.path);
   }

@@ -364,6 +364,43 @@ TEST(ControlCore, StopRampsLinearlyToZeroThenReady) {
   EXPECT_EQ(hal.last_u.norm(), 0.0);
 }
 
+// A reload while Stopping: a longer ramp continues from the output as it is (never a step
+// up), and a lower u_max_V holds from the very tick it is applied.
+TEST(ControlCore, AReloadWhileStoppingNeverStepsTheOutputUp) {
+  auto base = shipped_sim_config();
+  Config c = *base;
+  c.run.stop_ramp_s = 0.5;
+  c.limits.encoder_frozen_s = 60.0;  // the fake's encoders never move
+  FakeHal hal;
+  ControlCore core(c, hal);
+  core.command(Command::kStart);
+  TickRecord rec;
+  std::uint64_t k = 0;
+  for (; k < 50; ++k) core.tick(k, rec);
+  core.command(Command::kStop);
+  for (int i = 0; i < 200; ++i) core.tick(k++, rec);  // 40 % down the 0.5 s ramp
+  ASSERT_EQ(rec.state, LoopState::kStopping);
+  const double before = std::abs(rec.u[0]) + std::abs(rec.u[1]);
+  ASSERT_GT(before, 0.0);
+  Config longer = c;
+  longer.run.stop_ramp_s = 5.0;
+  ASSERT_TRUE(core.offer_config(&longer));
+  core.tick(k++, rec);
+  EXPECT_TRUE(rec.config_applied);
+  const double after = std::abs(rec.u[0]) + std::abs(rec.u[1]);
+  EXPECT_LE(after, before + 1e-12) << "the output stepped up when the ramp got longer";
+  EXPECT_GT(after, 0.9 * before) << "the ramp restarted from its first command";
+  (void)core.take_retired();
+  Config lower = longer;
+  lower.limits.u_max_V = {0.01, 0.01};
+  ASSERT_TRUE(core.offer_config(&lower));
+  core.tick(k++, rec);
+  EXPECT_TRUE(rec.config_applied);
+  EXPECT_LE(std::abs(rec.u[0]), 0.01) << "a lower u_max_V did not hold in the tick it came";
+  EXPECT_LE(std::abs(rec.u[1]), 0.01);
+  (void)core.take_retired();
+}
+
 TEST(ControlCore, TickDoesNotAllocateInAnyState) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = shipped_sim_config();

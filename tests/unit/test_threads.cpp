@@ -3,8 +3,8 @@
 // while the loop publishes, and configurations handed to a running loop and freed after. They
 // assert what must hold; run under ThreadSanitizer (scripts/sanitize thread) they also prove
 // the handovers free of data races.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
 

@@ -689,6 +689,8 @@ int report_main(const std::vector<std::string>& argv) {
     } catch (const std::runtime_error& e) {
       throw UsageError(e.what());
     }
+    for (const std::string& w : r.tel.warnings)
+      std::fprintf(stderr, "armctl report: warning: %s\n", w.c_str());
     std::string label =
         file_safe_label(labels.empty() ? fs::path(files[i]).stem().string() : labels[i]);
     if (used.count(label)) {

@@ -114,13 +114,12 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
   const int c_ec = column("ec"), c_ec_true = column("ec_true"), c_detj = column("det_j");
   const std::size_t ncols = cells.size();
 
-  std::size_t lineno = 1;
-  // The column indices are all known now; `cells` may point into the next line.
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
-    split(line, cells);
+  unsigned long long previous_tick = 0;
+  // One data row into t.rows; throws naming the line.
+  const auto parse_row = [&](std::string& row, std::size_t lineno) {
+    if (!row.empty() && row.back() == '\r') row.pop_back();
+    if (row.empty()) return;
+    split(row, cells);
     const auto bad = [&](const std::string& what) {
       std::string msg = path;
       msg += ":" + std::to_string(lineno) + ": ";
@@ -141,6 +140,13 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
     };
     unsigned long long tick = 0;
     num(c_tick, tick, "tick");
+    // Rows follow the loop's ticks: a tick not after the one before is a file put together
+    // wrongly (reversed, duplicated), whose figures would mean nothing.
+    if (!t.rows.empty() && tick <= previous_tick) {
+      throw bad("tick " + std::to_string(tick) + " is not after the previous row's tick " +
+                std::to_string(previous_tick));
+    }
+    previous_tick = tick;
     r.tick = tick;
     num(c_t, r.t_s, "t");
     if (!parse_loop_state(cells[static_cast<std::size_t>(c_state)], r.state)) {
@@ -183,6 +189,20 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
       }
     }
     t.rows.push_back(r);
+  };
+  std::size_t lineno = 1;
+  // The column indices are all known now; `cells` may point into the next line.
+  while (std::getline(in, line)) {
+    ++lineno;
+    // getline() reached the end without a '\n': this line may be a row cut short.
+    const bool unterminated = in.eof();
+    try {
+      parse_row(line, lineno);
+    } catch (const std::runtime_error& e) {
+      if (!unterminated) throw;
+      t.warnings.push_back(std::string(e.what()) +
+                           " (the last row, cut short: ignored, the rows before it are used)");
+    }
   }
   return t;
 }

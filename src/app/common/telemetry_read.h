@@ -15,12 +15,17 @@ struct Telemetry {
   std::string path;
   bool has_timing = false;  // the daemon's wake_latency_us and exec_us columns are present
   std::vector<TickRecord> rows;
+  // What was read but not used, for the caller to show: a last row cut short (a crash or a
+  // full disk while writing it, no '\n' after it) is dropped with a warning.
+  std::vector<std::string> warnings;
 };
 
-// Throws std::runtime_error naming the file (and line) if it cannot be read, lacks a required
-// column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has a malformed row: a wrong number
-// of cells, a cell that is not a number, an unknown state or fault code, or a timing value
-// (wake_latency_us, exec_us) that is not finite or beyond 1e9 us.
+// Throws std::runtime_error naming the file (and line) if it cannot be read (or is not a
+// regular file), lacks a required column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has
+// a malformed row: a wrong number of cells, a cell that is not a number, an unknown state or
+// fault code, a timing value (wake_latency_us, exec_us) that is not finite or beyond 1e9 us,
+// or a tick that is not after the previous row's (reversed or duplicated rows). The last row
+// alone may be cut short: see Telemetry::warnings.
 [[nodiscard]] Telemetry read_telemetry_csv(const std::string& path);
 
 // The same from a stream already open (what read_telemetry_csv does once the file is open);

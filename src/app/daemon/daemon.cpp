@@ -16,6 +16,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -35,6 +36,7 @@
 #include "app/common/protocol.h"
 #include "app/daemon/backends.h"
 #include "app/daemon/control_server.h"
+#include "app/daemon/peer_access.h"
 #include "config/config.h"
 #include "config/input_file.h"
 #include "runtime/alloc/alloc_hook.h"
@@ -205,10 +207,42 @@ class Daemon {
   LoopState last_logged_state_ = LoopState::kReady;
 };
 
+// Every logged line passes through here: control characters in what came from outside (a
+// path, a request, a config value) are escaped, so that nothing logged can forge a line or
+// send a terminal escape.
+class PrintableSink final : public spdlog::sinks::sink {
+ public:
+  explicit PrintableSink(std::shared_ptr<spdlog::sinks::sink> inner) : inner_(std::move(inner)) {}
+  void log(const spdlog::details::log_msg& msg) override {
+    const std::string_view text(msg.payload.data(), msg.payload.size());
+    const bool clean = std::none_of(text.begin(), text.end(), [](char ch) {
+      const auto c = static_cast<unsigned char>(ch);
+      return c < 0x20 || c == 0x7f;
+    });
+    if (clean) {
+      inner_->log(msg);
+      return;
+    }
+    const std::string safe = printable(std::string(text));
+    spdlog::details::log_msg copy(msg);
+    copy.payload = spdlog::string_view_t(safe.data(), safe.size());
+    inner_->log(copy);
+  }
+  void flush() override { inner_->flush(); }
+  void set_pattern(const std::string& pattern) override { inner_->set_pattern(pattern); }
+  void set_formatter(std::unique_ptr<spdlog::formatter> f) override {
+    inner_->set_formatter(std::move(f));
+  }
+
+ private:
+  std::shared_ptr<spdlog::sinks::sink> inner_;
+};
+
 void Daemon::setup_logging() {
   // The logger's thread inherits the supervisor's housekeeping CPUs; named for ps -L / top -H.
   spdlog::init_thread_pool(8192, 1, [] { pthread_setname_np(pthread_self(), "armctl-log"); });
-  auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+  auto sink =
+      std::make_shared<PrintableSink>(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
   log_ = std::make_shared<spdlog::async_logger>("armctld", sink, spdlog::thread_pool(),
                                                 spdlog::async_overflow_policy::overrun_oldest);
   // Under systemd the journal stamps the time; keep the level.
@@ -263,6 +297,7 @@ std::string Daemon::status_json() {
       .add("controller", to_string(c.controller.type))
       .raw("gains", gains_json(c.controller))
       .add("config_file", c.source_path)
+      .add("started_config_file", opts_.config_path)
       .add("config_hash", c.hash)
       .add("config_version", core_->config_version())
       .add("config_applied_tick", static_cast<unsigned long long>(core_->applied_tick()))
@@ -283,6 +318,7 @@ std::string Daemon::status_json() {
 
 std::string Daemon::reload(const std::string& file) {
   const std::string path = file.empty() ? active_->source_path : file;
+  const std::string old_path = active_->source_path;
   if (pending_) return error_response("a reload is still being applied; try again");
   ConfigResult res = load_config(path);
   if (!res.config) {
@@ -324,6 +360,17 @@ std::string Daemon::reload(const std::string& file) {
         "it next ticks");
   }
   finish_reload();
+  if (active_->source_path != old_path) {
+    // Defined: the file a reload applied is the daemon's configuration file from now on; SIGHUP,
+    // `armctl reload` without a file and run.reload_on_change all follow it.
+    spdlog::info("config file is now {} (was {}); SIGHUP and run.reload_on_change follow it",
+                 printable(active_->source_path), printable(old_path));
+    if (inotify_fd_ >= 0) {
+      close(inotify_fd_);
+      inotify_fd_ = -1;
+    }
+    if (active_->run.reload_on_change) watch_config();
+  }
   const auto tick = static_cast<unsigned long long>(core_->applied_tick());
   spdlog::info("applied config {} ({}) at tick {}", active_->hash, path, tick);
   char msg[128];
@@ -360,9 +407,19 @@ void Daemon::finish_reload() {
   }
 }
 
-std::string Daemon::handle(const Request& r, const PeerCredentials& /*peer*/) {
+std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
   if (r.cmd == "status") return status_json();
-  if (r.cmd == "reload") return reload(r.file);
+  if (r.cmd == "reload") {
+    // The daemon may read what the client cannot, and a reload's errors quote the file: a
+    // client's FILE is read only if the client could read it itself (peer_access.h).
+    if (!r.file.empty()) {
+      if (const std::string refusal = peer_read_refusal(peer, r.file); !refusal.empty()) {
+        spdlog::warn("reload refused: {} (PID {})", refusal, peer.pid);
+        return error_response(refusal);
+      }
+    }
+    return reload(r.file);
+  }
   const LoopState s = core_->state();
   if (r.cmd == "start") {
     if (s != LoopState::kReady) {
@@ -702,10 +759,16 @@ int Daemon::run() {
   const TimingSummary ex = loop_->exec_time().summary();
   const auto& n = loop_->counters();
   if (!opts_.summary_path.empty()) {
-    std::ofstream f(opts_.summary_path);
-    f << summary << "\n";
-    if (!f) {
-      spdlog::error("--summary {}: cannot write", opts_.summary_path);
+    // Every step checked, the close too: a full disk shows at the flush, not at the write.
+    errno = 0;
+    std::FILE* f = std::fopen(opts_.summary_path.c_str(), "w");
+    const bool written = f != nullptr && std::fputs((summary + "\n").c_str(), f) >= 0 &&
+                         std::fflush(f) == 0 && std::ferror(f) == 0;
+    const int write_errno = errno;
+    const bool closed = f != nullptr && std::fclose(f) == 0;
+    if (!written || !closed) {
+      spdlog::error("--summary {}: cannot write: {}", printable(opts_.summary_path),
+                    std::strerror(write_errno != 0 ? write_errno : errno));
       exit_code = 1;
     }
   }
@@ -748,6 +811,10 @@ int run_daemon(const DaemonOptions& opts) {
   ConfigResult res = load_config(opts.config_path);
   if (!res.config) {
     for (const auto& e : res.errors) std::fprintf(stderr, "%s\n", e.c_str());
+    return 2;
+  }
+  if (const std::vector<std::string> host = check_on_this_host(*res.config); !host.empty()) {
+    for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
     return 2;
   }
   Daemon d(opts, res.config);
