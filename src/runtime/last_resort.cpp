@@ -136,6 +136,11 @@ void disarm_last_resort() noexcept {
 }
 
 void last_resort_alt_stack() noexcept {
+#ifdef ARMCTL_SANITIZED
+  // The sanitizers give each thread an alternate stack of their own and unmap it when the
+  // thread ends: one of ours in its place would make that fail.
+  return;
+#endif
   // A fixed pool, not the heap: a thread's alternate stack lives as long as the process, and
   // nothing would free it. 64 KiB each: the handler needs little, the HAL's write a few frames.
   constexpr std::size_t kBytes = 64u << 10;

@@ -152,8 +152,9 @@ TEST_F(ControlServerTest, OnlyAStaleSocketIsReplaced) {
     sockaddr_un addr{};
     addr.sun_family = AF_UNIX;
     std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", cfg_.path.c_str());
-    ASSERT_EQ(bind(stale, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    const int bound = bind(stale, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
     close(stale);
+    ASSERT_EQ(bound, 0);
     ControlServer server;
     EXPECT_TRUE(server.open(cfg_, error)) << error;
   }

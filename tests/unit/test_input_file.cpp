@@ -66,7 +66,7 @@ TEST_F(InputFileTest, DevicesDirectoriesAndSocketsAreRefused) {
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", sock.c_str());
-  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  EXPECT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
   EXPECT_EQ(error_within_5_s(sock), sock + ": config file is a socket, not a regular file");
   close(fd);
 }

@@ -85,8 +85,10 @@ void call_noexcept() noexcept { g_thrower(); }
 [[noreturn]] void die(Death how) {
   switch (how) {
     case Death::kSegfault: {
-      volatile int* nowhere = nullptr;
-      *nowhere = 1;  // a real invalid access, not a raise()
+      // A real invalid access, not a raise(): a page mapped with no access at all (a null
+      // pointer would be caught first by UBSan in the sanitizer builds).
+      void* page = mmap(nullptr, 4096, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+      *static_cast<volatile int*>(page) = 1;
       break;
     }
     case Death::kAbort:

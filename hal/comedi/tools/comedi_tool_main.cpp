@@ -123,7 +123,7 @@ int watch(const std::vector<std::string>& a) {
     return 2;
   }
   const double seconds = args.positive("--seconds").value_or(0.0);
-  const double hz = args.positive("--hz").value_or(10.0);
+  const double hz = args.positive("--hz", false, "Hz").value_or(10.0);
   auto hal = armctl::comedi::make_comedi_hal(r.config->hal.comedi);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);

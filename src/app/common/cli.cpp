@@ -52,17 +52,21 @@ std::optional<std::string> Args::get(const std::string& flag) const {
   return it->second;
 }
 
-std::optional<double> Args::positive(const std::string& flag, bool allow_zero) const {
+std::optional<double> Args::positive(const std::string& flag, bool allow_zero,
+                                     const char* unit) const {
   const auto v = get(flag);
   if (!v) return std::nullopt;
+  // Decimal only: strtod would also read "0x10" (16), "inf" and "nan".
+  const bool decimal = !v->empty() && v->find_first_not_of("0123456789.eE+-") == std::string::npos;
   try {
     std::size_t used = 0;
-    const double d = std::stod(*v, &used);
-    if (used == v->size() && std::isfinite(d) && (d > 0.0 || (allow_zero && d == 0.0))) return d;
+    const double d = decimal ? std::stod(*v, &used) : -1.0;
+    if (decimal && used == v->size() && std::isfinite(d) && (d > 0.0 || (allow_zero && d == 0.0)))
+      return d;
   } catch (const std::exception&) {
   }
   throw UsageError(flag + ": expected a " + (allow_zero ? "non-negative" : "positive") +
-                   " number of seconds, got '" + *v + "'");
+                   " number of " + unit + ", got '" + *v + "'");
 }
 
 std::optional<long long> Args::integer(const std::string& flag, long long lo, long long hi) const {

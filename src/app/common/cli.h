@@ -29,9 +29,10 @@ class Args {
        const std::set<std::string>& switch_flags, std::size_t max_positional = 0);
   [[nodiscard]] bool has(const std::string& flag) const { return values_.count(flag) != 0; }
   [[nodiscard]] std::optional<std::string> get(const std::string& flag) const;
-  // A finite number > 0 (or >= 0 with allow_zero), else UsageError naming the flag.
-  [[nodiscard]] std::optional<double> positive(const std::string& flag,
-                                               bool allow_zero = false) const;
+  // A finite decimal number > 0 (or >= 0 with allow_zero), else UsageError naming the flag
+  // and what it measures (unit: "seconds", "Hz"). Hexadecimal, inf and nan are refused.
+  [[nodiscard]] std::optional<double> positive(const std::string& flag, bool allow_zero = false,
+                                               const char* unit = "seconds") const;
   [[nodiscard]] std::optional<long long> integer(const std::string& flag, long long lo,
                                                  long long hi) const;
   [[nodiscard]] const std::vector<std::string>& positional() const { return positional_; }

@@ -16,6 +16,23 @@ namespace armctl {
 
 namespace {
 
+// The settle time must leave something to measure; the message blames the flag that was given
+// (--settle defaults to 2 s, so a short --duration alone is the duration's fault).
+void check_settle(const Args& args, const SimulationOptions& opt) {
+  if (opt.settle_s < opt.duration_s) return;
+  char buf[200];
+  if (args.has("--settle")) {
+    std::snprintf(buf, sizeof buf, "--settle: expected less than --duration (%g s), got %g s",
+                  opt.duration_s, opt.settle_s);
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "--duration: %g s leaves nothing after the default settle time of %g s; give "
+                  "a longer --duration or a shorter --settle",
+                  opt.duration_s, opt.settle_s);
+  }
+  throw UsageError(buf);
+}
+
 // The paper's experimental peak-to-peak contouring errors (Section 4.5) [m].
 constexpr double kPaperInverseDynamicsPp = 0.0071;
 constexpr double kPaperSyntheticVelocityPp = 0.0022;
@@ -71,10 +88,7 @@ int simulate_main(const std::vector<std::string>& argv) {
   SimulationOptions opt;
   opt.duration_s = args.positive("--duration").value_or(10.0);
   opt.settle_s = args.positive("--settle", true).value_or(2.0);
-  if (opt.settle_s >= opt.duration_s) {
-    throw UsageError("--settle: expected less than --duration (" + std::to_string(opt.duration_s) +
-                     " s)");
-  }
+  check_settle(args, opt);
   opt.telemetry_path = args.get("--telemetry").value_or("");
   opt.exact_velocity = args.has("--exact-velocity");
 
@@ -110,7 +124,7 @@ int compare_main(const std::vector<std::string>& argv) {
   SimulationOptions opt;
   opt.duration_s = args.positive("--duration").value_or(10.0);
   opt.settle_s = args.positive("--settle", true).value_or(2.0);
-  if (opt.settle_s >= opt.duration_s) throw UsageError("--settle: expected less than --duration");
+  check_settle(args, opt);
 
   struct Row {
     int counts;

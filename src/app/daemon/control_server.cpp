@@ -304,11 +304,10 @@ void ControlServer::write_to(Client& c) {
   if (c.fd < 0 || c.out.empty()) return;
   const ssize_t n = send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
   if (n > 0) c.out.erase(0, static_cast<std::size_t>(n));
-  if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-    drop(c, "");
-  } else if (c.out.size() > limits_.max_pending_output) {
-    drop(c, "");  // a client that does not read its replies cannot hold the daemon
-  }
+  // A broken connection, or a client that does not read its replies (it cannot hold the
+  // daemon): dropped.
+  const bool broken = n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR;
+  if (broken || c.out.size() > limits_.max_pending_output) drop(c, "");
 }
 
 void ControlServer::expire(Client& c, Clock::time_point now) {

@@ -49,7 +49,7 @@ class ControlServer {
   using Handler = std::function<std::string(const Request&, const PeerCredentials&)>;
   using Clock = std::chrono::steady_clock;
 
-  explicit ControlServer(ControlServerLimits limits = {}) : limits_(limits) {}
+  explicit ControlServer(const ControlServerLimits& limits = {}) : limits_(limits) {}
   ~ControlServer();
   ControlServer(const ControlServer&) = delete;
   ControlServer& operator=(const ControlServer&) = delete;
