@@ -224,6 +224,29 @@ TEST_F(ControlServerTest, AFloodDoesNotDelayAnotherClientsRequest) {
   EXPECT_EQ(inbox_[other], "{\"ok\":true,\"cmd\":\"stop\"}\n");
 }
 
+// A client that never reads its replies is not read from once they back up (the server never
+// buffers more than max_pending_output for it), and is dropped when it takes none of them for
+// stalled_reader_timeout.
+TEST_F(ControlServerTest, AClientThatNeverReadsIsPausedThenDropped) {
+  ControlServerLimits limits;
+  limits.stalled_reader_timeout = 300ms;
+  ControlServer server(limits);
+  std::string error;
+  ASSERT_TRUE(server.open(cfg_, error)) << error;
+  const int deaf = connect_client();
+  int rcvbuf = 4096;  // a small receive buffer: its replies back up soon
+  setsockopt(deaf, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+  std::string burst;
+  for (int i = 0; i < 20000; ++i) burst += "{\"cmd\":\"status\"}\n";
+  (void)send(deaf, burst.data(), burst.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  const int other = connect_client();
+  send_all(other, "{\"cmd\":\"stop\"}\n");
+  EXPECT_TRUE(pump_until(server, [&] { return got(other, "stop"); }));
+  EXPECT_TRUE(pump_until(server, [&] { return server.clients() == 1; }))
+      << "the client that never reads was not dropped";
+  EXPECT_LT(handled_.size(), 20000u) << "it was served as if it read its replies";
+}
+
 TEST_F(ControlServerTest, PipelinedRequestsAreAnsweredInOrder) {
   ControlServer server;
   std::string error;

@@ -245,6 +245,7 @@ void ControlServer::accept_clients(Clock::time_point now) {
     Client c;
     c.fd = fd;
     c.last_input = now;
+    c.output_since = now;
     ucred cred{};
     socklen_t len = sizeof cred;
     if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
@@ -300,10 +301,16 @@ void ControlServer::answer(const Handler& handle) {
   }
 }
 
-void ControlServer::write_to(Client& c) {
-  if (c.fd < 0 || c.out.empty()) return;
+void ControlServer::write_to(Client& c, Clock::time_point now) {
+  if (c.fd < 0 || c.out.empty()) {
+    c.output_since = now;
+    return;
+  }
   const ssize_t n = send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-  if (n > 0) c.out.erase(0, static_cast<std::size_t>(n));
+  if (n > 0) {
+    c.out.erase(0, static_cast<std::size_t>(n));
+    c.output_since = now;
+  }
   // A broken connection, or a client that does not read its replies (it cannot hold the
   // daemon): dropped.
   const bool broken = n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR;
@@ -317,6 +324,10 @@ void ControlServer::expire(Client& c, Clock::time_point now) {
                  limits_.partial_deadline.count(), c.peer.pid);
     drop(c, "request not finished within " + std::to_string(limits_.partial_deadline.count()) +
                 " ms (a request is one line ending in \\n); closing");
+  } else if (!c.out.empty() && now - c.output_since > limits_.stalled_reader_timeout) {
+    spdlog::warn("control socket: a client took none of its replies for {} ms; closing (PID {})",
+                 limits_.stalled_reader_timeout.count(), c.peer.pid);
+    drop(c, "");
   } else if (c.queued.empty() && c.out.empty() && now - c.last_input > limits_.idle_timeout) {
     drop(c, "idle for " + std::to_string(limits_.idle_timeout.count()) + " ms; closing");
   } else if (c.peer_done && c.queued.empty() && c.out.empty()) {
@@ -339,7 +350,7 @@ void ControlServer::service(const std::vector<pollfd>& fds, std::size_t first,
   if (first < fds.size() && (fds[first].revents & POLLIN)) accept_clients(now);
   answer(handle);
   for (Client& c : clients_) {
-    write_to(c);
+    write_to(c, now);
     expire(c, now);
   }
   std::erase_if(clients_, [](const Client& c) { return c.fd < 0; });

@@ -10,7 +10,8 @@
 //  - requests are answered one per client per round, round-robin, until `work_budget` is
 //    spent; what is left waits for the next wake-up (has_queued_work()), after the signals;
 //  - a client with `max_queued_requests` unanswered requests, or whose replies it does not
-//    read, is not read from until it catches up; past `max_pending_output` it is dropped.
+//    read, is not read from until it catches up; past `max_pending_output`, or after
+//    `stalled_reader_timeout` without taking any reply, it is dropped.
 #pragma once
 
 #include <poll.h>
@@ -35,6 +36,8 @@ struct ControlServerLimits {
   std::chrono::milliseconds work_budget{10};   // answering, per wake-up
   std::chrono::milliseconds partial_deadline{5000};
   std::chrono::milliseconds idle_timeout{60000};
+  // A client that takes none of its pending replies for this long is dropped.
+  std::chrono::milliseconds stalled_reader_timeout{10000};
 };
 
 // Who sent a request (SO_PEERCRED at accept).
@@ -82,6 +85,7 @@ class ControlServer {
     std::string out;
     Clock::time_point last_input;
     Clock::time_point partial_since;  // when the unfinished line began (framer pending)
+    Clock::time_point output_since;   // when the pending replies last moved (or began)
     bool peer_done = false;           // the client shut its side down
   };
 
@@ -89,7 +93,7 @@ class ControlServer {
   void drop(Client& c, const std::string& why);
   void read_from(Client& c, Clock::time_point now);
   void answer(const Handler& handle);
-  void write_to(Client& c);
+  void write_to(Client& c, Clock::time_point now);
   void expire(Client& c, Clock::time_point now);
   [[nodiscard]] bool wants_input(const Client& c) const noexcept;
 
