@@ -76,6 +76,10 @@ telemetry:
   max_mb: 1024               # at this size [MiB] the file moves to path.1 and a new one starts; 0 = no limit
   keep: 3                    # moved-aside files kept: path.1 (newest) ... path.3; a restart moves one too
 
+blackbox:                    # on a fault: the last seconds of full-rate ticks as a telemetry CSV
+  seconds: 5                 # kept in memory off the loop; 0 = off (restart-only)
+  dir: ""                    # "" = $STATE_DIRECTORY: /var/lib/armctl under the service
+
 socket:
   path: /run/armctl/armctl.sock  # control socket (armctl talks to it)       (restart-only)
   mode: "0660"

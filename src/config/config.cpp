@@ -643,10 +643,11 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
   auto cfg = std::make_shared<Config>();
   cfg->source_path = name;
   cfg->hash = fnv1a_hex(text);
+  cfg->text = text;
   try {
     if (!r.section(root, "(document)",
                    {"loop", "run", "hal", "model", "plant", "controller", "trajectory", "limits",
-                    "telemetry", "socket"}))
+                    "telemetry", "blackbox", "socket"}))
       return result;
 
     if (const YAML::Node n = root["loop"];
@@ -720,6 +721,13 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
       r.integer(
           n, "telemetry", "keep", cfg->telemetry.keep,
           [](long long v) { return v >= 1 && v <= 100; }, "a number of files, 1..100");
+    }
+    if (const YAML::Node n = root["blackbox"];
+        n.IsDefined() && r.section(n, "blackbox", {"seconds", "dir"})) {
+      r.number(
+          n, "blackbox", "seconds", cfg->blackbox.seconds,
+          [](double v) { return v >= 0.0 && v <= 60.0; }, "a duration in [0, 60] s (0: off)");
+      r.string(n, "blackbox", "dir", cfg->blackbox.dir);
     }
     if (const YAML::Node n = root["socket"];
         n.IsDefined() && r.section(n, "socket", {"path", "mode", "group"})) {

@@ -132,6 +132,13 @@ struct TelemetryConfig {
   int keep = 3;        // moved-aside files kept (path.1 newest ... path.<keep>)
 };
 
+// The black box: the last `seconds` of full-rate ticks, kept in memory off the loop and
+// written out when a fault latches (runtime/telemetry_writer.h).
+struct BlackBoxConfig {
+  double seconds = 5.0;  // [s]; 0: off
+  std::string dir;       // where; "": $STATE_DIRECTORY (systemd), else /tmp
+};
+
 struct SocketConfig {
   std::string path = "/run/armctl/armctl.sock";
   unsigned mode = 0660;
@@ -141,6 +148,7 @@ struct SocketConfig {
 struct Config {
   std::string source_path;  // the file it was read from
   std::string hash;         // FNV-1a 64 of the file's bytes, 16 hex digits
+  std::string text;         // the file's bytes (the black box keeps the config in force)
   LoopConfig loop;
   RunConfig run;
   HalConfig hal;
@@ -150,6 +158,7 @@ struct Config {
   CircleParams trajectory;
   LimitsConfig limits;
   TelemetryConfig telemetry;
+  BlackBoxConfig blackbox;
   SocketConfig socket;
 };
 

@@ -4,10 +4,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 
 #include "runtime/telemetry_csv.h"
@@ -177,7 +179,13 @@ void TelemetryWriter::drain() {
     // Every n-th tick, and always the ticks where something happened (a state change, a
     // configuration swap), so that decimation never hides an event.
     const bool event = r.config_applied || r.state != prev_state_;
+    const bool fault_latched = r.state == LoopState::kFault && prev_state_ != LoopState::kFault;
     prev_state_ = r.state;
+    if (!box_.empty()) {
+      box_[box_next_ % box_.size()] = r;
+      ++box_next_;
+      if (fault_latched) write_black_box(r.tick);
+    }
     const bool wanted = event || r.tick % static_cast<std::uint64_t>(decimation_) == 0;
     if (stream_fd_ >= 0 && wanted) {
       char row[kCsvRowMaxBytes];
@@ -202,6 +210,47 @@ void TelemetryWriter::drain() {
   rms_.store(stats_.rms_m(), std::memory_order_relaxed);
   umax_.store(stats_.max_abs_u_V(), std::memory_order_relaxed);
   true_pp_.store(stats_.true_peak_to_peak_m(), std::memory_order_relaxed);
+}
+
+void TelemetryWriter::set_black_box(const BlackBoxOptions& options) {
+  box_options_ = options;
+  box_.assign(options.capacity, TickRecord{});
+  box_next_ = 0;
+}
+
+void TelemetryWriter::write_black_box(std::uint64_t fault_tick) {
+  char stamp[32] = "unknown-time";
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  if (localtime_r(&now, &tm) != nullptr) std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &tm);
+  const std::string path =
+      box_options_.dir + "/blackbox-" + stamp + "-tick" + std::to_string(fault_tick) + ".csv";
+  std::string outcome = path;
+  // "x": never over an existing file (a link planted at that name is not followed either).
+  std::FILE* f = std::fopen(path.c_str(), "wx");
+  if (f == nullptr) {
+    outcome = "cannot write " + path + ": " + std::strerror(errno);
+  } else {
+    write_csv_header(f, true);
+    const std::uint64_t n = std::min<std::uint64_t>(box_next_, box_.size());
+    char row[kCsvRowMaxBytes];
+    for (std::uint64_t i = box_next_ - n; i < box_next_; ++i) {
+      const std::size_t len = format_csv_row(row, box_[i % box_.size()], true);
+      std::fwrite(row, 1, len, f);
+    }
+    const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
+    if (std::fclose(f) != 0 || !ok) outcome = "cannot write " + path + ": " + std::strerror(errno);
+  }
+  {
+    const std::lock_guard<std::mutex> lock(box_mutex_);
+    box_path_ = outcome;
+  }
+  black_boxes_.fetch_add(1, std::memory_order_release);
+}
+
+std::string TelemetryWriter::last_black_box() const {
+  const std::lock_guard<std::mutex> lock(box_mutex_);
+  return box_path_;
 }
 
 void TelemetryWriter::body() {

@@ -6,8 +6,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "runtime/metrics.h"
 #include "runtime/spsc_ring.h"
@@ -24,6 +26,15 @@ struct TelemetryFiles {
   int keep = 1;                 // rotated files kept, >= 1
 };
 
+// The black box (libfranka attaches its last records to an error): the writer keeps the last
+// `capacity` ticks (every tick, whatever the decimation) in a buffer sized here, and when a
+// fault latches writes them, up to and including the fault tick, as a telemetry CSV
+// DIR/blackbox-YYYYmmdd-HHMMSS-tickN.csv (never over an existing file).
+struct BlackBoxOptions {
+  std::size_t capacity = 0;  // ticks kept; 0: off
+  std::string dir;
+};
+
 class TelemetryWriter {
  public:
   // path empty: statistics only. Throws std::runtime_error if the file cannot be opened (or an
@@ -34,6 +45,8 @@ class TelemetryWriter {
   TelemetryWriter(const TelemetryWriter&) = delete;
   TelemetryWriter& operator=(const TelemetryWriter&) = delete;
 
+  // Before start(): allocates the black box's buffer.
+  void set_black_box(const BlackBoxOptions& options);
   void start();
   // Drains what is left, flushes and closes the file, joins the thread.
   void stop();
@@ -61,6 +74,11 @@ class TelemetryWriter {
   [[nodiscard]] std::uint64_t sink_dropped() const noexcept {
     return sink_dropped_.load(std::memory_order_relaxed);
   }
+  // Black boxes written so far, and the last one's path (or what failed).
+  [[nodiscard]] std::uint64_t black_boxes() const noexcept {
+    return black_boxes_.load(std::memory_order_acquire);
+  }
+  [[nodiscard]] std::string last_black_box() const;
   // How many times the file reached max_bytes and was moved aside.
   [[nodiscard]] std::uint64_t rotations() const noexcept {
     return rotations_.load(std::memory_order_acquire);
@@ -68,6 +86,7 @@ class TelemetryWriter {
 
  private:
   void drain();
+  void write_black_box(std::uint64_t fault_tick);
   void body();
   // PATH -> PATH.1 -> ... -> PATH.<keep>; false with errno set if a rename failed.
   bool shift_files() const;
@@ -107,6 +126,12 @@ class TelemetryWriter {
   std::atomic<std::uint64_t> sink_dropped_{0};
   std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
   LoopState prev_state_ = LoopState::kReady;
+  BlackBoxOptions box_options_;
+  std::vector<TickRecord> box_;  // a ring: box_next_ % size() is the oldest once full
+  std::uint64_t box_next_ = 0;
+  std::atomic<std::uint64_t> black_boxes_{0};
+  mutable std::mutex box_mutex_;  // guards box_path_ (writer and supervisor, off the loop)
+  std::string box_path_;
 };
 
 }  // namespace armctl

@@ -65,7 +65,10 @@ grep -q "^  faults: \[\]" "$WORK/base.yaml" || fail "config/sim.yaml has no 'fau
 run() {
   local name=$1 faults=$2 reason=$3 stall=${4:-}
   local cfg=$WORK/$name.yaml csv=$WORK/$name.csv
-  sed -e "s/^  faults: \[\]/  faults: $faults/" "$WORK/base.yaml" >"$cfg"
+  mkdir -p "$WORK/bb-$name"
+  sed -e "s/^  faults: \[\]/  faults: $faults/" -e "s#^  dir: \"\" .*#  dir: $WORK/bb-$name#" \
+    "$WORK/base.yaml" >"$cfg"
+  grep -q "^  dir: $WORK/bb-$name" "$cfg" || fail "$name: could not set blackbox.dir"
   if [ -n "$stall" ]; then
     sed -i -e "s/^  stall_limit_ms: 1000 /  stall_limit_ms: $STALL_LIMIT_MS /" "$cfg"
     grep -q "^  stall_limit_ms: $STALL_LIMIT_MS " "$cfg" || fail "$name: could not set stall_limit_ms"
@@ -96,9 +99,10 @@ run() {
   wait "$DPID" || rc=$?
   DPID=
   [ "$rc" = 0 ] || fail "$name: armctld exited $rc after SIGTERM"
-  python3 - "$WORK/$name.status" "$WORK/$name.json" "$csv" "$reason" "$name" "$stall" "$STALL_LIMIT_MS" <<'PY' ||
-import csv, json, sys
-status, summary, path, reason, name, stall, stall_limit_ms = sys.argv[1:8]
+  python3 - "$WORK/$name.status" "$WORK/$name.json" "$csv" "$reason" "$name" "$stall" "$STALL_LIMIT_MS" \
+    "$WORK/bb-$name" "$cfg" <<'PY' ||
+import csv, glob, json, os, sys
+status, summary, path, reason, name, stall, stall_limit_ms, bb_dir, cfg = sys.argv[1:10]
 st = json.load(open(status))
 assert st["state"] == "Fault", st["state"]
 assert st["fault"] == reason, f"reason {st['fault']!r}, expected {reason!r}"
@@ -133,6 +137,20 @@ if stall:
     # the first long one is the stop's.
     stop = [(a, b) for a, b in gaps if b - a >= int(stall_limit_ms)]
     assert stop and ticks[fault] in stop[0], (gaps, ticks[fault])
+# The black box: one file, the last 5 s of ticks ending with the fault tick at 0 V, with the
+# status and the config in force beside it, readable as telemetry.
+boxes = glob.glob(os.path.join(bb_dir, "blackbox-*-tick*.csv"))
+assert len(boxes) == 1, boxes
+assert sm["blackbox_file"] == boxes[0], (sm["blackbox_file"], boxes)
+box = list(csv.DictReader(open(boxes[0])))
+assert box[-1]["state"] == "Fault" and int(box[-1]["tick"]) == ticks[fault], box[-1]
+assert float(box[-1]["u1"]) == 0 and float(box[-1]["u2"]) == 0, box[-1]
+assert box[-2]["state"] == "Running", box[-2]
+assert len(box) <= 5000 and int(box[-1]["tick"]) - int(box[0]["tick"]) < 5000 + sm["missed_periods"], len(box)
+assert box == rows[fault + 1 - len(box):fault + 1], "the black box is not the telemetry's last ticks"
+bs = json.load(open(boxes[0] + ".status.json"))
+assert bs["state"] == "Fault" and bs["fault"] == reason, bs["fault"]
+assert open(boxes[0] + ".yaml").read() == open(cfg).read(), "the config beside it differs"
 print(f"{name}: Fault '{reason}' at tick {ticks[fault]} (t = {f['t']} s), u = {f['u1']}, {f['u2']} V "
       f"in that row; {len(rows)} rows, {sm['missed_periods']} skipped periods {gaps}, dropped 0")
 PY

@@ -118,7 +118,7 @@ TEST(ConfigErrors, UnknownKeyTypo) {
             "Kp)");
   // At the top level the key path is the key itself.
   EXPECT_TRUE(starts_with(single_error("loop: {}\ncontrller:\n  type: inverse-dynamics\n"),
-                          "sim.yaml:2:1: contrller: unknown key (known keys: controller, hal,"));
+                          "sim.yaml:2:1: contrller: unknown key (known keys: blackbox, controller, hal,"));
 }
 
 TEST(ConfigErrors, WrongType) {

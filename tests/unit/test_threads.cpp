@@ -210,6 +210,34 @@ TEST(ThreadedTelemetry, AFifoNeverBlocksTheWriter) {
   std::filesystem::remove_all(dir_template);
 }
 
+// The black box keeps the last `capacity` ticks, whatever the decimation, and writes them when
+// a fault latches: the file ends with the fault tick; only one per fault.
+TEST(ThreadedTelemetry, TheBlackBoxHoldsTheLastTicksUpToTheFault) {
+  char dir_template[] = "/tmp/armctl-bb-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  SpscRing<TickRecord> ring(1024);
+  TelemetryWriter writer(ring, "", 100, 0.0);  // no file, and decimation would hide ticks
+  writer.set_black_box({300, dir_template});
+  writer.start();
+  TickRecord r;
+  for (std::uint64_t k = 0; k < 1000; ++k) {
+    r.tick = k;
+    r.state = k < 900 ? LoopState::kRunning : LoopState::kFault;
+    r.u = {k < 900 ? 1.0 : 0.0, 0.0};
+    while (!ring.push(r)) std::this_thread::yield();
+  }
+  writer.stop();
+  EXPECT_EQ(writer.black_boxes(), 1u) << "one fault, one black box";
+  const std::string path = writer.last_black_box();
+  EXPECT_NE(path.find(std::string(dir_template) + "/blackbox-"), std::string::npos) << path;
+  EXPECT_NE(path.find("-tick900.csv"), std::string::npos) << path;
+  const std::vector<std::uint64_t> ticks = ticks_in(path);
+  ASSERT_EQ(ticks.size(), 300u);
+  EXPECT_EQ(ticks.front(), 601u);
+  EXPECT_EQ(ticks.back(), 900u) << "the last row is the fault tick";
+  std::filesystem::remove_all(dir_template);
+}
+
 // A device or a pipe is written as it is: never renamed, whatever the limit.
 TEST(ThreadedTelemetry, ADeviceIsNeverRotated) {
   SpscRing<TickRecord> ring(1024);

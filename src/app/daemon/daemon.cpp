@@ -122,6 +122,8 @@ std::string restart_only_change(const Config& a, const Config& b) {
            differ("socket.mode", a.socket.mode, b.socket.mode),
            differ("socket.group", a.socket.group, b.socket.group),
            differ("telemetry.path", a.telemetry.path, b.telemetry.path),
+           differ("blackbox.seconds", a.blackbox.seconds, b.blackbox.seconds),
+           differ("blackbox.dir", a.blackbox.dir, b.blackbox.dir),
        }) {
     if (!s.empty()) return s;
   }
@@ -167,6 +169,8 @@ class Daemon {
   // time.
   bool wait_for_loop(const std::function<bool()>& taken) const;
   void drain_events();
+  // A black box the writer has just written: its status and config beside it, and a log line.
+  void finish_black_box();
   void live_line();
   void shutdown_loop();
   // Every wake-up: SIGTERM/SIGINT end the run; any number of SIGHUPs make one reload.
@@ -204,6 +208,8 @@ class Daemon {
   bool exiting_ = false;
   bool telemetry_error_logged_ = false;
   std::string last_fault_;
+  std::uint64_t black_boxes_seen_ = 0;
+  std::string black_box_file_;
   LoopState last_logged_state_ = LoopState::kReady;
 };
 
@@ -284,6 +290,8 @@ std::string Daemon::status_json() {
       .add("telemetry_error", writer_->error())
       .add("telemetry_rotations", static_cast<unsigned long long>(writer_->rotations()))
       .add("telemetry_sink_dropped", static_cast<unsigned long long>(writer_->sink_dropped()))
+      .add("blackbox_file", black_box_file_)
+      .add("blackboxes", static_cast<unsigned long long>(black_boxes_seen_))
       .raw("loop_allocations",
            allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
       .raw("loop_page_faults", loop_page_faults_json())
@@ -466,6 +474,31 @@ void Daemon::drain_events() {
   }
 }
 
+void Daemon::finish_black_box() {
+  const std::uint64_t n = writer_->black_boxes();
+  if (n == black_boxes_seen_) return;
+  black_boxes_seen_ = n;
+  const std::string path = writer_->last_black_box();
+  if (path.rfind("cannot write", 0) == 0) {
+    spdlog::error("black box: {}", path);
+    return;
+  }
+  black_box_file_ = path;
+  // The status now (a few ms after the fault: state, fault, counters) and the config in force.
+  const auto write_beside = [&](const std::string& file, const std::string& text) {
+    std::FILE* f = std::fopen(file.c_str(), "wx");
+    const bool ok = f != nullptr && std::fputs(text.c_str(), f) >= 0;
+    if (f == nullptr || std::fclose(f) != 0 || !ok) {
+      spdlog::error("black box: cannot write {}: {}", file, std::strerror(errno));
+    }
+  };
+  write_beside(path + ".status.json", status_json() + "\n");
+  write_beside(path + ".yaml", active_->text);
+  spdlog::error(
+      "black box: {} (the last {} s of ticks up to the fault; status and config beside it)", path,
+      active_->blackbox.seconds);
+}
+
 void Daemon::live_line() {
   TickRecord r;
   if (!loop_->last_record(r)) return;
@@ -560,6 +593,7 @@ void Daemon::shutdown_loop() {
   loop_joined_ = true;
   drain_events();
   writer_->stop();
+  finish_black_box();  // one the last drain wrote
 }
 
 int Daemon::run() {
@@ -627,6 +661,20 @@ int Daemon::run() {
     spdlog::error("telemetry.path: {}", e.what());
     spdlog::shutdown();
     return 2;
+  }
+  if (cfg.blackbox.seconds > 0.0) {
+    // systemd's StateDirectory= (/var/lib/armctl), else /tmp; STATE_DIRECTORY may list several.
+    std::string dir = cfg.blackbox.dir;
+    if (dir.empty()) {
+      const char* state = std::getenv("STATE_DIRECTORY");
+      dir = state != nullptr && *state != '\0'
+                ? std::string(state).substr(0, std::string(state).find(':'))
+                : "/tmp";
+    }
+    writer_->set_black_box(
+        {static_cast<std::size_t>(std::ceil(cfg.blackbox.seconds / cfg.loop.period_s)), dir});
+    spdlog::info("black box: the last {} s of ticks go to {} on a fault", cfg.blackbox.seconds,
+                 printable(dir));
   }
   if (std::string error; !server_.open(cfg.socket, error)) {
     spdlog::error("{}", error);
@@ -717,6 +765,7 @@ int Daemon::run() {
     }
     finish_reload();
     drain_events();
+    finish_black_box();
     if (!telemetry_error_logged_) {
       if (const std::string e = writer_->error(); !e.empty()) {
         spdlog::error("{}", e);  // the loop goes on; status and the exit status tell it too
