@@ -161,6 +161,20 @@ ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev) {
     plan.enable.subdevice = static_cast<unsigned>(cfg.enable.subdevice);
     plan.enable.channel = static_cast<unsigned>(cfg.enable.channel);
   }
+  if (cfg.has_heartbeat) {
+    const std::string key = "hal.comedi.heartbeat";
+    check_channel(dev, key, cfg.heartbeat, {SubdeviceType::kDio, SubdeviceType::kDo},
+                  "a digital output or digital I/O");
+    if (cfg.has_enable && cfg.enable.subdevice == cfg.heartbeat.subdevice &&
+        cfg.enable.channel == cfg.heartbeat.channel) {
+      fail(key, where(static_cast<unsigned>(cfg.heartbeat.subdevice),
+                      static_cast<unsigned>(cfg.heartbeat.channel)) +
+                    " is also hal.comedi.enable");
+    }
+    plan.heartbeat.present = true;
+    plan.heartbeat.subdevice = static_cast<unsigned>(cfg.heartbeat.subdevice);
+    plan.heartbeat.channel = static_cast<unsigned>(cfg.heartbeat.channel);
+  }
   return plan;
 }
 
@@ -181,6 +195,14 @@ ComediHal::ComediHal(const ComediConfig& cfg, std::unique_ptr<ComediDevice> devi
     enable_insn_ = Insn{
         kInsnWrite, 1, &enable_data_, plan_.enable.subdevice, chanspec(plan_.enable.channel), {}};
   }
+  if (plan_.heartbeat.present) {
+    write_list_[2] = Insn{kInsnWrite,
+                          1,
+                          &heartbeat_data_,
+                          plan_.heartbeat.subdevice,
+                          chanspec(plan_.heartbeat.channel),
+                          {}};
+  }
   setup(mode);
 }
 
@@ -191,15 +213,15 @@ void ComediHal::setup(SetupMode mode) {
   // Outputs first: whatever the card held before, the amplifiers see 0 V from here on.
   if (write_zero() != HalStatus::kOk) device_error("hal.comedi.dacs", "writing 0 V");
   if (plan_.enable.present) {
-    Sample direction = kConfigDioOutput;
-    Insn config{kInsnConfig, 1, &direction, plan_.enable.subdevice, chanspec(plan_.enable.channel),
-                {}};
-    if (device_->do_insnlist(&config, 1) != 1) {
-      device_error(
-          "hal.comedi.enable",
-          "configuring " + where(plan_.enable.subdevice, plan_.enable.channel) + " as an output");
-    }
+    configure_output_line(plan_.enable, "hal.comedi.enable");
     if (set_enable(false) != HalStatus::kOk) device_error("hal.comedi.enable", "driving it low");
+  }
+  if (plan_.heartbeat.present) {
+    configure_output_line(plan_.heartbeat, "hal.comedi.heartbeat");
+    heartbeat_data_ = 0;
+    if (device_->do_insnlist(&write_list_[2], 1) != 1) {
+      device_error("hal.comedi.heartbeat", "driving it low");
+    }
   }
   if (mode == SetupMode::kOutputsOnly) return;
   if (plan_.board == Board::kS626) {
@@ -228,6 +250,15 @@ void ComediHal::setup(SetupMode mode) {
     } else {
       unwrap_[i].reset(read_data_[i], 0);
     }
+  }
+}
+
+void ComediHal::configure_output_line(const EnablePlan& line, const std::string& key) {
+  Sample direction = kConfigDioOutput;
+  Insn config{kInsnConfig, 1, &direction, line.subdevice, chanspec(line.channel), {}};
+  if (device_->do_insnlist(&config, 1) != 1) {
+    throw HalError(key + ": configuring " + where(line.subdevice, line.channel) +
+                   " as an output failed: " + device_->error_text());
   }
 }
 
@@ -270,8 +301,10 @@ HalStatus ComediHal::read(HalReading& out) noexcept {
   return HalStatus::kOk;
 }
 
-HalStatus ComediHal::write_codes(const char* what) noexcept {
-  if (device_->do_insnlist(write_list_.data(), 2) != 2) {
+HalStatus ComediHal::write_codes(const char* what, bool with_heartbeat) noexcept {
+  const unsigned n = with_heartbeat && plan_.heartbeat.present ? 3u : 2u;
+  if (with_heartbeat && plan_.heartbeat.present) heartbeat_data_ ^= 1u;  // one edge per tick
+  if (device_->do_insnlist(write_list_.data(), n) != static_cast<int>(n)) {
     set_error(what, device_->error_text());
     return HalStatus::kWriteFailed;
   }
@@ -282,7 +315,7 @@ HalStatus ComediHal::write(const Eigen::Vector2d& u_V) noexcept {
   for (std::size_t i = 0; i < 2; ++i) {
     write_data_[i] = plan_.dacs[i].codec.encode(u_V(static_cast<Eigen::Index>(i)));
   }
-  const HalStatus s = write_codes("D/A write");
+  const HalStatus s = write_codes("D/A write", true);
   if (s == HalStatus::kOk && !u_V.allFinite()) {
     // encode() gave the 0 V code for the non-finite component; the loop must still hear of it.
     set_error("D/A write", "non-finite command (0 V written)");
@@ -293,7 +326,7 @@ HalStatus ComediHal::write(const Eigen::Vector2d& u_V) noexcept {
 
 HalStatus ComediHal::write_zero() noexcept {
   for (std::size_t i = 0; i < 2; ++i) write_data_[i] = plan_.dacs[i].codec.zero_code();
-  return write_codes("D/A write of 0 V");
+  return write_codes("D/A write of 0 V", false);
 }
 
 HalStatus ComediHal::set_enable(bool on) noexcept {

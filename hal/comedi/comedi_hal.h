@@ -66,6 +66,7 @@ struct ChannelPlan {
   std::array<EncoderPlan, 2> encoders;
   std::array<DacPlan, 2> dacs;
   EnablePlan enable;
+  EnablePlan heartbeat;  // the same kind of line: a digital output
 };
 
 // "s626" | "generic" (the configuration loader admits only these).
@@ -105,11 +106,14 @@ class ComediHal final : public Hal {
   // The D/A codes of the last write (for tools and tests).
   [[nodiscard]] const std::array<Sample, 2>& dac_codes() const noexcept { return write_data_; }
   [[nodiscard]] const std::array<Sample, 2>& raw_counts() const noexcept { return read_data_; }
+  // The heartbeat line's last level (0 or 1).
+  [[nodiscard]] Sample heartbeat_level() const noexcept { return heartbeat_data_; }
   [[nodiscard]] ComediDevice& device() noexcept { return *device_; }
 
  private:
   void set_error(const char* what, const char* detail) noexcept;
-  [[nodiscard]] HalStatus write_codes(const char* what) noexcept;
+  [[nodiscard]] HalStatus write_codes(const char* what, bool with_heartbeat) noexcept;
+  void configure_output_line(const EnablePlan& line, const std::string& key);
   void setup(SetupMode mode);
 
   std::unique_ptr<ComediDevice> device_;
@@ -117,8 +121,11 @@ class ComediHal final : public Hal {
   // The instruction lists and the buffers they point at, built once in the constructor.
   std::array<Insn, 2> read_list_{};
   std::array<Sample, 2> read_data_{};
-  std::array<Insn, 2> write_list_{};
+  // The D/As, then the heartbeat line where there is one: write() sends all (one list, the
+  // heartbeat toggled), write_zero() only the D/As (the heartbeat holds still).
+  std::array<Insn, 3> write_list_{};
   std::array<Sample, 2> write_data_{};
+  Sample heartbeat_data_ = 0;
   Insn enable_insn_{};
   Sample enable_data_ = 0;
   std::array<CountUnwrapper, 2> unwrap_;

@@ -293,7 +293,7 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h, std::array<bool, 
   const YAML::Node c = n["comedi"];
   if (!c.IsDefined()) return;
   const std::string p = "hal.comedi";
-  if (!r.section(c, p, {"device", "board", "encoders", "dacs", "enable"})) return;
+  if (!r.section(c, p, {"device", "board", "encoders", "dacs", "enable", "heartbeat"})) return;
   r.string(c, p, "device", h.comedi.device);
   r.choice(c, p, "board", {"s626", "generic"}, h.comedi.board);
   for (const char* list : {"encoders", "dacs"}) {
@@ -330,6 +330,11 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h, std::array<bool, 
   if (e.IsDefined()) {
     h.comedi.has_enable = true;
     read_comedi_channel(r, e, p + ".enable", h.comedi.enable, false, false);
+  }
+  const YAML::Node hb = c["heartbeat"];
+  if (hb.IsDefined()) {
+    h.comedi.has_heartbeat = true;
+    read_comedi_channel(r, hb, p + ".heartbeat", h.comedi.heartbeat, false, false);
   }
 }
 

@@ -64,6 +64,11 @@ struct ComediConfig {
   std::array<double, 2> dac_limit_V{0.0, 0.0};
   bool has_enable = false;
   ComediChannel enable{};
+  // A digital output toggled once per tick while the outputs are live (Running, Stopping) and
+  // left still otherwise: an external retriggerable monostable or charge pump on it cuts the
+  // amplifier enable when the toggling stops (a stop, a fault, a hung PC). docs/rig.md.
+  bool has_heartbeat = false;
+  ComediChannel heartbeat{};
   bool operator==(const ComediConfig&) const = default;
 };
 

@@ -5,6 +5,7 @@
 #ifdef ARMCTL_HAVE_COMEDI
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -291,6 +292,75 @@ TEST(ComediRealtime, EnableLineFollowsSetEnable) {
   EXPECT_EQ(f.value(3, 15), 1u);
   ASSERT_EQ(hal->set_enable(false), HalStatus::kOk);
   EXPECT_EQ(f.value(3, 15), 0u);
+}
+
+// The heartbeat for an external hardware watchdog: one edge per tick while the outputs are
+// live (Running, Stopping), in the same instruction list as the D/As; still in Ready and in
+// Fault, and still when nothing ticks (a hung PC: nothing writes at all).
+TEST(ComediRealtime, HeartbeatTogglesOnlyWhileTheOutputsAreLive) {
+  const ConfigResult r = load_config(std::string(ARMCTL_SOURCE_DIR) + "/config/rig.yaml");
+  ASSERT_TRUE(r.config);
+  Config cfg = *r.config;
+  cfg.hal.comedi.has_heartbeat = true;
+  cfg.hal.comedi.heartbeat = ComediChannel{2, 0, 0, 1.0};
+  cfg.limits.encoder_frozen_s = 60.0;  // the fake's encoders never move
+  FakeComediDevice f(s626_device_info());
+  auto hal = make(cfg.hal.comedi, f);
+  EXPECT_EQ(f.value(2, 0), 0u) << "driven low at set-up";
+  ControlCore core(cfg, *hal);
+  core.prime();
+  TickRecord rec;
+  std::uint64_t k = 0;
+  const auto run = [&](int ticks) {
+    std::vector<unsigned> levels;
+    for (int i = 0; i < ticks; ++i) {
+      core.tick(k++, rec);
+      levels.push_back(f.value(2, 0));
+    }
+    return levels;
+  };
+  std::vector<unsigned> ready = run(20);
+  EXPECT_TRUE(std::all_of(ready.begin(), ready.end(), [](unsigned v) { return v == 0; }))
+      << "toggled in Ready";
+  core.command(Command::kStart);
+  std::vector<unsigned> running = run(50);
+  ASSERT_EQ(rec.state, LoopState::kRunning);
+  for (std::size_t i = 1; i < running.size(); ++i) {
+    EXPECT_NE(running[i], running[i - 1]) << "no edge at running tick " << i;
+  }
+  core.command(Command::kStop);
+  (void)run(200);  // Stopping (still live: toggling), then Ready
+  ASSERT_EQ(rec.state, LoopState::kReady);
+  std::vector<unsigned> after = run(20);
+  EXPECT_TRUE(std::all_of(after.begin(), after.end(), [&](unsigned v) { return v == after[0]; }))
+      << "toggled after the stop";
+  core.command(Command::kStart);
+  (void)run(10);
+  core.raise_fault(FaultCode::kOverrun);
+  (void)run(1);
+  ASSERT_EQ(rec.state, LoopState::kFault);
+  std::vector<unsigned> fault = run(20);
+  EXPECT_TRUE(std::all_of(fault.begin(), fault.end(), [&](unsigned v) { return v == fault[0]; }))
+      << "toggled in Fault";
+}
+
+TEST(ComediSetupErrors, TheHeartbeatIsADigitalOutputOfItsOwn) {
+  FakeComediDevice f(s626_device_info());
+  ComediConfig c = rig_config();
+  c.has_enable = true;
+  c.enable = ComediChannel{3, 15, 0, 1.0};
+  c.has_heartbeat = true;
+  c.heartbeat = ComediChannel{3, 15, 0, 1.0};
+  try {
+    (void)make(c, f);
+    ADD_FAILURE() << "the heartbeat on the enable line was accepted";
+  } catch (const HalError& e) {
+    EXPECT_NE(std::string(e.what()).find("hal.comedi.heartbeat: "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("is also hal.comedi.enable"), std::string::npos)
+        << e.what();
+  }
+  c.heartbeat = ComediChannel{1, 0, 0, 1.0};  // an analog output
+  EXPECT_THROW((void)make(c, f), HalError);
 }
 
 TEST(ComediRealtime, WithoutAnEnableLineSetEnableDoesNothing) {
