@@ -43,6 +43,23 @@ expect_usage_error() {
 expect_usage_error "missing config file" "$WORK/no-such.yaml" \
   simulate --config "$WORK/no-such.yaml"
 
+# Numbers are decimal: strtod would take 0x10 as 16, inf and nan.
+expect_usage_error "hexadecimal duration" "--duration: expected a positive number of seconds, got '0x10'" \
+  simulate --config "$CONFIG" --duration 0x10
+expect_usage_error "infinite duration" "--duration: expected a positive number of seconds, got 'inf'" \
+  simulate --config "$CONFIG" --duration inf
+# A short --duration with the default settle time is the duration's fault, not --settle's.
+expect_usage_error "duration within the default settle" "--duration: 1 s leaves nothing after the default settle time of 2 s" \
+  simulate --config "$CONFIG" --duration 1
+expect_usage_error "settle past the duration" "--settle: expected less than --duration (1 s), got 1.5 s" \
+  simulate --config "$CONFIG" --duration 1 --settle 1.5
+# A directory or a FIFO as a file: named for what it is, never read or waited on.
+expect_usage_error "report of a directory" "$WORK: telemetry is a directory, not a regular file" \
+  report "$WORK" --out "$WORK/rep"
+mkfifo "$WORK/fifo.csv"
+expect_usage_error "report of a FIFO" "$WORK/fifo.csv: telemetry is a FIFO, not a regular file" \
+  report "$WORK/fifo.csv" --out "$WORK/rep"
+
 # A full disk (/dev/full fails every write): the run fails naming the file and the reason
 # instead of leaving a truncated CSV behind as if it were whole.
 expect_usage_error "telemetry on a full disk" "/dev/full: telemetry write failed: No space left on device" \
