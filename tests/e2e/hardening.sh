@@ -137,9 +137,50 @@ assert dt < 3.0, dt
 PY
 wait_state Ready
 echo "ok: stop reaches the daemon through idle and flooding clients"
+# SIGTERM under the same load: the daemon begins its safe stop within a wake-up and exits after
+# the ramp (run.stop_ramp_s 0.05 s) and the telemetry flush.
+stop_daemon  # (after a stop at 0.3 m/s the unpowered arm may coast into a Fault: start anew)
+start "$WORK/sim.yaml"
+wait_state Running
+python3 - "$SOCK" "$DPID" <<'PY' || fail "SIGTERM under a flood"
+import os, signal, socket, sys, time
+path, pid = sys.argv[1], int(sys.argv[2])
+def conn():
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.connect(path)
+    s.setblocking(False)
+    return s
+held = [conn() for _ in range(30)]
+flood = conn()
+try:
+    flood.send(b'{"cmd":"reload"}\n' * 3855)
+except BlockingIOError:
+    pass
+for _ in range(20):
+    d = conn()
+    try:
+        d.send(b'{"cmd":"status"}\n' * 3000)
+    except BlockingIOError:
+        pass
+    held.append(d)
+time.sleep(0.2)
+t0 = time.monotonic()
+os.kill(pid, signal.SIGTERM)
+while os.path.exists(f"/proc/{pid}") and open(f"/proc/{pid}/stat").read().split()[2] != "Z":
+    if time.monotonic() - t0 > 30:
+        sys.exit("armctld still running 30 s after SIGTERM under the flood")
+    time.sleep(0.005)
+dt = time.monotonic() - t0
+print(f"SIGTERM to exit under the flood: {dt * 1e3:.0f} ms (of which the stop ramp is 50 ms)")
+assert dt < 5.0, dt
+PY
+rc=0
+wait "$DPID" || rc=$?
+DPID=
+[ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM under the flood"
+grep -q "Terminated: stopping safely" "$WORK/err" || fail "SIGTERM not logged"
 
 # ---- 4. requests take effect in the order sent ---------------------------------------------------
-stop_daemon
 # The slow circle: after a stop the unpowered arm coasts, and from the 0.3 m/s circle it can
 # coast into the workspace limit (a Fault in Ready); at 0.05 m/s it comes to rest inside.
 sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
