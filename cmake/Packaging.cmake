@@ -194,10 +194,12 @@ if(ARMCTL_BUILD_TESTS AND TARGET armctld)
   # enable_testing() comes later in the top-level file; calling it here is harmless and makes
   # these add_test() count (as in cmake/Comedi.cmake).
   enable_testing()
+  # --file-only: the files are for the rig PC, where the package creates group armctl; the
+  # build host need not have it.
   add_test(NAME package_bench_config
-    COMMAND armctld --check-config ${_armctl_gen}/bench.yaml)
+    COMMAND armctld --check-config ${_armctl_gen}/bench.yaml --file-only)
   add_test(NAME package_rig_config
-    COMMAND armctld --check-config ${PROJECT_SOURCE_DIR}/config/rig.yaml)
+    COMMAND armctld --check-config ${PROJECT_SOURCE_DIR}/config/rig.yaml --file-only)
   set_tests_properties(package_bench_config package_rig_config PROPERTIES LABELS package)
   # The unit's hardening, offline: exposure must stay at or below 4.0 ("OK"). The full check,
   # on the installed unit under a booted systemd, is tests/systemd/e2e-nspawn.sh.

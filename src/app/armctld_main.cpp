@@ -15,7 +15,7 @@ void usage(std::FILE* f) {
   std::fputs(
       "usage: armctld --config FILE [--duration S] [--summary FILE.json] [--telemetry FILE.csv]\n"
       "               [--live]\n"
-      "       armctld --check-config FILE\n"
+      "       armctld --check-config FILE [--file-only]\n"
       "       armctld --zero-outputs --config FILE   (0 V on every D/A, amplifier disabled)\n",
       f);
 }
@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   try {
     const armctl::Args args(
         args_in, {"--config", "--duration", "--summary", "--telemetry", "--check-config"},
-        {"--live", "--help", "--zero-outputs"});
+        {"--live", "--help", "--zero-outputs", "--file-only"});
     if (args.has("--help")) {
       usage(stdout);
       return 0;
@@ -62,7 +62,10 @@ int main(int argc, char** argv) {
       const armctl::ConfigResult r = armctl::load_config(*file);
       for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
       if (!r.config) return 2;
-      const std::vector<std::string> host = armctl::check_on_this_host(*r.config);
+      // --file-only: the file alone, for a config that will run on another host (packaging).
+      const std::vector<std::string> host =
+          args.has("--file-only") ? std::vector<std::string>{}
+                                  : armctl::check_on_this_host(*r.config);
       for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
       if (!host.empty()) return 2;
       std::printf("%s: ok (hash %s)\n", file->c_str(), r.config->hash.c_str());
