@@ -63,9 +63,9 @@ int main(int argc, char** argv) {
       for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
       if (!r.config) return 2;
       // --file-only: the file alone, for a config that will run on another host (packaging).
-      const std::vector<std::string> host =
-          args.has("--file-only") ? std::vector<std::string>{}
-                                  : armctl::check_on_this_host(*r.config);
+      const std::vector<std::string> host = args.has("--file-only")
+                                                ? std::vector<std::string>{}
+                                                : armctl::check_on_this_host(*r.config);
       for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
       if (!host.empty()) return 2;
       std::printf("%s: ok (hash %s)\n", file->c_str(), r.config->hash.c_str());

@@ -510,19 +510,21 @@ void check_circle_feasible(Reader& r, const YAML::Node& root, const Config& c) {
     if (!joint_reference(kin, ref.y, ref.ydot, ref.yddot, jr)) continue;  // reach: checked above
     const Vec2 u = dyn.inertia(jr.q) * jr.qddot + dyn.nonlinear_terms(jr.q, jr.qdot);
     for (int i = 0; i < 2; ++i) {
-      if (std::abs(jr.qdot(i)) > c.limits.max_joint_speed_rad_s) {
+      const double speed = std::abs(jr.qdot(i));  // [rad/s]
+      const double volts = std::abs(u(i));        // [V]
+      if (speed > c.limits.max_joint_speed_rad_s) {
         std::snprintf(buf, sizeof buf,
                       "at t = %.3f s joint %d speed %.3g rad/s exceeds "
                       "limits.max_joint_speed_rad_s = %.3g rad/s (trajectory.speed_mps too high)",
-                      t, i + 1, std::abs(jr.qdot(i)), c.limits.max_joint_speed_rad_s);
+                      t, i + 1, speed, c.limits.max_joint_speed_rad_s);
         r.error(mark, "trajectory", buf);
         return;
       }
-      if (!(std::abs(u(i)) <= kFeedforwardShare * c.limits.u_max_V(i))) {
+      if (!(volts <= kFeedforwardShare * c.limits.u_max_V(i))) {
         std::snprintf(buf, sizeof buf,
                       "at t = %.3f s joint %d needs %.3g V by the model's inverse dynamics, over "
                       "90 %% of limits.u_max_V = %.3g V (trajectory.speed_mps too high)",
-                      t, i + 1, std::abs(u(i)), c.limits.u_max_V(i));
+                      t, i + 1, volts, c.limits.u_max_V(i));
         r.error(mark, "trajectory", buf);
         return;
       }

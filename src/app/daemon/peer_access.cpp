@@ -69,8 +69,8 @@ bool path_readable(const std::string& abs, const PeerCredentials& peer,
 }  // namespace
 
 std::string peer_read_refusal(const PeerCredentials& peer, const std::string& path) {
-  const std::string refusal = printable(path) + ": the client (uid " + std::to_string(peer.uid) +
-                              ") may not read this file; nothing was read";
+  std::string refusal = printable(path) + ": the client (uid " + std::to_string(peer.uid) +
+                        ") may not read this file; nothing was read";
   // The daemon's own user, or root: nothing the daemon reads is hidden from them.
   if (peer.uid == 0 || peer.uid == ::geteuid()) return "";
   if (path.empty() || path.front() != '/') return refusal;  // armctl sends absolute paths
