@@ -79,7 +79,11 @@ chmod 600 "$WORK/shadow"
 sed -e 's/^  mode: "0660"/  mode: "0666"/' "$WORK/sim.yaml" >"$WORK/open.yaml"
 stop_daemon
 start "$WORK/open.yaml"
-out=$(setpriv --reuid=nobody --regid=nogroup --clear-groups "$BIN/armctl" reload "$WORK/shadow" \
+# The client runs as nobody from a copy in $WORK: the build tree's directories may be closed to
+# other users.
+cp "$BIN/armctl" "$WORK/armctl-client"
+chmod 755 "$WORK/armctl-client"
+out=$(setpriv --reuid=nobody --regid=nogroup --clear-groups "$WORK/armctl-client" reload "$WORK/shadow" \
   --socket "$SOCK" 2>&1) && fail "an unprivileged client's reload of a root-only file applied"
 grep -q "SECRET" <<<"$out" && fail "the reply disclosed the file: $out"
 grep -q "may not read this file; nothing was read" <<<"$out" || fail "unprivileged reload: $out"
