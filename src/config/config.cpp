@@ -1,6 +1,7 @@
 #include "config/config.h"
 
 #include <grp.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cerrno>
@@ -67,6 +68,26 @@ std::string render(const YAML::Node& n) {
   }
   return out + "}";
 }
+
+// Counts the documents a parser step sees, and where the second begins; builds nothing.
+struct DocumentCounter final : YAML::EventHandler {
+  int documents = 0;
+  YAML::Mark second_start;
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents == 2) second_start = mark;
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
 
 // Walks the document against the schema, collecting every error with its position.
 class Reader {
@@ -631,14 +652,19 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
   Reader r(name, result.errors);
   YAML::Node root;
   try {
-    // Every document is parsed: yaml-cpp's Load() would silently ignore those after the first.
-    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
-    if (docs.size() > 1) {
-      r.error(docs[1].Mark(), "(document)",
+    // A second document is an error: yaml-cpp's Load() would silently ignore it. Counted with
+    // at most two parser steps, not LoadAll(), which loops forever on some malformed inputs
+    // (found by the config fuzzer).
+    std::istringstream stream(text);
+    YAML::Parser parser(stream);
+    DocumentCounter counter;
+    if (parser.HandleNextDocument(counter) && parser.HandleNextDocument(counter) &&
+        counter.documents > 1) {
+      r.error(counter.second_start, "(document)",
               "a second YAML document (after ---); a config file holds exactly one");
       return result;
     }
-    if (!docs.empty()) root = docs.front();
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     r.error(e.mark, "(document)", "YAML syntax error: " + e.msg);
     return result;

@@ -348,7 +348,7 @@ TEST(ConfigStrict, QuotedNumbersAndYaml11BooleansAreRefused) {
 
 TEST(ConfigStrict, ASecondDocumentIsRefused) {
   EXPECT_EQ(only_error("loop: {priority: 80}\n---\nloop: {priority: 9}\n"),
-            "sim.yaml:3:1: (document): a second YAML document (after ---); a config file holds "
+            "sim.yaml:2:1: (document): a second YAML document (after ---); a config file holds "
             "exactly one");
 }
 
