@@ -76,7 +76,10 @@ echo "ok: special files refused without blocking"
 # ---- 2. a reload never discloses a file its sender could not read ------------------------------
 printf 'root:$6$SECRETHASH:19000:0:99999:7:::\n' >"$WORK/shadow"
 chmod 600 "$WORK/shadow"
-sed -e 's/^  mode: "0660"/  mode: "0666"/' "$WORK/sim.yaml" >"$WORK/open.yaml"
+# (The slow circle, as below: the stop in section 3 must end in Ready, not in a coasting Fault.)
+sed -e 's/^  mode: "0660"/  mode: "0666"/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
+  "$WORK/sim.yaml" >"$WORK/open.yaml"
+grep -q "^  speed_mps: 0.05" "$WORK/open.yaml" || fail "could not slow the circle"
 stop_daemon
 start "$WORK/open.yaml"
 # The client runs as nobody from a copy in $WORK: the build tree's directories may be closed to
