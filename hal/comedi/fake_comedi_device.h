@@ -26,7 +26,7 @@ struct DeviceInfo {
   std::vector<FakeSubdevice> subdevices;
 };
 
-// The Sensoray 626 as the stock driver presents it (NOTES.md, s626.c's auto_attach).
+// The Sensoray 626 as the stock driver presents it (docs/rig.md, "Wiring"; s626.c's auto_attach).
 [[nodiscard]] DeviceInfo s626_device_info();
 // The comedi_test driver: 0 AI and 1 AO, 8 channels, 16 bit, ranges +-10 V and +-5 V.
 [[nodiscard]] DeviceInfo comedi_test_device_info();

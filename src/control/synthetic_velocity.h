@@ -9,7 +9,8 @@
 // Discretised with forward Euler at the sample period T: x[k+1] = x[k] - T theta[k] and
 // xi[k+1] = xi[k] + T xidot[k]. Forward Euler keeps theta an unbiased estimate of qdot (for a
 // ramp q = v t it converges to v exactly); a ZOH-exact filter would have a gain
-// aT / (1 - exp(-aT)) = 1.27 at a = 500 1/s (NOTES.md, "Discrete time"). Stable for 0 < a T < 2.
+// aT / (1 - exp(-aT)) = 1.27 at a = 500 1/s (docs/paper-notes.md, "Discrete time"). Stable for 0 <
+// a T < 2.
 #pragma once
 
 #include "control/controller.h"
@@ -30,8 +31,8 @@ class SyntheticVelocityController {
   SyntheticVelocityController(const RigParams& model, const CircleParams& circle,
                               const SyntheticVelocityGains& gains, double period_s) noexcept;
 
-  // Initialises x so that theta(0) = 0: x(0) = -q(0) - A^-1 omega_d(0, q(0)) (NOTES.md item 5),
-  // and xi(0) = 0.
+  // Initialises x so that theta(0) = 0: x(0) = -q(0) - A^-1 omega_d(0, q(0)) (docs/paper-notes.md
+  // item 5), and xi(0) = 0.
   void reset(const ControlInput& in) noexcept;
   void step(const ControlInput& in, ControlOutput& out) noexcept;
 

@@ -1,7 +1,7 @@
 // The experimental arm's model in volt units, (43)-(48):
 //   M(q) qddot + C(q, qdot) qdot + Fv qdot + f_cl(qdot) + g(q) = u,   g = 0 (horizontal arm)
-// M-bar is not symmetric (each row is scaled by its own motor constant, NOTES.md item 4), so it
-// is inverted with a general 2x2 inverse, never a Cholesky factorisation.
+// M-bar is not symmetric (each row is scaled by its own motor constant, docs/paper-notes.md item
+// 4), so it is inverted with a general 2x2 inverse, never a Cholesky factorisation.
 #pragma once
 
 #include <Eigen/Core>

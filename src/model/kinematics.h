@@ -1,5 +1,5 @@
 // Kinematics of the planar two-link arm (Section 4.1, with the typos of the text corrected:
-// see shared/paper/NOTES.md items 1 and 2).
+// see docs/paper-notes.md items 1 and 2).
 //
 //   h(q) = [  l1 sin q1 + l2 sin(q1 + q2) ]        J(q) = dh/dq
 //          [ -l1 cos q1 - l2 cos(q1 + q2) ]
@@ -46,7 +46,7 @@ class Kinematics {
 
 // Joint-space reference from a Cartesian one, (50)-(52): q_d = h^-1(y_d),
 // qdot_d = J(q_d)^-1 ydot_d, qddot_d = d/dt(J^-1) ydot_d + J^-1 yddot_d
-// with d/dt(J^-1) = -J^-1 Jdot(q_d, qdot_d) J^-1 (J is square, NOTES.md).
+// with d/dt(J^-1) = -J^-1 Jdot(q_d, qdot_d) J^-1 (J is square: docs/paper-notes.md).
 struct JointReference {
   Vec2 q;      // [rad]
   Vec2 qdot;   // [rad/s]

@@ -23,7 +23,7 @@ class CircleTrajectory {
   explicit CircleTrajectory(const CircleParams& p) noexcept : p_(p) {}
   [[nodiscard]] CartesianReference at(double t_s) const noexcept;
   // Contouring error e_C = r0 - |y - y_c| [m] (Section 4.5), about the centre of the circle
-  // actually tracked (NOTES.md item 3: the text names a different centre).
+  // actually tracked (docs/paper-notes.md item 3: the text names a different centre).
   [[nodiscard]] double contouring_error(const Vec2& y) const noexcept;
   [[nodiscard]] const CircleParams& params() const noexcept { return p_; }
 

@@ -152,7 +152,7 @@ TEST(SyntheticVelocityController, ResetMakesThetaZeroAtTheStart) {
   EXPECT_LE(out.theta.cwiseAbs().maxCoeff(), tol);
   EXPECT_EQ(out.xi, Vec2::Zero());
   EXPECT_GT(out.omega_d.norm(), 1.0);  // the start is far from the circle: omega_d is large
-  // x(0) = -q(0) - A^-1 omega_d(0, q(0)) (NOTES.md item 5).
+  // x(0) = -q(0) - A^-1 omega_d(0, q(0)) (docs/paper-notes.md item 5).
   // (The step has already advanced x by -T theta(0) ~ 0.)
   // Reset again elsewhere, after the states have moved.
   for (int k = 1; k < 300; ++k) c.step(input(k * kT, kQ0 + Vec2(0.001 * k, 0.0)), out);

@@ -1,6 +1,6 @@
-// Kinematics (Section 4.1 with NOTES.md items 1-2), inverse kinematics (50), the joint reference
-// (50)-(52) and the invertibility of M-bar (44). Every tolerance below is derived from the step
-// and the machine epsilon, not guessed; the derivations are in the comments.
+// Kinematics (Section 4.1 with docs/paper-notes.md items 1-2), inverse kinematics (50), the joint
+// reference (50)-(52) and the invertibility of M-bar (44). Every tolerance below is derived from
+// the step and the machine epsilon, not guessed; the derivations are in the comments.
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
@@ -319,8 +319,8 @@ TEST(Dynamics, InertiaIsInvertibleOverTheJointRange) {
     // making M singular (the ratio is 0.70 at worst).
     EXPECT_GT(det / (m(0, 0) * m(1, 1)), 0.6) << "q2 = " << q2;
   }
-  // Not symmetric (rows scaled by different motor constants, NOTES.md item 4): at q2 = 0,
-  // M12 - M21 = theta3 - theta4 + theta2 - theta5 = -0.0311.
+  // Not symmetric (rows scaled by different motor constants, docs/paper-notes.md item 4): at q2 =
+  // 0, M12 - M21 = theta3 - theta4 + theta2 - theta5 = -0.0311.
   const Mat2 m0 = dyn.inertia(Vec2(0.3, 0.0));
   EXPECT_NEAR(m0(0, 1) - m0(1, 0), t[2] - t[3] + t[1] - t[4], 1e-17);
   EXPECT_GT(std::abs(m0(0, 1) - m0(1, 0)), 0.03);
