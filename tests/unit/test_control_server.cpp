@@ -51,7 +51,7 @@ class ControlServerTest : public ::testing::Test {
   // once, and at most for a deadline that only a broken server reaches: the tests wait for
   // what must happen, not for a time a loaded machine may not keep.
   template <typename Done>
-  bool pump_until(ControlServer& server, Done done, std::chrono::milliseconds limit = 10s) {
+  bool pump_until(ControlServer& server, Done done, std::chrono::milliseconds limit = 60s) {
     const auto until = std::chrono::steady_clock::now() + limit;
     std::vector<pollfd> fds;
     do {

@@ -31,14 +31,15 @@ class InputFileTest : public ::testing::Test {
   std::string dir_;
 };
 
-// The read must return at once: run it on another thread and fail (not hang) if it blocks.
-std::string error_within_5_s(const std::string& path) {
+// The read must return at once: run it on another thread and fail (not hang) if it blocks (60 s:
+// far beyond any machine's slowness, and a blocked read never returns).
+std::string error_within_60_s(const std::string& path) {
   auto done = std::async(std::launch::async, [path] {
     std::string error;
     const auto text = read_input_file(path, kMaxConfigBytes, "config file", error);
     return text ? std::string("read ") + std::to_string(text->size()) + " bytes" : error;
   });
-  if (done.wait_for(std::chrono::seconds(5)) != std::future_status::ready) {
+  if (done.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
     ADD_FAILURE() << path << ": the read blocked";
     std::_Exit(1);  // the blocked thread cannot be joined
   }
@@ -48,36 +49,36 @@ std::string error_within_5_s(const std::string& path) {
 TEST_F(InputFileTest, AFifoIsRefusedWithoutBlocking) {
   const std::string fifo = dir_ + "/f";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
-  EXPECT_EQ(error_within_5_s(fifo), fifo + ": config file is a FIFO, not a regular file");
+  EXPECT_EQ(error_within_60_s(fifo), fifo + ": config file is a FIFO, not a regular file");
   // Through a symlink too: what it points to is what counts.
   const std::string link = dir_ + "/link.yaml";
   ASSERT_EQ(symlink(fifo.c_str(), link.c_str()), 0);
-  EXPECT_EQ(error_within_5_s(link), link + ": config file is a FIFO, not a regular file");
+  EXPECT_EQ(error_within_60_s(link), link + ": config file is a FIFO, not a regular file");
 }
 
 TEST_F(InputFileTest, DevicesDirectoriesAndSocketsAreRefused) {
-  EXPECT_EQ(error_within_5_s("/dev/zero"),
+  EXPECT_EQ(error_within_60_s("/dev/zero"),
             "/dev/zero: config file is a character device, not a regular file");
-  EXPECT_EQ(error_within_5_s("/dev/null"),
+  EXPECT_EQ(error_within_60_s("/dev/null"),
             "/dev/null: config file is a character device, not a regular file");
-  EXPECT_EQ(error_within_5_s(dir_), dir_ + ": config file is a directory, not a regular file");
+  EXPECT_EQ(error_within_60_s(dir_), dir_ + ": config file is a directory, not a regular file");
   const std::string sock = dir_ + "/s";
   const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", sock.c_str());
   EXPECT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  EXPECT_EQ(error_within_5_s(sock), sock + ": config file is a socket, not a regular file");
+  EXPECT_EQ(error_within_60_s(sock), sock + ": config file is a socket, not a regular file");
   close(fd);
 }
 
 TEST_F(InputFileTest, ARegularFileAndASymlinkToOneAreRead) {
   const std::string file = dir_ + "/c.yaml";
   std::ofstream(file) << "loop: {}\n";
-  EXPECT_EQ(error_within_5_s(file), "read 9 bytes");
+  EXPECT_EQ(error_within_60_s(file), "read 9 bytes");
   const std::string link = dir_ + "/l.yaml";
   ASSERT_EQ(symlink(file.c_str(), link.c_str()), 0);
-  EXPECT_EQ(error_within_5_s(link), "read 9 bytes");
+  EXPECT_EQ(error_within_60_s(link), "read 9 bytes");
 }
 
 TEST_F(InputFileTest, TheLimitIsExactAndMissingFilesSayWhy) {
@@ -99,7 +100,7 @@ TEST_F(InputFileTest, LoadConfigRefusesAFifo) {
   const std::string fifo = dir_ + "/sim.yaml";
   ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
   auto done = std::async(std::launch::async, [fifo] { return load_config(fifo); });
-  ASSERT_EQ(done.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  ASSERT_EQ(done.wait_for(std::chrono::seconds(60)), std::future_status::ready);
   const ConfigResult r = done.get();
   EXPECT_FALSE(r.config);
   ASSERT_EQ(r.errors.size(), 1u);
