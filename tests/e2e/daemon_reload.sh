@@ -8,45 +8,9 @@
 set -euo pipefail
 BIN=$1
 SRC=$2
-WORK=$(mktemp -d)
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $*" >&2
-  tail -20 "$WORK/err" >&2 || true
-  exit 1
-}
-SOCK=$WORK/armctl.sock
+. "$SRC/tests/e2e/lib/daemon.sh"
 CFG=$WORK/sim.yaml
-# Every wait below is for a condition, with a deadline generous enough for a sanitizer build on a
-# loaded machine (it only runs out when something is wrong).
-# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first.
-wait_until() {
-  local deadline=$((SECONDS + $1))
-  shift
-  until "$@"; do
-    ((SECONDS < deadline)) || return 1
-    sleep 0.05
-  done
-}
-# status_is PYEXPR: the daemon's status `s` satisfies the Python expression.
-status_is() {
-  "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null |
-    python3 -c "import json,sys; s=json.load(sys.stdin); sys.exit(0 if ($1) else 1)" 2>/dev/null
-}
-answering() {
-  kill -0 "$DPID" 2>/dev/null || fail "armctld exited before it answered on $SOCK"
-  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1
-}
-# The machines that run the tests are shared and noisy: a burst of overruns must not fault the
-# run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
-  "$SRC/config/sim.yaml" >"$CFG"
+bench_config "$CFG"
 cp "$CFG" "$WORK/original.yaml"
 "$BIN/armctld" --config "$CFG" --telemetry "$WORK/run.csv" --summary "$WORK/summary.json" \
   >"$WORK/out" 2>"$WORK/err" &

@@ -6,48 +6,8 @@
 set -euo pipefail
 BIN=$1
 SRC=$2
-WORK=$(mktemp -d)
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $*" >&2
-  echo "--- daemon stderr" >&2
-  tail -30 "$WORK/err" >&2 || true
-  exit 1
-}
-
-SOCK=$WORK/armctl.sock
-# Every wait below is for a condition, with a deadline generous enough for a sanitizer build on a
-# loaded machine (it only runs out when something is wrong).
-# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first.
-wait_until() {
-  local deadline=$((SECONDS + $1))
-  shift
-  until "$@"; do
-    ((SECONDS < deadline)) || return 1
-    sleep 0.05
-  done
-}
-# status_is PYEXPR: the daemon's status `s` satisfies the Python expression.
-status_is() {
-  "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null |
-    python3 -c "import json,sys; s=json.load(sys.stdin); sys.exit(0 if ($1) else 1)" 2>/dev/null
-}
-# The daemon answers on its socket (then the socket's mode is set and the loop has begun).
-answering() {
-  kill -0 "$DPID" 2>/dev/null || fail "armctld exited before it answered on $SOCK"
-  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1
-}
-# The machines that run the tests are shared and noisy: a burst of overruns must not fault the
-# run here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
-  "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
-grep -q "$SOCK" "$WORK/sim.yaml" || fail "could not point the config at $SOCK"
+. "$SRC/tests/e2e/lib/daemon.sh"
+bench_config "$WORK/sim.yaml"
 
 "$BIN/armctld" --check-config "$WORK/sim.yaml" >/dev/null || fail "--check-config rejected the bench config"
 
@@ -65,7 +25,6 @@ grep -q "^  speed_mps: 0.05" "$WORK/manual.yaml" || fail "could not slow the cir
 DPID=$!
 wait_until 60 answering || fail "armctld did not answer on $SOCK"
 sleep 0.5
-field() { "$BIN/armctl" status --json --socket "$SOCK" | python3 -c "import json,sys; print(json.load(sys.stdin)$1)"; }
 [ "$(field '["state"]')" = Ready ] || fail "autostart false: state is not Ready"
 [ "$(field '["u"]')" = "[0, 0]" ] || fail "Ready but u = $(field '["u"]')"
 if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Ready was accepted"; fi

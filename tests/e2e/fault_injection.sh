@@ -12,53 +12,12 @@ set -euo pipefail
 BIN=$1
 SRC=$2
 command -v python3 >/dev/null || { echo "SKIP: python3 not installed" >&2; exit 77; }
-WORK=$(mktemp -d)
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $*" >&2
-  echo "--- daemon stderr" >&2
-  tail -30 "$WORK/err" >&2 || true
-  exit 1
-}
-
-SOCK=$WORK/armctl.sock
-# Every wait below is for a condition, with a deadline generous enough for a sanitizer build on a
-# loaded machine (it only runs out when something is wrong).
-# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first.
-wait_until() {
-  local deadline=$((SECONDS + $1))
-  shift
-  until "$@"; do
-    ((SECONDS < deadline)) || return 1
-    sleep 0.05
-  done
-}
-# status_is PYEXPR: the daemon's status `s` satisfies the Python expression.
-status_is() {
-  "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null |
-    python3 -c "import json,sys; s=json.load(sys.stdin); sys.exit(0 if ($1) else 1)" 2>/dev/null
-}
-field() { "$BIN/armctl" status --json --socket "$SOCK" | python3 -c "import json,sys; print(json.load(sys.stdin)$1)"; }
-answering() {
-  kill -0 "$DPID" 2>/dev/null || fail "armctld exited before it answered on $SOCK"
-  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1
-}
-# The stall case: loop.stall_limit_ms and a SIGSTOP well beyond it. The shipped 20 ms is within
-# what a loaded machine's scheduler alone can cause (cyclictest sees 24 ms under stress-ng), so
-# the test uses 100 ms, which it cannot, and stops the daemon for 0.5 s.
+. "$SRC/tests/e2e/lib/daemon.sh"
 STALL_LIMIT_MS=100
 STALL_STOP_S=0.5
-# Shared, noisy machines: a burst of overruns must not fault these runs, nor a late wake-up
-# (loop.stall_limit_ms 1000), except in the stall case (STALL_LIMIT_MS).
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
-  "$SRC/config/sim.yaml" >"$WORK/base.yaml"
-grep -q "^  stall_limit_ms: 1000 " "$WORK/base.yaml" || fail "could not raise stall_limit_ms"
+# bench_config raises the overrun and stall limits (a burst of overruns or a late wake-up on a
+# shared machine must not fault these runs); the stall case sets STALL_LIMIT_MS itself.
+bench_config "$WORK/base.yaml"
 grep -q "^  faults: \[\]" "$WORK/base.yaml" || fail "config/sim.yaml has no 'faults: []' line"
 
 # run NAME FAULTS REASON [stall]: one daemon run with plant.faults = FAULTS.

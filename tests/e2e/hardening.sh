@@ -9,26 +9,10 @@
 set -euo pipefail
 BIN=$1
 SRC=$2
-WORK=$(mktemp -d)
+. "$SRC/tests/e2e/lib/daemon.sh"
 chmod 755 "$WORK"  # the unprivileged client below must reach the socket
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $*" >&2
-  echo "--- daemon stderr" >&2
-  tail -30 "$WORK/err" >&2 || true
-  exit 1
-}
-SOCK=$WORK/armctl.sock
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
-grep -q "$SOCK" "$WORK/sim.yaml" || fail "could not point the config at $SOCK"
+bench_config "$WORK/sim.yaml"
 ctl() { "$BIN/armctl" "$@" --socket "$SOCK"; }
-field() { ctl status --json | python3 -c "import json,sys; print(json.load(sys.stdin)$1)"; }
 # start CONFIG [ARGS...]: armctld in the background, waited for until it answers (60 s).
 start() {
   local cfg=$1

@@ -7,24 +7,8 @@
 set -euo pipefail
 BIN=$1
 SRC=$2
-WORK=$(mktemp -d)
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $*" >&2
-  echo "--- daemon stderr" >&2
-  tail -30 "$WORK/err" >&2 || true
-  exit 1
-}
-
-SOCK=$WORK/armctl.sock
-# Not a timing test: a burst of overruns on a loaded machine must not fault the run.
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" "$SRC/config/sim.yaml" >"$WORK/auto.yaml"
+. "$SRC/tests/e2e/lib/daemon.sh"
+bench_config "$WORK/auto.yaml"
 grep -q "^  cpu: auto" "$WORK/auto.yaml" || fail "the shipped sim.yaml does not say loop.cpu: auto"
 
 # start CONFIG [launcher...]: runs armctld and waits (up to 60 s: a sanitized build is slow)
