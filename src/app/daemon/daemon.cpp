@@ -70,6 +70,19 @@ void notify(const std::string& msg) {
 #endif
 }
 
+// Writes text to path (create_new: never over an existing file), every step checked, the
+// close too: a full disk shows at the flush, not at the write. "" or what failed (strerror).
+std::string write_whole_file(const std::string& path, const std::string& text, bool create_new) {
+  errno = 0;
+  std::FILE* f = std::fopen(path.c_str(), create_new ? "wx" : "w");
+  const bool written = f != nullptr && std::fputs(text.c_str(), f) >= 0 && std::fflush(f) == 0 &&
+                       std::ferror(f) == 0;
+  const int write_errno = errno;
+  const bool closed = f != nullptr && std::fclose(f) == 0;
+  if (written && closed) return "";
+  return std::strerror(write_errno != 0 ? write_errno : (errno != 0 ? errno : EIO));
+}
+
 // Logs each real-time set-up step; false if any failed (an error under enforce, else a warning).
 bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce) {
   bool ok = true;
@@ -486,10 +499,8 @@ void Daemon::finish_black_box() {
   black_box_file_ = path;
   // The status now (a few ms after the fault: state, fault, counters) and the config in force.
   const auto write_beside = [&](const std::string& file, const std::string& text) {
-    std::FILE* f = std::fopen(file.c_str(), "wx");
-    const bool ok = f != nullptr && std::fputs(text.c_str(), f) >= 0;
-    if (f == nullptr || std::fclose(f) != 0 || !ok) {
-      spdlog::error("black box: cannot write {}: {}", file, std::strerror(errno));
+    if (const std::string e = write_whole_file(file, text, true); !e.empty()) {
+      spdlog::error("black box: cannot write {}: {}", printable(file), e);
     }
   };
   write_beside(path + ".status.json", status_json() + "\n");
@@ -808,16 +819,9 @@ int Daemon::run() {
   const TimingSummary ex = loop_->exec_time().summary();
   const auto& n = loop_->counters();
   if (!opts_.summary_path.empty()) {
-    // Every step checked, the close too: a full disk shows at the flush, not at the write.
-    errno = 0;
-    std::FILE* f = std::fopen(opts_.summary_path.c_str(), "w");
-    const bool written = f != nullptr && std::fputs((summary + "\n").c_str(), f) >= 0 &&
-                         std::fflush(f) == 0 && std::ferror(f) == 0;
-    const int write_errno = errno;
-    const bool closed = f != nullptr && std::fclose(f) == 0;
-    if (!written || !closed) {
-      spdlog::error("--summary {}: cannot write: {}", printable(opts_.summary_path),
-                    std::strerror(write_errno != 0 ? write_errno : errno));
+    if (const std::string e = write_whole_file(opts_.summary_path, summary + "\n", false);
+        !e.empty()) {
+      spdlog::error("--summary {}: cannot write: {}", printable(opts_.summary_path), e);
       exit_code = 1;
     }
   }

@@ -20,23 +20,24 @@ namespace {
 // The peer's supplementary groups from /proc/PID/status, if that process is still the
 // peer (same real uid); empty otherwise.
 std::vector<gid_t> supplementary_groups(const PeerCredentials& peer) {
-  std::vector<gid_t> groups;
   std::ifstream in("/proc/" + std::to_string(peer.pid) + "/status");
   std::string line;
   bool same_uid = false;
-  std::vector<gid_t> found;
+  std::vector<gid_t> groups;
   while (std::getline(in, line)) {
-    std::istringstream fields(
-        line.substr(line.find(':') == std::string::npos ? line.size() : line.find(':') + 1));
-    if (line.rfind("Uid:", 0) == 0) {
-      unsigned long real = 0;
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::istringstream fields(line.substr(colon + 1));
+    const std::string key = line.substr(0, colon);
+    if (key == "Uid") {
+      unsigned long real = 0;  // the first of real, effective, saved, filesystem
       same_uid = static_cast<bool>(fields >> real) && real == peer.uid;
-    } else if (line.rfind("Groups:", 0) == 0) {
+    } else if (key == "Groups") {
       unsigned long g = 0;
-      while (fields >> g) found.push_back(static_cast<gid_t>(g));
+      while (fields >> g) groups.push_back(static_cast<gid_t>(g));
     }
   }
-  if (same_uid) groups = std::move(found);
+  if (!same_uid) groups.clear();  // not the peer any more (it exited, the PID was reused)
   return groups;
 }
 
