@@ -57,84 +57,149 @@ if(ARMCTL_SANITIZER_FLAGS)
   add_compile_definitions(ARMCTL_SANITIZED=1)
 endif()
 
-# model <- control <- runtime <- app; model <- hal <- app. Controllers never see the HAL.
+# ---- the rooms --------------------------------------------------------------------------------
+# Each library is one room of docs/architecture.md. A room's headers are reached only through
+# its include root, build/rooms/<target>/, which holds links to them under the names the code
+# uses ("model/kinematics.h"); a target sees its own root and the roots of what it links, so a
+# file that includes a room its target does not link fails to compile. scripts/check-layering
+# checks the same graph from the sources (test layering).
+#   model <- control <- config <- runtime <- {protocol, analysis, tuning} <- daemon, programs
+#   model <- hal (the HAL interface, the sim backend, the comedi section) <- config
+#   hal <- hal_comedi (the Comedi backend, only when libcomedi is found) <- daemon, comedi tools
+set(ARMCTL_ROOMS ${PROJECT_BINARY_DIR}/rooms)
+# armctl_room(TARGET NAME PATH [NAME PATH ...]): TARGET exports its root holding NAME -> PATH
+# (a file or a folder, relative to the source tree) and gets the alias armctl::<room>.
+function(armctl_room target)
+  set(root ${ARMCTL_ROOMS}/${target})
+  set(links ${ARGN})
+  while(links)
+    list(POP_FRONT links name path)
+    get_filename_component(parent ${root}/${name} DIRECTORY)
+    file(MAKE_DIRECTORY ${parent})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${path} ${root}/${name} SYMBOLIC)
+  endwhile()
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${root}>)
+  string(REGEX REPLACE "^armctl_" "" room ${target})
+  add_library(armctl::${room} ALIAS ${target})
+  target_compile_options(${target} PRIVATE ${ARMCTL_WARNINGS})
+endfunction()
+
+# The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
 add_library(armctl_model STATIC
   src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp)
-target_include_directories(armctl_model PUBLIC src)
+armctl_room(armctl_model model src/model)
 target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
-target_compile_options(armctl_model PRIVATE ${ARMCTL_WARNINGS})
 
+# The controllers (55)-(58) with filter (15)-(16) and kinematic loop (17)-(18). Never the HAL.
 add_library(armctl_control STATIC
   src/control/controller.cpp src/control/synthetic_velocity.cpp src/control/inverse_dynamics.cpp)
+armctl_room(armctl_control control src/control)
 target_link_libraries(armctl_control PUBLIC armctl_model)
-target_compile_options(armctl_control PRIVATE ${ARMCTL_WARNINGS})
 
-add_library(armctl_config STATIC src/config/config.cpp src/config/input_file.cpp)
-target_link_libraries(armctl_config PUBLIC armctl_control PRIVATE yaml-cpp)
-target_compile_options(armctl_config PRIVATE ${ARMCTL_WARNINGS})
-
-add_library(armctl_hal STATIC hal/hal.cpp hal/sim/sim_plant.cpp)
-target_include_directories(armctl_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# The HAL interface, the simulated plant (43)-(48) and its config section, and the Comedi
+# backend's config section (plain data, so that config needs no libcomedi).
+add_library(armctl_hal STATIC hal/hal.cpp hal/sim/sim_plant.cpp hal/sim/sim_config.cpp)
+armctl_room(armctl_hal hal/hal.h hal/hal.h hal/sim hal/sim
+  hal/comedi/comedi_config.h hal/comedi/comedi_config.h)
 target_link_libraries(armctl_hal PUBLIC armctl_model)
-target_compile_options(armctl_hal PRIVATE ${ARMCTL_WARNINGS})
 
-file(GLOB ARMCTL_RUNTIME_SOURCES CONFIGURE_DEPENDS src/runtime/*.cpp)
-add_library(armctl_runtime STATIC ${ARMCTL_RUNTIME_SOURCES})
+# The validated configuration (YAML -> Config) and the bounded reader of input files.
+add_library(armctl_config STATIC src/config/config.cpp src/config/input_file.cpp)
+armctl_room(armctl_config config src/config)
+target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
+
+# The real-time core: ControlCore (the tick), the periodic loop, real-time set-up, telemetry
+# (ring, writer, black box), the offline simulation.
+add_library(armctl_runtime STATIC
+  src/runtime/control_core.cpp src/runtime/cpu_sets.cpp src/runtime/last_resort.cpp
+  src/runtime/offline_sim.cpp src/runtime/periodic_loop.cpp src/runtime/rt_setup.cpp
+  src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp)
+armctl_room(armctl_runtime runtime src/runtime)
 target_link_libraries(armctl_runtime PUBLIC armctl_config armctl_control armctl_hal
   Threads::Threads)
-target_compile_options(armctl_runtime PRIVATE ${ARMCTL_WARNINGS})
 
 if(ARMCTL_WITH_COMEDI)
-  file(GLOB ARMCTL_COMEDI_SOURCES CONFIGURE_DEPENDS hal/comedi/*.cpp)
-  if(ARMCTL_COMEDI_SOURCES)
-    add_library(armctl_hal_comedi STATIC ${ARMCTL_COMEDI_SOURCES})
-    target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal armctl_config PRIVATE PkgConfig::COMEDI)
-    target_compile_options(armctl_hal_comedi PRIVATE ${ARMCTL_WARNINGS})
-  endif()
+  # The Sensoray 626 / Comedi backend (libcomedi), with a fake device for the unit tests.
+  add_library(armctl_hal_comedi STATIC
+    hal/comedi/comedi_codec.cpp hal/comedi/comedi_device.cpp hal/comedi/comedi_hal.cpp
+    hal/comedi/fake_comedi_device.cpp)
+  armctl_room(armctl_hal_comedi
+    hal/comedi/comedi_codec.h hal/comedi/comedi_codec.h
+    hal/comedi/comedi_device.h hal/comedi/comedi_device.h
+    hal/comedi/comedi_hal.h hal/comedi/comedi_hal.h
+    hal/comedi/fake_comedi_device.h hal/comedi/fake_comedi_device.h)
+  target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal PRIVATE PkgConfig::COMEDI)
 endif()
 
-# Shared pieces of the two programs (CLI parsing, JSON text, the control protocol).
-file(GLOB ARMCTL_APP_SOURCES CONFIGURE_DEPENDS src/app/common/*.cpp)
-add_library(armctl_app STATIC ${ARMCTL_APP_SOURCES})
-target_include_directories(armctl_app PUBLIC src)
-target_link_libraries(armctl_app PUBLIC armctl_runtime PRIVATE yaml-cpp)
+# The control protocol, the one part both programs share: request framing and parsing, the
+# replies' JSON. Reads runtime's TimingSummary (a header) for the timing figures.
+add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/json.cpp)
+armctl_room(armctl_protocol protocol src/protocol)
+target_link_libraries(armctl_protocol PUBLIC armctl_runtime)
+
+# Analysis of runs: telemetry reading, run metrics, the report's figures and text.
+add_library(armctl_analysis STATIC
+  src/analysis/telemetry_read.cpp src/analysis/run_metrics.cpp src/analysis/report_figures.cpp
+  src/analysis/report_text.cpp)
+armctl_room(armctl_analysis analysis src/analysis)
+target_link_libraries(armctl_analysis PUBLIC armctl_runtime PRIVATE armctl_protocol yaml-cpp)
+
+# Gain tuning: the gain space, evaluation on the simulated rig, ranking, the YAML fragment and
+# merge. Throws its own TuneError.
+add_library(armctl_tuning STATIC
+  src/tuning/gain_space.cpp src/tuning/evaluation.cpp src/tuning/gains_yaml.cpp)
+armctl_room(armctl_tuning tuning src/tuning)
+target_link_libraries(armctl_tuning PUBLIC armctl_runtime PRIVATE yaml-cpp)
+
+# ---- the programs ----------------------------------------------------------------------------
+# Command-line parsing for every program (UsageError, exit status 2).
+add_library(armctl_cli STATIC src/programs/cli.cpp)
+armctl_room(armctl_cli programs/cli.h src/programs/cli.h)
+target_link_libraries(armctl_cli PUBLIC armctl_config)
+
+# armctl's commands (client, simulate, report, tune), a library so that the unit tests reach
+# them; the program is its main().
+include(GNUInstallDirs)
+add_library(armctl_commands STATIC
+  src/programs/armctl/client_cmd.cpp src/programs/armctl/simulate_cmd.cpp
+  src/programs/armctl/report_cmd.cpp src/programs/armctl/tune_cmd.cpp)
+armctl_room(armctl_commands programs/armctl src/programs/armctl)
+target_link_libraries(armctl_commands PUBLIC armctl_cli
+  PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_runtime)
 # Where `armctl compare` finds the bench config when --config is not given: the source tree's
 # when run from a build, else the installed copy.
-include(GNUInstallDirs)
-target_compile_definitions(armctl_app PRIVATE
+target_compile_definitions(armctl_commands PRIVATE
   ARMCTL_DEFAULT_SIM_CONFIG="${PROJECT_SOURCE_DIR}/config/sim.yaml"
   ARMCTL_INSTALLED_SIM_CONFIG="${CMAKE_INSTALL_FULL_DATADIR}/armctl/sim.yaml")
-target_compile_options(armctl_app PRIVATE ${ARMCTL_WARNINGS})
 
-add_executable(armctl src/app/armctl_main.cpp)
-target_link_libraries(armctl PRIVATE armctl_app)
+add_executable(armctl src/programs/armctl/main.cpp)
+target_link_libraries(armctl PRIVATE armctl_commands)
 target_compile_options(armctl PRIVATE ${ARMCTL_WARNINGS})
 
 # The allocation counter interposes malloc for the whole process: an object library, so that
 # only the programs that want it (armctld, the unit tests) get it.
 add_library(armctl_alloc_hook OBJECT src/runtime/alloc/alloc_hook.cpp)
-target_include_directories(armctl_alloc_hook PUBLIC src)
-target_compile_options(armctl_alloc_hook PRIVATE ${ARMCTL_WARNINGS})
+armctl_room(armctl_alloc_hook runtime/alloc/alloc_hook.h src/runtime/alloc/alloc_hook.h)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/app/armctld_main.cpp)
-  # The daemon's pieces (supervisor, control server, backends) as a library, so that the unit
-  # tests reach them; armctld is its main() and the allocation hook.
-  file(GLOB ARMCTL_DAEMON_SOURCES CONFIGURE_DEPENDS src/app/daemon/*.cpp)
-  add_library(armctl_daemon STATIC ${ARMCTL_DAEMON_SOURCES})
-  target_link_libraries(armctl_daemon PUBLIC armctl_app spdlog::spdlog)
-  if(SYSTEMD_FOUND)
-    target_link_libraries(armctl_daemon PRIVATE PkgConfig::SYSTEMD)
-    target_compile_definitions(armctl_daemon PRIVATE ARMCTL_HAVE_SYSTEMD=1)
-  endif()
-  if(TARGET armctl_hal_comedi)
-    target_link_libraries(armctl_daemon PUBLIC armctl_hal_comedi)
-    target_compile_definitions(armctl_daemon PRIVATE ARMCTL_HAVE_COMEDI=1)
-  endif()
-  target_compile_options(armctl_daemon PRIVATE ${ARMCTL_WARNINGS})
-  add_executable(armctld src/app/armctld_main.cpp)
-  target_link_libraries(armctld PRIVATE armctl_alloc_hook armctl_daemon)
-  target_compile_options(armctld PRIVATE ${ARMCTL_WARNINGS})
+# The daemon's pieces (supervisor, control server, peer access, backends) as a library, so
+# that the unit tests reach them; armctld is its main() and the allocation hook.
+add_library(armctl_daemon STATIC
+  src/daemon/backends.cpp src/daemon/control_server.cpp src/daemon/daemon.cpp
+  src/daemon/peer_access.cpp)
+armctl_room(armctl_daemon daemon src/daemon)
+target_link_libraries(armctl_daemon PUBLIC armctl_protocol armctl_runtime
+  PRIVATE armctl_alloc_hook spdlog::spdlog)
+if(SYSTEMD_FOUND)
+  target_link_libraries(armctl_daemon PRIVATE PkgConfig::SYSTEMD)
+  target_compile_definitions(armctl_daemon PRIVATE ARMCTL_HAVE_SYSTEMD=1)
 endif()
+if(TARGET armctl_hal_comedi)
+  target_link_libraries(armctl_daemon PRIVATE armctl_hal_comedi)
+  target_compile_definitions(armctl_daemon PRIVATE ARMCTL_HAVE_COMEDI=1)
+endif()
+add_executable(armctld src/programs/armctld/main.cpp)
+target_link_libraries(armctld PRIVATE armctl_alloc_hook armctl_daemon armctl_cli)
+target_compile_options(armctld PRIVATE ${ARMCTL_WARNINGS})
 
 # Extra targets kept in their own files (the Comedi test tools; install rules and packaging).
 include(cmake/Comedi.cmake OPTIONAL)
@@ -147,7 +212,7 @@ if(ARMCTL_FUZZ_OBJECTS)
   file(GLOB ARMCTL_FUZZ_SOURCES CONFIGURE_DEPENDS tests/fuzz/*.cpp)
   add_library(armctl_fuzz_lint OBJECT EXCLUDE_FROM_ALL ${ARMCTL_FUZZ_SOURCES})
   target_include_directories(armctl_fuzz_lint PRIVATE tests)
-  target_link_libraries(armctl_fuzz_lint PRIVATE armctl_app yaml-cpp)
+  target_link_libraries(armctl_fuzz_lint PRIVATE armctl_protocol armctl_analysis yaml-cpp)
 endif()
 
 if(ARMCTL_BUILD_TESTS)

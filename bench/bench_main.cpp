@@ -60,7 +60,7 @@ struct Recording {
 
 Recording record_closed_loop(const Config& cfg) {
   Recording rec;
-  SimHal hal(sim_plant_params(cfg));
+  SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));
   ControlCore core(cfg, hal);
   core.prime();
   core.command(Command::kStart);
@@ -158,7 +158,7 @@ void BM_SimPlantStep(benchmark::State& state) {
       !get_recording(state, ControllerKind::kSyntheticVelocity, rec)) {
     return;
   }
-  const SimPlantParams p = sim_plant_params(cfg);
+  const SimPlantParams p = sim_plant_params(cfg.plant, cfg.loop.period_s);
   SimPlant plant(p);
   const std::size_t n = rec->u.size();
   std::size_t i = 0;
@@ -181,7 +181,7 @@ BENCHMARK(BM_SimPlantStep);
 void BM_ControlCoreTick(benchmark::State& state, ControllerKind kind) {
   Config cfg;
   if (!get_config(state, cfg, kind)) return;
-  SimHal hal(sim_plant_params(cfg));
+  SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));
   ControlCore core(cfg, hal);
   core.prime();
   core.command(Command::kStart);

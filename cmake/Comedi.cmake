@@ -5,13 +5,13 @@ if(NOT TARGET armctl_hal_comedi)
 endif()
 
 # The simulated arm behind a comedi_test device (closes the loop through the kernel driver).
-add_executable(armctl-plant-emulator hal/comedi/tools/plant_emulator_main.cpp)
-target_link_libraries(armctl-plant-emulator PRIVATE armctl_hal_comedi armctl_app)
+add_executable(armctl-plant-emulator src/programs/comedi/plant_emulator_main.cpp)
+target_link_libraries(armctl-plant-emulator PRIVATE armctl_hal_comedi armctl_cli)
 target_compile_options(armctl-plant-emulator PRIVATE ${ARMCTL_WARNINGS})
 
 # info / read / write / watch: wiring and counts-per-revolution checks on the rig.
-add_executable(armctl-comedi hal/comedi/tools/comedi_tool_main.cpp)
-target_link_libraries(armctl-comedi PRIVATE armctl_hal_comedi armctl_app)
+add_executable(armctl-comedi src/programs/comedi/comedi_tool_main.cpp)
+target_link_libraries(armctl-comedi PRIVATE armctl_hal_comedi armctl_cli)
 target_compile_options(armctl-comedi PRIVATE ${ARMCTL_WARNINGS})
 
 if(ARMCTL_BUILD_TESTS AND TARGET armctld)

@@ -30,8 +30,8 @@
 #include <cstdint>
 #include <memory>
 
-#include "config/config.h"
 #include "hal/comedi/comedi_codec.h"
+#include "hal/comedi/comedi_config.h"
 #include "hal/comedi/comedi_device.h"
 #include "hal/hal.h"
 

@@ -29,20 +29,6 @@ std::string fnv1a_hex(const std::string& bytes) {
   return buf;
 }
 
-const char* to_string(InjectedFaultKind k) noexcept {
-  switch (k) {
-    case InjectedFaultKind::kEncoderGlitch:
-      return "encoder_glitch";
-    case InjectedFaultKind::kEncoderFreeze:
-      return "encoder_freeze";
-    case InjectedFaultKind::kDacWriteFail:
-      return "dac_write_fail";
-    case InjectedFaultKind::kCorruptParameter:
-      return "corrupt_parameter";
-  }
-  return "unknown";
-}
-
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;

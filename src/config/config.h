@@ -14,6 +14,8 @@
 #include "control/controller.h"
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
+#include "hal/comedi/comedi_config.h"
+#include "hal/sim/sim_config.h"
 #include "model/rig_params.h"
 #include "model/trajectory.h"
 
@@ -43,68 +45,9 @@ struct RunConfig {
   bool reload_on_change = false;  // reload when the config file is written (inotify)
 };
 
-struct ComediChannel {
-  int subdevice = 0;
-  int channel = 0;
-  int range = 0;
-  double sign = 1.0;
-  bool operator==(const ComediChannel&) const = default;
-};
-
-struct ComediConfig {
-  std::string device = "/dev/comedi0";
-  std::string board = "s626";  // s626 | generic
-  std::array<ComediChannel, 2> encoders{};
-  std::array<int, 2> encoder_counts_per_rev{2000, 2000};
-  // Joint angle at the counters' preload count [deg] (encoders[i].q0_deg); when absent, the
-  // paper's start posture plant.q0_deg: the arm is put there before the daemon starts.
-  std::array<double, 2> encoder_q0_deg{45.0, 90.0};
-  std::array<ComediChannel, 2> dacs{};
-  // |output| clamp per D/A [V] (dacs[i].limit_V), applied after sign; 0: the range's full scale.
-  std::array<double, 2> dac_limit_V{0.0, 0.0};
-  bool has_enable = false;
-  ComediChannel enable{};
-  // A digital output toggled once per tick while the outputs are live (Running, Stopping) and
-  // left still otherwise: an external retriggerable monostable or charge pump on it cuts the
-  // amplifier enable when the toggling stops (a stop, a fault, a hung PC). docs/rig.md.
-  bool has_heartbeat = false;
-  ComediChannel heartbeat{};
-  bool operator==(const ComediConfig&) const = default;
-};
-
 struct HalConfig {
   std::string backend = "sim";  // sim | comedi
   ComediConfig comedi;
-};
-
-// A fault the sim backend injects (plant.faults), for testing the safety layer end to end.
-// Never on the rig: the validator rejects plant.faults unless hal.backend is sim.
-enum class InjectedFaultKind : std::uint8_t {
-  kEncoderGlitch,     // one read: joint's count jumps by `counts` (trips the encoder-jump check)
-  kEncoderFreeze,     // from at_s on, the joint's count stops changing (a stuck counter)
-  kDacWriteFail,      // one write of a command fails (HalStatus::kWriteFailed)
-  kCorruptParameter,  // the running controller's Kp'[joint] becomes NaN (corrupted memory)
-};
-[[nodiscard]] const char* to_string(InjectedFaultKind k) noexcept;
-
-struct InjectedFault {
-  InjectedFaultKind kind = InjectedFaultKind::kEncoderGlitch;
-  double at_s = 0.0;        // time after entering Running [s] (re-armed by every start)
-  int joint = 0;            // 0-based joint index (the file says joint: 1 | 2)
-  std::int64_t counts = 0;  // encoder_glitch: the jump [counts], signed
-  bool operator==(const InjectedFault&) const = default;
-};
-inline constexpr std::size_t kMaxInjectedFaults = 8;
-
-struct PlantConfig {
-  ThetaVector theta = kPaperTheta;  // the plant's theta (model mismatch if != model's)
-  Vec2 q0_deg{45.0, 90.0};          // initial posture, also the encoders' preload posture
-  int substeps = 10;                // RK4 steps per sample
-  int counts_per_rev = 2000;        // 2000: s626 driver counts x1; 8000: x4; 0: exact
-  Vec2 encoder_phase{0.5, 0.5};     // first-edge phase per joint, [0, 1)
-  double noise_std_rad = 0.0;       // [rad]
-  std::uint64_t noise_seed = 1;
-  std::vector<InjectedFault> faults;  // at most kMaxInjectedFaults; sim backend only
 };
 
 struct ControllerConfig {

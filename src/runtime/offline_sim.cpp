@@ -15,46 +15,6 @@
 
 namespace armctl {
 
-void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept {
-  p.fault_count = 0;  // replaces any earlier list: calling it twice must not double a fault
-  for (const InjectedFault& f : cfg.plant.faults) {
-    if (p.fault_count == p.faults.size()) break;  // the validator allows no more
-    SimFault s;
-    switch (f.kind) {
-      case InjectedFaultKind::kEncoderGlitch:
-        s.kind = SimFaultKind::kEncoderGlitch;
-        break;
-      case InjectedFaultKind::kEncoderFreeze:
-        s.kind = SimFaultKind::kEncoderFreeze;
-        break;
-      case InjectedFaultKind::kDacWriteFail:
-        s.kind = SimFaultKind::kDacWriteFail;
-        break;
-      case InjectedFaultKind::kCorruptParameter:
-        continue;  // not the HAL's: see ControlCore::plan_corruption()
-    }
-    s.at_periods = static_cast<std::uint64_t>(std::llround(f.at_s / cfg.loop.period_s));
-    s.joint = f.joint;
-    s.counts = f.counts;
-    p.faults[p.fault_count++] = s;
-  }
-}
-
-SimPlantParams sim_plant_params(const Config& cfg) {
-  SimPlantParams p;
-  p.theta = cfg.plant.theta;
-  p.q0_rad = cfg.plant.q0_deg * (M_PI / 180.0);
-  p.period_s = cfg.loop.period_s;
-  p.substeps = cfg.plant.substeps;
-  p.counts_per_rev = cfg.plant.counts_per_rev;
-  p.encoder_phase = cfg.plant.encoder_phase;
-  p.noise_std_rad = cfg.plant.noise_std_rad;
-  p.noise_seed = cfg.plant.noise_seed;
-  p.u_limit_V = 10.0;
-  add_sim_faults(cfg, p);  // plant.faults act offline exactly as on the daemon's sim backend
-  return p;
-}
-
 SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
                              const std::function<void(const TickRecord&)>& observe) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> csv(nullptr, &std::fclose);
@@ -72,7 +32,7 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
     }
     write_csv_header(csv.get(), false);
   }
-  SimHal hal(sim_plant_params(cfg));
+  SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));
   ControlCore core(cfg, hal);
   core.use_exact_velocity(opt.exact_velocity);
   core.prime();

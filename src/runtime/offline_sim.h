@@ -32,14 +32,6 @@ struct SimulationResult {
   double fault_t_s = 0.0;
 };
 
-// The plant of the sim backend, with plant.faults (add_sim_faults) where configured.
-[[nodiscard]] SimPlantParams sim_plant_params(const Config& cfg);
-
-// The sim backend's share of plant.faults (encoder glitch and freeze, D/A write failure) into
-// the plant's parameters, at_s rounded to whole periods. corrupt_parameter stays with the
-// ControlCore, which owns the controllers. Set-up half: call before constructing the SimHal.
-void add_sim_faults(const Config& cfg, SimPlantParams& p) noexcept;
-
 // Throws std::runtime_error if the telemetry file cannot be written. `observe`, if given, sees
 // every tick's record (the faulting one too), for studies that need more than the result.
 [[nodiscard]] SimulationResult run_offline(

@@ -87,7 +87,11 @@ assert len(rows) - fault > 100, "too few ticks after the fault"  # the script wa
 assert len(rows) == sm["ticks_run"], (len(rows), sm["ticks_run"])
 gaps = [(a, b) for a, b in zip(ticks, ticks[1:]) if b != a + 1]
 assert all(b > a for a, b in gaps), "ticks out of order"
-assert sum(b - a - 1 for a, b in gaps) == sm["missed_periods"], (gaps, sm["missed_periods"])
+# ... and the periods the last row's overrun skipped, which no later row shows (SIGTERM came
+# first): floor((latency + exec) / T) of that row (runtime/loop_clock.h, plan_next_deadline).
+tail = sm["missed_periods"] - sum(b - a - 1 for a, b in gaps)
+late = (float(rows[-1]["wake_latency_us"]) + float(rows[-1]["exec_us"])) / 1e3  # [periods]
+assert tail >= 0 and -1e-3 <= late - tail < 1 + 1e-3, (gaps, sm["missed_periods"], tail, late)
 if stall:
     # The stop: a wake-up (or a tick's end) more than stall_limit_ms after its deadline, so one
     # gap of more than that many periods. The tick that woke late keeps its index and faults,

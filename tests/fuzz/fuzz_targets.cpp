@@ -7,11 +7,11 @@
 #include <string_view>
 #include <vector>
 
-#include "app/common/json.h"
-#include "app/common/protocol.h"
-#include "app/common/run_metrics.h"
-#include "app/common/telemetry_read.h"
+#include "analysis/run_metrics.h"
+#include "analysis/telemetry_read.h"
 #include "config/config.h"
+#include "protocol/json.h"
+#include "protocol/protocol.h"
 
 // The unit suite builds this file beside its own (a unity build): helpers in the anonymous
 // namespace carry an fz_ prefix so that they cannot collide with a test file's.

@@ -592,7 +592,7 @@ TEST(ComediClosedLoop, TracksTheCircleLikeTheSimulatedBackend) {
 
   FakeComediDevice f(comedi_test_device_info());
   f.set_loopback(0, 1);
-  SimPlant plant(sim_plant_params(cfg));
+  SimPlant plant(sim_plant_params(cfg.plant, cfg.loop.period_s));
   const std::array<std::int64_t, 2> base{65530, 3};  // both joints cross the wrap
   int wraps = 0;
   std::array<Sample, 2> last{};

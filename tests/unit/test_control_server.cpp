@@ -1,4 +1,4 @@
-// The control socket's server (app/daemon/control_server.h), driven as the supervisor drives
+// The control socket's server (daemon/control_server.h), driven as the supervisor drives
 // it, against real Unix sockets: the socket file's mode whatever the umask, the single-instance
 // lock, what it refuses to replace, and fair, bounded service against idle, slow, flooding and
 // non-reading clients.
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "app/daemon/control_server.h"
+#include "daemon/control_server.h"
 
 namespace armctl {
 namespace control_server_test {

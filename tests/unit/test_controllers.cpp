@@ -343,12 +343,12 @@ TEST(RealTime, NoAllocationAfterWarmUp) {
   SyntheticVelocityController sv(cfg->model, cfg->trajectory, cfg->controller.synthetic_velocity,
                                  kT);
   InverseDynamicsController id(cfg->model, cfg->trajectory, cfg->controller.inverse_dynamics, kT);
-  SimPlantParams pp = sim_plant_params(*cfg);
+  SimPlantParams pp = sim_plant_params(cfg->plant, cfg->loop.period_s);
   pp.noise_std_rad = 1e-5;  // exercise the noise path too
   SimPlant plant(pp);
   SimHal hal(pp);
   const Config& core_cfg = *cfg;
-  SimHal core_hal(sim_plant_params(core_cfg));
+  SimHal core_hal(sim_plant_params(core_cfg.plant, core_cfg.loop.period_s));
   ControlCore core(core_cfg, core_hal);
   core.prime();
   core.command(Command::kStart);

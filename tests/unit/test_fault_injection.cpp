@@ -113,7 +113,7 @@ struct FiRun {
 
 // Ticks 0..n on the config's sim backend, started at tick 0; stops `after` ticks past a fault.
 FiRun fi_run(const Config& cfg, std::uint64_t n, std::uint64_t after = 20) {
-  SimPlantParams p = sim_plant_params(cfg);
+  SimPlantParams p = sim_plant_params(cfg.plant, cfg.loop.period_s);
   SimHal sim(p);
   FiSpyHal hal(sim);
   ControlCore core(cfg, hal);
@@ -244,7 +244,7 @@ TEST(FaultInjection, NoFaultsConfiguredRunsTenSecondsClean) {
 
 TEST(FaultInjection, ClearFaultRestoresTheCorruptedGainAndReArmsOnStart) {
   const auto cfg = fi_config("[{kind: corrupt_parameter, at_s: 0.5}]");
-  SimPlantParams p = sim_plant_params(*cfg);
+  SimPlantParams p = sim_plant_params(cfg->plant, cfg->loop.period_s);
   SimHal hal(p);
   ControlCore core(*cfg, hal);
   core.prime();
@@ -304,7 +304,7 @@ struct FiLoopRun {
 // 1000 ticks Running, then one wake-up `stall_ns` late, then 200 more ticks.
 FiLoopRun fi_stall_run(std::int64_t stall_ns, std::int64_t stall_limit_ns) {
   const auto cfg = fi_config("[]");
-  SimHal hal(sim_plant_params(*cfg));
+  SimHal hal(sim_plant_params(cfg->plant, cfg->loop.period_s));
   ControlCore core(*cfg, hal);
   core.prime();
   core.command(Command::kStart);
@@ -457,7 +457,7 @@ TEST(FaultInjectionConfig, EntriesAreReadWithTheirDefaults) {
   EXPECT_GT(d.config->limits.encoder_frozen_s, 0.0);
   // The SimHal's share leaves corrupt_parameter to the core; at_s becomes whole periods.
   SimPlantParams p;
-  add_sim_faults(*r.config, p);
+  add_sim_faults(r.config->plant, r.config->loop.period_s, p);
   ASSERT_EQ(p.fault_count, 3u);
   EXPECT_EQ(p.faults[0].at_periods, 2000u);
   EXPECT_EQ(p.faults[0].joint, 1);

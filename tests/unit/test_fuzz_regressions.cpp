@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "app/common/protocol.h"
-#include "app/common/telemetry_read.h"
+#include "analysis/telemetry_read.h"
 #include "fuzz/fuzz_targets.h"
+#include "protocol/protocol.h"
 
 namespace armctl {
 namespace {

@@ -132,7 +132,7 @@ void expect_died_safe(int status, int signal) {
 // The simulated plant, ControlCore at 1 kHz, 200 ticks of tracking, then death.
 void drive_sim(Death how) {
   const std::shared_ptr<const Config> cfg = test::shipped_sim_config();
-  SimHal sim(sim_plant_params(*cfg));
+  SimHal sim(sim_plant_params(cfg->plant, cfg->loop.period_s));
   Mirrored hal(sim);
   ControlCore core(*cfg, hal);
   core.prime();
@@ -165,7 +165,7 @@ TEST(LastResort, ASignalSentFromOutsideWritesZeroVolts) {
 TEST(LastResort, NotArmedTheCrashIsPlainAndNothingIsWritten) {
   const int status = run_child([] {
     const std::shared_ptr<const Config> cfg = test::shipped_sim_config();
-    SimHal sim(sim_plant_params(*cfg));
+    SimHal sim(sim_plant_params(cfg->plant, cfg->loop.period_s));
     Mirrored hal(sim);
     ControlCore core(*cfg, hal);
     core.prime();

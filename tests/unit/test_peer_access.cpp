@@ -1,4 +1,4 @@
-// Whether a control-socket client could read a file itself (app/daemon/peer_access.h): the
+// Whether a control-socket client could read a file itself (daemon/peer_access.h): the
 // mode bits of the file and of every directory on the way, for the client's uid and groups.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "app/daemon/peer_access.h"
+#include "daemon/peer_access.h"
 
 namespace armctl {
 namespace peer_access_test {

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "app/common/protocol.h"
+#include "protocol/protocol.h"
 
 namespace armctl {
 namespace {

@@ -23,7 +23,7 @@ TEST(RealTimeProof, MillionTicksAllocateNothingAndFaultNoPageAfterWarmUp) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = test::shipped_sim_config();
   ASSERT_TRUE(cfg);
-  SimHal hal(sim_plant_params(*cfg));
+  SimHal hal(sim_plant_params(cfg->plant, cfg->loop.period_s));
   ControlCore core(*cfg, hal);
   test::VirtualClock clock;
   SpscRing<TickRecord> telemetry(4096);

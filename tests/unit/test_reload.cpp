@@ -21,7 +21,7 @@ std::shared_ptr<const Config> bench() {
 // Returns the records of all ticks.
 std::vector<TickRecord> run_with_switch(const Config& a, const Config* b, std::uint64_t switch_tick,
                                         std::uint64_t after) {
-  SimHal hal(sim_plant_params(a));
+  SimHal hal(sim_plant_params(a.plant, a.loop.period_s));
   ControlCore core(a, hal);
   core.prime();
   core.command(Command::kStart);

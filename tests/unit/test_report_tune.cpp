@@ -10,14 +10,19 @@
 #include <fstream>
 #include <sstream>
 
-#include "app/common/cli.h"
-#include "app/common/report_cmd.h"
-#include "app/common/run_metrics.h"
-#include "app/common/telemetry_read.h"
-#include "app/common/tune_cmd.h"
+#include "analysis/report.h"
+#include "analysis/run_metrics.h"
+#include "analysis/telemetry_read.h"
+#include "programs/armctl/report_cmd.h"
+#include "programs/armctl/tune_cmd.h"
+#include "programs/cli.h"
 #include "runtime/control_core.h"
 #include "runtime/metrics.h"
 #include "runtime/offline_sim.h"
+#include "tuning/evaluation.h"
+#include "tuning/gain_space.h"
+#include "tuning/gains_yaml.h"
+#include "tuning/tune_error.h"
 
 namespace armctl {
 namespace {
@@ -43,7 +48,7 @@ fs::path temp_file(const std::string& name) {
 
 // The records of a run, produced the way run_offline() produces them.
 std::vector<TickRecord> offline_records(const Config& cfg, const SimulationOptions& opt) {
-  SimHal hal(sim_plant_params(cfg));
+  SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));
   ControlCore core(cfg, hal);
   core.prime();
   core.command(Command::kStart);
@@ -250,7 +255,7 @@ TEST(TuneGrid, RejectsMistakesNamingTheItem) {
   const auto error = [](const std::string& spec, ControllerKind k, bool lhs) {
     try {
       (void)parse_gain_space(spec, k, lhs, 1e-3);
-    } catch (const UsageError& e) {
+    } catch (const TuneError& e) {
       return std::string(e.what());
     }
     return std::string("accepted");
@@ -440,19 +445,19 @@ TEST(TuneFragment, MergesBlockSequencesAndMissingSections) {
 }
 
 TEST(TuneFragment, RejectsWhatIsNotAGainsFragment) {
-  EXPECT_THROW((void)parse_fragment("loop: {period_s: 0.001}\n", "f"), UsageError);
-  EXPECT_THROW((void)parse_fragment("controller:\n  type: inverse-dynamics\n", "f"), UsageError);
+  EXPECT_THROW((void)parse_fragment("loop: {period_s: 0.001}\n", "f"), TuneError);
+  EXPECT_THROW((void)parse_fragment("controller:\n  type: inverse-dynamics\n", "f"), TuneError);
   EXPECT_THROW((void)parse_fragment("controller:\n  synthetic_velocity:\n    Kv: [1, 2]\n", "f"),
-               UsageError);
+               TuneError);
   EXPECT_THROW((void)parse_fragment("controller:\n  synthetic_velocity:\n    Kp: [1]\n", "f"),
-               UsageError);
-  EXPECT_THROW((void)parse_fragment("[", "f"), UsageError);
+               TuneError);
+  EXPECT_THROW((void)parse_fragment("[", "f"), TuneError);
   // A merged gain the loader refuses (A T >= 2) is refused with the loader's message.
   const std::string text = read_text(ARMCTL_SOURCE_DIR "/config/sim.yaml");
   try {
     (void)merge_gains(text, {{"synthetic_velocity", "A", Vec2(3000, 500)}}, "bad.yaml");
     ADD_FAILURE() << "an invalid merge was accepted";
-  } catch (const UsageError& e) {
+  } catch (const TuneError& e) {
     EXPECT_NE(std::string(e.what()).find("controller.synthetic_velocity.A"), std::string::npos)
         << e.what();
   }

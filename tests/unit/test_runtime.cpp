@@ -5,7 +5,7 @@
 #include <thread>
 #include <vector>
 
-#include "app/common/run_metrics.h"
+#include "analysis/run_metrics.h"
 #include "runtime/control_core.h"
 #include "runtime/histogram.h"
 #include "runtime/loop_clock.h"

@@ -6,7 +6,7 @@
 #include <sstream>
 #include <string>
 
-#include "app/common/telemetry_read.h"
+#include "analysis/telemetry_read.h"
 #include "runtime/telemetry_csv.h"
 
 namespace armctl {

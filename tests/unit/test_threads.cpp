@@ -323,7 +323,7 @@ TEST(ThreadedStatus, SnapshotReadsAreNeverTorn) {
 TEST(ThreadedReload, ConfigurationsHandedToARunningLoopAreAppliedAndRetiredOnce) {
   const auto shipped = test::shipped_sim_config();
   ASSERT_TRUE(shipped);
-  SimHal hal(sim_plant_params(*shipped));
+  SimHal hal(sim_plant_params(shipped->plant, shipped->loop.period_s));
   ControlCore core(*shipped, hal);
   test::VirtualClock clock;
   SpscRing<TickRecord> telemetry(1024);

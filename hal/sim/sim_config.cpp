@@ -1,0 +1,62 @@
+#include "hal/sim/sim_config.h"
+
+#include <cmath>
+
+namespace armctl {
+
+const char* to_string(InjectedFaultKind k) noexcept {
+  switch (k) {
+    case InjectedFaultKind::kEncoderGlitch:
+      return "encoder_glitch";
+    case InjectedFaultKind::kEncoderFreeze:
+      return "encoder_freeze";
+    case InjectedFaultKind::kDacWriteFail:
+      return "dac_write_fail";
+    case InjectedFaultKind::kCorruptParameter:
+      return "corrupt_parameter";
+  }
+  return "unknown";
+}
+
+void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p) noexcept {
+  p.fault_count = 0;  // replaces any earlier list: calling it twice must not double a fault
+  for (const InjectedFault& f : plant.faults) {
+    if (p.fault_count == p.faults.size()) break;  // the validator allows no more
+    SimFault s;
+    switch (f.kind) {
+      case InjectedFaultKind::kEncoderGlitch:
+        s.kind = SimFaultKind::kEncoderGlitch;
+        break;
+      case InjectedFaultKind::kEncoderFreeze:
+        s.kind = SimFaultKind::kEncoderFreeze;
+        break;
+      case InjectedFaultKind::kDacWriteFail:
+        s.kind = SimFaultKind::kDacWriteFail;
+        break;
+      case InjectedFaultKind::kCorruptParameter:
+        continue;  // not the HAL's: see ControlCore::plan_corruption()
+    }
+    s.at_periods = static_cast<std::uint64_t>(std::llround(f.at_s / period_s));
+    s.joint = f.joint;
+    s.counts = f.counts;
+    p.faults[p.fault_count++] = s;
+  }
+}
+
+SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s) {
+  SimPlantParams p;
+  p.theta = plant.theta;
+  p.q0_rad = plant.q0_deg * (M_PI / 180.0);
+  p.period_s = period_s;
+  p.substeps = plant.substeps;
+  p.counts_per_rev = plant.counts_per_rev;
+  p.encoder_phase = plant.encoder_phase;
+  p.noise_std_rad = plant.noise_std_rad;
+  p.noise_seed = plant.noise_seed;
+  p.u_limit_V = 10.0;
+  add_sim_faults(plant, period_s,
+                 p);  // plant.faults act offline exactly as on the daemon's sim backend
+  return p;
+}
+
+}  // namespace armctl

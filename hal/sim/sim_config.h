@@ -1,0 +1,53 @@
+// The simulated plant's configuration section (plant:) and its mapping to the plant's
+// parameters. Filled and validated by config/config.cpp.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "hal/sim/sim_plant.h"
+#include "model/rig_params.h"
+
+namespace armctl {
+
+// A fault the sim backend injects (plant.faults), for testing the safety layer end to end.
+// Never on the rig: the validator rejects plant.faults unless hal.backend is sim.
+enum class InjectedFaultKind : std::uint8_t {
+  kEncoderGlitch,     // one read: joint's count jumps by `counts` (trips the encoder-jump check)
+  kEncoderFreeze,     // from at_s on, the joint's count stops changing (a stuck counter)
+  kDacWriteFail,      // one write of a command fails (HalStatus::kWriteFailed)
+  kCorruptParameter,  // the running controller's Kp'[joint] becomes NaN (corrupted memory)
+};
+[[nodiscard]] const char* to_string(InjectedFaultKind k) noexcept;
+
+struct InjectedFault {
+  InjectedFaultKind kind = InjectedFaultKind::kEncoderGlitch;
+  double at_s = 0.0;        // time after entering Running [s] (re-armed by every start)
+  int joint = 0;            // 0-based joint index (the file says joint: 1 | 2)
+  std::int64_t counts = 0;  // encoder_glitch: the jump [counts], signed
+  bool operator==(const InjectedFault&) const = default;
+};
+inline constexpr std::size_t kMaxInjectedFaults = 8;
+
+struct PlantConfig {
+  ThetaVector theta = kPaperTheta;  // the plant's theta (model mismatch if != model's)
+  Vec2 q0_deg{45.0, 90.0};          // initial posture, also the encoders' preload posture
+  int substeps = 10;                // RK4 steps per sample
+  int counts_per_rev = 2000;        // 2000: s626 driver counts x1; 8000: x4; 0: exact
+  Vec2 encoder_phase{0.5, 0.5};     // first-edge phase per joint, [0, 1)
+  double noise_std_rad = 0.0;       // [rad]
+  std::uint64_t noise_seed = 1;
+  std::vector<InjectedFault> faults;  // at most kMaxInjectedFaults; sim backend only
+};
+
+// The plant of the sim backend at sampling period period_s [s], with plant.faults
+// (add_sim_faults) where configured.
+[[nodiscard]] SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s);
+
+// The sim backend's share of plant.faults (encoder glitch and freeze, D/A write failure) into
+// the plant's parameters, at_s rounded to whole periods. corrupt_parameter stays with the
+// ControlCore, which owns the controllers. Set-up half: call before constructing the SimHal.
+void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p) noexcept;
+
+}  // namespace armctl

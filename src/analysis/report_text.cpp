@@ -1,0 +1,298 @@
+// The report's text: the daemon's summary read back, report.json's runs and report.md.
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "analysis/report.h"
+#include "protocol/json.h"
+
+namespace armctl {
+
+namespace fs = std::filesystem;
+
+DaemonSummary read_summary(const std::string& path) {
+  DaemonSummary s;
+  s.path = path;
+  YAML::Node n;
+  try {
+    n = YAML::LoadFile(path);  // JSON is YAML
+  } catch (const YAML::Exception& e) {
+    throw AnalysisError(path + ": cannot read the daemon summary: " + e.what());
+  }
+  if (!n.IsMap()) throw AnalysisError(path + ": not a JSON object (expected armctld --summary)");
+  const auto count = [&](const char* key, std::optional<unsigned long long>& out) {
+    if (n[key] && n[key].IsScalar()) out = n[key].as<unsigned long long>();
+  };
+  count("overruns", s.overruns);
+  count("missed_periods", s.missed_periods);
+  count("telemetry_dropped", s.telemetry_dropped);
+  count("telemetry_rows", s.telemetry_rows);
+  count("ticks_run", s.ticks_run);
+  const auto timing = [&](const char* key, std::optional<TimingSummary>& out) {
+    const YAML::Node t = n[key];
+    if (!t || !t.IsMap()) return;
+    TimingSummary v;
+    const auto get = [&](const char* k, double& d) {
+      if (t[k] && t[k].IsScalar() && t[k].Scalar() != "null") d = t[k].as<double>();
+    };
+    get("min", v.min_us);
+    get("mean", v.mean_us);
+    get("p50", v.p50_us);
+    get("p99", v.p99_us);
+    get("p999", v.p999_us);
+    get("max", v.max_us);
+    if (t["samples"]) v.samples = t["samples"].as<unsigned long long>();
+    out = v;
+  };
+  timing("wake_latency_us", s.latency_us);
+  timing("exec_us", s.exec_us);
+  const auto real = [&](const char* key, std::optional<double>& out) {
+    if (n[key] && n[key].IsScalar() && n[key].Scalar() != "null") out = n[key].as<double>();
+  };
+  real("contour_pp_m", s.contour_pp_m);
+  real("contour_rms_m", s.contour_rms_m);
+  return s;
+}
+
+namespace {
+
+std::string pair_json(const std::array<std::uint64_t, 2>& p) {
+  return "[" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "]";
+}
+
+std::string mm(double m_value) {
+  return std::isfinite(m_value) ? strf("%.4f", m_value * 1e3) : std::string("n/a");
+}
+
+}  // namespace
+
+std::string run_json(const Run& r, const ReportOptions& o) {
+  const RunMetrics& m = r.m;
+  JsonObject j;
+  j.add("file", r.path)
+      .add("label", r.label)
+      .add("controller", m.controller)
+      .add("source", m.has_timing ? "armctld" : "armctl simulate")
+      .add("rows", static_cast<unsigned long long>(m.rows))
+      .add("first_tick", static_cast<unsigned long long>(m.first_tick))
+      .add("last_tick", static_cast<unsigned long long>(m.last_tick))
+      .add("tick_step", static_cast<unsigned long long>(m.tick_step))
+      .add("period_s", m.period_s)
+      .add("period_inferred", m.period_inferred)
+      .add("running_rows", static_cast<unsigned long long>(m.running_rows))
+      .add("running_s", m.running_s)
+      .add("final_state", to_string(m.final_state))
+      .add("fault", m.fault == FaultCode::kNone ? "none" : to_string(m.fault));
+  if (m.fault != FaultCode::kNone) {
+    j.add("fault_tick", static_cast<unsigned long long>(m.fault_tick))
+        .add("fault_t_s", m.fault_t_s);
+  }
+  j.add("settle_s", o.metrics.settle_s)
+      .add("contour_samples", static_cast<unsigned long long>(m.contour_samples))
+      .add("contour_pp_m", m.contour_pp_m)
+      .add("contour_rms_m", m.contour_rms_m)
+      .add("contour_true_pp_m", m.contour_true_pp_m)
+      .add("max_abs_u_V", m.max_abs_u_settled_V)
+      .raw("cartesian_error_m", JsonObject()
+                                    .add_pair("max_abs", m.err_max_abs_m[0], m.err_max_abs_m[1])
+                                    .add_pair("rms", m.err_rms_m[0], m.err_rms_m[1])
+                                    .add_pair("pp", m.err_pp_m[0], m.err_pp_m[1])
+                                    .str())
+      .add_pair("max_abs_u_run_V", m.max_abs_u_V[0], m.max_abs_u_V[1])
+      .raw("saturation", JsonObject()
+                             .add("u_limit_V", o.metrics.u_limit_V)
+                             .raw("rows", pair_json(m.saturated_rows))
+                             .add_pair("time_s", m.saturated_s[0], m.saturated_s[1])
+                             .add("rows_any", static_cast<unsigned long long>(m.saturated_rows_any))
+                             .add("time_any_s", m.saturated_any_s)
+                             .str());
+  if (m.has_timing) {
+    JsonObject t;
+    t.raw("wake_latency_us", timing_json(m.latency_us))
+        .raw("exec_us", timing_json(m.exec_us))
+        .add("max_busy_us", m.max_busy_us)
+        .add("overrun_rows", static_cast<unsigned long long>(m.overrun_rows));
+    if (m.tick_step == 1) {
+      t.add("missing_ticks", static_cast<unsigned long long>(m.missing_ticks))
+          .add("gaps", static_cast<unsigned long long>(m.gaps))
+          .add("missing_after_overrun", static_cast<unsigned long long>(m.missing_after_overrun))
+          .add("missing_other", static_cast<unsigned long long>(m.missing_other));
+    }
+    j.raw("timing_from_csv", t.str());
+  }
+  if (r.summary) {
+    const DaemonSummary& s = *r.summary;
+    JsonObject t;
+    t.add("file", s.path);
+    const auto opt = [&](const char* k, const std::optional<unsigned long long>& v) {
+      if (v) t.add(k, *v);
+    };
+    opt("ticks_run", s.ticks_run);
+    opt("overruns", s.overruns);
+    opt("missed_periods", s.missed_periods);
+    opt("telemetry_dropped", s.telemetry_dropped);
+    opt("telemetry_rows", s.telemetry_rows);
+    if (s.latency_us) t.raw("wake_latency_us", timing_json(*s.latency_us));
+    if (s.exec_us) t.raw("exec_us", timing_json(*s.exec_us));
+    if (s.contour_pp_m) t.add("contour_pp_m", *s.contour_pp_m);
+    if (s.contour_rms_m) t.add("contour_rms_m", *s.contour_rms_m);
+    j.raw("daemon_summary", t.str());
+  }
+  std::string figs = "[";
+  for (std::size_t i = 0; i < r.figures.size(); ++i) {
+    figs += (i ? ",\"" : "\"") + json_escape(r.figures[i]) + "\"";
+  }
+  j.raw("figures", figs + "]");
+  return j.str();
+}
+
+std::string markdown(const std::vector<Run>& runs, const std::vector<std::string>& overlays,
+                     const ReportOptions& o) {
+  std::ostringstream md;
+  md << "# armctl report\n\n";
+  md << strf(
+      "Telemetry of %zu run(s). Contouring and Cartesian errors count the Running rows "
+      "with t >= %g s (the definition of ContourStats, which `armctl simulate --json` and "
+      "armctld use); saturation is |u_i| >= %g V - 1e-9 over every row.\n\n",
+      runs.size(), o.metrics.settle_s, o.metrics.u_limit_V);
+  md << "| | ";
+  for (const Run& r : runs) md << r.label << " | ";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < runs.size(); ++i) md << "---:|";
+  md << "\n";
+  const auto row = [&](const std::string& name, auto cell) {
+    md << "| " << name << " | ";
+    for (const Run& r : runs) md << cell(r) << " | ";
+    md << "\n";
+  };
+  row("file", [](const Run& r) { return "`" + r.path + "`"; });
+  row("controller (inferred)", [](const Run& r) { return r.m.controller; });
+  row("source", [](const Run& r) { return std::string(r.m.has_timing ? "armctld" : "simulate"); });
+  row("rows / tick step", [](const Run& r) {
+    return strf("%zu / %llu", r.m.rows, static_cast<unsigned long long>(r.m.tick_step));
+  });
+  row("period T [ms]", [](const Run& r) {
+    return strf("%g%s", r.m.period_s * 1e3, r.m.period_inferred ? "" : " (assumed)");
+  });
+  row("Running [s]", [](const Run& r) { return strf("%.3f", r.m.running_s); });
+  row("final state / fault", [](const Run& r) {
+    return std::string(to_string(r.m.final_state)) +
+           (r.m.fault == FaultCode::kNone
+                ? ""
+                : strf(" / %s at t = %.3f s", to_string(r.m.fault), r.m.fault_t_s));
+  });
+  row("**contour p-p [mm]**", [](const Run& r) { return "**" + mm(r.m.contour_pp_m) + "**"; });
+  row("contour RMS [mm]", [](const Run& r) { return mm(r.m.contour_rms_m); });
+  row("contour p-p of the true position [mm] (sim)",
+      [](const Run& r) { return mm(r.m.contour_true_pp_m); });
+  row("samples after settle", [](const Run& r) {
+    return std::to_string(static_cast<unsigned long long>(r.m.contour_samples));
+  });
+  for (int j = 0; j < 2; ++j) {
+    row(strf("max abs(y_d%d - y%d) [mm]", j + 1, j + 1),
+        [j](const Run& r) { return mm(r.m.err_max_abs_m[j]); });
+    row(strf("RMS (y_d%d - y%d) [mm]", j + 1, j + 1),
+        [j](const Run& r) { return mm(r.m.err_rms_m[j]); });
+  }
+  row("max abs(u) after settle [V]",
+      [](const Run& r) { return strf("%.4f", r.m.max_abs_u_settled_V); });
+  row("max abs(u1), abs(u2), whole run [V]",
+      [](const Run& r) { return strf("%.4f, %.4f", r.m.max_abs_u_V[0], r.m.max_abs_u_V[1]); });
+  row(strf("time in saturation u1, u2 [s] (>= %g V)", o.metrics.u_limit_V),
+      [](const Run& r) { return strf("%.3f, %.3f", r.m.saturated_s[0], r.m.saturated_s[1]); });
+  const bool any_timing =
+      std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.m.has_timing; });
+  if (any_timing) {
+    const auto t = [](const TimingSummary& s) {
+      return strf("%.0f / %.0f / %.0f / %.0f / %.1f", s.p50_us, s.p99_us, s.p999_us, s.max_us,
+                  s.mean_us);
+    };
+    row("wake latency p50/p99/p99.9/max/mean [us] (CSV)",
+        [&](const Run& r) { return r.m.has_timing ? t(r.m.latency_us) : std::string("-"); });
+    row("execution p50/p99/p99.9/max/mean [us] (CSV)",
+        [&](const Run& r) { return r.m.has_timing ? t(r.m.exec_us) : std::string("-"); });
+    row("overruns: rows with latency + exec >= T (CSV)", [](const Run& r) {
+      return r.m.has_timing ? std::to_string(static_cast<unsigned long long>(r.m.overrun_rows))
+                            : std::string("-");
+    });
+    row("ticks missing from the CSV (after an overrun / other)", [](const Run& r) {
+      if (!r.m.has_timing) return std::string("-");
+      if (r.m.tick_step != 1) return std::string("n/a (decimated)");
+      return strf("%llu (%llu / %llu)", static_cast<unsigned long long>(r.m.missing_ticks),
+                  static_cast<unsigned long long>(r.m.missing_after_overrun),
+                  static_cast<unsigned long long>(r.m.missing_other));
+    });
+    const auto from_summary = [](const Run&, const std::optional<unsigned long long>& v) {
+      return v ? std::to_string(*v) : std::string("-");
+    };
+    const bool any_summary =
+        std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.summary.has_value(); });
+    if (any_summary) {
+      row("overruns (daemon summary)", [&](const Run& r) {
+        return r.summary ? from_summary(r, r.summary->overruns) : std::string("-");
+      });
+      row("missed periods (daemon summary)", [&](const Run& r) {
+        return r.summary ? from_summary(r, r.summary->missed_periods) : std::string("-");
+      });
+      row("telemetry dropped (daemon summary)", [&](const Run& r) {
+        return r.summary ? from_summary(r, r.summary->telemetry_dropped) : std::string("-");
+      });
+      row("wake latency p50/p99/p99.9/max [us] (daemon, every tick)", [&](const Run& r) {
+        if (!r.summary || !r.summary->latency_us) return std::string("-");
+        const TimingSummary& s = *r.summary->latency_us;
+        return strf("%.0f / %.0f / %.0f / %.0f", s.p50_us, s.p99_us, s.p999_us, s.max_us);
+      });
+    }
+    md << "\nTiming from the CSV covers only the rows in the file. An overrun in the daemon is "
+          "exactly a row with latency + exec >= T; the periods it skips show as a tick-number "
+          "gap right after that row, and a telemetry drop (ring full) as any other gap. With "
+          "decimation the CSV cannot tell either. The daemon's own counters are in its "
+          "`--summary` JSON (pass it with `--summary`).\n";
+  }
+  md << "\n## Figures\n\n";
+  for (const std::string& f : overlays) md << "![" << f << "](" << f << ")\n\n";
+  for (const Run& r : runs) {
+    md << "### " << r.label << "\n\n";
+    for (const std::string& f : r.figures) md << "![" << f << "](" << f << ")\n\n";
+  }
+  return md.str();
+}
+
+void write_text(const fs::path& file, const std::string& text) {
+  std::ofstream f(file);
+  f << text;
+  if (!f) throw std::runtime_error(file.string() + ": cannot write");
+}
+
+bool parse_size(const std::string& text, int& width, int& height) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) return false;
+  try {
+    std::size_t a = 0, b = 0;
+    const int w = std::stoi(text.substr(0, x), &a);
+    const int h = std::stoi(text.substr(x + 1), &b);
+    if (a != x || b != text.size() - x - 1) return false;
+    if (w < 100 || h < 100 || w > 10000 || h > 10000) return false;
+    width = w;
+    height = h;
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+std::string file_safe_label(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '-';
+    out += ok ? c : '-';
+  }
+  return out.empty() ? std::string("run") : out;
+}
+
+}  // namespace armctl

@@ -1,0 +1,179 @@
+#include "programs/armctl/client_cmd.h"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#include "config/config.h"
+#include "programs/cli.h"
+#include "protocol/json.h"
+
+namespace armctl {
+
+namespace {
+constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
+
+std::string socket_path_from(const Args& args) {
+  if (const auto s = args.get("--socket")) return *s;
+  if (const auto c = args.get("--config")) {
+    const ConfigResult r = load_config(*c);
+    if (!r.config) throw UsageError(r.errors.front());
+    return r.config->socket.path;
+  }
+  if (const char* env = std::getenv("ARMCTL_SOCKET")) return env;
+  return kDefaultSocket;
+}
+
+void print_human_status(const YAML::Node& s) {
+  const auto get = [&](const char* k) { return s[k] ? s[k].as<std::string>() : std::string("-"); };
+  const auto pair = [&](const char* k) {
+    const YAML::Node n = s[k];
+    if (!n || !n.IsSequence() || n.size() != 2) return std::string("-");
+    return "[" + n[0].as<std::string>() + ", " + n[1].as<std::string>() + "]";
+  };
+  const auto timing = [&](const char* k) {
+    const YAML::Node n = s[k];
+    if (!n) return std::string("-");
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "min %s  mean %s  p50 %s  p99 %s  p99.9 %s  max %s",
+                  n["min"].as<std::string>().c_str(), n["mean"].as<std::string>().c_str(),
+                  n["p50"].as<std::string>().c_str(), n["p99"].as<std::string>().c_str(),
+                  n["p999"].as<std::string>().c_str(), n["max"].as<std::string>().c_str());
+    return std::string(buf);
+  };
+  std::printf("state        %s (fault: %s)\n", get("state").c_str(), get("fault").c_str());
+  std::printf("tick         %s   uptime %s s   trajectory t %s s\n", get("tick").c_str(),
+              get("uptime_s").c_str(), get("t_s").c_str());
+  std::printf("controller   %s on %s backend\n", get("controller").c_str(), get("hal").c_str());
+  if (const YAML::Node g = s["gains"]) {
+    std::printf("gains       ");
+    for (const auto& kv : g) {
+      std::printf(" %s=[%s, %s]", kv.first.as<std::string>().c_str(),
+                  kv.second[0].as<std::string>().c_str(), kv.second[1].as<std::string>().c_str());
+    }
+    std::printf("\n");
+  }
+  std::printf("config       %s  hash %s  version %s (applied at tick %s)\n",
+              get("config_file").c_str(), get("config_hash").c_str(), get("config_version").c_str(),
+              get("config_applied_tick").c_str());
+  std::printf("latency [us] %s\n", timing("wake_latency_us").c_str());
+  std::printf("exec    [us] %s\n", timing("exec_us").c_str());
+  std::printf("overruns     %s   missed periods %s   telemetry dropped %s   loop allocations %s\n",
+              get("overruns").c_str(), get("missed_periods").c_str(),
+              get("telemetry_dropped").c_str(), get("loop_allocations").c_str());
+  std::printf("q [rad]      %s\n", pair("q").c_str());
+  std::printf("y [m]        %s   y_d %s\n", pair("y").c_str(), pair("y_d").c_str());
+  std::printf("u [V]        %s\n", pair("u").c_str());
+  std::printf("contouring   e_c %s m   p-p %s m   rms %s m (after %s s)\n", get("ec_m").c_str(),
+              get("contour_pp_m").c_str(), get("contour_rms_m").c_str(), get("settle_s").c_str());
+}
+}  // namespace
+
+std::string control_request(const std::string& socket_path, const std::string& request_line,
+                            int timeout_ms) {
+  const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  if (socket_path.size() >= sizeof(addr.sun_path)) {
+    close(fd);
+    throw UsageError(socket_path + ": socket path too long");
+  }
+  std::strncpy(addr.sun_path, socket_path.c_str(), sizeof(addr.sun_path) - 1);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    const int e = errno;
+    close(fd);
+    throw std::runtime_error("cannot connect to " + socket_path + ": " + std::strerror(e) +
+                             (e == ENOENT || e == ECONNREFUSED ? " (is armctld running?)"
+                              : e == EACCES ? " (is this user in the daemon's group?)"
+                                            : ""));
+  }
+  const std::string line = request_line + "\n";
+  if (send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) {
+    const int e = errno;
+    close(fd);
+    throw std::runtime_error("send to " + socket_path + ": " + std::strerror(e));
+  }
+  std::string reply;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  char buf[4096];
+  while (reply.find('\n') == std::string::npos) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    pollfd p{fd, POLLIN, 0};
+    if (left <= 0 || poll(&p, 1, static_cast<int>(left)) <= 0) {
+      close(fd);
+      throw std::runtime_error(socket_path + ": no reply from armctld within " +
+                               std::to_string(timeout_ms) + " ms");
+    }
+    const ssize_t n = recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) break;
+    reply.append(buf, static_cast<std::size_t>(n));
+  }
+  close(fd);
+  const auto nl = reply.find('\n');
+  if (nl == std::string::npos) throw std::runtime_error(socket_path + ": connection closed");
+  return reply.substr(0, nl);
+}
+
+int client_main(const std::string& cmd, const std::vector<std::string>& argv) {
+  const Args args(argv, {"--socket", "--config"}, {"--json"}, cmd == "reload" ? 1 : 0);
+  const std::string path = socket_path_from(args);
+  JsonObject req;
+  req.add("cmd", cmd);
+  if (cmd == "reload" && !args.positional().empty()) {
+    char* abs = realpath(args.positional()[0].c_str(), nullptr);
+    if (!abs) {
+      throw UsageError(args.positional()[0] + ": " + std::strerror(errno));
+    }
+    req.add("file", std::string(abs));
+    std::free(abs);
+  }
+  std::string reply;
+  try {
+    reply = control_request(path, req.str());
+  } catch (const UsageError&) {
+    throw;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), e.what());
+    return 2;
+  }
+  YAML::Node r;
+  try {
+    r = YAML::Load(reply);
+  } catch (const YAML::Exception&) {
+    std::fprintf(stderr, "armctl %s: unreadable reply: %s\n", cmd.c_str(), reply.c_str());
+    return 2;
+  }
+  const bool ok = r["ok"] && r["ok"].as<std::string>() == "true";
+  if (args.has("--json")) {
+    std::printf("%s\n", reply.c_str());
+  } else if (!ok) {
+    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(),
+                 r["error"] ? r["error"].as<std::string>().c_str() : reply.c_str());
+    if (const YAML::Node errs = r["errors"]; errs && errs.IsSequence() && errs.size() > 1) {
+      for (std::size_t i = 1; i < errs.size(); ++i) {
+        std::fprintf(stderr, "%s\n", errs[i].as<std::string>().c_str());
+      }
+    }
+  } else if (cmd == "status") {
+    print_human_status(r);
+  } else if (cmd == "reload") {
+    std::printf("%s\n", r["message"].as<std::string>().c_str());
+  } else {
+    std::printf("%s: ok\n", cmd.c_str());
+  }
+  return ok ? 0 : 1;
+}
+
+}  // namespace armctl

@@ -1,0 +1,215 @@
+#include "programs/armctl/simulate_cmd.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+
+#include "programs/cli.h"
+#include "protocol/json.h"
+#include "runtime/offline_sim.h"
+
+namespace armctl {
+
+namespace {
+
+// The settle time must leave something to measure; the message blames the flag that was given
+// (--settle defaults to 2 s, so a short --duration alone is the duration's fault).
+void check_settle(const Args& args, const SimulationOptions& opt) {
+  if (opt.settle_s < opt.duration_s) return;
+  char buf[200];
+  if (args.has("--settle")) {
+    std::snprintf(buf, sizeof buf, "--settle: expected less than --duration (%g s), got %g s",
+                  opt.duration_s, opt.settle_s);
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "--duration: %g s leaves nothing after the default settle time of %g s; give "
+                  "a longer --duration or a shorter --settle",
+                  opt.duration_s, opt.settle_s);
+  }
+  throw UsageError(buf);
+}
+
+// The paper's experimental peak-to-peak contouring errors (Section 4.5) [m].
+constexpr double kPaperInverseDynamicsPp = 0.0071;
+constexpr double kPaperSyntheticVelocityPp = 0.0022;
+
+std::string result_json(const SimulationResult& r) {
+  JsonObject o;
+  o.add("controller", to_string(r.controller))
+      .add("duration_s", r.duration_s)
+      .add("settle_s", r.settle_s)
+      .add("counts_per_rev", r.counts_per_rev)
+      .add("contour_pp_m", r.contour_pp_m)
+      .add("contour_rms_m", r.contour_rms_m)
+      .add("contour_true_pp_m", r.contour_true_pp_m)
+      .add("max_abs_u_V", r.max_abs_u_V)
+      .add("ticks", static_cast<unsigned long long>(r.ticks))
+      .add("fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault));
+  return o.str();
+}
+
+}  // namespace
+
+int simulate_main(const std::vector<std::string>& argv) {
+  const Args args(argv,
+                  {"--config", "--controller", "--duration", "--settle", "--counts-per-rev",
+                   "--telemetry", "--encoder-phase"},
+                  {"--json", "--exact-velocity"});
+  const auto path = args.get("--config");
+  if (!path) throw UsageError("--config: expected a configuration file (--config FILE)");
+  auto base = load_config_or_throw(*path);
+  Config cfg = *base;
+  if (const auto c = args.get("--controller")) {
+    if (!parse_controller_kind(c->c_str(), cfg.controller.type)) {
+      throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" + *c +
+                       "'");
+    }
+  }
+  if (const auto n = args.integer("--counts-per-rev", 0, 1 << 24)) {
+    cfg.plant.counts_per_rev = static_cast<int>(*n);
+  }
+  if (const auto p = args.get("--encoder-phase")) {
+    double phase = -1.0;
+    try {
+      std::size_t used = 0;
+      phase = std::stod(*p, &used);
+      if (used != p->size()) phase = -1.0;
+    } catch (const std::exception&) {
+    }
+    if (!(phase >= 0.0 && phase < 1.0)) {
+      throw UsageError("--encoder-phase: expected a phase in [0, 1), got '" + *p + "'");
+    }
+    cfg.plant.encoder_phase << phase, phase;
+  }
+  SimulationOptions opt;
+  opt.duration_s = args.positive("--duration").value_or(10.0);
+  opt.settle_s = args.positive("--settle", true).value_or(2.0);
+  check_settle(args, opt);
+  opt.telemetry_path = args.get("--telemetry").value_or("");
+  opt.exact_velocity = args.has("--exact-velocity");
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const SimulationResult r = run_offline(cfg, opt);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (args.has("--json")) {
+    std::cout << result_json(r) << "\n";
+  } else {
+    std::printf("controller       %s\n", to_string(r.controller));
+    std::printf("counts/rev       %d%s\n", r.counts_per_rev,
+                r.counts_per_rev == 0 ? " (exact positions)" : "");
+    std::printf("duration         %.3f s (settle %.3f s), %llu ticks, %.1f ms of compute\n",
+                r.duration_s, r.settle_s, static_cast<unsigned long long>(r.ticks), wall * 1e3);
+    std::printf("contour p-p      %.6f m\n", r.contour_pp_m);
+    std::printf("contour rms      %.6f m\n", r.contour_rms_m);
+    std::printf("contour p-p true %.6f m (the plant's true position, which the rig cannot see)\n",
+                r.contour_true_pp_m);
+    std::printf("max |u|          %.3f V\n", r.max_abs_u_V);
+    if (r.fault != FaultCode::kNone) {
+      std::printf("FAULT            %s at t = %.3f s\n", to_string(r.fault), r.fault_t_s);
+    }
+  }
+  return r.fault == FaultCode::kNone ? 0 : 1;
+}
+
+int compare_main(const std::vector<std::string>& argv) {
+  const Args args(argv, {"--config", "--duration", "--settle"}, {"--json"});
+  std::string path = ARMCTL_DEFAULT_SIM_CONFIG;
+  if (access(path.c_str(), R_OK) != 0) path = ARMCTL_INSTALLED_SIM_CONFIG;
+  if (const auto given = args.get("--config")) path = *given;
+  const auto base = load_config_or_throw(path);
+  SimulationOptions opt;
+  opt.duration_s = args.positive("--duration").value_or(10.0);
+  opt.settle_s = args.positive("--settle", true).value_or(2.0);
+  check_settle(args, opt);
+
+  struct Row {
+    int counts;
+    double phase;  // encoder phase of both joints; NaN for exact positions
+    SimulationResult id, sv;
+  };
+  std::vector<Row> rows;
+  const double cfg_phase = base->plant.encoder_phase(0);
+  const double other_phase = cfg_phase == 0.0 ? 0.5 : 0.0;
+  for (const auto& [counts, phase] : std::vector<std::pair<int, double>>{{2000, cfg_phase},
+                                                                         {8000, cfg_phase},
+                                                                         {2000, other_phase},
+                                                                         {8000, other_phase},
+                                                                         {0, NAN}}) {
+    Config cfg = *base;
+    cfg.plant.counts_per_rev = counts;
+    if (!std::isnan(phase)) cfg.plant.encoder_phase << phase, phase;
+    Row row{counts, phase, {}, {}};
+    cfg.controller.type = ControllerKind::kInverseDynamics;
+    row.id = run_offline(cfg, opt);
+    cfg.controller.type = ControllerKind::kSyntheticVelocity;
+    row.sv = run_offline(cfg, opt);
+    rows.push_back(row);
+  }
+  const auto improvement = [](double id, double sv) { return 100.0 * (id - sv) / id; };
+  if (args.has("--json")) {
+    std::string list = "[";
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      JsonObject o;
+      o.add("counts_per_rev", rows[i].counts)
+          .add("encoder_phase", rows[i].phase)
+          .raw("inverse_dynamics", result_json(rows[i].id))
+          .raw("synthetic_velocity", result_json(rows[i].sv))
+          .add("improvement_pct", improvement(rows[i].id.contour_pp_m, rows[i].sv.contour_pp_m));
+      list += (i ? "," : "") + o.str();
+    }
+    list += "]";
+    JsonObject top;
+    top.add("config", path)
+        .add("duration_s", opt.duration_s)
+        .add("settle_s", opt.settle_s)
+        .raw("simulation", list)
+        .raw("paper_experiment", JsonObject()
+                                     .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
+                                     .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
+                                     .add("improvement_pct", improvement(kPaperInverseDynamicsPp,
+                                                                         kPaperSyntheticVelocityPp))
+                                     .str());
+    std::cout << top.str() << "\n";
+    return 0;
+  }
+  std::printf(
+      "Section 4.5: peak-to-peak contouring error e_C after %.1f s of settling, %.1f s runs\n",
+      opt.settle_s, opt.duration_s);
+  std::printf("config %s, %d RK4 steps per %.0f ms sample\n", path.c_str(), base->plant.substeps,
+              base->loop.period_s * 1e3);
+  std::printf(
+      "measured: e_C of the encoder-measured position (what the rig, and the paper, see)\n"
+      "true:     e_C of the plant's true position (only a simulation can know it)\n\n");
+  std::printf("%-34s %9s %9s %7s   %9s %9s   %s\n", "", "inv. dyn.", "syn. vel.", "improv.",
+              "inv. dyn.", "syn. vel.", "max|u| [V]");
+  std::printf("%-34s %9s %9s %7s   %9s %9s\n", "source", "meas. [m]", "meas. [m]", "", "true [m]",
+              "true [m]");
+  std::printf("%-34s %9.4f %9.4f %6.0f%%   %9s %9s   %s\n", "paper, experiment (rig)",
+              kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp,
+              improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp), "-", "-", "-");
+  for (const Row& row : rows) {
+    char label[64];
+    if (row.counts == 0) {
+      std::snprintf(label, sizeof label, "model, exact positions");
+    } else {
+      std::snprintf(label, sizeof label, "model, %d counts/rev, phase %.2f", row.counts, row.phase);
+    }
+    std::printf("%-34s %9.4f %9.4f %6.0f%%   %9.4f %9.4f   %4.2f / %4.2f\n", label,
+                row.id.contour_pp_m, row.sv.contour_pp_m,
+                improvement(row.id.contour_pp_m, row.sv.contour_pp_m), row.id.contour_true_pp_m,
+                row.sv.contour_true_pp_m, row.id.max_abs_u_V, row.sv.max_abs_u_V);
+  }
+  std::printf(
+      "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged: it lacks the "
+      "rig's\n"
+      "unmodelled effects (amplifier dynamics and PWM, cogging, parameter error, flexibility),\n"
+      "so its errors are smaller than the experiment's. Phase is where the first encoder edge\n"
+      "lies (0.5 = rounding, 0 = truncation). See README, \"Simulation against the paper\".\n");
+  return 0;
+}
+
+}  // namespace armctl

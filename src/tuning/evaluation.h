@@ -1,0 +1,59 @@
+// Evaluating gain sets on the simulated rig: each point on the nominal plant and, with a
+// mismatch, on plants whose theta is scaled; rejection (saturation, fault) and ranking.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "config/config.h"
+#include "runtime/offline_sim.h"
+#include "tuning/gain_space.h"
+
+namespace armctl {
+
+// run_offline() tick for tick (the same ControlCore on the same SimHal), plus what a tuner
+// needs and run_offline does not keep: the largest |u_i| over the whole run (the start
+// transient included) and the ticks spent at the limit.
+struct Evaluation {
+  SimulationResult sim;
+  Pair peak_abs_u_V{};                             // over every tick [V]
+  Pair peak_t_s{};                                 // when each peak occurred [s]
+  std::array<std::uint64_t, 2> saturated_ticks{};  // |u_i| >= limits.u_max_V_i - 1e-9
+};
+[[nodiscard]] Evaluation evaluate_offline(const Config& cfg, const SimulationOptions& opt);
+
+struct TuneOptions {
+  SimulationOptions sim;  // duration and settle (no telemetry)
+  double mismatch = 0.0;  // plants: theta x 1, and x (1 - m), x (1 + m) when m > 0
+  unsigned jobs = 1;
+};
+
+struct Candidate {
+  std::size_t index = 0;  // position in the grid / sample order
+  std::vector<double> point;
+  std::vector<Evaluation> plants;  // in the order of plant_scales()
+  double nominal_pp_m = 0.0, worst_pp_m = 0.0, worst_rms_m = 0.0;
+  double peak_abs_u_V = 0.0;  // max over plants and joints, whole run
+  bool rejected = false;
+  std::string reason;  // why it was rejected
+};
+
+[[nodiscard]] std::vector<double> plant_scales(double mismatch);
+// "nominal plant" or "plant theta x 1.1", as rejection reasons name a plant.
+[[nodiscard]] std::string plant_label(double scale);
+
+// Evaluates every point (points x plants runs spread over opt.jobs threads); progress(done,
+// total) is called from the calling thread while it waits. The result is in point order.
+[[nodiscard]] std::vector<Candidate> run_tune(
+    const Config& base, const GainSpace& space, const std::vector<std::vector<double>>& points,
+    const TuneOptions& opt,
+    const std::function<void(std::size_t done, std::size_t total)>& progress = {});
+
+// Accepted candidates by worst-case p-p (ties: index), then the rejected ones by index.
+[[nodiscard]] std::vector<std::size_t> rank_candidates(const std::vector<Candidate>& c);
+
+}  // namespace armctl
