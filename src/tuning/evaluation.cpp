@@ -25,7 +25,6 @@ std::string plant_label(double scale) {
   return buf;
 }
 
-
 Evaluation evaluate_offline(const Config& cfg, const SimulationOptions& opt) {
   // run_offline() itself, watching every tick: the whole-run peak |u| and the saturated ticks
   // (max_abs_u_V only counts after the settle time).

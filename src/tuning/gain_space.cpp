@@ -59,7 +59,7 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
     const auto eq = item.find('=');
     if (eq == std::string::npos) {
       throw TuneError("--grid: '" + item + "': expected NAME=lo:hi" + (lhs ? "" : ":step") +
-                       " or NAME=a|b|c");
+                      " or NAME=a|b|c");
     }
     GainAxis axis;
     axis.name = trim(item.substr(0, eq));
@@ -71,12 +71,12 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
     }
     if (axis.key.empty()) {
       throw TuneError("--grid: '" + axis.name + "' is not a gain of " + to_string(controller) +
-                       "; expected " + valid);
+                      "; expected " + valid);
     }
     for (const int j : {0, 1}) {
       if ((axis.joint == -1 || axis.joint == j) && !seen.insert({axis.key, j}).second) {
         throw TuneError("--grid: '" + axis.name + "': joint " + std::to_string(j + 1) + " of " +
-                         axis.key + " is set twice");
+                        axis.key + " is set twice");
       }
     }
     const auto bad = [&](const std::string& what) {
@@ -141,8 +141,8 @@ std::vector<std::vector<double>> grid_points(const GainSpace& space) {
   for (const GainAxis& a : space.axes) total *= static_cast<double>(a.values.size());
   if (total > static_cast<double>(kMaxTunePoints)) {
     throw TuneError("--grid: " + std::to_string(static_cast<long long>(total)) +
-                     " gain sets; at most " + std::to_string(kMaxTunePoints) +
-                     " (use --samples N for a Latin hypercube)");
+                    " gain sets; at most " + std::to_string(kMaxTunePoints) +
+                    " (use --samples N for a Latin hypercube)");
   }
   std::vector<std::vector<double>> points;
   std::vector<std::size_t> idx(space.axes.size(), 0);

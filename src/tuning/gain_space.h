@@ -19,7 +19,8 @@ inline constexpr std::size_t kMaxTunePoints = 1000000;
 // The controller's gains in file order: Kp, Ki, A, Ko or Kp, Kv.
 [[nodiscard]] std::vector<std::string> gain_keys(ControllerKind k);
 // The gain `key` of `section` in c; null if there is no such gain.
-[[nodiscard]] Vec2* gain_ref(ControllerConfig& c, const std::string& section, const std::string& key);
+[[nodiscard]] Vec2* gain_ref(ControllerConfig& c, const std::string& section,
+                             const std::string& key);
 
 // One searched gain: `name` as given (Ko, Ko1, Ko2, ...), the YAML key it sets and the joint
 // (-1: both joints).
