@@ -45,9 +45,9 @@ struct PlantConfig {
 // (add_sim_faults) where configured.
 [[nodiscard]] SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s);
 
-// The sim backend's share of plant.faults (encoder glitch and freeze, D/A write failure) into
-// the plant's parameters, at_s rounded to whole periods. corrupt_parameter stays with the
-// ControlCore, which owns the controllers. Set-up half: call before constructing the SimHal.
+// plant.faults into the plant's parameters, at_s rounded to whole periods: the SimHal injects
+// them (corrupt_parameter through Hal::take_gain_corruption, which the core applies to the
+// controllers it owns). Set-up half: call before constructing the SimHal.
 void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p) noexcept;
 
 }  // namespace armctl

@@ -111,6 +111,20 @@ HalStatus SimHal::write(const Eigen::Vector2d& u_V) noexcept {
   return HalStatus::kOk;
 }
 
+bool SimHal::take_gain_corruption(int& joint) noexcept {
+  if (!armed_) return false;
+  const SimPlantParams& p = plant_.params();
+  for (std::size_t i = 0; i < p.fault_count; ++i) {
+    const SimFault& f = p.faults[i];
+    if (f.kind != SimFaultKind::kCorruptGain || fired_[i] || plant_k_ < enable_k_ + f.at_periods)
+      continue;
+    fired_[i] = true;
+    joint = f.joint;
+    return true;
+  }
+  return false;
+}
+
 // Never fails, not even under an injected D/A fault: the fault path's 0 V must reach the plant.
 HalStatus SimHal::write_zero() noexcept {
   held_u_.setZero();

@@ -18,6 +18,7 @@ enum class SimFaultKind : std::uint8_t {
   kEncoderGlitch,  // one read: `joint`'s count jumps by `counts` (noise on the encoder lines)
   kEncoderFreeze,  // every read from then on, until the amplifier is disabled: the count stays
   kDacWriteFail,   // one write() of a command fails; write_zero() still works
+  kCorruptGain,    // once: the running controller's Kp'[joint] becomes NaN (take_gain_corruption)
 };
 struct SimFault {
   SimFaultKind kind = SimFaultKind::kEncoderGlitch;
@@ -91,6 +92,7 @@ class SimHal final : public Hal {
   // The rising edge arms the injected faults (Running begins); the falling edge ends a freeze.
   [[nodiscard]] HalStatus set_enable(bool on) noexcept override;
   [[nodiscard]] const char* last_error() const noexcept override { return last_error_; }
+  [[nodiscard]] bool take_gain_corruption(int& joint) noexcept override;
   [[nodiscard]] Eigen::Vector2d reference_posture() const noexcept override {
     return plant_.params().q0_rad;
   }

@@ -73,29 +73,18 @@ double encoder_resolution(const Config& c) noexcept {
 
 ControlCore::ControlCore(const Config& cfg, Hal& hal) : cfg_(&cfg), hal_(hal) {
   build_controllers();
-  plan_corruption();
 }
 
-void ControlCore::plan_corruption() noexcept {
-  has_corruption_ = false;
-  for (const InjectedFault& f : cfg_->plant.faults) {
-    if (f.kind != InjectedFaultKind::kCorruptParameter) continue;
-    has_corruption_ = true;
-    corrupt_after_ticks_ = static_cast<std::uint64_t>(std::llround(f.at_s / cfg_->loop.period_s));
-    corrupt_joint_ = f.joint;
-  }
-}
-
-void ControlCore::corrupt_running_controller() noexcept {
+void ControlCore::corrupt_running_controller(int joint) noexcept {
   // A copy of the gains in force with one value NaN, handed over exactly as a reload's are: the
   // controller's own arithmetic must then produce the non-finite command the safety layer sees.
   if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
     SyntheticVelocityGains g = sv_->gains();
-    g.kp(corrupt_joint_) = std::numeric_limits<double>::quiet_NaN();
+    g.kp(joint) = std::numeric_limits<double>::quiet_NaN();
     sv_->set_gains(g);
   } else {
     InverseDynamicsGains g = id_->gains();
-    g.kp(corrupt_joint_) = std::numeric_limits<double>::quiet_NaN();
+    g.kp(joint) = std::numeric_limits<double>::quiet_NaN();
     id_->set_gains(g);
   }
 }
@@ -148,7 +137,6 @@ void ControlCore::apply_config(const Config& next) noexcept {
   } else {
     build_controllers();
   }
-  plan_corruption();
 }
 
 void ControlCore::prime() noexcept {
@@ -171,7 +159,6 @@ void ControlCore::enter_fault(FaultCode f, TickRecord& rec) noexcept {
 
 void ControlCore::start_running(std::uint64_t k) noexcept {
   start_tick_ = k;
-  corruption_armed_ = has_corruption_;
   still_ = {false, false};
   ControlInput in;
   in.t_s = 0.0;
@@ -211,6 +198,26 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   rec = TickRecord{};
   rec.tick = k;
   hal_.on_tick(k);
+  const Requests req = take_requests(k, rec);
+  if (state() == LoopState::kFault) return tick_in_fault(req.command, rec);
+
+  Vec2 y;
+  if (const FaultCode f = read_and_check(k, req.external_fault, y, rec); f != FaultCode::kNone) {
+    return enter_fault(f, rec);
+  }
+  LoopState s = transition(state(), req.command, k);
+  record_geometry(y, rec);
+
+  Vec2 u = Vec2::Zero();
+  if (s == LoopState::kRunning) {
+    if (const FaultCode f = control(k, rec, u); f != FaultCode::kNone) return enter_fault(f, rec);
+  } else if (s == LoopState::kStopping) {
+    s = ramp_down(k, u);
+  }
+  write_and_record(s, u, rec);
+}
+
+ControlCore::Requests ControlCore::take_requests(std::uint64_t k, TickRecord& rec) noexcept {
   if (const Config* next = pending_config_.exchange(nullptr, std::memory_order_acq_rel)) {
     const Config* old = cfg_;
     apply_config(*next);
@@ -226,112 +233,116 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
     }
   }
   rec.config_version = version_.load(std::memory_order_relaxed);
-  const Command cmd = pending_command_.exchange(Command::kNone, std::memory_order_acq_rel);
-  const FaultCode ext = external_fault_.exchange(FaultCode::kNone, std::memory_order_acq_rel);
-  LoopState s = state();
+  Requests req;
+  req.command = pending_command_.exchange(Command::kNone, std::memory_order_acq_rel);
+  req.external_fault = external_fault_.exchange(FaultCode::kNone, std::memory_order_acq_rel);
+  return req;
+}
 
-  if (s == LoopState::kFault) {
-    // Keep reading (best effort) so that status shows where the arm is; outputs stay at 0 V.
-    if (hal_.read(reading_) == HalStatus::kOk) {
-      put(rec.q, reading_.q);
-      put(rec.y, Kinematics(cfg_->model).forward(reading_.q));
-    }
-    (void)hal_.write_zero();
-    if (cmd == Command::kClearFault) {
-      fault_.store(FaultCode::kNone, std::memory_order_release);
-      state_.store(LoopState::kReady, std::memory_order_release);
-      have_last_q_ = false;  // the arm may have been moved by hand while faulted
-      still_ = {false, false};
-      // The controllers come back from the configuration, which also undoes an injected
-      // corrupt_parameter (the next start resets their states in any case).
-      build_controllers();
-    }
-    rec.state = state();
-    rec.fault = fault();
-    return;
+void ControlCore::tick_in_fault(Command cmd, TickRecord& rec) noexcept {
+  // Keep reading (best effort) so that status shows where the arm is; outputs stay at 0 V.
+  if (hal_.read(reading_) == HalStatus::kOk) {
+    put(rec.q, reading_.q);
+    put(rec.y, Kinematics(cfg_->model).forward(reading_.q));
   }
+  (void)hal_.write_zero();
+  if (cmd == Command::kClearFault) {
+    fault_.store(FaultCode::kNone, std::memory_order_release);
+    state_.store(LoopState::kReady, std::memory_order_release);
+    have_last_q_ = false;  // the arm may have been moved by hand while faulted
+    still_ = {false, false};
+    // The controllers come back from the configuration, which also undoes an injected
+    // corrupt_parameter (the next start resets their states in any case).
+    build_controllers();
+  }
+  rec.state = state();
+  rec.fault = fault();
+}
 
-  if (hal_.read(reading_) != HalStatus::kOk) return enter_fault(FaultCode::kHalRead, rec);
+FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2& y,
+                                      TickRecord& rec) noexcept {
+  if (hal_.read(reading_) != HalStatus::kOk) return FaultCode::kHalRead;
   put(rec.q, reading_.q);
-  const Kinematics kin(cfg_->model);
-  const Vec2 y = kin.forward(reading_.q);  // once per tick: limits, record, contouring error
+  y = Kinematics(cfg_->model).forward(reading_.q);  // once per tick: limits, record, contour
   put(rec.y, y);
-  if (ext != FaultCode::kNone) return enter_fault(ext, rec);
-  if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) {
-    return enter_fault(f, rec);
-  }
-  if (encoder_frozen(reading_, k)) return enter_fault(FaultCode::kEncoderFrozen, rec);
+  if (external != FaultCode::kNone) return external;
+  if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) return f;
+  if (encoder_frozen(reading_, k)) return FaultCode::kEncoderFrozen;
   last_q_ = reading_.q;
   last_q_tick_ = k;
   have_last_q_ = true;
+  return FaultCode::kNone;
+}
 
+LoopState ControlCore::transition(LoopState s, Command cmd, std::uint64_t k) noexcept {
   if (s == LoopState::kReady && cmd == Command::kStart) {
     start_running(k);
-    s = LoopState::kRunning;
-  } else if (s == LoopState::kRunning && cmd == Command::kStop) {
+    return LoopState::kRunning;
+  }
+  if (s == LoopState::kRunning && cmd == Command::kStop) {
     stop_tick_ = k;
     ramp_from_u_ = last_u_;
     state_.store(LoopState::kStopping, std::memory_order_release);
-    s = LoopState::kStopping;
+    return LoopState::kStopping;
   }
+  return s;
+}
 
+void ControlCore::record_geometry(const Vec2& y, TickRecord& rec) const noexcept {
+  const Kinematics kin(cfg_->model);
   const CircleTrajectory circle(cfg_->trajectory);
   rec.ec_m = circle.contouring_error(y);
   if (reading_.has_exact_qdot)
     rec.ec_true_m = circle.contouring_error(kin.forward(reading_.exact_q));
   rec.det_j = kin.jacobian_det(reading_.q);
+}
 
-  Vec2 u = Vec2::Zero();
-  if (s == LoopState::kRunning) {
-    ControlInput in;
-    in.t_s = static_cast<double>(k - start_tick_) * cfg_->loop.period_s;
-    in.q = reading_.q;
-    in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
-    in.exact_qdot = reading_.exact_qdot;
-    ControlOutput out;
-    // plant.faults corrupt_parameter: one flag test per tick when none is configured.
-    if (corruption_armed_ && k - start_tick_ >= corrupt_after_ticks_) {
-      corruption_armed_ = false;
-      corrupt_running_controller();
-    }
-    if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
-      sv_->step(in, out);
-    } else {
-      id_->step(in, out);
-    }
-    if (!out.ok) {
-      return enter_fault(out.u.allFinite() ? FaultCode::kUnreachable : FaultCode::kNonFinite, rec);
-    }
-    rec.t_s = in.t_s;
-    put(rec.yd, out.yd);
-    put(rec.omega_d, out.omega_d);
-    put(rec.theta, out.theta);
-    put(rec.xi, out.xi);
-    put(rec.qd, out.qd);
-    put(rec.qdot_est, out.qdot_est);
-    u = out.u;
-    const Vec2& lim = cfg_->limits.u_max_V;
-    if ((u.cwiseAbs() - lim).maxCoeff() > 0.0) {
-      if (cfg_->limits.u_policy == VoltagePolicy::kFault) {
-        return enter_fault(FaultCode::kVoltageLimit, rec);
-      }
-      u = u.cwiseMax(-lim).cwiseMin(lim);
-    }
-  } else if (s == LoopState::kStopping) {
-    // Linear ramp of the last command to 0 V over run.stop_ramp_s, then 0 V and Ready.
-    const double ramp_ticks = cfg_->run.stop_ramp_s / cfg_->loop.period_s;
-    const double done = ramp_ticks > 0.0 ? static_cast<double>(k - stop_tick_) / ramp_ticks : 1.0;
-    if (done >= 1.0) {
-      (void)hal_.set_enable(false);
-      state_.store(LoopState::kReady, std::memory_order_release);
-      s = LoopState::kReady;
-    } else {
-      // limits.u_max_V holds in every state, from the tick a reload lowers it.
-      const Vec2& lim = cfg_->limits.u_max_V;
-      u = ((1.0 - done) * ramp_from_u_).cwiseMax(-lim).cwiseMin(lim);
-    }
+FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u) noexcept {
+  ControlInput in;
+  in.t_s = static_cast<double>(k - start_tick_) * cfg_->loop.period_s;
+  in.q = reading_.q;
+  in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
+  in.exact_qdot = reading_.exact_qdot;
+  if (int joint = 0; hal_.take_gain_corruption(joint)) corrupt_running_controller(joint);
+  ControlOutput out;
+  if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
+    sv_->step(in, out);
+  } else {
+    id_->step(in, out);
   }
+  if (!out.ok) return out.u.allFinite() ? FaultCode::kUnreachable : FaultCode::kNonFinite;
+  rec.t_s = in.t_s;
+  put(rec.yd, out.yd);
+  put(rec.omega_d, out.omega_d);
+  put(rec.theta, out.theta);
+  put(rec.xi, out.xi);
+  put(rec.qd, out.qd);
+  put(rec.qdot_est, out.qdot_est);
+  u = out.u;
+  const Vec2& lim = cfg_->limits.u_max_V;
+  if ((u.cwiseAbs() - lim).maxCoeff() > 0.0) {
+    if (cfg_->limits.u_policy == VoltagePolicy::kFault) return FaultCode::kVoltageLimit;
+    u = u.cwiseMax(-lim).cwiseMin(lim);
+  }
+  return FaultCode::kNone;
+}
 
+LoopState ControlCore::ramp_down(std::uint64_t k, Vec2& u) noexcept {
+  // Linear ramp of the last command to 0 V over run.stop_ramp_s, then 0 V and Ready.
+  const double ramp_ticks = cfg_->run.stop_ramp_s / cfg_->loop.period_s;
+  const double done = ramp_ticks > 0.0 ? static_cast<double>(k - stop_tick_) / ramp_ticks : 1.0;
+  if (done >= 1.0) {
+    (void)hal_.set_enable(false);
+    state_.store(LoopState::kReady, std::memory_order_release);
+    return LoopState::kReady;
+  }
+  // limits.u_max_V holds in every state, from the tick a reload lowers it.
+  const Vec2& lim = cfg_->limits.u_max_V;
+  u = ((1.0 - done) * ramp_from_u_).cwiseMax(-lim).cwiseMin(lim);
+  return LoopState::kStopping;
+}
+
+void ControlCore::write_and_record(LoopState s, const Vec2& u, TickRecord& rec) noexcept {
   const HalStatus ws = (s == LoopState::kReady) ? hal_.write_zero() : hal_.write(u);
   if (ws != HalStatus::kOk) return enter_fault(FaultCode::kHalWrite, rec);
   last_u_ = u;

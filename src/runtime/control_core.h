@@ -53,7 +53,8 @@ class ControlCore {
   [[nodiscard]] LoopState state() const noexcept { return state_.load(std::memory_order_acquire); }
   [[nodiscard]] FaultCode fault() const noexcept { return fault_.load(std::memory_order_acquire); }
   [[nodiscard]] const Config& config() const noexcept { return *cfg_; }
-  // Reads the encoders once and resets the controller (outside the loop, e.g. before it starts).
+  // Reads the encoders once (outside the loop, before it starts), so that the first tick's
+  // encoder-jump check has a previous reading; the controllers are reset by every start.
   void prime() noexcept;
   // 0 V on every output and the amplifier disabled (the last act before the loop returns).
   void zero_outputs() noexcept {
@@ -65,6 +66,31 @@ class ControlCore {
   void use_exact_velocity(bool on) noexcept { exact_velocity_ = on; }
 
  private:
+  // What the supervisor and the timing layer asked for since the last tick.
+  struct Requests {
+    Command command = Command::kNone;
+    FaultCode external_fault = FaultCode::kNone;
+  };
+  // The steps of tick(), in order.
+  // A pending configuration swapped in (bumpless while the arm moves), the command and the
+  // timing layer's fault taken.
+  [[nodiscard]] Requests take_requests(std::uint64_t k, TickRecord& rec) noexcept;
+  // In Fault: read (best effort) for status, hold 0 V, and leave it on clear-fault.
+  void tick_in_fault(Command cmd, TickRecord& rec) noexcept;
+  // The HAL read and every check on the measurement; y = h(q) into y and the record.
+  [[nodiscard]] FaultCode read_and_check(std::uint64_t k, FaultCode external, Vec2& y,
+                                         TickRecord& rec) noexcept;
+  // Ready -> Running on start, Running -> Stopping on stop; the state this tick runs in.
+  [[nodiscard]] LoopState transition(LoopState s, Command cmd, std::uint64_t k) noexcept;
+  // The contouring error (true one too, where the backend knows it) and det J.
+  void record_geometry(const Vec2& y, TickRecord& rec) const noexcept;
+  // Running: the controller's step and the voltage limit; u is what to write.
+  [[nodiscard]] FaultCode control(std::uint64_t k, TickRecord& rec, Vec2& u) noexcept;
+  // Stopping: the ramp of the last command to 0 V; Ready when it ends.
+  [[nodiscard]] LoopState ramp_down(std::uint64_t k, Vec2& u) noexcept;
+  // The D/A write (0 V in Ready) and the record's outputs and state.
+  void write_and_record(LoopState s, const Vec2& u, TickRecord& rec) noexcept;
+
   void enter_fault(FaultCode f, TickRecord& rec) noexcept;
   void start_running(std::uint64_t k) noexcept;
   void apply_config(const Config& next) noexcept;
@@ -72,10 +98,9 @@ class ControlCore {
   [[nodiscard]] FaultCode check_measurement(const HalReading& m, const Vec2& y,
                                             std::uint64_t k) const noexcept;
   void build_controllers() noexcept;
-  // plant.faults' corrupt_parameter, if any, into corrupt_*_ (set-up and config swap).
-  void plan_corruption() noexcept;
-  // Kp'[joint] of the running controller set to NaN, through the same set_gains() a reload uses.
-  void corrupt_running_controller() noexcept;
+  // Kp'[joint] of the running controller set to NaN, through the same set_gains() a reload
+  // uses: the sim backend's injected corrupt_parameter (Hal::take_gain_corruption).
+  void corrupt_running_controller(int joint) noexcept;
   // limits.encoder_frozen_*: true if a joint's reading has been still for too long under voltage.
   [[nodiscard]] bool encoder_frozen(const HalReading& m, std::uint64_t k) noexcept;
 
@@ -105,11 +130,6 @@ class ControlCore {
   // since tick still_since_.
   std::array<bool, 2> still_{};
   std::array<std::uint64_t, 2> still_since_{};
-  // Injected corrupt_parameter (plant.faults): armed by every start, fires once.
-  bool has_corruption_ = false;
-  bool corruption_armed_ = false;
-  std::uint64_t corrupt_after_ticks_ = 0;
-  int corrupt_joint_ = 0;
 };
 
 }  // namespace armctl

@@ -63,6 +63,9 @@ class FiSpyHal final : public Hal {
     tick = k;
     inner_.on_tick(k);
   }
+  bool take_gain_corruption(int& joint) noexcept override {
+    return inner_.take_gain_corruption(joint);
+  }
   HalStatus read(HalReading& out) noexcept override {
     const HalStatus s = inner_.read(out);
     last_reading = out;
@@ -455,13 +458,16 @@ TEST(FaultInjectionConfig, EntriesAreReadWithTheirDefaults) {
   EXPECT_TRUE(d.config->plant.faults.empty());
   EXPECT_DOUBLE_EQ(d.config->loop.stall_limit_ms, 20.0);
   EXPECT_GT(d.config->limits.encoder_frozen_s, 0.0);
-  // The SimHal's share leaves corrupt_parameter to the core; at_s becomes whole periods.
+  // The SimHal takes every kind, corrupt_parameter too (the core applies it to the controllers
+  // when the HAL says so); at_s becomes whole periods.
   SimPlantParams p;
   add_sim_faults(r.config->plant, r.config->loop.period_s, p);
-  ASSERT_EQ(p.fault_count, 3u);
+  ASSERT_EQ(p.fault_count, 4u);
   EXPECT_EQ(p.faults[0].at_periods, 2000u);
   EXPECT_EQ(p.faults[0].joint, 1);
   EXPECT_EQ(p.faults[2].kind, SimFaultKind::kDacWriteFail);
+  EXPECT_EQ(p.faults[3].kind, SimFaultKind::kCorruptGain);
+  EXPECT_EQ(p.faults[3].at_periods, 3500u);
 }
 
 TEST(FaultInjectionConfig, BadEntriesNameTheirPosition) {

@@ -51,6 +51,9 @@ class Mirrored final : public Hal {
   explicit Mirrored(Hal& inner) : inner_(inner) {}
   const char* name() const noexcept override { return inner_.name(); }
   void on_tick(std::uint64_t k) noexcept override { inner_.on_tick(k); }
+  bool take_gain_corruption(int& joint) noexcept override {
+    return inner_.take_gain_corruption(joint);
+  }
   HalStatus read(HalReading& out) noexcept override { return inner_.read(out); }
   HalStatus write(const Eigen::Vector2d& u) noexcept override {
     SharedOutputs& s = *shared();
