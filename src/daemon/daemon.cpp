@@ -37,6 +37,7 @@
 #include "daemon/backends.h"
 #include "daemon/control_server.h"
 #include "daemon/peer_access.h"
+#include "daemon/unique_fd.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
 #include "runtime/alloc/alloc_hook.h"
@@ -171,6 +172,14 @@ class Daemon {
   int run();
 
  private:
+  // run() in four parts: before the loop (signals, CPUs, logging, the HAL, real-time set-up,
+  // telemetry, the socket, the core); the loop thread's start; the supervisor's event loop
+  // until exit; the orderly end (0 V, the summary). Each returns the exit status (0: go on).
+  int set_up();     // the process: signals, CPUs, logging, the HAL, real-time set-up
+  int set_up_io();  // telemetry, the black box, the control socket, the core
+  int start_loop();
+  int supervise();
+  int finish(int exit_code);
   void setup_logging();
   std::string handle(const Request& r, const PeerCredentials& peer);
   std::string status_json();
@@ -211,8 +220,9 @@ class Daemon {
   PageFaults faults_begin_{}, faults_end_{};
   std::uint64_t allocs_begin_ = 0;
   ControlServer server_;
-  int signal_fd_ = -1;
-  int inotify_fd_ = -1;  // run.reload_on_change: the config file's directory
+  UniqueFd signal_fd_;
+  UniqueFd inotify_fd_;      // run.reload_on_change: the config file's directory
+  UniqueFd dma_latency_fd_;  // /dev/cpu_dma_latency, held open while the daemon runs
   std::string watched_name_;
   std::chrono::steady_clock::time_point reload_due_{};
   bool reload_pending_ = false;
@@ -220,6 +230,7 @@ class Daemon {
   std::string telemetry_path_;
   bool exiting_ = false;
   bool telemetry_error_logged_ = false;
+  bool rt_ok_ = true;  // every real-time step so far succeeded
   std::string last_fault_;
   std::uint64_t black_boxes_seen_ = 0;
   std::string black_box_file_;
@@ -386,10 +397,7 @@ std::string Daemon::reload(const std::string& file) {
     // `armctl reload` without a file and run.reload_on_change all follow it.
     spdlog::info("config file is now {} (was {}); SIGHUP and run.reload_on_change follow it",
                  printable(active_->source_path), printable(old_path));
-    if (inotify_fd_ >= 0) {
-      close(inotify_fd_);
-      inotify_fd_ = -1;
-    }
+    inotify_fd_.reset();
     if (active_->run.reload_on_change) watch_config();
   }
   const auto tick = static_cast<unsigned long long>(core_->applied_tick());
@@ -539,13 +547,12 @@ void Daemon::watch_config() {
   const auto slash = path.rfind('/');
   const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
   watched_name_ = slash == std::string::npos ? path : path.substr(slash + 1);
-  inotify_fd_ = inotify_init1(IN_NONBLOCK | IN_CLOEXEC);
-  if (inotify_fd_ < 0 ||
-      inotify_add_watch(inotify_fd_, dir.c_str(), IN_CLOSE_WRITE | IN_MOVED_TO) < 0) {
+  inotify_fd_.reset(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
+  if (!inotify_fd_.valid() ||
+      inotify_add_watch(inotify_fd_.get(), dir.c_str(), IN_CLOSE_WRITE | IN_MOVED_TO) < 0) {
     spdlog::warn("run.reload_on_change: cannot watch {}: {}; reload by SIGHUP or armctl reload",
                  dir, std::strerror(errno));
-    if (inotify_fd_ >= 0) close(inotify_fd_);
-    inotify_fd_ = -1;
+    inotify_fd_.reset();
     return;
   }
   spdlog::info("run.reload_on_change: reloading {} when it is written", path);
@@ -554,7 +561,7 @@ void Daemon::watch_config() {
 void Daemon::config_changed() {
   alignas(inotify_event) char buf[4096];
   ssize_t n;
-  while ((n = read(inotify_fd_, buf, sizeof buf)) > 0) {
+  while ((n = read(inotify_fd_.get(), buf, sizeof buf)) > 0) {
     for (char* p = buf; p < buf + n;) {
       const auto* ev = reinterpret_cast<const inotify_event*>(p);
       if (ev->len > 0 && watched_name_ == ev->name) {
@@ -571,8 +578,8 @@ void Daemon::handle_signals() {
   signalfd_siginfo si{};
   bool hup = false;
   // A bounded number per wake-up: a signal storm cannot hold the supervisor here.
-  for (int i = 0; i < 64 && read(signal_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si);
-       ++i) {
+  for (int i = 0;
+       i < 64 && read(signal_fd_.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si); ++i) {
     if (si.ssi_signo == SIGHUP) {
       hup = true;
     } else if (!exiting_) {
@@ -608,6 +615,12 @@ void Daemon::shutdown_loop() {
 }
 
 int Daemon::run() {
+  if (const int rc = set_up(); rc != 0) return rc;
+  if (const int rc = start_loop(); rc != 0) return rc;
+  return finish(supervise());
+}
+
+int Daemon::set_up() {
   // Signals go to the signalfd only: block them before any thread starts (threads inherit the
   // mask; the logger's thread pool is the first).
   sigset_t mask;
@@ -617,7 +630,7 @@ int Daemon::run() {
   sigaddset(&mask, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &mask, nullptr);
   signal(SIGPIPE, SIG_IGN);
-  signal_fd_ = signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK);
+  signal_fd_.reset(signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK));
 
   // Before any other thread starts, so that each inherits it: this (the supervisor) and every
   // thread but the loop run off the loop's CPU.
@@ -653,13 +666,18 @@ int Daemon::run() {
                              cpu_list_text(cpus_.housekeeping) +
                              (cpus_.shared ? " (the loop's CPU is the only one: shared)" : "")});
   }
-  bool rt_ok = log_rt_steps(prt.steps, enforce);
-  if (!rt_ok && enforce) {
+  dma_latency_fd_.reset(prt.dma_latency_fd);
+  rt_ok_ = log_rt_steps(prt.steps, enforce);
+  if (!rt_ok_ && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
     spdlog::shutdown();
     return 2;
   }
+  return set_up_io();
+}
 
+int Daemon::set_up_io() {
+  const Config& cfg = *active_;
   telemetry_path_ = opts_.telemetry_path.empty() ? cfg.telemetry.path : opts_.telemetry_path;
   telemetry_ring_ = std::make_unique<SpscRing<TickRecord>>(kTelemetryCapacity);
   events_ = std::make_unique<SpscRing<LoopEvent>>(kEventCapacity);
@@ -703,12 +721,17 @@ int Daemon::run() {
       *core_, clock_, period_ns, cfg.loop.overrun_limit, *telemetry_ring_, *events_,
       static_cast<std::int64_t>(std::llround(cfg.loop.stall_limit_ms * 1e6)));
   writer_->start();
+  return 0;
+}
 
+int Daemon::start_loop() {
+  const Config& cfg = *active_;
   std::promise<void> thread_ready;
   auto ready = thread_ready.get_future();
-  loop_thread_ = std::thread([&] {
+  const int priority = cfg.loop.priority;
+  loop_thread_ = std::thread([this, priority, &thread_ready] {
     pthread_setname_np(pthread_self(), "armctl-loop");
-    thread_steps_ = setup_thread_realtime(cfg.loop.priority, cpus_.loop_cpu, kStackPrefault);
+    thread_steps_ = setup_thread_realtime(priority, cpus_.loop_cpu, kStackPrefault);
     last_resort_alt_stack();
     // The baselines are taken before set_value(), which orders them before every read of them
     // by the supervisor (status). The thread then only spins until the go, touching nothing new.
@@ -723,8 +746,9 @@ int Daemon::run() {
     faults_end_ = thread_page_faults();
   });
   ready.wait();
-  rt_ok = log_rt_steps(thread_steps_, enforce) && rt_ok;
-  if (!rt_ok && enforce) {
+  const bool enforce = cfg.loop.realtime == RealtimePolicy::kEnforce;
+  rt_ok_ = log_rt_steps(thread_steps_, enforce) && rt_ok_;
+  if (!rt_ok_ && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
     loop_->request_exit();
     loop_go_.store(true);
@@ -744,7 +768,10 @@ int Daemon::run() {
   }
   if (cfg.run.reload_on_change) watch_config();
   notify("READY=1\nSTATUS=Ready");
+  return 0;
+}
 
+int Daemon::supervise() {
   std::uint64_t watchdog_usec = 0;
 #ifdef ARMCTL_HAVE_SYSTEMD
   if (sd_watchdog_enabled(0, &watchdog_usec) <= 0) watchdog_usec = 0;
@@ -757,8 +784,8 @@ int Daemon::run() {
 
   while (!exiting_) {
     fds.clear();
-    fds.push_back({signal_fd_, POLLIN, 0});
-    fds.push_back({inotify_fd_, POLLIN, 0});  // poll ignores a negative fd
+    fds.push_back({signal_fd_.get(), POLLIN, 0});
+    fds.push_back({inotify_fd_.get(), POLLIN, 0});  // poll ignores a negative fd
     server_.add_pollfds(fds);
     // Requests left over from the last wake-up's budget: look at the signals and go on.
     (void)poll(fds.data(), fds.size(), server_.has_queued_work() ? 0 : 50);
@@ -809,7 +836,10 @@ int Daemon::run() {
       }
     }
   }
+  return exit_code;
+}
 
+int Daemon::finish(int exit_code) {
   notify("STOPPING=1");
   shutdown_loop();
   // The loop wrote 0 V on its way out; the HAL stays open until the process ends, so a crash
@@ -850,9 +880,9 @@ int Daemon::run() {
     exit_code = 1;
   }
   server_.close();
-  if (inotify_fd_ >= 0) close(inotify_fd_);
+  inotify_fd_.reset();
   disarm_last_resort();  // hal_ goes with this object
-  if (prt.dma_latency_fd >= 0) close(prt.dma_latency_fd);
+  dma_latency_fd_.reset();
   spdlog::info("armctld: exit {}", exit_code);
   spdlog::shutdown();
   return exit_code;

@@ -210,7 +210,12 @@ assert s["loop_allocations"] in (0, None), s["loop_allocations"]
 # Tracking, as a functional check: 1 cm. A sanitizer build's tick is many times slower and
 # overruns often on a shared machine, so there it only has to track at all (5 cm).
 limit = 0.01 if s["loop_allocations"] is not None else 0.05
-assert 0 < s["contour_pp_m"] < 0.05, s["contour_pp_m"]
+# The summary's figure is the writer's statistics over every Running tick after the settle time,
+# which are exactly the CSV's rows (none dropped): equal to the CSV's own p-p, whatever the
+# machine did (a stall of a loaded VM can make it centimetres; the bound below is the calm one).
+settled = [float(r["ec"]) for r in rows if r["state"] == "Running" and float(r["t"]) >= 2.0]
+assert settled, "no Running row after the settle time"
+assert abs(s["contour_pp_m"] - (max(settled) - min(settled))) <= 1e-8, (s["contour_pp_m"], max(settled) - min(settled))
 # The 1 cm bound is about the controller, not the machine: a stall of the VM holds the last
 # voltage on the simulated arm for its whole length (the plant runs on), which no controller
 # can help. So it is checked on the Running rows after the 2 s settle that are at least 0.2 s
