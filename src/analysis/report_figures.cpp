@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "runtime/telemetry_columns.h"
 
 namespace armctl {
 
@@ -76,13 +77,24 @@ const char* run_colour(std::size_t i) { return kColours[i % std::size(kColours)]
 // ---- data files and the gnuplot script --------------------------------------------------------
 
 // DIR/LABEL.dat: the Running rows, t y1 y2 yd1 yd2 e1 e2 u1 u2 ec (errors in mm).
+// The columns copied from the telemetry take their labels from its table
+// (runtime/telemetry_columns.h); the errors and ec, in mm, are the file's own.
 void write_run_data(const fs::path& file, const Run& r) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(file.c_str(), "w"), &std::fclose);
   if (!f) throw std::runtime_error(file.string() + ": cannot write");
-  std::fprintf(f.get(),
-               "# %s: Running rows. t[s] y1[m] y2[m] yd1[m] yd2[m] e1=yd1-y1[mm] e2=yd2-y2[mm] "
-               "u1[V] u2[V] ec[mm]\n",
-               r.path.c_str());
+  // "y1[m]": a column copied as it is, named as in the telemetry, with its unit.
+  const auto label = [](std::size_t column) {
+    const TelemetryColumn& c = kTelemetryColumns[column];
+    return std::string(c.name) + "[" + std::string(c.unit) + "]";
+  };
+  constexpr std::size_t kT = telemetry_column_index("t"), kY1 = telemetry_column_index("y1"),
+                        kY2 = telemetry_column_index("y2"), kYd1 = telemetry_column_index("yd1"),
+                        kYd2 = telemetry_column_index("yd2"), kU1 = telemetry_column_index("u1"),
+                        kU2 = telemetry_column_index("u2");
+  const std::string columns = label(kT) + " " + label(kY1) + " " + label(kY2) + " " + label(kYd1) +
+                              " " + label(kYd2) + " e1=yd1-y1[mm] e2=yd2-y2[mm] " + label(kU1) +
+                              " " + label(kU2) + " ec[mm]";
+  std::fprintf(f.get(), "# %s: Running rows. %s\n", r.path.c_str(), columns.c_str());
   for (const TickRecord& t : r.tel.rows) {
     if (t.state != LoopState::kRunning) continue;
     std::fprintf(f.get(), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.6g %.6g %.9g\n", t.t_s, t.y[0],

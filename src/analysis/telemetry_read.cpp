@@ -1,5 +1,7 @@
 #include "analysis/telemetry_read.h"
 
+#include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -7,15 +9,25 @@
 #include <fstream>
 #include <stdexcept>
 #include <string_view>
-#include <utility>
+#include <type_traits>
+#include <variant>  // std::holds_alternative
 
 #include "config/input_file.h"
+#include "runtime/telemetry_columns.h"
 
 namespace armctl {
 
 namespace {
 
 constexpr float kMaxTiming_us = 1e9f;  // |wake_latency_us|, |exec_us| accepted [us]
+
+// Tick order is checked as soon as the tick is read, before the row's other cells.
+constexpr std::size_t kTickColumn = telemetry_column_index("tick");
+// The timing columns, and only they, are float fields: the range check of float cells is theirs.
+static_assert(std::ranges::all_of(kTelemetryColumns, [](const TelemetryColumn& c) {
+  return (c.presence == ColumnPresence::kTiming) ==
+         std::holds_alternative<float TickRecord::*>(c.field);
+}));
 
 // Splits a CSV line without quoting (the telemetry format never quotes).
 void split(std::string_view line, std::vector<std::string_view>& out) {
@@ -71,47 +83,27 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
   if (!line.empty() && line.back() == '\r') line.pop_back();
   std::vector<std::string_view> cells;
   split(line, cells);
-  const auto column = [&](const std::string& name) -> int {
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      if (cells[i] == name) return static_cast<int>(i);
+  // Where each column of the table is in this header (the first cell of its name), -1 if absent:
+  // a required column must be there (the first missing one, in the table's order, is named);
+  // the timing columns are read only if they all are.
+  std::array<int, kTelemetryColumnCount> position{};
+  t.has_timing = true;
+  for (std::size_t i = 0; i < kTelemetryColumnCount; ++i) {
+    const TelemetryColumn& c = kTelemetryColumns[i];
+    const auto found = std::find(cells.begin(), cells.end(), c.name);
+    position[i] = found == cells.end() ? -1 : static_cast<int>(found - cells.begin());
+    if (position[i] >= 0) continue;
+    if (c.presence == ColumnPresence::kRequired) {
+      throw std::runtime_error(path + ": not an armctl telemetry file: no column '" +
+                               std::string(c.name) + "' in the header");
     }
-    return -1;
-  };
-  // Required columns, then optional ones (-1 if absent).
-  const char* required[] = {"tick", "t", "state", "y1", "y2", "yd1", "yd2", "u1", "u2", "ec"};
-  for (const char* name : required) {
-    if (column(name) < 0) {
-      throw std::runtime_error(path + ": not an armctl telemetry file: no column '" + name +
-                               "' in the header");
+    if (c.presence == ColumnPresence::kTiming) t.has_timing = false;
+  }
+  if (!t.has_timing) {
+    for (std::size_t i = 0; i < kTelemetryColumnCount; ++i) {
+      if (kTelemetryColumns[i].presence == ColumnPresence::kTiming) position[i] = -1;
     }
   }
-  const int c_tick = column("tick"), c_t = column("t"), c_state = column("state");
-  const int c_fault = column("fault"), c_version = column("config_version");
-  const int c_applied = column("config_applied");
-  const int c_lat = column("wake_latency_us"), c_exec = column("exec_us");
-  t.has_timing = c_lat >= 0 && c_exec >= 0;
-  // Pairs of double columns and where they go in the record.
-  struct PairCol {
-    const char* name;  // the columns are name1 and name2
-    Pair TickRecord::*field;
-    int a = -1, b = -1;
-  };
-  PairCol pairs[] = {
-      {"q", &TickRecord::q},
-      {"y", &TickRecord::y},
-      {"yd", &TickRecord::yd},
-      {"u", &TickRecord::u},
-      {"omega_d", &TickRecord::omega_d},
-      {"theta", &TickRecord::theta},
-      {"xi", &TickRecord::xi},
-      {"qd", &TickRecord::qd},
-      {"qdot_est", &TickRecord::qdot_est},
-  };
-  for (PairCol& p : pairs) {
-    p.a = column(std::string(p.name) + "1");
-    p.b = column(std::string(p.name) + "2");
-  }
-  const int c_ec = column("ec"), c_ec_true = column("ec_true"), c_detj = column("det_j");
   const std::size_t ncols = cells.size();
 
   unsigned long long previous_tick = 0;
@@ -130,62 +122,64 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
       throw bad("expected " + std::to_string(ncols) + " columns, got " +
                 std::to_string(cells.size()));
     }
-    TickRecord r;
-    const auto num = [&](int c, auto& v, const char* name, const char* suffix = "") {
-      if (c < 0) return;
-      if (!parse_number(cells[static_cast<std::size_t>(c)], v)) {
-        throw bad(std::string("column ") + name + suffix + ": not a number: '" +
-                  std::string(cells[static_cast<std::size_t>(c)]) + "'");
-      }
-    };
-    unsigned long long tick = 0;
-    num(c_tick, tick, "tick");
-    // Rows follow the loop's ticks: a tick not after the one before is a file put together
-    // wrongly (reversed, duplicated), whose figures would mean nothing.
-    if (!t.rows.empty() && tick <= previous_tick) {
-      throw bad("tick " + std::to_string(tick) + " is not after the previous row's tick " +
-                std::to_string(previous_tick));
-    }
-    previous_tick = tick;
-    r.tick = tick;
-    num(c_t, r.t_s, "t");
-    if (!parse_loop_state(cells[static_cast<std::size_t>(c_state)], r.state)) {
-      throw bad("column state: unknown state '" +
-                std::string(cells[static_cast<std::size_t>(c_state)]) + "'");
-    }
-    int fault = 0;
-    num(c_fault, fault, "fault");
-    // A code the enum does not name (or 256, which would wrap to "none") is not an armctl row.
-    if (fault < 0 || fault > 255 ||
-        std::string_view(to_string(static_cast<FaultCode>(fault))) == "unknown") {
-      throw bad("column fault: unknown fault code " + std::to_string(fault));
-    }
-    r.fault = static_cast<FaultCode>(fault);
-    unsigned version = 0;
-    num(c_version, version, "config_version");
-    r.config_version = version;
-    int applied = 0;
-    num(c_applied, applied, "config_applied");
-    r.config_applied = applied != 0;
-    for (const PairCol& p : pairs) {
-      num(p.a, (r.*p.field)[0], p.name, "1");
-      num(p.b, (r.*p.field)[1], p.name, "2");
-    }
-    num(c_ec, r.ec_m, "ec");
-    num(c_ec_true, r.ec_true_m, "ec_true");
-    num(c_detj, r.det_j, "det_j");
-    if (t.has_timing) {
-      num(c_lat, r.wake_latency_us, "wake_latency_us");
-      num(c_exec, r.exec_us, "exec_us");
-      // The daemon measures both from clock readings, so they are finite; beyond 1000 s they
-      // are not a measurement either, and the timing histograms sum them in int64 [ns]: a
-      // few rows of 1e15 us would overflow that sum.
-      for (const auto& [v, name] :
-           {std::pair{r.wake_latency_us, "wake_latency_us"}, std::pair{r.exec_us, "exec_us"}}) {
-        if (!(std::abs(v) <= kMaxTiming_us)) {
-          throw bad(std::string("column ") + name +
-                    ": not a time in [-1e9, 1e9] us: " + std::to_string(v));
+    TickRecord r;  // a column the file lacks keeps its default
+    // The cell of column c into its field of r, read as its type is written. The cells are
+    // read in the table's order, so a row with several bad ones is refused naming the first.
+    const auto read_cell = [&](const TelemetryColumn& c, std::string_view cell) {
+      const auto column_error = [&](const std::string& what) {
+        return bad("column " + std::string(c.name) + ": " + what);
+      };
+      const auto not_a_number = [&] {
+        return column_error("not a number: '" + std::string(cell) + "'");
+      };
+      visit_field(c.field, [&](auto field) {
+        using Field = decltype(field);
+        if constexpr (std::is_same_v<Field, PairElement>) {
+          if (!parse_number(cell, (r.*field.pair)[field.index])) throw not_a_number();
+        } else if constexpr (std::is_same_v<Field, LoopState TickRecord::*>) {
+          if (!parse_loop_state(cell, r.*field)) {
+            throw column_error("unknown state '" + std::string(cell) + "'");
+          }
+        } else if constexpr (std::is_same_v<Field, FaultCode TickRecord::*>) {
+          int code = 0;
+          if (!parse_number(cell, code)) throw not_a_number();
+          // A code the enum does not name (or 256, which would wrap to "none") is not an
+          // armctl row.
+          if (code < 0 || code > 255 ||
+              std::string_view(to_string(static_cast<FaultCode>(code))) == "unknown") {
+            throw column_error("unknown fault code " + std::to_string(code));
+          }
+          r.*field = static_cast<FaultCode>(code);
+        } else if constexpr (std::is_same_v<Field, bool TickRecord::*>) {
+          int flag = 0;  // written 0 or 1; any other integer reads as true
+          if (!parse_number(cell, flag)) throw not_a_number();
+          r.*field = flag != 0;
+        } else if constexpr (std::is_same_v<Field, float TickRecord::*>) {
+          // The timing columns (the only float fields: see the static_assert above). The
+          // daemon measures both from clock readings, so they are finite; beyond 1000 s
+          // they are not a measurement either, and the timing histograms sum them in int64
+          // [ns]: a few rows of 1e15 us would overflow that sum.
+          float& v = r.*field;
+          if (!parse_number(cell, v)) throw not_a_number();
+          if (!(std::abs(v) <= kMaxTiming_us)) {
+            throw column_error("not a time in [-1e9, 1e9] us: " + std::to_string(v));
+          }
+        } else {  // the integers and the doubles, as they are
+          if (!parse_number(cell, r.*field)) throw not_a_number();
         }
+      });
+    };
+    for (std::size_t i = 0; i < kTelemetryColumnCount; ++i) {
+      if (position[i] < 0) continue;
+      read_cell(kTelemetryColumns[i], cells[static_cast<std::size_t>(position[i])]);
+      if (i == kTickColumn) {
+        // Rows follow the loop's ticks: a tick not after the one before is a file put together
+        // wrongly (reversed, duplicated), whose figures would mean nothing.
+        if (!t.rows.empty() && r.tick <= previous_tick) {
+          throw bad("tick " + std::to_string(r.tick) + " is not after the previous row's tick " +
+                    std::to_string(previous_tick));
+        }
+        previous_tick = r.tick;
       }
     }
     t.rows.push_back(r);

@@ -20,12 +20,16 @@ struct Telemetry {
   std::vector<std::string> warnings;
 };
 
+// Columns are found by name and read as runtime/telemetry_columns.h describes them; a column
+// the table does not know is ignored, an optional one that is absent leaves its field at its
+// default, and the timing columns are read only if both are there.
 // Throws std::runtime_error naming the file (and line) if it cannot be read (or is not a
 // regular file), lacks a required column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has
 // a malformed row: a wrong number of cells, a cell that is not a number, an unknown state or
 // fault code, a timing value (wake_latency_us, exec_us) that is not finite or beyond 1e9 us,
-// or a tick that is not after the previous row's (reversed or duplicated rows). The last row
-// alone may be cut short: see Telemetry::warnings.
+// or a tick that is not after the previous row's (reversed or duplicated rows); of a row's bad
+// cells, the first in the table's order is named. The last row alone may be cut short: see
+// Telemetry::warnings.
 [[nodiscard]] Telemetry read_telemetry_csv(const std::string& path);
 
 // The same from a stream already open (what read_telemetry_csv does once the file is open);

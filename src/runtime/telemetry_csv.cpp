@@ -5,45 +5,87 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cstring>
+#include <string_view>
+
+#include "runtime/telemetry_columns.h"
 
 namespace armctl {
 
 namespace {
-constexpr const char* kColumns =
-    "tick,t,state,fault,config_version,config_applied,q1,q2,y1,y2,yd1,yd2,u1,u2,ec,ec_true,det_j,"
-    "omega_d1,omega_d2,theta1,theta2,xi1,xi2,qd1,qd2,qdot_est1,qdot_est2";
-constexpr const char* kTimingColumns = ",wake_latency_us,exec_us";
+
+// The header line, newline included, from the column table: with the timing columns or without
+// (they are the table's last, so a header without them is a prefix). Built at compile time.
+constexpr std::size_t header_length(bool with_timing) {
+  std::size_t n = 0;
+  for (const TelemetryColumn& c : kTelemetryColumns) {
+    if (c.presence == ColumnPresence::kTiming && !with_timing) break;
+    n += c.name.size() + 1;  // a comma after it, or the newline after the last
+  }
+  return n;
+}
+
+template <bool kWithTiming>
+constexpr std::array<char, header_length(kWithTiming)> kCsvHeader = [] {
+  std::array<char, header_length(kWithTiming)> line{};
+  std::size_t at = 0;
+  for (const TelemetryColumn& c : kTelemetryColumns) {
+    if (c.presence == ColumnPresence::kTiming && !kWithTiming) break;
+    if (at > 0) line[at++] = ',';
+    for (const char ch : c.name) line[at++] = ch;
+  }
+  line[at] = '\n';
+  return line;
+}();
+
+// How is_telemetry_or_empty recognises a file: the header's first three columns and their
+// commas ("tick,t,state,").
+constexpr std::string_view kCsvHeaderStart(kCsvHeader<false>.data(),
+                                           kTelemetryColumns[0].name.size() +
+                                               kTelemetryColumns[1].name.size() +
+                                               kTelemetryColumns[2].name.size() + 3);
+
+// Appends to the row in buf[0, cap), as one snprintf of the whole row into buf[0, cap) would
+// have written it: at most cap - 1 characters (a cell that does not fit is cut, and what
+// follows is dropped). Requires len < cap.
+void append_csv_separator(char* buf, std::size_t& len, std::size_t cap) noexcept {
+  if (len + 1 < cap) buf[len++] = ',';
+}
+void append_csv_cell(char* buf, std::size_t& len, std::size_t cap, const TelemetryColumn& c,
+                     const TickRecord& r) noexcept {
+  const std::size_t room = cap - len;
+  const int n = format_telemetry_cell(buf + len, room, c, r);
+  len += std::min<std::size_t>(n < 0 ? 0 : static_cast<std::size_t>(n), room - 1);
+}
+
 }  // namespace
 
 void write_csv_header(std::FILE* f, bool with_timing) {
-  std::fputs(kColumns, f);
-  if (with_timing) std::fputs(kTimingColumns, f);
-  std::fputc('\n', f);
-}
-
-std::size_t csv_header_bytes(bool with_timing) {
-  return std::strlen(kColumns) + (with_timing ? std::strlen(kTimingColumns) : 0) + 1;
-}
-
-std::size_t format_csv_row(char* buf, const TickRecord& r, bool with_timing) {
-  // Leave room for the timing columns and the newline whatever the first part took.
-  constexpr std::size_t kMainCap = kCsvRowMaxBytes - 64;
-  int n = std::snprintf(buf, kMainCap,
-                        "%llu,%.6f,%s,%d,%u,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g,%.9g,%.9g,"
-                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g",
-                        static_cast<unsigned long long>(r.tick), r.t_s, to_string(r.state),
-                        static_cast<int>(r.fault), r.config_version, r.config_applied ? 1 : 0,
-                        r.q[0], r.q[1], r.y[0], r.y[1], r.yd[0], r.yd[1], r.u[0], r.u[1], r.ec_m,
-                        r.ec_true_m, r.det_j, r.omega_d[0], r.omega_d[1], r.theta[0], r.theta[1],
-                        r.xi[0], r.xi[1], r.qd[0], r.qd[1], r.qdot_est[0], r.qdot_est[1]);
-  std::size_t len = std::min<std::size_t>(n < 0 ? 0 : static_cast<std::size_t>(n), kMainCap - 1);
   if (with_timing) {
-    n = std::snprintf(buf + len, kCsvRowMaxBytes - len - 1, ",%.3f,%.3f", r.wake_latency_us,
-                      r.exec_us);
-    len +=
-        std::min<std::size_t>(n < 0 ? 0 : static_cast<std::size_t>(n), kCsvRowMaxBytes - len - 2);
+    std::fwrite(kCsvHeader<true>.data(), 1, kCsvHeader<true>.size(), f);
+  } else {
+    std::fwrite(kCsvHeader<false>.data(), 1, kCsvHeader<false>.size(), f);
+  }
+}
+
+std::size_t csv_header_bytes(bool with_timing) { return header_length(with_timing); }
+
+std::size_t format_csv_row(char* buf, const TickRecord& r, bool with_timing) noexcept {
+  // The columns before the timing ones take at most kMainCap - 1 bytes, so that the timing
+  // columns and the newline always have room (kCsvRowMaxBytes - 1 in all); a cell that does not
+  // fit is cut, never written past its cap. No row comes near that (see kCsvRowMaxBytes).
+  constexpr std::size_t kMainCap = kCsvRowMaxBytes - 64;
+  constexpr std::size_t kTimingCap = kCsvRowMaxBytes - 1;
+  std::size_t len = 0;
+  for (std::size_t i = 0; i < kTelemetryColumnCount; ++i) {
+    const TelemetryColumn& c = kTelemetryColumns[i];
+    const bool timing = c.presence == ColumnPresence::kTiming;
+    if (timing && !with_timing) break;  // the timing columns are the last
+    const std::size_t cap = timing ? kTimingCap : kMainCap;
+    if (i > 0) append_csv_separator(buf, len, cap);
+    append_csv_cell(buf, len, cap, c, r);
   }
   buf[len++] = '\n';
   return len;
@@ -62,8 +104,8 @@ bool is_telemetry_or_empty(const std::string& path) {
   const ssize_t n = ::read(fd, head, sizeof head - 1);
   ::close(fd);
   if (n == 0) return true;
-  // The header's first columns, as write_csv_header writes them.
-  return n > 0 && std::strncmp(head, "tick,t,state,", 13) == 0;
+  static_assert(kCsvHeaderStart.size() < sizeof head);
+  return n > 0 && std::strncmp(head, kCsvHeaderStart.data(), kCsvHeaderStart.size()) == 0;
 }
 
 TelemetrySink open_telemetry_sink(const std::string& path) {

@@ -1,5 +1,6 @@
 // The telemetry CSV format, shared by `armctl simulate --telemetry` and the daemon's writer.
-// Columns are documented in the README ("Telemetry columns").
+// Its columns are those of runtime/telemetry_columns.h, documented in the README ("Telemetry
+// columns").
 #pragma once
 
 #include <cstddef>
@@ -10,15 +11,16 @@
 
 namespace armctl {
 
-// A row is at most this long (27 numeric columns of at most 24 characters, two timing
-// columns, the state's name), newline included.
+// A row is at most this long, newline included. The longest row there is takes under 800
+// bytes (-DBL_MAX in every double: 317 characters in t at %.6f; test_telemetry_columns.cpp).
 inline constexpr std::size_t kCsvRowMaxBytes = 1024;
 
 void write_csv_header(std::FILE* f, bool with_timing);
 // The header's length in bytes, newline included.
 [[nodiscard]] std::size_t csv_header_bytes(bool with_timing);
 // Formats one row, newline included, into buf (capacity kCsvRowMaxBytes); returns its length.
-std::size_t format_csv_row(char* buf, const TickRecord& r, bool with_timing);
+// The telemetry writer's thread calls it for every row: it neither allocates nor throws.
+std::size_t format_csv_row(char* buf, const TickRecord& r, bool with_timing) noexcept;
 void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing);
 
 // Where telemetry goes, opened without ever blocking: a regular file (created or truncated), or
