@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "hal/comedi/comedi_config.h"
 #include "hal/comedi/comedi_device.h"
 
 namespace armctl::comedi {
@@ -24,7 +25,7 @@ inline constexpr Sample kS626HalfScale = 0x1fff;
 // loads the same value into the counter.
 inline constexpr Sample kS626Preload = 0;
 
-enum class Board : std::uint8_t { kS626, kGeneric };
+using Board = ComediBoard;  // hal.comedi.board, parsed once by the config reader
 
 // Turns a free-running modulo-(maxdata + 1) counter into a 64-bit total: each new reading is
 // taken as the nearest step from the previous one, so a wrap (0xffffff -> 0 going up, 0 ->

@@ -3,9 +3,16 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 namespace armctl {
+
+// hal.comedi.board: the s626 profile (its encoder preload, its D/A codes) or any Comedi board.
+enum class ComediBoard : std::uint8_t { kS626, kGeneric };
+[[nodiscard]] constexpr const char* to_string(ComediBoard b) noexcept {
+  return b == ComediBoard::kS626 ? "s626" : "generic";
+}
 
 struct ComediChannel {
   int subdevice = 0;
@@ -17,7 +24,7 @@ struct ComediChannel {
 
 struct ComediConfig {
   std::string device = "/dev/comedi0";
-  std::string board = "s626";  // s626 | generic
+  ComediBoard board = ComediBoard::kS626;
   std::array<ComediChannel, 2> encoders{};
   std::array<int, 2> encoder_counts_per_rev{2000, 2000};
   // Joint angle at the counters' preload count [deg] (encoders[i].q0_deg); when absent, the

@@ -58,15 +58,9 @@ SubdeviceType check_channel(const ComediDevice& dev, const std::string& key,
 
 }  // namespace
 
-Board parse_board(const std::string& name) {
-  if (name == "s626") return Board::kS626;
-  if (name == "generic") return Board::kGeneric;
-  throw HalError("hal.comedi.board: expected s626 | generic, got " + name);
-}
-
 ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev) {
   ChannelPlan plan;
-  plan.board = parse_board(cfg.board);
+  plan.board = cfg.board;
   const bool s626 = plan.board == Board::kS626;
   if (s626 && dev.driver_name() != "s626") {
     fail("hal.comedi.board", "s626, but " + cfg.device + " is driven by " + dev.driver_name() +
@@ -344,7 +338,7 @@ Eigen::Vector2d ComediHal::reference_posture() const noexcept {
 }
 
 std::unique_ptr<ComediHal> make_comedi_hal(const ComediConfig& cfg, SetupMode mode) {
-  const Board board = parse_board(cfg.board);
+  const Board board = cfg.board;
   std::string reason;
   std::unique_ptr<ComediDevice> dev = open_libcomedi(cfg.device, reason);
   if (!dev) throw HalError(open_error_message(cfg.device, reason, board));

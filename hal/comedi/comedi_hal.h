@@ -69,9 +69,6 @@ struct ChannelPlan {
   EnablePlan heartbeat;  // the same kind of line: a digital output
 };
 
-// "s626" | "generic" (the configuration loader admits only these).
-[[nodiscard]] Board parse_board(const std::string& name);
-
 // Checks hal.comedi against the device: subdevice types, channel counts, ranges and maxdata
 // (the s626 profile's exact ones), distinct channels, voltage limits within the range. Throws
 // HalError with one line naming the key, e.g.

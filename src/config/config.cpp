@@ -182,6 +182,17 @@ class Reader {
     for (const auto& w : words) list += (list.empty() ? "" : " | ") + w;
     error(n.Mark(), join(path, key), "expected one of " + list + ", got " + render(n));
   }
+  // One of the listed words, as the enum value paired with it: the choice is parsed here once.
+  template <typename E>
+  void choice(const YAML::Node& parent, const std::string& path, const char* key,
+              const std::vector<std::pair<std::string, E>>& words, E& out) {
+    std::vector<std::string> names;
+    for (const auto& w : words) names.push_back(w.first);
+    std::string word;
+    choice(parent, path, key, names, word);
+    for (const auto& w : words)
+      if (w.first == word) out = w.second;
+  }
 
   // A fixed-size list of numbers, each passing ok.
   template <std::size_t N>
@@ -296,13 +307,16 @@ void read_hal(Reader& r, const YAML::Node& root, HalConfig& h, std::array<bool, 
   const YAML::Node n = root["hal"];
   if (!n.IsDefined()) return;
   if (!r.section(n, "hal", {"backend", "comedi"})) return;
-  r.choice(n, "hal", "backend", {"sim", "comedi"}, h.backend);
+  r.choice<HalBackend>(n, "hal", "backend",
+                       {{"sim", HalBackend::kSim}, {"comedi", HalBackend::kComedi}}, h.backend);
   const YAML::Node c = n["comedi"];
   if (!c.IsDefined()) return;
   const std::string p = "hal.comedi";
   if (!r.section(c, p, {"device", "board", "encoders", "dacs", "enable", "heartbeat"})) return;
   r.string(c, p, "device", h.comedi.device);
-  r.choice(c, p, "board", {"s626", "generic"}, h.comedi.board);
+  r.choice<ComediBoard>(c, p, "board",
+                        {{"s626", ComediBoard::kS626}, {"generic", ComediBoard::kGeneric}},
+                        h.comedi.board);
   for (const char* list : {"encoders", "dacs"}) {
     const YAML::Node l = c[list];
     if (!l.IsDefined()) continue;
@@ -355,10 +369,11 @@ void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const Hal
         "expected a list of faults like {kind: encoder_glitch, at_s: 2.0, ...}, got " + render(n));
     return;
   }
-  if (hal.backend != "sim") {
+  if (hal.backend != HalBackend::kSim) {
     // Injected faults belong to the simulated plant; on the rig they must never be active.
     r.error(n.Mark(), p,
-            "fault injection is for the sim backend only, but hal.backend is " + hal.backend);
+            "fault injection is for the sim backend only, but hal.backend is " +
+                std::string(to_string(hal.backend)));
     return;
   }
   if (n.size() > kMaxInjectedFaults) {
@@ -619,7 +634,7 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
   if (det_min >= l.det_j_min_m2 && !out_of_joint_limits) check_circle_feasible(r, root, c);
   // The start posture must itself be within the limits, or the loop faults on its first tick.
   // On the rig it is where the counters were preloaded (hal.comedi.encoders[].q0_deg).
-  const bool rig = c.hal.backend == "comedi";
+  const bool rig = c.hal.backend == HalBackend::kComedi;
   const Vec2 q0 = rig ? Vec2(c.hal.comedi.encoder_q0_deg[0], c.hal.comedi.encoder_q0_deg[1]) * kDeg
                       : Vec2(c.plant.q0_deg * kDeg);
   const double r0 = kin.forward(q0).norm();

@@ -45,8 +45,14 @@ struct RunConfig {
   bool reload_on_change = false;  // reload when the config file is written (inotify)
 };
 
+// hal.backend: the simulated plant (bench) or the Sensoray 626 through Comedi (rig).
+enum class HalBackend : std::uint8_t { kSim, kComedi };
+[[nodiscard]] constexpr const char* to_string(HalBackend b) noexcept {
+  return b == HalBackend::kSim ? "sim" : "comedi";
+}
+
 struct HalConfig {
-  std::string backend = "sim";  // sim | comedi
+  HalBackend backend = HalBackend::kSim;
   ComediConfig comedi;
 };
 

@@ -10,7 +10,7 @@
 namespace armctl {
 
 std::unique_ptr<Hal> make_hal(const Config& cfg, HalUse use) {
-  if (cfg.hal.backend == "sim") {
+  if (cfg.hal.backend == HalBackend::kSim) {
     // With plant.faults (the validator admits them on the sim backend only).
     return std::make_unique<SimHal>(sim_plant_params(cfg.plant, cfg.loop.period_s));
   }

@@ -639,7 +639,7 @@ int Daemon::set_up() {
   const int housekeeping_err = set_thread_cpus(cpus_.housekeeping);
   setup_logging();
   spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path, cfg.hash,
-               cfg.hal.backend, to_string(cfg.controller.type));
+               to_string(cfg.hal.backend), to_string(cfg.controller.type));
 
   try {
     hal_ = make_hal(cfg);

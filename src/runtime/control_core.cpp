@@ -63,7 +63,7 @@ void put(Pair& dst, const Vec2& v) noexcept { dst = {v(0), v(1)}; }
 // One encoder count [rad] of the coarsest configured encoder, the measurement's resolution.
 double encoder_resolution(const Config& c) noexcept {
   int counts = c.plant.counts_per_rev;
-  if (c.hal.backend == "comedi") {
+  if (c.hal.backend == HalBackend::kComedi) {
     counts =
         std::min(c.hal.comedi.encoder_counts_per_rev[0], c.hal.comedi.encoder_counts_per_rev[1]);
   }

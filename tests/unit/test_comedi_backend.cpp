@@ -49,7 +49,7 @@ class Borrowed final : public ComediDevice {
 ComediConfig rig_config() {
   ComediConfig c;
   c.device = "/dev/comedi0";
-  c.board = "s626";
+  c.board = ComediBoard::kS626;
   c.encoders = {ComediChannel{5, 0, 0, 1.0}, ComediChannel{5, 1, 0, 1.0}};
   c.encoder_counts_per_rev = {2000, 2000};
   c.encoder_q0_deg = {45.0, 90.0};
@@ -60,7 +60,7 @@ ComediConfig rig_config() {
 // hal.comedi of config/comedi-test.yaml.
 ComediConfig comedi_test_config() {
   ComediConfig c;
-  c.board = "generic";
+  c.board = ComediBoard::kGeneric;
   c.encoders = {ComediChannel{0, 2, 0, 1.0}, ComediChannel{0, 3, 0, -1.0}};
   c.encoder_q0_deg = {45.0, 90.0};
   c.dacs = {ComediChannel{1, 0, 0, 1.0}, ComediChannel{1, 1, 0, -1.0}};
@@ -479,7 +479,8 @@ TEST(ComediSetupErrors, EveryMessage) {
          c.enable = ComediChannel{2, 16, 0, 1.0};
        },
        "s626", "hal.comedi.enable: subdevice 2 has 16 channels, channel 16 requested"},
-      {"board s626 on another driver", [](ComediConfig& c) { c.board = "s626"; }, "comedi_test",
+      {"board s626 on another driver", [](ComediConfig& c) { c.board = ComediBoard::kS626; },
+       "comedi_test",
        "hal.comedi.board: s626, but /dev/comedi0 is driven by comedi_test (board comedi_test); "
        "use board: generic for boards other than the Sensoray 626"},
       {"generic encoder on the D/A", [](ComediConfig& c) { c.encoders[0].subdevice = 1; },
@@ -588,7 +589,7 @@ TEST(ComediClosedLoop, TracksTheCircleLikeTheSimulatedBackend) {
   const ConfigResult r = load_config(std::string(ARMCTL_SOURCE_DIR) + "/config/comedi-test.yaml");
   ASSERT_TRUE(r.config) << (r.errors.empty() ? "" : r.errors.front());
   const Config& cfg = *r.config;
-  ASSERT_EQ(cfg.hal.backend, "comedi");
+  ASSERT_EQ(cfg.hal.backend, HalBackend::kComedi);
 
   FakeComediDevice f(comedi_test_device_info());
   f.set_loopback(0, 1);

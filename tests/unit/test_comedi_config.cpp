@@ -73,12 +73,12 @@ TEST(ComediConfig, ShippedConfigurationsLoad) {
   for (const char* name : {"rig.yaml", "comedi-test.yaml"}) {
     const ConfigResult r = load_config(std::string(ARMCTL_SOURCE_DIR) + "/config/" + name);
     ASSERT_TRUE(r.config) << name << ": " << joined(r.errors);
-    EXPECT_EQ(r.config->hal.backend, "comedi") << name;
+    EXPECT_EQ(r.config->hal.backend, HalBackend::kComedi) << name;
   }
   const ConfigResult t = load_config(std::string(ARMCTL_SOURCE_DIR) + "/config/comedi-test.yaml");
   ASSERT_TRUE(t.config);
   const ComediConfig& c = t.config->hal.comedi;
-  EXPECT_EQ(c.board, "generic");
+  EXPECT_EQ(c.board, ComediBoard::kGeneric);
   EXPECT_EQ(c.encoders[0].subdevice, 0);
   EXPECT_EQ(c.encoders[0].channel, 2);
   EXPECT_EQ(c.encoders[1].channel, 3);

@@ -59,7 +59,7 @@ TEST(ConfigShipped, SimYamlLoads) {
   ASSERT_TRUE(r.errors.empty()) << joined(r.errors);
   ASSERT_TRUE(r.config);
   const Config& c = *r.config;
-  EXPECT_EQ(c.hal.backend, "sim");
+  EXPECT_EQ(c.hal.backend, HalBackend::kSim);
   EXPECT_DOUBLE_EQ(c.loop.period_s, 1e-3);
   EXPECT_TRUE(c.run.autostart);
   EXPECT_EQ(c.model.theta, kPaperTheta);
@@ -84,10 +84,10 @@ TEST(ConfigShipped, RigYamlLoads) {
   ASSERT_TRUE(r.errors.empty()) << joined(r.errors);
   ASSERT_TRUE(r.config);
   const Config& c = *r.config;
-  EXPECT_EQ(c.hal.backend, "comedi");
+  EXPECT_EQ(c.hal.backend, HalBackend::kComedi);
   EXPECT_EQ(c.loop.realtime, RealtimePolicy::kEnforce);
   EXPECT_FALSE(c.run.autostart);
-  EXPECT_EQ(c.hal.comedi.board, "s626");
+  EXPECT_EQ(c.hal.comedi.board, ComediBoard::kS626);
   EXPECT_EQ(c.hal.comedi.encoders[1].subdevice, 5);
   EXPECT_EQ(c.hal.comedi.encoders[1].channel, 1);
   EXPECT_EQ(c.hal.comedi.encoder_counts_per_rev[0], 2000);

@@ -96,7 +96,7 @@ int run(const std::vector<std::string>& argv) {
   }
   // The daemon's view of the device tells us the codes and ranges of its D/As and encoders.
   armctl::ComediConfig as_generic = cc;
-  as_generic.board = "generic";
+  as_generic.board = armctl::ComediBoard::kGeneric;
   as_generic.has_enable = false;
   const armctl::comedi::ChannelPlan plan = armctl::comedi::plan_channels(as_generic, *dev);
   const auto enc_subdev = static_cast<unsigned>(
