@@ -33,6 +33,7 @@
 #endif
 
 #include "config/config.h"
+#include "config/field_count.h"
 #include "config/input_file.h"
 #include "daemon/backends.h"
 #include "daemon/control_server.h"
@@ -113,6 +114,27 @@ std::string gains_json(const ControllerConfig& c) {
   }
   return o.str();
 }
+
+// The reload classification must name every field: restart-only (restart_only_change), not
+// while the arm moves (motion_only_change), or live (everything else, said here). A field added
+// to a section fails the build here until it is put in one of the three.
+static_assert(field_count<Config>() == 14,
+              "a new section: classify its fields for reload below (source_path, hash and text "
+              "are the file's own)");
+static_assert(field_count<LoopConfig>() == 6, "loop.*: all restart-only; classify the new one");
+static_assert(field_count<RunConfig>() == 3,
+              "run.*: autostart and stop_ramp_s live, reload_on_change restart-only");
+static_assert(field_count<HalConfig>() == 2 && field_count<ComediConfig>() == 11,
+              "hal.*: all restart-only (hal.comedi compared whole); classify the new one");
+static_assert(field_count<TelemetryConfig>() == 4, "telemetry.*: all restart-only");
+static_assert(field_count<BlackBoxConfig>() == 2, "blackbox.*: all restart-only");
+static_assert(field_count<SocketConfig>() == 3, "socket.*: all restart-only");
+static_assert(field_count<PlantConfig>() == 8, "plant.*: all restart-only (the simulated arm)");
+static_assert(field_count<RigParams>() == 3 && field_count<CircleParams>() == 3,
+              "model.* and trajectory.*: not while the arm moves");
+static_assert(field_count<ControllerConfig>() == 3,
+              "controller.type: not while the arm moves; the gains live");
+static_assert(field_count<LimitsConfig>() == 10, "limits.*: all live (checked every tick)");
 
 // Keys that cannot change without restarting the daemon; empty if none differ.
 std::string restart_only_change(const Config& a, const Config& b) {
