@@ -226,13 +226,17 @@ consteval bool pair_indices_in_range() {
 
 }  // namespace telemetry_columns_detail
 
+#if !defined(ARMCTL_SANITIZED)
+// Not in a sanitizer build: g++'s UBSan instruments the null test inside std::get_if, which is
+// then no constant expression. Every build without sanitizers (CI has one) checks these two.
 static_assert(telemetry_columns_detail::formats_suit_their_fields(),
               "a column's printf format does not take its field's printf_value");
+static_assert(telemetry_columns_detail::pair_indices_in_range(), "a PairElement out of range");
+#endif
 static_assert(telemetry_columns_detail::names_unique_and_plain(),
               "column names must be unique, non-empty, without commas, spaces or quotes");
 // A row without timing is a row with timing cut before them (`armctl simulate`, the README).
 static_assert(telemetry_columns_detail::timing_columns_last(),
               "the timing columns must be the table's last");
-static_assert(telemetry_columns_detail::pair_indices_in_range(), "a PairElement out of range");
 
 }  // namespace armctl
