@@ -234,6 +234,7 @@ class Daemon {
   std::unique_ptr<PeriodicLoop> loop_;
   std::unique_ptr<TelemetryWriter> writer_;
   std::thread loop_thread_;
+  std::promise<void> loop_ready_;  // the loop thread's set-up is done (start_loop)
   std::atomic<bool> loop_go_{false};
   std::vector<RtStep> thread_steps_;
   CpuPlan cpus_;              // the loop's CPU and everyone else's
@@ -748,10 +749,11 @@ int Daemon::set_up_io() {
 
 int Daemon::start_loop() {
   const Config& cfg = *active_;
-  std::promise<void> thread_ready;
-  auto ready = thread_ready.get_future();
+  // The promise is a member, not a local: set_value() may still touch the shared state after
+  // wait() returns, so it must outlive this function (the thread is joined before it goes).
+  auto ready = loop_ready_.get_future();
   const int priority = cfg.loop.priority;
-  loop_thread_ = std::thread([this, priority, &thread_ready] {
+  loop_thread_ = std::thread([this, priority] {
     pthread_setname_np(pthread_self(), "armctl-loop");
     thread_steps_ = setup_thread_realtime(priority, cpus_.loop_cpu, kStackPrefault);
     last_resort_alt_stack();
@@ -760,7 +762,7 @@ int Daemon::start_loop() {
     loop_tid_ = static_cast<int>(gettid());
     faults_begin_ = thread_page_faults();
     allocs_begin_ = counted_allocations();
-    thread_ready.set_value();
+    loop_ready_.set_value();
     while (!loop_go_.load(std::memory_order_acquire)) std::this_thread::yield();
     count_allocations_on_this_thread(true);
     loop_->run();
