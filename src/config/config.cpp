@@ -187,6 +187,7 @@ class Reader {
   void choice(const YAML::Node& parent, const std::string& path, const char* key,
               const std::vector<std::pair<std::string, E>>& words, E& out) {
     std::vector<std::string> names;
+    names.reserve(words.size());
     for (const auto& w : words) names.push_back(w.first);
     std::string word;
     choice(parent, path, key, names, word);
