@@ -46,7 +46,8 @@ grep -q "sim.yaml:[0-9]*:[0-9]*: controller.synthetic_velocity.Kp: expected 2 po
 grep -q "trajectory.radius_m" "$WORK/bad.txt" || fail "the second error was not reported"
 after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
 [ "$before" = "$after" ] || fail "invalid reload changed something: $before -> $after"
-[ "$(get '["state"]')" = Running ] || fail "state changed after an invalid reload"
+st=$(get '["state"]')
+[ "$st" = Running ] || fail "state changed after an invalid reload: $st, fault $(get '["fault"]'), t_s $(get '["t_s"]')"
 
 # 3. A restart-only key: rejected, naming the key.
 sed -e 's/^  period_s: 0.001/  period_s: 0.002/' "$WORK/original.yaml" >"$CFG"
