@@ -40,14 +40,19 @@ tick1=$(echo "$out" | awk '{print $6}')
 sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [-1, 0.8]/' -e 's/^  radius_m: 0.05/  radius_m: fifty/' \
   "$WORK/original.yaml" >"$CFG"
 before=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
+state_before=$(get '["state"]')
 if "$BIN/armctl" reload --socket "$SOCK" 2>"$WORK/bad.txt"; then fail "invalid reload accepted"; fi
 grep -q "sim.yaml:[0-9]*:[0-9]*: controller.synthetic_velocity.Kp: expected 2 positive numbers" "$WORK/bad.txt" \
   || fail "no Kp error with file:line:col: $(cat "$WORK/bad.txt")"
 grep -q "trajectory.radius_m" "$WORK/bad.txt" || fail "the second error was not reported"
 after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
 [ "$before" = "$after" ] || fail "invalid reload changed something: $before -> $after"
+# The state the refused reload found is the state it leaves (Running on a calm machine; a slow
+# sanitizer build can have faulted on its own before, as a stall lets the held voltage carry the
+# simulated arm past a limit, which no reload causes or cures).
 st=$(get '["state"]')
-[ "$st" = Running ] || fail "state changed after an invalid reload: $st, fault $(get '["fault"]'), t_s $(get '["t_s"]')"
+[ "$st" = "$state_before" ] ||
+  fail "state changed after an invalid reload: $state_before -> $st, fault $(get '["fault"]'), t_s $(get '["t_s"]')"
 
 # 3. A restart-only key: rejected, naming the key.
 sed -e 's/^  period_s: 0.001/  period_s: 0.002/' "$WORK/original.yaml" >"$CFG"
