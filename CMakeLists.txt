@@ -103,8 +103,11 @@ armctl_room(armctl_hal hal/hal.h hal/hal.h hal/sim hal/sim
   hal/comedi/comedi_config.h hal/comedi/comedi_config.h)
 target_link_libraries(armctl_hal PUBLIC armctl_model)
 
-# The validated configuration (YAML -> Config) and the bounded reader of input files.
-add_library(armctl_config STATIC src/config/config.cpp src/config/input_file.cpp)
+# The validated configuration (YAML -> Config) by its schema (config/schema.h: the keys, checks,
+# reload classes and the README's table), and the bounded reader of input files.
+add_library(armctl_config STATIC
+  src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
+  src/config/config_reference.cpp src/config/input_file.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 

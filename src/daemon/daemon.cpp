@@ -33,8 +33,8 @@
 #endif
 
 #include "config/config.h"
-#include "config/field_count.h"
 #include "config/input_file.h"
+#include "config/schema.h"
 #include "daemon/backends.h"
 #include "daemon/control_server.h"
 #include "daemon/peer_access.h"
@@ -102,89 +102,13 @@ bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce) {
 
 std::string gains_json(const ControllerConfig& c) {
   JsonObject o;
+  const auto add = [&o](const char* key, const Vec2& g) { o.add_pair(key, g(0), g(1)); };
   if (c.type == ControllerKind::kSyntheticVelocity) {
-    const auto& g = c.synthetic_velocity;
-    o.add_pair("Kp", g.kp(0), g.kp(1))
-        .add_pair("Ki", g.ki(0), g.ki(1))
-        .add_pair("A", g.a(0), g.a(1))
-        .add_pair("Ko", g.ko(0), g.ko(1));
+    for_each_gain(c.synthetic_velocity, add);
   } else {
-    const auto& g = c.inverse_dynamics;
-    o.add_pair("Kp", g.kp(0), g.kp(1)).add_pair("Kv", g.kv(0), g.kv(1));
+    for_each_gain(c.inverse_dynamics, add);
   }
   return o.str();
-}
-
-// The reload classification must name every field: restart-only (restart_only_change), not
-// while the arm moves (motion_only_change), or live (everything else, said here). A field added
-// to a section fails the build here until it is put in one of the three.
-static_assert(field_count<Config>() == 14,
-              "a new section: classify its fields for reload below (source_path, hash and text "
-              "are the file's own)");
-static_assert(field_count<LoopConfig>() == 6, "loop.*: all restart-only; classify the new one");
-static_assert(field_count<RunConfig>() == 3,
-              "run.*: autostart and stop_ramp_s live, reload_on_change restart-only");
-static_assert(field_count<HalConfig>() == 2 && field_count<ComediConfig>() == 11,
-              "hal.*: all restart-only (hal.comedi compared whole); classify the new one");
-static_assert(field_count<TelemetryConfig>() == 4, "telemetry.*: all restart-only");
-static_assert(field_count<BlackBoxConfig>() == 2, "blackbox.*: all restart-only");
-static_assert(field_count<SocketConfig>() == 3, "socket.*: all restart-only");
-static_assert(field_count<PlantConfig>() == 8, "plant.*: all restart-only (the simulated arm)");
-static_assert(field_count<RigParams>() == 3 && field_count<CircleParams>() == 3,
-              "model.* and trajectory.*: not while the arm moves");
-static_assert(field_count<ControllerConfig>() == 3,
-              "controller.type: not while the arm moves; the gains live");
-static_assert(field_count<LimitsConfig>() == 10, "limits.*: all live (checked every tick)");
-
-// Keys that cannot change without restarting the daemon; empty if none differ.
-std::string restart_only_change(const Config& a, const Config& b) {
-  const auto differ = [](const char* key, auto x, auto y) -> std::string {
-    return x == y ? "" : std::string(key) + " differs and needs a restart";
-  };
-  for (const std::string& s : {
-           differ("loop.period_s", a.loop.period_s, b.loop.period_s),
-           differ("loop.priority", a.loop.priority, b.loop.priority),
-           differ("loop.cpu", a.loop.cpu, b.loop.cpu),
-           differ("loop.realtime", a.loop.realtime, b.loop.realtime),
-           differ("hal.backend", a.hal.backend, b.hal.backend),
-           differ("hal.comedi", a.hal.comedi, b.hal.comedi),
-           differ("loop.overrun_limit", a.loop.overrun_limit, b.loop.overrun_limit),
-           differ("loop.stall_limit_ms", a.loop.stall_limit_ms, b.loop.stall_limit_ms),
-           differ("telemetry.decimation", a.telemetry.decimation, b.telemetry.decimation),
-           differ("telemetry.max_mb", a.telemetry.max_mb, b.telemetry.max_mb),
-           differ("telemetry.keep", a.telemetry.keep, b.telemetry.keep),
-           differ("run.reload_on_change", a.run.reload_on_change, b.run.reload_on_change),
-           differ("socket.path", a.socket.path, b.socket.path),
-           differ("socket.mode", a.socket.mode, b.socket.mode),
-           differ("socket.group", a.socket.group, b.socket.group),
-           differ("telemetry.path", a.telemetry.path, b.telemetry.path),
-           differ("blackbox.seconds", a.blackbox.seconds, b.blackbox.seconds),
-           differ("blackbox.dir", a.blackbox.dir, b.blackbox.dir),
-       }) {
-    if (!s.empty()) return s;
-  }
-  const auto& pa = a.plant;
-  const auto& pb = b.plant;
-  if (pa.theta != pb.theta || pa.q0_deg != pb.q0_deg || pa.substeps != pb.substeps ||
-      pa.counts_per_rev != pb.counts_per_rev || pa.encoder_phase != pb.encoder_phase ||
-      pa.noise_std_rad != pb.noise_std_rad || pa.noise_seed != pb.noise_seed) {
-    return "plant differs (the simulated arm) and needs a restart";
-  }
-  if (pa.faults != pb.faults) return "plant.faults differs and needs a restart";
-  return "";
-}
-
-// What may not change while the arm moves (a new trajectory or model mid-motion is a jump).
-std::string motion_only_change(const Config& a, const Config& b) {
-  if (a.controller.type != b.controller.type) return "controller.type";
-  if (a.model.l1_m != b.model.l1_m || a.model.l2_m != b.model.l2_m ||
-      a.model.theta != b.model.theta)
-    return "model";
-  if (a.trajectory.centre_m != b.trajectory.centre_m ||
-      a.trajectory.radius_m != b.trajectory.radius_m ||
-      a.trajectory.speed_mps != b.trajectory.speed_mps)
-    return "trajectory";
-  return "";
 }
 
 class Daemon {
@@ -387,17 +311,11 @@ std::string Daemon::reload(const std::string& file) {
     for (const auto& e : res.errors) spdlog::warn("  {}", e);
     return JsonObject().add("ok", false).add("error", res.errors.front()).raw("errors", list).str();
   }
-  if (std::string why = restart_only_change(*active_, *res.config); !why.empty()) {
-    spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
-    return error_response(path + ": " + why + "; nothing was applied");
-  }
   const LoopState s = core_->state();
-  if (s == LoopState::kRunning || s == LoopState::kStopping) {
-    if (std::string key = motion_only_change(*active_, *res.config); !key.empty()) {
-      spdlog::warn("reload of {} rejected: {} changes while the arm moves", path, key);
-      return error_response(path + ": " + key +
-                            " cannot change while Running; stop first (nothing was applied)");
-    }
+  const bool moving = s == LoopState::kRunning || s == LoopState::kStopping;
+  if (std::string why = reload_refusal(*active_, *res.config, moving); !why.empty()) {
+    spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
+    return error_response(path + ": " + why);
   }
   pending_ = res.config;
   // The tick at which validation finished, to report how soon the swap followed it.

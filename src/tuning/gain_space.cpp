@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "config/schema.h"
 #include "tuning/text.h"
 #include "tuning/tune_error.h"
 
@@ -18,23 +19,28 @@ const char* gain_section_name(ControllerKind k) {
 }
 
 std::vector<std::string> gain_keys(ControllerKind k) {
-  if (k == ControllerKind::kSyntheticVelocity) return {"Kp", "Ki", "A", "Ko"};
-  return {"Kp", "Kv"};
+  std::vector<std::string> keys;
+  const auto add = [&keys](const char* key, const Vec2&) { keys.emplace_back(key); };
+  const ControllerConfig defaults;
+  if (k == ControllerKind::kSyntheticVelocity) {
+    for_each_gain(defaults.synthetic_velocity, add);
+  } else {
+    for_each_gain(defaults.inverse_dynamics, add);
+  }
+  return keys;
 }
 
 Vec2* gain_ref(ControllerConfig& c, const std::string& section, const std::string& key) {
-  if (section == "synthetic_velocity") {
-    auto& g = c.synthetic_velocity;
-    if (key == "Kp") return &g.kp;
-    if (key == "Ki") return &g.ki;
-    if (key == "A") return &g.a;
-    if (key == "Ko") return &g.ko;
-  } else if (section == "inverse_dynamics") {
-    auto& g = c.inverse_dynamics;
-    if (key == "Kp") return &g.kp;
-    if (key == "Kv") return &g.kv;
+  Vec2* found = nullptr;
+  const auto find = [&](const char* k, Vec2& g) {
+    if (key == k) found = &g;
+  };
+  if (section == gain_section_name(ControllerKind::kSyntheticVelocity)) {
+    for_each_gain(c.synthetic_velocity, find);
+  } else if (section == gain_section_name(ControllerKind::kInverseDynamics)) {
+    for_each_gain(c.inverse_dynamics, find);
   }
-  return nullptr;
+  return found;
 }
 
 // ---- the search space ------------------------------------------------------------------------

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "config/schema.h"
 #include "programs/armctl/client_cmd.h"
 #include "programs/armctl/report_cmd.h"
 #include "programs/armctl/simulate_cmd.h"
@@ -31,6 +32,7 @@ void usage(std::FILE* f) {
       "       armctl status [--json] [--socket PATH | --config FILE]\n"
       "       armctl start | stop | clear-fault [--socket PATH | --config FILE]\n"
       "       armctl reload [FILE] [--socket PATH | --config FILE]\n"
+      "       armctl config-reference   (every configuration key, as a Markdown table)\n"
       "The socket is --socket, else the --config file's socket.path, else $ARMCTL_SOCKET,\n"
       "else /run/armctl/armctl.sock.\n",
       f);
@@ -53,6 +55,10 @@ int main(int argc, char** argv) {
     if (cmd == "status" || cmd == "start" || cmd == "stop" || cmd == "clear-fault" ||
         cmd == "reload") {
       return armctl::client_main(cmd, rest);
+    }
+    if (cmd == "config-reference" && rest.empty()) {
+      std::fputs(armctl::config_reference_markdown().c_str(), stdout);
+      return 0;
     }
     if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       usage(stdout);

@@ -1,0 +1,163 @@
+#include "config/config_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "model/dynamics.h"
+#include "model/kinematics.h"
+#include "model/trajectory.h"
+
+namespace armctl::config_yaml {
+
+// Can the arm follow the circle at all? Over one lap (1 mrad of phase apart), through the
+// inverse kinematics (50)-(52) and the model's inverse dynamics (55) without feedback: the
+// joint speeds must stay below limits.max_joint_speed_rad_s (faster is what an encoder glitch
+// looks like) and the feedforward voltage below 90 % of limits.u_max_V (the rest is for
+// feedback). A refusal names the time, the joint, the value and the limit.
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+void check_circle_feasible(Reader& r, const YAML::Node& root, const Config& c) {
+  const YAML::Node n = root["trajectory"];
+  const YAML::Mark mark = n.IsDefined() ? n.Mark() : root.Mark();
+  const Kinematics kin(c.model);
+  const Dynamics dyn(c.model.theta);
+  const CircleTrajectory circle(c.trajectory);
+  const double lap_s = 2.0 * M_PI * c.trajectory.radius_m / c.trajectory.speed_mps;
+  constexpr double kFeedforwardShare = 0.9;
+  char buf[200];
+  for (int k = 0; k < 6284; ++k) {
+    const double t = lap_s * k / 6284.0;
+    const CartesianReference ref = circle.at(t);
+    JointReference jr;
+    if (!joint_reference(kin, ref.y, ref.ydot, ref.yddot, jr)) continue;  // reach: checked above
+    const Vec2 u = dyn.inertia(jr.q) * jr.qddot + dyn.nonlinear_terms(jr.q, jr.qdot);
+    for (int i = 0; i < 2; ++i) {
+      const double speed = std::abs(jr.qdot(i));  // [rad/s]
+      const double volts = std::abs(u(i));        // [V]
+      if (speed > c.limits.max_joint_speed_rad_s) {
+        std::snprintf(buf, sizeof buf,
+                      "at t = %.3f s joint %d speed %.3g rad/s exceeds "
+                      "limits.max_joint_speed_rad_s = %.3g rad/s (trajectory.speed_mps too high)",
+                      t, i + 1, speed, c.limits.max_joint_speed_rad_s);
+        r.error(mark, "trajectory", buf);
+        return;
+      }
+      if (!(volts <= kFeedforwardShare * c.limits.u_max_V(i))) {
+        std::snprintf(buf, sizeof buf,
+                      "at t = %.3f s joint %d needs %.3g V by the model's inverse dynamics, over "
+                      "90 %% of limits.u_max_V = %.3g V (trajectory.speed_mps too high)",
+                      t, i + 1, volts, c.limits.u_max_V(i));
+        r.error(mark, "trajectory", buf);
+        return;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
+  const auto mark_of = [&](const char* section) {
+    const YAML::Node n = root[section];
+    return n.IsDefined() ? n.Mark() : root.Mark();
+  };
+  const Kinematics kin(c.model);
+  const auto& l = c.limits;
+  for (int i = 0; i < 2; ++i) {
+    if (l.q_min_deg(i) >= l.q_max_deg(i)) {
+      r.error(mark_of("limits"), "limits.q_min_deg",
+              "expected q_min_deg < q_max_deg for joint " + std::to_string(i + 1));
+    }
+  }
+  if (l.workspace_r_min_m >= l.workspace_r_max_m) {
+    r.error(mark_of("limits"), "limits.workspace_r_min_m",
+            "expected workspace_r_min_m < workspace_r_max_m");
+  }
+  // The whole circle must be reachable, inside the workspace limits and away from singular
+  // postures: sample it finely (the extremes of |y| and of det J lie on it, 1 mrad apart).
+  const CircleTrajectory circle(c.trajectory);
+  // |y| along the circle spans [| |centre| - r0 |, |centre| + r0].
+  const double c_norm = c.trajectory.centre_m.norm();
+  const double r_lo = std::abs(c_norm - c.trajectory.radius_m);
+  const double r_hi = c_norm + c.trajectory.radius_m;
+  if (c.trajectory.radius_m >= c_norm) {
+    // Around (or through) the base axis joint 1 turns a full revolution per lap: the inverse
+    // kinematics (50) jumps by 2 pi and the measured q1 leaves any joint limit.
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle (radius %.4f m) encloses the base axis (|centre_m| = %.4f m); "
+                  "joint 1 would turn without bound",
+                  c.trajectory.radius_m, c_norm);
+    r.error(mark_of("trajectory"), "trajectory", buf);
+    return;
+  }
+  if (r_hi > kin.reach_max() || r_lo < kin.reach_min()) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle spans |y| in [%.4f, %.4f] m, outside the reach [%.4f, %.4f] m", r_lo,
+                  r_hi, kin.reach_min(), kin.reach_max());
+    r.error(mark_of("trajectory"), "trajectory", buf);
+    return;
+  }
+  if (r_hi > l.workspace_r_max_m || r_lo < l.workspace_r_min_m) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle spans |y| in [%.4f, %.4f] m, outside limits.workspace [%.4f, %.4f] m",
+                  r_lo, r_hi, l.workspace_r_min_m, l.workspace_r_max_m);
+    r.error(mark_of("trajectory"), "trajectory", buf);
+  }
+  double det_min = 1e9;
+  bool out_of_joint_limits = false;
+  for (int k = 0; k < 6284; ++k) {
+    const double phase = k * 1e-3;  // [rad] along the circle
+    const Vec2 y =
+        c.trajectory.centre_m + c.trajectory.radius_m * Vec2(std::sin(phase), std::cos(phase));
+    Vec2 q;
+    if (!kin.inverse(y, q)) continue;
+    det_min = std::min(det_min, std::abs(kin.jacobian_det(q)));
+    const Vec2 q_deg = q / kDeg;
+    for (int i = 0; i < 2; ++i) {
+      const double wrapped = std::remainder(q_deg(i), 360.0);
+      if (wrapped < l.q_min_deg(i) || wrapped > l.q_max_deg(i)) out_of_joint_limits = true;
+    }
+  }
+  if (det_min < l.det_j_min_m2) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the circle comes within |det J| = %.3g m^2 of a singular posture, below "
+                  "limits.det_j_min_m2 = %.3g",
+                  det_min, l.det_j_min_m2);
+    r.error(mark_of("trajectory"), "trajectory", buf);
+  }
+  if (out_of_joint_limits) {
+    r.error(mark_of("trajectory"), "trajectory",
+            "the circle needs joint angles outside limits.q_min_deg/q_max_deg");
+  }
+  if (det_min >= l.det_j_min_m2 && !out_of_joint_limits) check_circle_feasible(r, root, c);
+  // The start posture must itself be within the limits, or the loop faults on its first tick.
+  // On the rig it is where the counters were preloaded (hal.comedi.encoders[].q0_deg).
+  const bool rig = c.hal.backend == HalBackend::kComedi;
+  const Vec2 q0 = rig ? Vec2(c.hal.comedi.encoder_q0_deg[0], c.hal.comedi.encoder_q0_deg[1]) * kDeg
+                      : Vec2(c.plant.q0_deg * kDeg);
+  const double r0 = kin.forward(q0).norm();
+  if (r0 < l.workspace_r_min_m || r0 > l.workspace_r_max_m ||
+      std::abs(kin.jacobian_det(q0)) < l.det_j_min_m2) {
+    r.error(mark_of(rig ? "hal" : "plant"), rig ? "hal.comedi.encoders.q0_deg" : "plant.q0_deg",
+            "the start posture lies outside limits.workspace or near a singular posture");
+  }
+  (void)circle;
+}
+
+void check_socket_path(Reader& r, const YAML::Node& root, const Config& c) {
+  const std::string& path = c.socket.path;
+  if (path.empty() || path.size() >= 108 || path.find('\0') != std::string::npos) {
+    const YAML::Node n = root["socket"];
+    r.error(n.IsDefined() ? n.Mark() : root.Mark(), "socket.path",
+            "expected a socket path of 1..107 characters without NUL bytes");
+  }
+}
+
+}  // namespace armctl::config_yaml

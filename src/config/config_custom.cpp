@@ -1,0 +1,211 @@
+#include "config/config_custom.h"
+
+#include <set>
+#include <utility>
+
+#include "config/schema.h"
+
+namespace armctl::config_yaml {
+
+void read_loop_cpu(Reader& r, const YAML::Node& n, const std::string& path, int& cpu) {
+  if (const YAML::Node c = n["cpu"]; c.IsDefined() && c.IsScalar() && c.Scalar() == "auto") {
+    cpu = LoopConfig::kCpuAuto;
+    return;
+  }
+  r.integer(
+      n, path, "cpu", cpu, [](long long v) { return v >= -1 && v < 1024; },
+      "auto, a CPU index, or -1 for no pinning");
+}
+
+void read_socket_mode(Reader& r, const YAML::Node& n, const std::string& path, unsigned& mode) {
+  const YAML::Node m = n["mode"];
+  if (!m.IsDefined()) return;
+  unsigned long v = 0;
+  bool good = m.IsScalar() && !m.Scalar().empty();
+  try {
+    std::size_t used = 0;
+    if (good) v = std::stoul(m.Scalar(), &used, 8);
+    good = good && used == m.Scalar().size() && v <= 0777;
+  } catch (const std::exception&) {
+    good = false;
+  }
+  if (good)
+    mode = static_cast<unsigned>(v);
+  else
+    r.error(m.Mark(), Reader::join(path, "mode"),
+            "expected an octal file mode like \"0660\", got " + render(m));
+}
+
+void read_filter_pole(Reader& r, const YAML::Node& parent, const std::string& path, Vec2& a,
+                      double period_s) {
+  // The forward-Euler filter x[k+1] = (1 - aT) x[k] + ... is stable only for 0 < aT < 2.
+  const double a_max = 2.0 / period_s;
+  char what[96];
+  std::snprintf(what, sizeof what, "numbers a with 0 < a T < 2, i.e. 0 < a < %g [1/s]", a_max);
+  r.vec2(
+      parent, path, "A", a, [a_max](double v) { return v > 0.0 && v < a_max; }, what);
+}
+
+// Returns false if n is not a mapping. `extra` admits the keys the caller reads itself (the
+// encoders' counts_per_rev and q0_deg, the D/As' limit_V), so that the channel is checked in
+// place and its errors keep their positions.
+namespace {
+
+bool read_comedi_channel(Reader& r, const YAML::Node& n, const std::string& p, ComediChannel& ch,
+                         bool has_range, bool has_sign, const std::set<std::string>& extra = {}) {
+  std::set<std::string> keys{"subdevice", "channel"};
+  if (has_range) keys.insert("range");
+  if (has_sign) keys.insert("sign");
+  keys.insert(extra.begin(), extra.end());
+  if (!r.section(n, p, keys)) return false;
+  const auto nonneg = [](long long v) { return v >= 0 && v < 256; };
+  r.integer(n, p, "subdevice", ch.subdevice, nonneg, "a subdevice index 0..255");
+  r.integer(n, p, "channel", ch.channel, nonneg, "a channel index 0..255");
+  if (has_range) r.integer(n, p, "range", ch.range, nonneg, "a range index 0..255");
+  if (has_sign)
+    r.number(
+        n, p, "sign", ch.sign, [](double v) { return v == 1.0 || v == -1.0; }, "1 or -1");
+  return true;
+}
+
+}  // namespace
+
+// hal.comedi. q0_given[i]: encoders[i].q0_deg was in the file (else parse_config fills in
+// plant.q0_deg once the plant section is read).
+void read_comedi(Reader& r, const YAML::Node& c, const std::string& p, ComediConfig& comedi,
+                 std::array<bool, 2>& q0_given) {
+  if (!r.section(c, p, {"device", "board", "encoders", "dacs", "enable", "heartbeat"})) return;
+  r.string(c, p, "device", comedi.device);
+  r.choice<ComediBoard>(c, p, "board", kComediBoardWords, comedi.board);
+  for (const char* list : {"encoders", "dacs"}) {
+    const YAML::Node l = c[list];
+    if (!l.IsDefined()) continue;
+    const std::string lp = p + "." + list;
+    if (!l.IsSequence() || l.size() != 2) {
+      r.error(l.Mark(), lp, "expected a list of 2 channels, got " + render(l));
+      continue;
+    }
+    for (std::size_t i = 0; i < 2; ++i) {
+      const std::string ip = lp + "[" + std::to_string(i) + "]";
+      const bool enc = std::string(list) == "encoders";
+      if (enc) {
+        if (!read_comedi_channel(r, l[i], ip, comedi.encoders[i], false, true,
+                                 {"counts_per_rev", "q0_deg"}))
+          continue;
+        r.integer(
+            l[i], ip, "counts_per_rev", comedi.encoder_counts_per_rev[i],
+            [](long long v) { return v > 0 && v <= 1 << 24; }, "a positive count");
+        q0_given[i] = l[i]["q0_deg"].IsDefined();
+        r.number(l[i], ip, "q0_deg", comedi.encoder_q0_deg[i], schema_rules::any,
+                 "a joint angle [deg] (the angle at the preload count)");
+      } else {
+        if (!read_comedi_channel(r, l[i], ip, comedi.dacs[i], true, true, {"limit_V"})) continue;
+        r.number(
+            l[i], ip, "limit_V", comedi.dac_limit_V[i],
+            [](double v) { return v > 0.0 && v <= 100.0; },
+            "a voltage in (0, 100] [V] (the output's |u| clamp)");
+      }
+    }
+  }
+  const YAML::Node e = c["enable"];
+  if (e.IsDefined()) {
+    comedi.has_enable = true;
+    read_comedi_channel(r, e, p + ".enable", comedi.enable, false, false);
+  }
+  const YAML::Node hb = c["heartbeat"];
+  if (hb.IsDefined()) {
+    comedi.has_heartbeat = true;
+    read_comedi_channel(r, hb, p + ".heartbeat", comedi.heartbeat, false, false);
+  }
+}
+
+// plant.faults: a list of {kind, at_s, ...} mappings, each checked in place. Each kind admits
+// only its own keys, so a `counts` on a freeze is an error rather than silently ignored.
+void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal,
+                 int counts_per_rev, std::vector<InjectedFault>& out) {
+  if (!n.IsSequence()) {
+    r.error(
+        n.Mark(), p,
+        "expected a list of faults like {kind: encoder_glitch, at_s: 2.0, ...}, got " + render(n));
+    return;
+  }
+  if (hal.backend != HalBackend::kSim) {
+    // Injected faults belong to the simulated plant; on the rig they must never be active.
+    r.error(n.Mark(), p,
+            "fault injection is for the sim backend only, but hal.backend is " +
+                std::string(to_string(hal.backend)));
+    return;
+  }
+  if (n.size() > kMaxInjectedFaults) {
+    r.error(n.Mark(), p,
+            "expected at most " + std::to_string(kMaxInjectedFaults) + " faults, got " +
+                std::to_string(n.size()));
+    return;
+  }
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node f = n[i];
+    const std::string ip = p + "[" + std::to_string(i) + "]";
+    if (!f.IsMap()) {
+      r.error(f.Mark(), ip, "expected a mapping {kind: ..., at_s: ...}, got " + render(f));
+      continue;
+    }
+    const YAML::Node kn = f["kind"];
+    if (!kn.IsDefined()) {
+      r.error(f.Mark(), ip + ".kind",
+              "missing (one of encoder_glitch | encoder_freeze | dac_write_fail | "
+              "corrupt_parameter)");
+      continue;
+    }
+    std::string kind;
+    r.choice(f, ip, "kind",
+             {"encoder_glitch", "encoder_freeze", "dac_write_fail", "corrupt_parameter"}, kind);
+    if (kind.empty()) continue;
+    InjectedFault fault;
+    std::set<std::string> keys{"kind", "at_s"};
+    if (kind == "encoder_glitch") {
+      fault.kind = InjectedFaultKind::kEncoderGlitch;
+      keys.insert({"joint", "counts"});
+    } else if (kind == "encoder_freeze") {
+      fault.kind = InjectedFaultKind::kEncoderFreeze;
+      keys.insert("joint");
+    } else if (kind == "dac_write_fail") {
+      fault.kind = InjectedFaultKind::kDacWriteFail;
+    } else {
+      fault.kind = InjectedFaultKind::kCorruptParameter;
+      keys.insert("joint");
+    }
+    r.section(f, ip, keys);
+    // corrupt_parameter's joint defaults to 1; the encoder faults must say which joint.
+    std::vector<const char*> required{"at_s"};
+    if (fault.kind == InjectedFaultKind::kEncoderGlitch) required = {"at_s", "joint", "counts"};
+    if (fault.kind == InjectedFaultKind::kEncoderFreeze) required = {"at_s", "joint"};
+    for (const char* key : required) {
+      if (!f[key].IsDefined()) {
+        r.error(f.Mark(), ip + "." + key, std::string("missing (required for ") + kind + ")");
+      }
+    }
+    fault.at_s = -1.0;
+    r.number(
+        f, ip, "at_s", fault.at_s, [](double v) { return v >= 0.0 && v <= 1e6; },
+        "a time in [0, 1e6] s after entering Running");
+    int joint = 1;
+    r.integer(
+        f, ip, "joint", joint, [](long long v) { return v == 1 || v == 2; }, "a joint, 1 or 2");
+    fault.joint = joint - 1;
+    if (fault.kind == InjectedFaultKind::kEncoderGlitch) {
+      int counts = 0;
+      r.integer(
+          f, ip, "counts", counts,
+          [](long long v) { return v != 0 && v >= -(1ll << 24) && v <= (1ll << 24); },
+          "a non-zero jump in counts, |counts| <= 16777216");
+      fault.counts = counts;
+      if (counts_per_rev == 0 && f["counts"].IsDefined()) {
+        r.error(f["counts"].Mark(), ip + ".counts",
+                "an encoder glitch needs a quantised encoder, but plant.counts_per_rev is 0");
+      }
+    }
+    out.push_back(fault);
+  }
+}
+
+}  // namespace armctl::config_yaml

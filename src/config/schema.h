@@ -1,0 +1,463 @@
+// The configuration's schema, written once: every key of every section with the member it
+// fills, what it accepts, its unit, its reload class and any remark. Everything that must know
+// the fields walks this one list with a visitor (the pattern of Drake's Serialize/Visit):
+//   - the YAML reader (config.cpp): the key set each section admits, and each value's check;
+//   - the reload classification (config_changes, reload.h): which keys differ between two
+//     configurations, and whether each may change live, only while the arm does not move, or
+//     only by a restart;
+//   - the gains' JSON of status and tune, and the tuner's gain names;
+//   - the README's configuration table (config_reference.cpp; a test checks the README).
+// A member added to a section struct and not here fails the build (the static_asserts at the
+// end), so no new field is ever silently live-reloadable.
+//
+// A visitor V provides, each a template over the section S and the member type T:
+//   real(T S::*, const FieldDoc&, RealRule)      double, Vec2 or std::array<double, N>
+//   integer(T S::*, const FieldDoc&, IntRule)    int or std::uint64_t
+//   boolean(bool S::*, const FieldDoc&)
+//   text(std::string S::*, const FieldDoc&)
+//   choice(E S::*, const FieldDoc&, std::span<const Word<E>>)   an enum, one of the words
+//   custom(T S::*, const FieldDoc&, Custom)      read by its own code in config.cpp
+//   section(T S::*, const char* key)             a nested section: Schema<T>::visit
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "config/config.h"
+#include "config/field_count.h"
+
+namespace armctl {
+
+// When a changed key takes effect on a reload.
+enum class Reload : std::uint8_t {
+  kLive,     // between two ticks, in any state
+  kReady,    // only while the arm does not move (Running, Stopping refuse it: a jump)
+  kRestart,  // never by a reload: it names the key and applies nothing
+};
+[[nodiscard]] constexpr const char* to_string(Reload r) noexcept {
+  return r == Reload::kLive ? "live" : r == Reload::kReady ? "Ready" : "restart";
+}
+
+struct FieldDoc {
+  const char* key;
+  // What the field accepts, as an error says it ("expected <this>, got X"). For a list of N
+  // numbers the reader says "N <this>"; for a choice the words are listed instead.
+  const char* accepts;
+  const char* unit;  // "" when it has none
+  Reload reload;
+  const char* note = "";               // a remark on the reload ("xi rescaled", "start only")
+  const char* default_text = nullptr;  // when the default is not the member's initial value
+};
+
+using RealRule = bool (*)(double);
+using IntRule = bool (*)(long long);
+
+template <typename E>
+struct Word {
+  const char* word;
+  E value;
+};
+
+// Fields whose reading needs more than one value's check, each read by its own function.
+enum class Custom : std::uint8_t {
+  kLoopCpu,     // "auto", a CPU index or -1
+  kSocketMode,  // an octal string
+  kFilterPole,  // A: 0 < a T < 2, T = loop.period_s
+  kComedi,      // hal.comedi: device, board and the channel lists (docs/rig.md)
+  kFaults,      // plant.faults: the injected faults, sim backend only
+};
+
+template <typename S>
+struct Schema;  // specialised below for each section: static void visit(V&)
+
+namespace schema_rules {
+constexpr bool positive(double v) { return v > 0.0; }
+constexpr bool non_negative(double v) { return v >= 0.0; }
+constexpr bool any(double) { return true; }
+}  // namespace schema_rules
+
+inline constexpr Word<RealtimePolicy> kRealtimeWords[] = {{"enforce", RealtimePolicy::kEnforce},
+                                                          {"warn", RealtimePolicy::kWarn}};
+inline constexpr Word<VoltagePolicy> kVoltagePolicyWords[] = {
+    {"saturate", VoltagePolicy::kSaturate}, {"fault", VoltagePolicy::kFault}};
+inline constexpr Word<HalBackend> kHalBackendWords[] = {{"sim", HalBackend::kSim},
+                                                        {"comedi", HalBackend::kComedi}};
+inline constexpr Word<ComediBoard> kComediBoardWords[] = {{"s626", ComediBoard::kS626},
+                                                          {"generic", ComediBoard::kGeneric}};
+inline constexpr Word<ControllerKind> kControllerWords[] = {
+    {"synthetic-velocity", ControllerKind::kSyntheticVelocity},
+    {"inverse-dynamics", ControllerKind::kInverseDynamics}};
+
+template <>
+struct Schema<LoopConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = LoopConfig;
+    v.real(&S::period_s, {"period_s", "a period in [1e-5, 0.1] s", "s", Reload::kRestart},
+           [](double x) { return x >= 1e-5 && x <= 0.1; });
+    v.integer(&S::priority,
+              {"priority", "a SCHED_FIFO priority 1..99", "SCHED_FIFO", Reload::kRestart},
+              [](long long x) { return x >= 1 && x <= 99; });
+    v.custom(&S::cpu,
+             {"cpu",
+              "auto, a CPU index, or -1 for no pinning (every other thread runs on the allowed "
+              "CPUs minus this one)",
+              "CPU index", Reload::kRestart, "", "auto (the last allowed CPU; none on one CPU)"},
+             Custom::kLoopCpu);
+    v.choice(&S::realtime, {"realtime", nullptr, "", Reload::kRestart},
+             std::span<const Word<RealtimePolicy>>(kRealtimeWords));
+    v.integer(&S::overrun_limit, {"overrun_limit", "an integer 1..1000", "ticks", Reload::kRestart},
+              [](long long x) { return x >= 1 && x <= 1000; });
+    v.real(&S::stall_limit_ms,
+           {"stall_limit_ms", "a duration in [1, 10000] ms", "ms", Reload::kRestart},
+           [](double x) { return x >= 1.0 && x <= 10000.0; });
+  }
+};
+
+template <>
+struct Schema<RunConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = RunConfig;
+    v.boolean(&S::autostart,
+              {"autostart", "true or false", "", Reload::kLive, "read at start only"});
+    v.real(&S::stop_ramp_s, {"stop_ramp_s", "a duration in [0, 5] s", "s", Reload::kLive},
+           [](double x) { return x >= 0.0 && x <= 5.0; });
+    v.boolean(&S::reload_on_change,
+              {"reload_on_change", "true or false (reload when the file is written, inotify)", "",
+               Reload::kRestart});
+  }
+};
+
+template <>
+struct Schema<HalConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = HalConfig;
+    v.choice(&S::backend, {"backend", nullptr, "", Reload::kRestart},
+             std::span<const Word<HalBackend>>(kHalBackendWords));
+    v.custom(&S::comedi,
+             {"comedi",
+              "device, board (s626 | generic), encoders, dacs, enable, heartbeat (toggled every "
+              "live tick, for an external watchdog): see docs/rig.md",
+              "", Reload::kRestart, "", "s626 on /dev/comedi0"},
+             Custom::kComedi);
+  }
+};
+
+template <>
+struct Schema<RigParams> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = RigParams;
+    v.real(&S::l1_m, {"l1_m", "a positive length [m]", "m", Reload::kReady},
+           schema_rules::positive);
+    v.real(&S::l2_m, {"l2_m", "a positive length [m]", "m", Reload::kReady},
+           schema_rules::positive);
+    v.real(&S::theta,
+           {"theta", "positive numbers (Table 1, theta_1..12)", "Table 1 units", Reload::kReady, "",
+            "Table 1"},
+           schema_rules::positive);
+  }
+};
+
+template <>
+struct Schema<PlantConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = PlantConfig;
+    v.real(&S::theta,
+           {"theta", "positive numbers (Table 1, theta_1..12)", "Table 1 units", Reload::kRestart,
+            "", "model.theta"},
+           schema_rules::positive);
+    v.real(&S::q0_deg, {"q0_deg", "numbers [deg]", "deg", Reload::kRestart}, schema_rules::any);
+    v.integer(&S::substeps, {"substeps", "an integer 1..1000", "RK4 steps", Reload::kRestart},
+              [](long long x) { return x >= 1 && x <= 1000; });
+    v.integer(
+        &S::counts_per_rev,
+        {"counts_per_rev", "a count 0..16777216 (0: exact positions)", "counts", Reload::kRestart},
+        [](long long x) { return x >= 0 && x <= 1 << 24; });
+    v.real(&S::encoder_phase, {"encoder_phase", "phases in [0, 1)", "counts", Reload::kRestart},
+           [](double x) { return x >= 0.0 && x < 1.0; });
+    v.real(&S::noise_std_rad,
+           {"noise_std_rad", "a non-negative number [rad]", "rad", Reload::kRestart},
+           schema_rules::non_negative);
+    v.integer(&S::noise_seed, {"noise_seed", "a non-negative integer", "", Reload::kRestart},
+              [](long long x) { return x >= 0 && x < (1ll << 31); });
+    v.custom(&S::faults,
+             {"faults",
+              "a list (at most 8) of injected faults, sim backend only: see the README's "
+              "fault injection",
+              "", Reload::kRestart, "", "[]"},
+             Custom::kFaults);
+  }
+};
+
+template <>
+struct Schema<SyntheticVelocityGains> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = SyntheticVelocityGains;
+    v.real(&S::kp, {"Kp", "positive numbers [V s/rad]", "V s/rad", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::ki, {"Ki", "positive numbers [V/rad]", "V/rad", Reload::kLive, "xi rescaled"},
+           schema_rules::positive);
+    v.custom(&S::a, {"A", "numbers a with 0 < a T < 2", "1/s", Reload::kLive, "x rescaled"},
+             Custom::kFilterPole);
+    v.real(&S::ko, {"Ko", "positive numbers [1/s]", "1/s", Reload::kLive}, schema_rules::positive);
+  }
+};
+
+template <>
+struct Schema<InverseDynamicsGains> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = InverseDynamicsGains;
+    v.real(&S::kp, {"Kp", "positive numbers [1/s^2]", "1/s^2", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::kv, {"Kv", "positive numbers [1/s]", "1/s", Reload::kLive}, schema_rules::positive);
+  }
+};
+
+template <>
+struct Schema<ControllerConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = ControllerConfig;
+    v.choice(&S::type, {"type", nullptr, "", Reload::kReady},
+             std::span<const Word<ControllerKind>>(kControllerWords));
+    v.section(&S::synthetic_velocity, "synthetic_velocity");
+    v.section(&S::inverse_dynamics, "inverse_dynamics");
+  }
+};
+
+template <>
+struct Schema<CircleParams> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = CircleParams;
+    v.real(&S::centre_m, {"centre_m", "numbers [m]", "m", Reload::kReady}, schema_rules::any);
+    v.real(&S::radius_m, {"radius_m", "a positive radius [m]", "m", Reload::kReady},
+           schema_rules::positive);
+    v.real(&S::speed_mps, {"speed_mps", "a positive speed [m/s]", "m/s", Reload::kReady},
+           schema_rules::positive);
+  }
+};
+
+template <>
+struct Schema<LimitsConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = LimitsConfig;
+    v.real(&S::u_max_V,
+           {"u_max_V", "voltages in (0, 10] (the D/A range is +-10 V)", "V", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 10.0; });
+    v.choice(&S::u_policy, {"u_policy", nullptr, "", Reload::kLive},
+             std::span<const Word<VoltagePolicy>>(kVoltagePolicyWords));
+    v.real(&S::q_min_deg, {"q_min_deg", "numbers [deg]", "deg", Reload::kLive}, schema_rules::any);
+    v.real(&S::q_max_deg, {"q_max_deg", "numbers [deg]", "deg", Reload::kLive}, schema_rules::any);
+    v.real(&S::workspace_r_min_m, {"workspace_r_min_m", "a distance >= 0 [m]", "m", Reload::kLive},
+           schema_rules::non_negative);
+    v.real(&S::workspace_r_max_m, {"workspace_r_max_m", "a distance > 0 [m]", "m", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::det_j_min_m2, {"det_j_min_m2", "a positive number [m^2]", "m^2", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::max_joint_speed_rad_s,
+           {"max_joint_speed_rad_s", "a positive speed [rad/s]", "rad/s", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::encoder_frozen_s,
+           {"encoder_frozen_s", "a duration in (0, 60] s", "s", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 60.0; });
+    v.real(&S::encoder_frozen_u_V,
+           {"encoder_frozen_u_V", "a voltage in (0, 10] V", "V", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 10.0; });
+  }
+};
+
+template <>
+struct Schema<TelemetryConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = TelemetryConfig;
+    v.text(&S::path, {"path", "a file path (\"\": no telemetry file)", "", Reload::kRestart});
+    v.integer(&S::decimation, {"decimation", "an integer >= 1", "ticks", Reload::kRestart},
+              [](long long x) { return x >= 1 && x <= 1000000; });
+    v.integer(&S::max_mb,
+              {"max_mb", "a size in MiB, 0..1048576 (0: no limit)", "MiB", Reload::kRestart},
+              [](long long x) { return x >= 0 && x <= 1048576; });
+    v.integer(&S::keep, {"keep", "a number of files, 1..100", "files", Reload::kRestart},
+              [](long long x) { return x >= 1 && x <= 100; });
+  }
+};
+
+template <>
+struct Schema<BlackBoxConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = BlackBoxConfig;
+    v.real(&S::seconds, {"seconds", "a duration in [0, 60] s (0: off)", "s", Reload::kRestart},
+           [](double x) { return x >= 0.0 && x <= 60.0; });
+    v.text(&S::dir, {"dir", "a directory (\"\": $STATE_DIRECTORY under systemd, else /tmp)", "",
+                     Reload::kRestart});
+  }
+};
+
+template <>
+struct Schema<SocketConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = SocketConfig;
+    v.text(&S::path,
+           {"path", "a socket path of 1..107 characters without NUL bytes", "", Reload::kRestart});
+    v.custom(&S::mode,
+             {"mode", "an octal file mode like \"0660\"", "", Reload::kRestart, "", "\"0660\""},
+             Custom::kSocketMode);
+    v.text(&S::group,
+           {"group",
+            "a group that exists on this host (--check-config checks; \"\": the daemon's own)", "",
+            Reload::kRestart});
+  }
+};
+
+// The file's sections, in the order they are read (a later one may depend on an earlier one:
+// plant.theta defaults to model.theta, A's bound to loop.period_s).
+template <>
+struct Schema<Config> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = Config;
+    v.section(&S::loop, "loop");
+    v.section(&S::run, "run");
+    v.section(&S::hal, "hal");
+    v.section(&S::model, "model");
+    v.section(&S::plant, "plant");
+    v.section(&S::controller, "controller");
+    v.section(&S::trajectory, "trajectory");
+    v.section(&S::limits, "limits");
+    v.section(&S::telemetry, "telemetry");
+    v.section(&S::blackbox, "blackbox");
+    v.section(&S::socket, "socket");
+  }
+};
+
+// The number of entries of a section's schema, at compile time.
+struct SchemaCounter {
+  std::size_t n = 0;
+  template <class S, class T, class R>
+  constexpr void real(T S::*, const FieldDoc&, R) {
+    ++n;
+  }
+  template <class S, class T, class R>
+  constexpr void integer(T S::*, const FieldDoc&, R) {
+    ++n;
+  }
+  template <class S>
+  constexpr void boolean(bool S::*, const FieldDoc&) {
+    ++n;
+  }
+  template <class S>
+  constexpr void text(std::string S::*, const FieldDoc&) {
+    ++n;
+  }
+  template <class S, class E>
+  constexpr void choice(E S::*, const FieldDoc&, std::span<const Word<E>>) {
+    ++n;
+  }
+  template <class S, class T>
+  constexpr void custom(T S::*, const FieldDoc&, Custom) {
+    ++n;
+  }
+  template <class S, class T>
+  constexpr void section(T S::*, const char*) {
+    ++n;
+  }
+};
+template <class S>
+[[nodiscard]] constexpr std::size_t schema_entries() {
+  SchemaCounter c;
+  Schema<S>::visit(c);
+  return c.n;
+}
+
+// Every member of every section is in the schema. Config's own three (source_path, hash, text)
+// are the file's, not keys. hal.comedi and plant.faults are compared whole (restart), so a
+// member added to ComediConfig or InjectedFault is covered without an entry here.
+static_assert(schema_entries<Config>() + 3 == field_count<Config>(), "a section not in Schema");
+static_assert(schema_entries<LoopConfig>() == field_count<LoopConfig>(),
+              "a member of LoopConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<RunConfig>() == field_count<RunConfig>(),
+              "a member of RunConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<HalConfig>() == field_count<HalConfig>(),
+              "a member of HalConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<RigParams>() == field_count<RigParams>(),
+              "a member of RigParams is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<PlantConfig>() == field_count<PlantConfig>(),
+              "a member of PlantConfig is not in its Schema: give it a key and a reload class");
+static_assert(
+    schema_entries<ControllerConfig>() == field_count<ControllerConfig>(),
+    "a member of ControllerConfig is not in its Schema: give it a key and a reload class");
+static_assert(
+    schema_entries<SyntheticVelocityGains>() == field_count<SyntheticVelocityGains>(),
+    "a member of SyntheticVelocityGains is not in its Schema: give it a key and a reload class");
+static_assert(
+    schema_entries<InverseDynamicsGains>() == field_count<InverseDynamicsGains>(),
+    "a member of InverseDynamicsGains is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<CircleParams>() == field_count<CircleParams>(),
+              "a member of CircleParams is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<LimitsConfig>() == field_count<LimitsConfig>(),
+              "a member of LimitsConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<TelemetryConfig>() == field_count<TelemetryConfig>(),
+              "a member of TelemetryConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<BlackBoxConfig>() == field_count<BlackBoxConfig>(),
+              "a member of BlackBoxConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<SocketConfig>() == field_count<SocketConfig>(),
+              "a member of SocketConfig is not in its Schema: give it a key and a reload class");
+
+// ---- what the schema gives the rest ---------------------------------------------------------
+
+// A key whose value differs between two configurations, and when it may change.
+struct FieldChange {
+  std::string key;  // "loop.period_s"
+  Reload reload;
+};
+// Every key that differs between a and b, in schema order.
+[[nodiscard]] std::vector<FieldChange> config_changes(const Config& a, const Config& b);
+
+// Why `next` may not replace `running` by a reload now, or "" if it may: the first key that
+// differs and needs a restart ("loop.period_s differs and needs a restart; nothing was
+// applied"), else, while the arm moves, the first Ready-only key that differs.
+[[nodiscard]] std::string reload_refusal(const Config& running, const Config& next, bool moving);
+
+// The README's configuration reference: a Markdown table, one row per key.
+[[nodiscard]] std::string config_reference_markdown();
+
+// Calls f(key, gain) for each gain of a gains section (Kp, Ki, A, Ko or Kp, Kv), in schema
+// order; gain is a Vec2& (const if g is). For the status's and the tuner's JSON and the tuner's
+// gain names.
+namespace schema_detail {
+template <class Gains, class F>
+struct GainVisitor {
+  Gains& g;
+  F& f;
+  template <class S, class R>
+  void real(Vec2 S::*m, const FieldDoc& d, R) {
+    f(d.key, g.*m);
+  }
+  template <class S>
+  void custom(Vec2 S::*m, const FieldDoc& d, Custom) {
+    f(d.key, g.*m);
+  }
+};
+}  // namespace schema_detail
+
+template <class Gains, class F>
+void for_each_gain(Gains& g, F&& f) {
+  schema_detail::GainVisitor<Gains, F> v{g, f};
+  Schema<std::remove_const_t<Gains>>::visit(v);
+}
+
+}  // namespace armctl
