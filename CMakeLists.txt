@@ -12,6 +12,7 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig)
 if(PkgConfig_FOUND)
@@ -155,10 +156,10 @@ armctl_room(armctl_tuning tuning src/tuning)
 target_link_libraries(armctl_tuning PUBLIC armctl_runtime PRIVATE yaml-cpp)
 
 # ---- the programs ----------------------------------------------------------------------------
-# Command-line parsing for every program (UsageError, exit status 2).
+# Command-line parsing for every program, on CLI11 (UsageError, exit status 2).
 add_library(armctl_cli STATIC src/programs/cli.cpp)
 armctl_room(armctl_cli programs/cli.h src/programs/cli.h)
-target_link_libraries(armctl_cli PUBLIC armctl_config)
+target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
 # armctl's commands (client, simulate, report, tune), a library so that the unit tests reach
 # them; the program is its main().

@@ -1,6 +1,8 @@
 #include "programs/cli.h"
 
 #include <cmath>
+#include <cstdio>
+#include <iostream>
 
 #include "config/config.h"
 
@@ -16,70 +18,122 @@ std::shared_ptr<const Config> load_config_or_throw(const std::string& path) {
   return r.config;
 }
 
-Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& value_flags,
-           const std::set<std::string>& switch_flags, std::size_t max_positional) {
-  for (std::size_t i = 0; i < argv.size(); ++i) {
-    const std::string& a = argv[i];
-    if (a.rfind("--", 0) == 0) {
-      std::string name = a, value;
-      const auto eq = a.find('=');
-      const bool inline_value = eq != std::string::npos;
-      if (inline_value) {
-        name = a.substr(0, eq);
-        value = a.substr(eq + 1);
-      }
-      if (value_flags.count(name)) {
-        if (!inline_value) {
-          if (i + 1 >= argv.size()) throw UsageError(name + ": expected a value after the flag");
-          value = argv[++i];
-        }
-        values_[name] = value;
-      } else if (switch_flags.count(name) && !inline_value) {
-        values_[name] = "";
-      } else {
-        throw UsageError(a + ": unknown option");
-      }
-    } else {
-      if (positional_.size() >= max_positional) throw UsageError(a + ": unexpected argument");
-      positional_.push_back(a);
-    }
-  }
-}
+namespace cli {
 
-std::optional<std::string> Args::get(const std::string& flag) const {
-  const auto it = values_.find(flag);
-  if (it == values_.end()) return std::nullopt;
-  return it->second;
-}
+namespace {
 
-std::optional<double> Args::positive(const std::string& flag, bool allow_zero,
-                                     const char* unit) const {
-  const auto v = get(flag);
-  if (!v) return std::nullopt;
-  // Decimal only: strtod would also read "0x10" (16), "inf" and "nan".
-  const bool decimal = !v->empty() && v->find_first_not_of("0123456789.eE+-") == std::string::npos;
+// Decimal only: strtod would also read "0x10" (16), "inf" and "nan".
+bool decimal_number(const std::string& v, double& out) {
+  if (v.empty() || v.find_first_not_of("0123456789.eE+-") != std::string::npos) return false;
   try {
     std::size_t used = 0;
-    const double d = decimal ? std::stod(*v, &used) : -1.0;
-    if (decimal && used == v->size() && std::isfinite(d) && (d > 0.0 || (allow_zero && d == 0.0)))
-      return d;
+    out = std::stod(v, &used);
+    return used == v.size() && std::isfinite(out);
   } catch (const std::exception&) {
+    return false;
   }
-  throw UsageError(flag + ": expected a " + (allow_zero ? "non-negative" : "positive") +
-                   " number of " + unit + ", got '" + *v + "'");
 }
 
-std::optional<long long> Args::integer(const std::string& flag, long long lo, long long hi) const {
-  const auto v = get(flag);
-  if (!v) return std::nullopt;
+bool decimal_integer(const std::string& v, long long& out) {
   try {
     std::size_t used = 0;
-    const long long n = std::stoll(*v, &used, 10);
-    if (used == v->size() && n >= lo && n <= hi) return n;
+    out = std::stoll(v, &used, 10);
+    return used == v.size();
   } catch (const std::exception&) {
+    return false;
   }
-  throw UsageError(flag + ": expected an integer in [" + std::to_string(lo) + ", " +
-                   std::to_string(hi) + "], got '" + *v + "'");
 }
 
+// The name a message is prefixed with: the program and the subcommand that was being parsed.
+std::string who(const CLI::App& app, const std::string& program) {
+  std::string name = program;
+  for (const CLI::App* sub : app.get_subcommands()) name += " " + sub->get_name();
+  return name;
+}
+
+}  // namespace
+
+CLI::Option* number(CLI::App& app, const std::string& name, std::optional<double>& out,
+                    const std::string& help, Unit unit, bool allow_zero) {
+  const std::string expected = std::string("expected a ") +
+                               (allow_zero ? "non-negative" : "positive") + " number of " +
+                               unit.noun + ", got '";
+  const CLI::Validator check(
+      [expected, allow_zero](std::string& v) -> std::string {
+        double d = 0.0;
+        if (decimal_number(v, d) && (d > 0.0 || (allow_zero && d == 0.0))) return "";
+        return expected + v + "'";
+      },
+      "", "");
+  return app
+      .add_option_function<std::string>(
+          name,
+          [&out](const std::string& v) {
+            double d = 0.0;
+            (void)decimal_number(v, d);  // checked above
+            out = d;
+          },
+          help)
+      ->check(check)
+      ->type_name(unit.type_name);
+}
+
+CLI::Option* integer(CLI::App& app, const std::string& name, std::optional<long long>& out,
+                     const std::string& help, long long lo, long long hi) {
+  const CLI::Validator check(
+      [lo, hi](std::string& v) -> std::string {
+        long long n = 0;
+        if (decimal_integer(v, n) && n >= lo && n <= hi) return "";
+        return "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+               "], got '" + v + "'";
+      },
+      "", "");
+  return app
+      .add_option_function<std::string>(
+          name,
+          [&out](const std::string& v) {
+            long long n = 0;
+            (void)decimal_integer(v, n);  // checked above
+            out = n;
+          },
+          help)
+      ->check(check)
+      ->type_name("N");
+}
+
+CLI::Option* text(CLI::App& app, const std::string& name, std::optional<std::string>& out,
+                  const std::string& help, const std::string& type_name) {
+  return app
+      .add_option_function<std::string>(
+          name, [&out](const std::string& v) { out = v; }, help)
+      ->type_name(type_name);
+}
+
+CLI::Option* flag(CLI::App& app, const std::string& name, bool& out, const std::string& help) {
+  return app.add_flag(name, out, help);
+}
+
+int run(CLI::App& app, const std::vector<std::string>& args, const std::string& program,
+        const std::function<int()>& body, int other_error_status) {
+  try {
+    std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes them reversed
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);  // the help of the subcommand given, on stdout; 0
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "%s: %s\n", who(app, program).c_str(), e.what());
+    return 2;
+  }
+  try {
+    return body();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: %s\n", who(app, program).c_str(), e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", who(app, program).c_str(), e.what());
+    return other_error_status;
+  }
+}
+
+}  // namespace cli
 }  // namespace armctl

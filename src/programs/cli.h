@@ -1,17 +1,20 @@
-// Command-line parsing shared by armctl and armctld: flags are --name VALUE or --name; every
-// mistake becomes a UsageError whose text names the flag and what was expected (exit status 2).
+// Command-line parsing for every program, on CLI11: each flag is defined once (name, help,
+// what it accepts, its unit), --help is generated, and every mistake is one line on stderr that
+// names the flag and what was expected, with exit status 2.
 #pragma once
 
-#include <map>
+#include <CLI/CLI.hpp>
+#include <functional>
 #include <memory>
 #include <optional>
-#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace armctl {
 
+// A mistake on the command line found after parsing (a bad combination of flags, a file that
+// does not load): exit status 2, like CLI11's own errors.
 class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -22,24 +25,44 @@ struct Config;
 // UsageError (exit status 2).
 [[nodiscard]] std::shared_ptr<const Config> load_config_or_throw(const std::string& path);
 
-class Args {
- public:
-  // value_flags take a value; switch_flags do not. Anything else is a UsageError.
-  Args(const std::vector<std::string>& argv, const std::set<std::string>& value_flags,
-       const std::set<std::string>& switch_flags, std::size_t max_positional = 0);
-  [[nodiscard]] bool has(const std::string& flag) const { return values_.count(flag) != 0; }
-  [[nodiscard]] std::optional<std::string> get(const std::string& flag) const;
-  // A finite decimal number > 0 (or >= 0 with allow_zero), else UsageError naming the flag
-  // and what it measures (unit: "seconds", "Hz"). Hexadecimal, inf and nan are refused.
-  [[nodiscard]] std::optional<double> positive(const std::string& flag, bool allow_zero = false,
-                                               const char* unit = "seconds") const;
-  [[nodiscard]] std::optional<long long> integer(const std::string& flag, long long lo,
-                                                 long long hi) const;
-  [[nodiscard]] const std::vector<std::string>& positional() const { return positional_; }
+namespace cli {
 
- private:
-  std::map<std::string, std::string> values_;
-  std::vector<std::string> positional_;
+// What a number measures, for its help ("--duration S") and its error ("a positive number of
+// seconds").
+struct Unit {
+  const char* noun;       // "seconds", "volts", "Hz"
+  const char* type_name;  // "S", "V", "HZ"
+};
+inline constexpr Unit kSeconds{"seconds", "S"};
+inline constexpr Unit kVolts{"volts", "V"};
+inline constexpr Unit kHertz{"Hz", "HZ"};
+
+// A finite decimal number > 0 (>= 0 with allow_zero) into out; hexadecimal, inf and nan are
+// refused ("--duration: expected a positive number of seconds, got '0x10'").
+CLI::Option* number(CLI::App& app, const std::string& name, std::optional<double>& out,
+                    const std::string& help, Unit unit, bool allow_zero = false);
+// A decimal integer in [lo, hi] into out.
+CLI::Option* integer(CLI::App& app, const std::string& name, std::optional<long long>& out,
+                     const std::string& help, long long lo, long long hi);
+// Any text into out (a path, a list the command splits itself).
+CLI::Option* text(CLI::App& app, const std::string& name, std::optional<std::string>& out,
+                  const std::string& help, const std::string& type_name = "TEXT");
+// A switch.
+CLI::Option* flag(CLI::App& app, const std::string& name, bool& out, const std::string& help);
+
+// A subcommand and what runs it once the line is parsed (its flags are bound to state the
+// function holds).
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
 };
 
+// Parses args (without the program's name) into app, then runs body. --help prints the help of
+// the (sub)command and returns 0. A CLI11 error or a UsageError prints "PROGRAM[ SUB]: message"
+// on stderr and returns 2; another exception "PROGRAM[ SUB]: message" and returns
+// other_error_status.
+int run(CLI::App& app, const std::vector<std::string>& args, const std::string& program,
+        const std::function<int()>& body, int other_error_status = 2);
+
+}  // namespace cli
 }  // namespace armctl

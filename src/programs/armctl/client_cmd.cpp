@@ -22,9 +22,14 @@ namespace armctl {
 namespace {
 constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 
-std::string socket_path_from(const Args& args) {
-  if (const auto s = args.get("--socket")) return *s;
-  if (const auto c = args.get("--config")) {
+struct ClientFlags {
+  std::optional<std::string> socket, config, file;
+  bool json = false;
+};
+
+std::string socket_path_from(const ClientFlags& f) {
+  if (f.socket) return *f.socket;
+  if (const auto& c = f.config) {
     const ConfigResult r = load_config(*c);
     if (!r.config) throw UsageError(r.errors.front());
     return r.config->socket.path;
@@ -126,15 +131,16 @@ std::string control_request(const std::string& socket_path, const std::string& r
   return reply.substr(0, nl);
 }
 
-int client_main(const std::string& cmd, const std::vector<std::string>& argv) {
-  const Args args(argv, {"--socket", "--config"}, {"--json"}, cmd == "reload" ? 1 : 0);
-  const std::string path = socket_path_from(args);
+namespace {
+
+int client_command(const std::string& cmd, const ClientFlags& f) {
+  const std::string path = socket_path_from(f);
   JsonObject req;
   req.add("cmd", cmd);
-  if (cmd == "reload" && !args.positional().empty()) {
-    char* abs = realpath(args.positional()[0].c_str(), nullptr);
+  if (f.file) {
+    char* abs = realpath(f.file->c_str(), nullptr);
     if (!abs) {
-      throw UsageError(args.positional()[0] + ": " + std::strerror(errno));
+      throw UsageError(*f.file + ": " + std::strerror(errno));
     }
     req.add("file", std::string(abs));
     std::free(abs);
@@ -156,7 +162,7 @@ int client_main(const std::string& cmd, const std::vector<std::string>& argv) {
     return 2;
   }
   const bool ok = r["ok"] && r["ok"].as<std::string>() == "true";
-  if (args.has("--json")) {
+  if (f.json) {
     std::printf("%s\n", reply.c_str());
   } else if (!ok) {
     std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(),
@@ -174,6 +180,34 @@ int client_main(const std::string& cmd, const std::vector<std::string>& argv) {
     std::printf("%s: ok\n", cmd.c_str());
   }
   return ok ? 0 : 1;
+}
+
+}  // namespace
+
+std::vector<cli::Command> add_client_commands(CLI::App& parent) {
+  const std::vector<std::pair<const char*, const char*>> commands{
+      {"status", "The daemon's state, fault, gains, timing and config in force"},
+      {"start", "Ready -> Running: the arm follows the trajectory"},
+      {"stop", "Running -> Ready: the outputs ramp to 0 V (run.stop_ramp_s)"},
+      {"clear-fault", "Fault -> Ready, once the cause is gone"},
+      {"reload", "Validates FILE (default: the daemon's file) and applies it between two ticks"}};
+  std::vector<cli::Command> out;
+  for (const auto& [name, help] : commands) {
+    auto f = std::make_shared<ClientFlags>();
+    CLI::App* app = parent.add_subcommand(name, help);
+    const std::string cmd = name;
+    if (cmd == "reload") {
+      cli::text(*app, "file", f->file, "the configuration file to apply", "FILE");
+    }
+    cli::text(*app, "--socket", f->socket,
+              "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
+                  std::string(kDefaultSocket) + ")",
+              "PATH");
+    cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+    cli::flag(*app, "--json", f->json, "print the daemon's reply as it came (one JSON object)");
+    out.push_back({app, [cmd, f] { return client_command(cmd, *f); }});
+  }
+  return out;
 }
 
 }  // namespace armctl

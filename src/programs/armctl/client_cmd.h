@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "programs/cli.h"
+
 namespace armctl {
 
 // Sends one request line and returns the daemon's one-line JSON reply (throws on I/O errors
@@ -11,7 +13,8 @@ namespace armctl {
 [[nodiscard]] std::string control_request(const std::string& socket_path,
                                           const std::string& request_line, int timeout_ms = 5000);
 
-// Returns the exit status: 0 ok, 1 the daemon refused, 2 usage or connection errors.
-int client_main(const std::string& cmd, const std::vector<std::string>& args);
+// Adds status, start, stop, clear-fault and reload to the CLI. Exit status: 0 ok, 1 the daemon
+// refused, 2 usage or connection errors.
+std::vector<cli::Command> add_client_commands(CLI::App& parent);
 
 }  // namespace armctl

@@ -18,10 +18,10 @@ namespace {
 
 // The settle time must leave something to measure; the message blames the flag that was given
 // (--settle defaults to 2 s, so a short --duration alone is the duration's fault).
-void check_settle(const Args& args, const SimulationOptions& opt) {
+void check_settle(bool settle_given, const SimulationOptions& opt) {
   if (opt.settle_s < opt.duration_s) return;
   char buf[200];
-  if (args.has("--settle")) {
+  if (settle_given) {
     std::snprintf(buf, sizeof buf, "--settle: expected less than --duration (%g s), got %g s",
                   opt.duration_s, opt.settle_s);
   } else {
@@ -32,6 +32,24 @@ void check_settle(const Args& args, const SimulationOptions& opt) {
   }
   throw UsageError(buf);
 }
+
+// --duration and --settle, shared by simulate and compare.
+struct RunLengthFlags {
+  std::optional<double> duration_s, settle_s;
+  void add(CLI::App& app) {
+    cli::number(app, "--duration", duration_s, "simulated time (default 10 s)", cli::kSeconds);
+    cli::number(app, "--settle", settle_s,
+                "time left out of the error figures at the start (default 2 s)", cli::kSeconds,
+                true);
+  }
+  [[nodiscard]] SimulationOptions options() const {
+    SimulationOptions opt;
+    opt.duration_s = duration_s.value_or(10.0);
+    opt.settle_s = settle_s.value_or(2.0);
+    check_settle(settle_s.has_value(), opt);
+    return opt;
+  }
+};
 
 // The paper's experimental peak-to-peak contouring errors (Section 4.5) [m].
 constexpr double kPaperInverseDynamicsPp = 0.0071;
@@ -52,50 +70,30 @@ std::string result_json(const SimulationResult& r) {
   return o.str();
 }
 
-}  // namespace
+struct SimulateFlags {
+  std::optional<std::string> config, controller, telemetry;
+  std::optional<long long> counts_per_rev;
+  std::optional<double> encoder_phase;
+  RunLengthFlags length;
+  bool json = false, exact_velocity = false;
+};
 
-int simulate_main(const std::vector<std::string>& argv) {
-  const Args args(argv,
-                  {"--config", "--controller", "--duration", "--settle", "--counts-per-rev",
-                   "--telemetry", "--encoder-phase"},
-                  {"--json", "--exact-velocity"});
-  const auto path = args.get("--config");
-  if (!path) throw UsageError("--config: expected a configuration file (--config FILE)");
-  auto base = load_config_or_throw(*path);
+int simulate(const SimulateFlags& f) {
+  auto base = load_config_or_throw(*f.config);
   Config cfg = *base;
-  if (const auto c = args.get("--controller")) {
-    if (!parse_controller_kind(c->c_str(), cfg.controller.type)) {
-      throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" + *c +
-                       "'");
-    }
+  if (f.controller && !parse_controller_kind(f.controller->c_str(), cfg.controller.type)) {
+    throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
+                     *f.controller + "'");
   }
-  if (const auto n = args.integer("--counts-per-rev", 0, 1 << 24)) {
-    cfg.plant.counts_per_rev = static_cast<int>(*n);
-  }
-  if (const auto p = args.get("--encoder-phase")) {
-    double phase = -1.0;
-    try {
-      std::size_t used = 0;
-      phase = std::stod(*p, &used);
-      if (used != p->size()) phase = -1.0;
-    } catch (const std::exception&) {
-    }
-    if (!(phase >= 0.0 && phase < 1.0)) {
-      throw UsageError("--encoder-phase: expected a phase in [0, 1), got '" + *p + "'");
-    }
-    cfg.plant.encoder_phase << phase, phase;
-  }
-  SimulationOptions opt;
-  opt.duration_s = args.positive("--duration").value_or(10.0);
-  opt.settle_s = args.positive("--settle", true).value_or(2.0);
-  check_settle(args, opt);
-  opt.telemetry_path = args.get("--telemetry").value_or("");
-  opt.exact_velocity = args.has("--exact-velocity");
-
+  if (f.counts_per_rev) cfg.plant.counts_per_rev = static_cast<int>(*f.counts_per_rev);
+  if (f.encoder_phase) cfg.plant.encoder_phase << *f.encoder_phase, *f.encoder_phase;
+  SimulationOptions opt = f.length.options();
+  opt.telemetry_path = f.telemetry.value_or("");
+  opt.exact_velocity = f.exact_velocity;
   const auto t0 = std::chrono::steady_clock::now();
   const SimulationResult r = run_offline(cfg, opt);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (args.has("--json")) {
+  if (f.json) {
     std::cout << result_json(r) << "\n";
   } else {
     std::printf("controller       %s\n", to_string(r.controller));
@@ -115,16 +113,18 @@ int simulate_main(const std::vector<std::string>& argv) {
   return r.fault == FaultCode::kNone ? 0 : 1;
 }
 
-int compare_main(const std::vector<std::string>& argv) {
-  const Args args(argv, {"--config", "--duration", "--settle"}, {"--json"});
+struct CompareFlags {
+  std::optional<std::string> config;
+  RunLengthFlags length;
+  bool json = false;
+};
+
+int compare(const CompareFlags& f) {
   std::string path = ARMCTL_DEFAULT_SIM_CONFIG;
   if (access(path.c_str(), R_OK) != 0) path = ARMCTL_INSTALLED_SIM_CONFIG;
-  if (const auto given = args.get("--config")) path = *given;
+  if (f.config) path = *f.config;
   const auto base = load_config_or_throw(path);
-  SimulationOptions opt;
-  opt.duration_s = args.positive("--duration").value_or(10.0);
-  opt.settle_s = args.positive("--settle", true).value_or(2.0);
-  check_settle(args, opt);
+  const SimulationOptions opt = f.length.options();
 
   struct Row {
     int counts;
@@ -150,7 +150,7 @@ int compare_main(const std::vector<std::string>& argv) {
     rows.push_back(row);
   }
   const auto improvement = [](double id, double sv) { return 100.0 * (id - sv) / id; };
-  if (args.has("--json")) {
+  if (f.json) {
     std::string list = "[";
     for (std::size_t i = 0; i < rows.size(); ++i) {
       JsonObject o;
@@ -210,6 +210,55 @@ int compare_main(const std::vector<std::string>& argv) {
       "so its errors are smaller than the experiment's. Phase is where the first encoder edge\n"
       "lies (0.5 = rounding, 0 = truncation). See README, \"Simulation against the paper\".\n");
   return 0;
+}
+
+}  // namespace
+
+cli::Command add_simulate_command(CLI::App& parent) {
+  auto f = std::make_shared<SimulateFlags>();
+  CLI::App* app = parent.add_subcommand(
+      "simulate",
+      "Runs the configured loop offline on the simulated plant and prints the "
+      "contouring error (exit status 1 if it faults)");
+  cli::text(*app, "--config", f->config, "the configuration file", "FILE")->required();
+  cli::text(*app, "--controller", f->controller,
+            "synthetic-velocity | inverse-dynamics (default: the file's)", "NAME");
+  f->length.add(*app);
+  cli::integer(*app, "--counts-per-rev", f->counts_per_rev,
+               "encoder resolution (0: exact positions; default: the file's)", 0, 1 << 24);
+  app->add_option_function<std::string>(
+         "--encoder-phase", [f](const std::string& v) { f->encoder_phase = std::stod(v); },
+         "where the first encoder edge lies, in [0, 1), both joints")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            double p = -1.0;
+            try {
+              std::size_t used = 0;
+              p = std::stod(v, &used);
+              if (used != v.size()) p = -1.0;
+            } catch (const std::exception&) {
+            }
+            return p >= 0.0 && p < 1.0 ? "" : "expected a phase in [0, 1), got '" + v + "'";
+          },
+          "", ""))
+      ->type_name("P");
+  cli::text(*app, "--telemetry", f->telemetry, "write one CSV row per tick here", "FILE.csv");
+  cli::flag(*app, "--exact-velocity", f->exact_velocity,
+            "give the controller the plant's true joint velocity (a study, not the rig)");
+  cli::flag(*app, "--json", f->json, "print one JSON object");
+  return {app, [f] { return simulate(*f); }};
+}
+
+cli::Command add_compare_command(CLI::App& parent) {
+  auto f = std::make_shared<CompareFlags>();
+  CLI::App* app = parent.add_subcommand(
+      "compare",
+      "Both controllers at 2000 and 8000 counts/rev and exact positions, against the "
+      "paper's experiment (Section 4.5)");
+  cli::text(*app, "--config", f->config, "the configuration file (default: the bench's)", "FILE");
+  f->length.add(*app);
+  cli::flag(*app, "--json", f->json, "print one JSON object");
+  return {app, [f] { return compare(*f); }};
 }
 
 }  // namespace armctl

@@ -1,13 +1,13 @@
 // `armctl simulate` and `armctl compare`: offline studies on the simulated rig.
 #pragma once
 
-#include <string>
-#include <vector>
+#include "programs/cli.h"
 
 namespace armctl {
 
-// Both return the process exit status (0 ok, 2 bad input, 1 a run that faulted).
-int simulate_main(const std::vector<std::string>& args);
-int compare_main(const std::vector<std::string>& args);
+// Each adds its subcommand to the CLI. The command's exit status: 0 ok, 2 bad input, 1 a run
+// that faulted (simulate).
+cli::Command add_simulate_command(CLI::App& parent);
+cli::Command add_compare_command(CLI::App& parent);
 
 }  // namespace armctl

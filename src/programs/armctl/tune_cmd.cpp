@@ -85,214 +85,290 @@ std::string gains_json(const GainSpace& space, const Config& base, const std::ve
   return o.str();
 }
 
-int tune_command(const std::vector<std::string>& argv) {
-  using tuning_text::num;
-  using tuning_text::parse_double;
-  const Args args(argv,
-                  {"--config", "--controller", "--grid", "--samples", "--seed", "--jobs", "--top",
-                   "--mismatch", "--out", "--merge-into", "--fragment", "--duration", "--settle"},
-                  {"--json", "--quiet"});
-  const auto merge_into = args.get("--merge-into");
-  const auto out_path = args.get("--out");
-  if (merge_into && !out_path) {
+struct TuneFlags {
+  std::optional<std::string> config, controller, grid, out, merge_into, fragment;
+  std::optional<long long> samples, seed, jobs, top;
+  std::optional<double> mismatch, duration_s, settle_s;
+  bool json = false, quiet = false;
+};
+
+// --fragment F --merge-into FILE --out NEW.yaml: an earlier fragment into a configuration.
+int merge_fragment(const TuneFlags& f) {
+  if (!f.merge_into) throw UsageError("--fragment: expected --merge-into FILE --out NEW.yaml");
+  if (f.grid) throw UsageError("--fragment: merges a fragment; leave out --grid");
+  const auto gains = parse_fragment(read_file(*f.fragment, "--fragment"), *f.fragment);
+  const std::string merged = merge_gains(read_file(*f.merge_into, "--merge-into"), gains, *f.out);
+  write_file(*f.out, merged, "--out");
+  std::printf("wrote %s: %s with the gains of %s\n", f.out->c_str(), f.merge_into->c_str(),
+              f.fragment->c_str());
+  return 0;
+}
+
+// What a search runs: the base configuration, the gain space, its points and the options.
+struct TunePlan {
+  Config base;
+  ControllerKind kind{};
+  bool lhs = false;
+  std::uint64_t seed = 1;
+  GainSpace space;
+  std::vector<std::vector<double>> points;
+  TuneOptions opt;
+  std::size_t top = 10;
+};
+
+TunePlan plan_search(const TuneFlags& f) {
+  if (!f.config) throw UsageError("--config: expected a configuration file (--config FILE)");
+  if (!f.grid) throw UsageError("--grid: expected the gains to search, e.g. --grid \"Ko=4:16:4\"");
+  TunePlan p;
+  p.base = *load_config_or_throw(*f.config);
+  if (f.controller && !parse_controller_kind(f.controller->c_str(), p.base.controller.type)) {
+    throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
+                     *f.controller + "'");
+  }
+  p.kind = p.base.controller.type;
+  p.lhs = f.samples.has_value();
+  if (f.seed && !p.lhs) throw UsageError("--seed: only with --samples N");
+  p.space = parse_gain_space(*f.grid, p.kind, p.lhs, p.base.loop.period_s);
+  if (p.lhs) {
+    p.seed = static_cast<std::uint64_t>(f.seed.value_or(1));
+    p.points = latin_hypercube(p.space, static_cast<int>(*f.samples), p.seed);
+  } else {
+    p.points = grid_points(p.space);
+  }
+  p.opt.sim.duration_s = f.duration_s.value_or(10.0);
+  p.opt.sim.settle_s = f.settle_s.value_or(2.0);
+  if (p.opt.sim.settle_s >= p.opt.sim.duration_s) {
+    throw UsageError("--settle: expected less than --duration");
+  }
+  p.opt.mismatch = f.mismatch.value_or(0.0);
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  p.opt.jobs = static_cast<unsigned>(f.jobs.value_or(hw));
+  p.top = static_cast<std::size_t>(f.top.value_or(10));
+  return p;
+}
+
+// What a search found.
+struct TuneOutcome {
+  std::vector<Candidate> cands;
+  std::vector<std::size_t> order;  // best first, the rejected last
+  std::vector<double> scales;      // the plants' theta scales
+  std::size_t accepted = 0;
+  std::size_t runs = 0;
+  double wall = 0.0;     // [s]
+  std::string fragment;  // the best gains as YAML; empty if all were rejected
+};
+
+std::string best_fragment(const TunePlan& p, const TuneOutcome& r, const std::string& cfg_path) {
+  const Candidate& best = r.cands[r.order[0]];
+  ControllerConfig c = p.base.controller;
+  apply_gains(p.space, best.point, c);
+  std::string scale_list;
+  for (const double sc : r.scales)
+    scale_list += (scale_list.empty() ? "" : ", ") + tuning_text::num(sc);
+  char comment[512];
+  std::snprintf(comment, sizeof comment,
+                "armctl tune: best of %zu gain sets (%zu accepted) for %s on %s\n"
+                "worst-case contour p-p %.6g m over %zu plant(s) (theta x {%s}), %g s runs, "
+                "settle %g s",
+                r.cands.size(), r.accepted, to_string(p.kind), cfg_path.c_str(), best.worst_pp_m,
+                r.scales.size(), scale_list.c_str(), p.opt.sim.duration_s, p.opt.sim.settle_s);
+  return gains_fragment(p.kind, c, comment);
+}
+
+TuneOutcome run_search(const TunePlan& p, bool quiet, const std::string& cfg_path) {
+  TuneOutcome r;
+  Progress progress(quiet);
+  r.cands = run_tune(p.base, p.space, p.points, p.opt,
+                     [&](std::size_t d, std::size_t t) { progress(d, t); });
+  r.wall = progress.elapsed();
+  r.order = rank_candidates(r.cands);
+  r.scales = plant_scales(p.opt.mismatch);
+  r.accepted = static_cast<std::size_t>(std::count_if(
+      r.cands.begin(), r.cands.end(), [](const Candidate& c) { return !c.rejected; }));
+  r.runs = r.cands.size() * r.scales.size();
+  if (r.accepted > 0) r.fragment = best_fragment(p, r, cfg_path);
+  return r;
+}
+
+void print_json(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_path) {
+  const Config& base = p.base;
+  const GainSpace& space = p.space;
+  const std::vector<Candidate>& cands = t.cands;
+  const std::size_t top = p.top;
+  JsonObject o;
+  o.add("config", cfg_path)
+      .add("controller", to_string(p.kind))
+      .add("mode", p.lhs ? "latin-hypercube" : "grid")
+      .add("sets", static_cast<unsigned long long>(cands.size()))
+      .add("runs", static_cast<unsigned long long>(t.runs))
+      .add("accepted", static_cast<unsigned long long>(t.accepted))
+      .add("jobs", p.opt.jobs)
+      .add("wall_s", t.wall)
+      .add("duration_s", p.opt.sim.duration_s)
+      .add("settle_s", p.opt.sim.settle_s)
+      .add("mismatch", p.opt.mismatch);
+  if (p.lhs) o.add("seed", static_cast<unsigned long long>(p.seed));
+  std::string ranking = "[", rejected = "[";
+  std::size_t rank = 0, shown_rejected = 0;
+  for (const std::size_t i : t.order) {
+    const Candidate& c = cands[i];
+    if (!c.rejected) {
+      if (rank >= top) continue;
+      JsonObject r;
+      r.add("rank", static_cast<unsigned long long>(++rank))
+          .add("index", static_cast<unsigned long long>(c.index))
+          .raw("gains", gains_json(space, base, c.point))
+          .add("worst_pp_m", c.worst_pp_m)
+          .add("nominal_pp_m", c.nominal_pp_m)
+          .add("worst_rms_m", c.worst_rms_m)
+          .add("peak_abs_u_V", c.peak_abs_u_V);
+      ranking += (rank > 1 ? "," : "") + r.str();
+    } else {
+      JsonObject r;
+      r.add("index", static_cast<unsigned long long>(c.index))
+          .raw("gains", gains_json(space, base, c.point))
+          .add("reason", c.reason)
+          .add("peak_abs_u_V", c.peak_abs_u_V);
+      rejected += (shown_rejected++ ? "," : "") + r.str();
+    }
+  }
+  o.raw("ranking", ranking + "]").raw("rejected", rejected + "]");
+  if (!t.fragment.empty()) o.add("fragment", t.fragment);
+  std::cout << o.str() << "\n";
+}
+
+void print_text(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_path) {
+  const std::vector<Candidate>& cands = t.cands;
+  const std::size_t top = p.top;
+  const std::size_t accepted = t.accepted;
+  std::printf(
+      "%s, %s: %zu gain sets x %zu plant(s) = %zu runs of %g s on %u thread(s) in "
+      "%.2f s\n",
+      cfg_path.c_str(), to_string(p.kind), cands.size(), t.scales.size(), t.runs,
+      p.opt.sim.duration_s, p.opt.jobs, t.wall);
+  std::printf(
+      "accepted %zu, rejected %zu (saturate the D/A at limits.u_max_V = [%g, %g] V or "
+      "fault)\n\n",
+      accepted, cands.size() - accepted, p.base.limits.u_max_V(0), p.base.limits.u_max_V(1));
+  std::printf("%4s %6s", "rank", "set");
+  for (const GainAxis& a : p.space.axes) std::printf(" %9s", a.name.c_str());
+  std::printf(" %14s %14s %14s %10s\n", "worst p-p [m]", "nominal p-p", "worst rms [m]",
+              "max|u| [V]");
+  std::size_t rank = 0;
+  for (const std::size_t i : t.order) {
+    const Candidate& c = cands[i];
+    if (c.rejected || rank >= top) break;
+    std::printf("%4zu %6zu", ++rank, c.index);
+    for (const double v : c.point) std::printf(" %9.4g", v);
+    std::printf(" %14.6f %14.6f %14.6f %10.3f\n", c.worst_pp_m, c.nominal_pp_m, c.worst_rms_m,
+                c.peak_abs_u_V);
+  }
+  if (accepted < cands.size()) {
+    std::printf("\nrejected (first %zu):\n", std::min(top, cands.size() - accepted));
+    std::size_t shown = 0;
+    for (const std::size_t i : t.order) {
+      const Candidate& c = cands[i];
+      if (!c.rejected || shown >= top) continue;
+      ++shown;
+      std::printf("  set %zu (", c.index);
+      for (std::size_t d = 0; d < c.point.size(); ++d) {
+        std::printf("%s%s=%g", d ? " " : "", p.space.axes[d].name.c_str(), c.point[d]);
+      }
+      std::printf("): %s\n", c.reason.c_str());
+    }
+  }
+}
+
+// The best gains to --out, merged into --merge-into's copy when given.
+void write_outputs(const TuneFlags& f, const TunePlan& p, const TuneOutcome& t) {
+  if (f.merge_into) {
+    const auto gains = parse_fragment(t.fragment, "the best gains");
+    const std::string target = read_file(*f.merge_into, "--merge-into");
+    const std::string merged = merge_gains(target, gains, *f.out);
+    write_file(*f.out, merged, "--out");
+    if (!f.json)
+      std::printf("\nwrote %s: %s with the best gains\n", f.out->c_str(), f.merge_into->c_str());
+    const ConfigResult mc = parse_config(merged, *f.out);
+    if (mc.config && mc.config->controller.type != p.kind && !f.json) {
+      std::printf("note: %s runs controller.type %s; the merged gains are for %s\n", f.out->c_str(),
+                  to_string(mc.config->controller.type), to_string(p.kind));
+    }
+  } else if (f.out) {
+    write_file(*f.out, t.fragment, "--out");
+    if (!f.json) std::printf("\nwrote %s\n", f.out->c_str());
+  }
+  if (!f.json && !f.merge_into) std::printf("\n%s", t.fragment.c_str());
+}
+
+int tune_command(const TuneFlags& f) {
+  if (f.merge_into && !f.out) {
     throw UsageError(
         "--merge-into: also give --out NEW.yaml (the merged copy; FILE is not "
         "changed)");
   }
-  if (const auto frag = args.get("--fragment")) {
-    // Merge only: an earlier fragment into a configuration.
-    if (!merge_into) throw UsageError("--fragment: expected --merge-into FILE --out NEW.yaml");
-    if (args.has("--grid")) throw UsageError("--fragment: merges a fragment; leave out --grid");
-    const auto gains = parse_fragment(read_file(*frag, "--fragment"), *frag);
-    const std::string merged =
-        merge_gains(read_file(*merge_into, "--merge-into"), gains, *out_path);
-    write_file(*out_path, merged, "--out");
-    std::printf("wrote %s: %s with the gains of %s\n", out_path->c_str(), merge_into->c_str(),
-                frag->c_str());
-    return 0;
-  }
-
-  const auto cfg_path = args.get("--config");
-  if (!cfg_path) throw UsageError("--config: expected a configuration file (--config FILE)");
-  const auto grid = args.get("--grid");
-  if (!grid) throw UsageError("--grid: expected the gains to search, e.g. --grid \"Ko=4:16:4\"");
-  const auto loaded = load_config_or_throw(*cfg_path);
-  Config base = *loaded;
-  if (const auto c = args.get("--controller")) {
-    if (!parse_controller_kind(c->c_str(), base.controller.type)) {
-      throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" + *c +
-                       "'");
-    }
-  }
-  const ControllerKind kind = base.controller.type;
-  const bool lhs = args.has("--samples");
-  if (args.has("--seed") && !lhs) throw UsageError("--seed: only with --samples N");
-  const GainSpace space = parse_gain_space(*grid, kind, lhs, base.loop.period_s);
-  std::vector<std::vector<double>> points;
-  std::uint64_t seed = 1;
-  if (lhs) {
-    const long long n = *args.integer("--samples", 1, static_cast<long long>(kMaxTunePoints));
-    seed = static_cast<std::uint64_t>(args.integer("--seed", 0, (1LL << 62)).value_or(1));
-    points = latin_hypercube(space, static_cast<int>(n), seed);
+  if (f.fragment) return merge_fragment(f);
+  const TunePlan p = plan_search(f);
+  const TuneOutcome t = run_search(p, f.quiet, *f.config);
+  if (f.json) {
+    print_json(p, t, *f.config);
   } else {
-    points = grid_points(space);
+    print_text(p, t, *f.config);
   }
-  TuneOptions opt;
-  opt.sim.duration_s = args.positive("--duration").value_or(10.0);
-  opt.sim.settle_s = args.positive("--settle", true).value_or(2.0);
-  if (opt.sim.settle_s >= opt.sim.duration_s) {
-    throw UsageError("--settle: expected less than --duration");
-  }
-  if (const auto m = args.get("--mismatch")) {
-    double v = -1.0;
-    if (!parse_double(*m, v) || !(v >= 0.0 && v < 1.0)) {
-      throw UsageError("--mismatch: expected a fraction in [0, 1), e.g. 0.1, got '" + *m + "'");
-    }
-    opt.mismatch = v;
-  }
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  opt.jobs = static_cast<unsigned>(args.integer("--jobs", 1, 1024).value_or(hw));
-  const auto top = static_cast<std::size_t>(args.integer("--top", 1, 1000000).value_or(10));
-  const bool json = args.has("--json");
-
-  Progress progress(args.has("--quiet"));
-  const std::vector<Candidate> cands =
-      run_tune(base, space, points, opt, [&](std::size_t d, std::size_t t) { progress(d, t); });
-  const double wall = progress.elapsed();
-  const std::vector<std::size_t> order = rank_candidates(cands);
-  const std::vector<double> scales = plant_scales(opt.mismatch);
-  const std::size_t accepted = static_cast<std::size_t>(
-      std::count_if(cands.begin(), cands.end(), [](const Candidate& c) { return !c.rejected; }));
-  const std::size_t runs = cands.size() * scales.size();
-
-  std::string fragment;
-  if (accepted > 0) {
-    const Candidate& best = cands[order[0]];
-    ControllerConfig c = base.controller;
-    apply_gains(space, best.point, c);
-    std::string scale_list;
-    for (const double sc : scales) scale_list += (scale_list.empty() ? "" : ", ") + num(sc);
-    char comment[512];
-    std::snprintf(comment, sizeof comment,
-                  "armctl tune: best of %zu gain sets (%zu accepted) for %s on %s\n"
-                  "worst-case contour p-p %.6g m over %zu plant(s) (theta x {%s}), %g s runs, "
-                  "settle %g s",
-                  cands.size(), accepted, to_string(kind), cfg_path->c_str(), best.worst_pp_m,
-                  scales.size(), scale_list.c_str(), opt.sim.duration_s, opt.sim.settle_s);
-    fragment = gains_fragment(kind, c, comment);
-  }
-
-  if (json) {
-    JsonObject o;
-    o.add("config", *cfg_path)
-        .add("controller", to_string(kind))
-        .add("mode", lhs ? "latin-hypercube" : "grid")
-        .add("sets", static_cast<unsigned long long>(cands.size()))
-        .add("runs", static_cast<unsigned long long>(runs))
-        .add("accepted", static_cast<unsigned long long>(accepted))
-        .add("jobs", opt.jobs)
-        .add("wall_s", wall)
-        .add("duration_s", opt.sim.duration_s)
-        .add("settle_s", opt.sim.settle_s)
-        .add("mismatch", opt.mismatch);
-    if (lhs) o.add("seed", static_cast<unsigned long long>(seed));
-    std::string ranking = "[", rejected = "[";
-    std::size_t rank = 0, shown_rejected = 0;
-    for (const std::size_t i : order) {
-      const Candidate& c = cands[i];
-      if (!c.rejected) {
-        if (rank >= top) continue;
-        JsonObject r;
-        r.add("rank", static_cast<unsigned long long>(++rank))
-            .add("index", static_cast<unsigned long long>(c.index))
-            .raw("gains", gains_json(space, base, c.point))
-            .add("worst_pp_m", c.worst_pp_m)
-            .add("nominal_pp_m", c.nominal_pp_m)
-            .add("worst_rms_m", c.worst_rms_m)
-            .add("peak_abs_u_V", c.peak_abs_u_V);
-        ranking += (rank > 1 ? "," : "") + r.str();
-      } else {
-        JsonObject r;
-        r.add("index", static_cast<unsigned long long>(c.index))
-            .raw("gains", gains_json(space, base, c.point))
-            .add("reason", c.reason)
-            .add("peak_abs_u_V", c.peak_abs_u_V);
-        rejected += (shown_rejected++ ? "," : "") + r.str();
-      }
-    }
-    o.raw("ranking", ranking + "]").raw("rejected", rejected + "]");
-    if (!fragment.empty()) o.add("fragment", fragment);
-    std::cout << o.str() << "\n";
-  } else {
-    std::printf(
-        "%s, %s: %zu gain sets x %zu plant(s) = %zu runs of %g s on %u thread(s) in "
-        "%.2f s\n",
-        cfg_path->c_str(), to_string(kind), cands.size(), scales.size(), runs, opt.sim.duration_s,
-        opt.jobs, wall);
-    std::printf(
-        "accepted %zu, rejected %zu (saturate the D/A at limits.u_max_V = [%g, %g] V or "
-        "fault)\n\n",
-        accepted, cands.size() - accepted, base.limits.u_max_V(0), base.limits.u_max_V(1));
-    std::printf("%4s %6s", "rank", "set");
-    for (const GainAxis& a : space.axes) std::printf(" %9s", a.name.c_str());
-    std::printf(" %14s %14s %14s %10s\n", "worst p-p [m]", "nominal p-p", "worst rms [m]",
-                "max|u| [V]");
-    std::size_t rank = 0;
-    for (const std::size_t i : order) {
-      const Candidate& c = cands[i];
-      if (c.rejected || rank >= top) break;
-      std::printf("%4zu %6zu", ++rank, c.index);
-      for (const double v : c.point) std::printf(" %9.4g", v);
-      std::printf(" %14.6f %14.6f %14.6f %10.3f\n", c.worst_pp_m, c.nominal_pp_m, c.worst_rms_m,
-                  c.peak_abs_u_V);
-    }
-    if (accepted < cands.size()) {
-      std::printf("\nrejected (first %zu):\n", std::min(top, cands.size() - accepted));
-      std::size_t shown = 0;
-      for (const std::size_t i : order) {
-        const Candidate& c = cands[i];
-        if (!c.rejected || shown >= top) continue;
-        ++shown;
-        std::printf("  set %zu (", c.index);
-        for (std::size_t d = 0; d < c.point.size(); ++d) {
-          std::printf("%s%s=%g", d ? " " : "", space.axes[d].name.c_str(), c.point[d]);
-        }
-        std::printf("): %s\n", c.reason.c_str());
-      }
-    }
-  }
-  if (accepted == 0) {
+  if (t.accepted == 0) {
     std::fprintf(stderr, "armctl tune: every gain set was rejected; no fragment written\n");
     return 1;
   }
-  if (merge_into) {
-    const auto gains = parse_fragment(fragment, "the best gains");
-    const std::string target = read_file(*merge_into, "--merge-into");
-    const std::string merged = merge_gains(target, gains, *out_path);
-    write_file(*out_path, merged, "--out");
-    if (!json)
-      std::printf("\nwrote %s: %s with the best gains\n", out_path->c_str(), merge_into->c_str());
-    const ConfigResult mc = parse_config(merged, *out_path);
-    if (mc.config && mc.config->controller.type != kind && !json) {
-      std::printf("note: %s runs controller.type %s; the merged gains are for %s\n",
-                  out_path->c_str(), to_string(mc.config->controller.type), to_string(kind));
-    }
-  } else if (out_path) {
-    write_file(*out_path, fragment, "--out");
-    if (!json) std::printf("\nwrote %s\n", out_path->c_str());
-  }
-  if (!json && !merge_into) std::printf("\n%s", fragment.c_str());
+  write_outputs(f, p, t);
   return 0;
 }
 
 }  // namespace
 
-int tune_main(const std::vector<std::string>& argv) {
-  try {
-    return tune_command(argv);
-  } catch (const TuneError& e) {
-    throw UsageError(e.what());
-  }
+cli::Command add_tune_command(CLI::App& parent) {
+  auto f = std::make_shared<TuneFlags>();
+  CLI::App* app = parent.add_subcommand(
+      "tune",
+      "Searches gains offline on the simulated plant (a grid or a Latin hypercube), "
+      "ranked by the worst contouring error over plants with theta mismatch");
+  cli::text(*app, "--config", f->config, "the configuration file", "FILE");
+  cli::text(*app, "--controller", f->controller,
+            "synthetic-velocity | inverse-dynamics (default: the file's)", "NAME");
+  cli::text(*app, "--grid", f->grid, "the gains to search, e.g. \"Ko=4:16:4,Ki=2:16:4\"", "SPEC");
+  cli::integer(*app, "--samples", f->samples,
+               "a Latin hypercube of N sets within the grid's bounds instead of the grid", 1,
+               static_cast<long long>(kMaxTunePoints));
+  cli::integer(*app, "--seed", f->seed, "the hypercube's seed (default 1)", 0, 1LL << 62);
+  cli::integer(*app, "--jobs", f->jobs, "threads (default: one per CPU)", 1, 1024);
+  cli::integer(*app, "--top", f->top, "sets shown (default 10)", 1, 1000000);
+  app->add_option_function<std::string>(
+         "--mismatch", [f](const std::string& v) { f->mismatch = std::stod(v); },
+         "also rate each set on plants with theta x (1 -+ M)")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            double m = -1.0;
+            if (tuning_text::parse_double(v, m) && m >= 0.0 && m < 1.0) return "";
+            return "expected a fraction in [0, 1), e.g. 0.1, got '" + v + "'";
+          },
+          "", ""))
+      ->type_name("M");
+  cli::number(*app, "--duration", f->duration_s, "each run's length (default 10 s)", cli::kSeconds);
+  cli::number(*app, "--settle", f->settle_s, "time left out at the start (default 2 s)",
+              cli::kSeconds, true);
+  cli::text(*app, "--out", f->out, "write the best gains (a YAML fragment) here", "best.yaml");
+  cli::text(*app, "--merge-into", f->merge_into,
+            "write --out as a copy of FILE with the best gains merged in", "FILE");
+  cli::text(*app, "--fragment", f->fragment,
+            "merge this earlier fragment (with --merge-into and --out) instead of searching",
+            "best.yaml");
+  cli::flag(*app, "--json", f->json, "print one JSON object");
+  cli::flag(*app, "--quiet", f->quiet, "no progress on stderr");
+  return {app, [f] {
+            try {
+              return tune_command(*f);
+            } catch (const TuneError& e) {
+              throw UsageError(e.what());
+            }
+          }};
 }
 
 }  // namespace armctl

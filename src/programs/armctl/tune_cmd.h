@@ -1,19 +1,12 @@
-// `armctl tune`: searches controller gains on the simulated rig. Every gain set of a grid (or a
-// Latin hypercube over ranges) is simulated in parallel on the nominal plant and, with
-// --mismatch m, on plants whose theta is scaled by (1 - m) and (1 + m); sets that saturate the
-// D/A (|u_i| >= limits.u_max_V_i anywhere in the run) or fault are rejected with the reason, the
-// rest are ranked by their worst-case peak-to-peak contouring error (ties: grid order). The best
-// set is written as a YAML fragment, or merged into a copy of a configuration for `armctl
-// reload`.
+// `armctl tune`: an offline gain search on the simulated plant, and the merge of its best gains
+// into a configuration.
 #pragma once
 
-#include <cstdint>
-#include <functional>
-#include <string>
-#include <vector>
+#include "programs/cli.h"
 
 namespace armctl {
 
-int tune_main(const std::vector<std::string>& args);
+// Adds `tune` to the CLI. Exit status: 0 ok, 2 bad input, 1 every gain set was rejected.
+cli::Command add_tune_command(CLI::App& parent);
 
 }  // namespace armctl

@@ -1,6 +1,7 @@
 // armctld: the real-time control daemon.
 #include <cstdio>
 #include <exception>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,15 +11,6 @@
 #include "programs/cli.h"
 
 namespace {
-
-void usage(std::FILE* f) {
-  std::fputs(
-      "usage: armctld --config FILE [--duration S] [--summary FILE.json] [--telemetry FILE.csv]\n"
-      "               [--live]\n"
-      "       armctld --check-config FILE [--file-only]\n"
-      "       armctld --zero-outputs --config FILE   (0 V on every D/A, amplifier disabled)\n",
-      f);
-}
 
 // Opens the configured backend, writes 0 V to every D/A and drops the amplifier enable. The
 // service runs this after the daemon has gone (ExecStopPost), because closing a Comedi device
@@ -46,47 +38,55 @@ int zero_outputs(const std::string& path) {
   }
 }
 
+// --check-config FILE: the file's errors, then what it still needs of this host (unless
+// --file-only: a config that will run on another host, packaging).
+int check_config(const std::string& file, bool file_only) {
+  const armctl::ConfigResult r = armctl::load_config(file);
+  for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
+  if (!r.config) return 2;
+  const std::vector<std::string> host =
+      file_only ? std::vector<std::string>{} : armctl::check_on_this_host(*r.config);
+  for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
+  if (!host.empty()) return 2;
+  std::printf("%s: ok (hash %s)\n", file.c_str(), r.config->hash.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::vector<std::string> args_in(argv + 1, argv + argc);
-  try {
-    const armctl::Args args(
-        args_in, {"--config", "--duration", "--summary", "--telemetry", "--check-config"},
-        {"--live", "--help", "--zero-outputs", "--file-only"});
-    if (args.has("--help")) {
-      usage(stdout);
-      return 0;
-    }
-    if (const auto file = args.get("--check-config")) {
-      const armctl::ConfigResult r = armctl::load_config(*file);
-      for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
-      if (!r.config) return 2;
-      // --file-only: the file alone, for a config that will run on another host (packaging).
-      const std::vector<std::string> host = args.has("--file-only")
-                                                ? std::vector<std::string>{}
-                                                : armctl::check_on_this_host(*r.config);
-      for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
-      if (!host.empty()) return 2;
-      std::printf("%s: ok (hash %s)\n", file->c_str(), r.config->hash.c_str());
-      return 0;
-    }
-    armctl::DaemonOptions opts;
-    const auto config = args.get("--config");
-    if (!config) throw armctl::UsageError("--config: expected a configuration file");
-    if (args.has("--zero-outputs")) return zero_outputs(*config);
-    opts.config_path = *config;
-    opts.duration_s = args.positive("--duration").value_or(0.0);
-    opts.summary_path = args.get("--summary").value_or("");
-    opts.telemetry_path = args.get("--telemetry").value_or("");
-    opts.live = args.has("--live");
-    return armctl::run_daemon(opts);
-  } catch (const armctl::UsageError& e) {
-    std::fprintf(stderr, "armctld: %s\n", e.what());
-    usage(stderr);
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "armctld: %s\n", e.what());
-    return 1;
-  }
+  namespace cli = armctl::cli;
+  CLI::App app(
+      "armctld: the real-time control daemon of the two-link arm (a 1 kHz SCHED_FIFO loop on the "
+      "configured backend, controlled through its socket with armctl).",
+      "armctld");
+  std::optional<std::string> config, check, summary, telemetry;
+  std::optional<double> duration_s;
+  bool live = false, zero = false, file_only = false;
+  cli::text(app, "--config", config, "the configuration file", "FILE");
+  cli::number(app, "--duration", duration_s, "exit after this long (default: run until stopped)",
+              cli::kSeconds);
+  cli::text(app, "--summary", summary, "write the run's summary here at exit", "FILE.json");
+  cli::text(app, "--telemetry", telemetry, "telemetry CSV (overrides telemetry.path)", "FILE.csv");
+  cli::flag(app, "--live", live, "a status line on stderr every second");
+  cli::text(app, "--check-config", check,
+            "validate FILE (and what it needs of this host) and exit: 0 valid, 2 not", "FILE");
+  cli::flag(app, "--file-only", file_only, "with --check-config: the file alone, not this host");
+  cli::flag(app, "--zero-outputs", zero,
+            "with --config: 0 V on every D/A and the amplifier disabled, then exit");
+  return cli::run(
+      app, std::vector<std::string>(argv + 1, argv + argc), "armctld",
+      [&] {
+        if (check) return check_config(*check, file_only);
+        if (!config) throw armctl::UsageError("--config: expected a configuration file");
+        if (zero) return zero_outputs(*config);
+        armctl::DaemonOptions opts;
+        opts.config_path = *config;
+        opts.duration_s = duration_s.value_or(0.0);
+        opts.summary_path = summary.value_or("");
+        opts.telemetry_path = telemetry.value_or("");
+        opts.live = live;
+        return armctl::run_daemon(opts);
+      },
+      1);
 }

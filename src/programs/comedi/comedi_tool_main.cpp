@@ -13,7 +13,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "config/config.h"
@@ -29,15 +31,6 @@ using armctl::comedi::Sample;
 
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
-
-void usage(std::FILE* f) {
-  std::fputs(
-      "usage: armctl-comedi info DEVICE\n"
-      "       armctl-comedi read DEVICE SUBDEV CHAN [RANGE]\n"
-      "       armctl-comedi write DEVICE SUBDEV CHAN CODE [RANGE]\n"
-      "       armctl-comedi watch --config FILE [--seconds S] [--hz N]\n",
-      f);
-}
 
 unsigned number(const std::string& what, const std::string& s, unsigned long hi) {
   char* end = nullptr;
@@ -59,11 +52,10 @@ std::unique_ptr<armctl::comedi::ComediDevice> open(const std::string& path) {
   return dev;
 }
 
-int info(const std::vector<std::string>& a) {
-  if (a.size() != 2) throw armctl::UsageError("info: expected DEVICE");
-  auto dev = open(a[1]);
-  std::printf("%s: driver %s, board %s, %d subdevices\n", a[1].c_str(), dev->driver_name().c_str(),
-              dev->board_name().c_str(), dev->n_subdevices());
+int info(const std::string& device) {
+  auto dev = open(device);
+  std::printf("%s: driver %s, board %s, %d subdevices\n", device.c_str(),
+              dev->driver_name().c_str(), dev->board_name().c_str(), dev->n_subdevices());
   for (int s = 0; s < dev->n_subdevices(); ++s) {
     const auto u = static_cast<unsigned>(s);
     const auto type = dev->subdevice_type(u);
@@ -86,17 +78,19 @@ int info(const std::vector<std::string>& a) {
   return 0;
 }
 
-int read_write(const std::vector<std::string>& a, bool write) {
-  const std::size_t need = write ? 5 : 4;
-  if (a.size() != need && a.size() != need + 1) {
-    throw armctl::UsageError(write ? "write: expected DEVICE SUBDEV CHAN CODE [RANGE]"
-                                   : "read: expected DEVICE SUBDEV CHAN [RANGE]");
-  }
-  auto dev = open(a[1]);
-  const unsigned subdev = number("SUBDEV", a[2], 255);
-  const unsigned chan = number("CHAN", a[3], 65535);
-  const unsigned range = a.size() > need ? number("RANGE", a[need], 255) : 0;
-  Sample data = write ? number("CODE", a[4], 0xffffffffu) : 0;
+// read DEVICE SUBDEV CHAN [RANGE] / write DEVICE SUBDEV CHAN CODE [RANGE]. Numbers may be
+// hexadecimal (0x1fff), as codes often are.
+struct ChannelArgs {
+  std::string device, subdev, chan, code;
+  std::optional<std::string> range;
+};
+
+int read_write(const ChannelArgs& a, bool write) {
+  auto dev = open(a.device);
+  const unsigned subdev = number("SUBDEV", a.subdev, 255);
+  const unsigned chan = number("CHAN", a.chan, 65535);
+  const unsigned range = a.range ? number("RANGE", *a.range, 255) : 0;
+  Sample data = write ? number("CODE", a.code, 0xffffffffu) : 0;
   Insn insn{write ? armctl::comedi::kInsnWrite : armctl::comedi::kInsnRead,
             1,
             &data,
@@ -112,18 +106,19 @@ int read_write(const std::vector<std::string>& a, bool write) {
   return 0;
 }
 
-int watch(const std::vector<std::string>& a) {
-  const armctl::Args args(std::vector<std::string>(a.begin() + 1, a.end()),
-                          {"--config", "--seconds", "--hz"}, {});
-  const auto path = args.get("--config");
-  if (!path) throw armctl::UsageError("watch: --config: expected a configuration file");
-  const armctl::ConfigResult r = armctl::load_config(*path);
+struct WatchFlags {
+  std::optional<std::string> config;
+  std::optional<double> seconds, hz;
+};
+
+int watch(const WatchFlags& f) {
+  const armctl::ConfigResult r = armctl::load_config(*f.config);
   if (!r.config) {
     for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
     return 2;
   }
-  const double seconds = args.positive("--seconds").value_or(0.0);
-  const double hz = args.positive("--hz", false, "Hz").value_or(10.0);
+  const double seconds = f.seconds.value_or(0.0);
+  const double hz = f.hz.value_or(10.0);
   auto hal = armctl::comedi::make_comedi_hal(r.config->hal.comedi);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
@@ -160,23 +155,44 @@ int watch(const std::vector<std::string>& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::vector<std::string> a(argv + 1, argv + argc);
-  try {
-    if (a.empty() || a[0] == "--help" || a[0] == "-h") {
-      usage(a.empty() ? stderr : stdout);
-      return a.empty() ? 2 : 0;
+  namespace cli = armctl::cli;
+  CLI::App app("armctl-comedi: direct tools for the Comedi side of the rig and its tests.",
+               "armctl-comedi");
+  app.require_subcommand(1);
+  std::string info_device;
+  CLI::App* info_cmd =
+      app.add_subcommand("info", "subdevices, types, channels, maxdata and ranges of DEVICE");
+  info_cmd->add_option("device", info_device, "the Comedi device")->required()->type_name("DEVICE");
+  ChannelArgs rd, wr;
+  CLI::App* read_cmd = app.add_subcommand("read", "one INSN_READ; prints the raw code");
+  CLI::App* write_cmd = app.add_subcommand("write", "one INSN_WRITE of CODE");
+  for (auto [cmd, a] : {std::pair{read_cmd, &rd}, std::pair{write_cmd, &wr}}) {
+    cmd->add_option("device", a->device, "the Comedi device")->required()->type_name("DEVICE");
+    cmd->add_option("subdev", a->subdev, "the subdevice")->required()->type_name("SUBDEV");
+    cmd->add_option("chan", a->chan, "the channel")->required()->type_name("CHAN");
+    if (cmd == write_cmd) {
+      cmd->add_option("code", a->code, "the code to write")->required()->type_name("CODE");
     }
-    if (a[0] == "info") return info(a);
-    if (a[0] == "read") return read_write(a, false);
-    if (a[0] == "write") return read_write(a, true);
-    if (a[0] == "watch") return watch(a);
-    throw armctl::UsageError("unknown command " + a[0]);
-  } catch (const armctl::UsageError& e) {
-    std::fprintf(stderr, "armctl-comedi: %s\n", e.what());
-    usage(stderr);
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "armctl-comedi: %s\n", e.what());
-    return 1;
+    cli::text(*cmd, "range", a->range, "the range index (default 0)", "RANGE");
   }
+  WatchFlags w;
+  CLI::App* watch_cmd = app.add_subcommand(
+      "watch",
+      "the backend exactly as the daemon builds it (counters preloaded on the s626, D/As at "
+      "0 V, amplifier disabled): prints raw codes, unwrapped counts and q [deg]; for wiring and "
+      "counts-per-revolution checks with the daemon stopped");
+  cli::text(*watch_cmd, "--config", w.config, "the daemon's configuration file", "FILE")
+      ->required();
+  cli::number(*watch_cmd, "--seconds", w.seconds, "stop after this long (default: Ctrl-C)",
+              cli::kSeconds);
+  cli::number(*watch_cmd, "--hz", w.hz, "lines per second (default 10)", cli::kHertz);
+  return cli::run(
+      app, std::vector<std::string>(argv + 1, argv + argc), "armctl-comedi",
+      [&] {
+        if (info_cmd->parsed()) return info(info_device);
+        if (read_cmd->parsed()) return read_write(rd, false);
+        if (write_cmd->parsed()) return read_write(wr, true);
+        return watch(w);
+      },
+      1);
 }

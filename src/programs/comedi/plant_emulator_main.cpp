@@ -16,6 +16,8 @@
 #include <csignal>
 #include <cstdio>
 #include <exception>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,21 +37,6 @@ using armctl::comedi::Sample;
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-void usage(std::FILE* f) {
-  std::fputs(
-      "usage: armctl-plant-emulator --config FILE [--device DEV] [--duration S]\n"
-      "                             [--base-codes A,B] [--encoder-subdevice N] [--priority P]\n"
-      "                             [--ready-file PATH] [--max-catch-up N]\n"
-      "  Emulates the arm behind a comedi_test device: reads the daemon's D/A codes back from\n"
-      "  hal.comedi.dacs, integrates the plant, writes encoder codes (base + counts, wrapped)\n"
-      "  to AO channel k of the --encoder-subdevice (default: the D/As' subdevice) for each\n"
-      "  encoder on AI channel k. --ready-file is created once the first codes are written.\n"
-      "  After a late wake-up the plant is stepped through the elapsed periods, at most N\n"
-      "  (default 20) at once: beyond that its time lags, so that a stalled VM shows the\n"
-      "  daemon a slower arm rather than a jump.\n",
-      f);
-}
-
 std::int64_t now_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -64,28 +51,177 @@ void sleep_until(std::int64_t t_ns) {
   }
 }
 
-int run(const std::vector<std::string>& argv) {
-  const armctl::Args args(argv,
-                          {"--config", "--device", "--duration", "--base-codes",
-                           "--encoder-subdevice", "--priority", "--ready-file", "--max-catch-up"},
-                          {"--help"});
-  if (args.has("--help")) {
-    usage(stdout);
-    return 0;
+struct EmulatorFlags {
+  std::optional<std::string> config, device, base_codes, ready_file;
+  std::optional<double> duration_s;
+  std::optional<long long> encoder_subdevice, priority, max_catch_up;
+};
+
+// The plant behind the device: the D/A codes read back in, the encoder codes written out.
+class Emulator {
+ public:
+  Emulator(const armctl::Config& cfg, std::unique_ptr<armctl::comedi::ComediDevice> dev,
+           const EmulatorFlags& f)
+      : cfg_(cfg),
+        dev_(std::move(dev)),
+        plan_(plan_of(cfg.hal.comedi, *dev_)),
+        plant_(armctl::sim_plant_params(cfg.plant, cfg.loop.period_s)) {
+    enc_subdev_ = static_cast<unsigned>(f.encoder_subdevice.value_or(plan_.dacs[0].subdevice));
+    const Sample enc_maxdata = dev_->maxdata(enc_subdev_, plan_.encoders[0].channel);
+    if (f.base_codes) {
+      unsigned long a0 = 0, a1 = 0;
+      char tail = 0;
+      if (std::sscanf(f.base_codes->c_str(), "%lu,%lu%c", &a0, &a1, &tail) != 2 ||
+          a0 > enc_maxdata || a1 > enc_maxdata) {
+        throw armctl::UsageError("--base-codes: expected two codes A,B within 0..maxdata");
+      }
+      base_ = {static_cast<Sample>(a0), static_cast<Sample>(a1)};
+    }
+    last_raw_ = {base_[0], base_[1]};
+    modulus_ = static_cast<std::uint64_t>(enc_maxdata) + 1;
+    build_insns();
   }
-  const auto path = args.get("--config");
-  if (!path) throw armctl::UsageError("--config: expected a configuration file");
-  const armctl::ConfigResult r = armctl::load_config(*path);
+
+  // Writes the plant's encoder codes; false on an I/O error.
+  bool encode_counts();
+  // Steps the plant in wall-clock time until a signal or duration_s (0: no end).
+  void run(double duration_s, std::int64_t max_catch_up);
+  void print_start(const std::string& device) const;
+  void print_end() const;
+  [[nodiscard]] const char* error_text() const { return dev_->error_text(); }
+  [[nodiscard]] std::int64_t io_errors() const { return io_errors_; }
+
+ private:
+  // The daemon's view of the device gives the codes and ranges of its D/As and encoders.
+  static armctl::comedi::ChannelPlan plan_of(const armctl::ComediConfig& cc,
+                                             armctl::comedi::ComediDevice& dev) {
+    armctl::ComediConfig as_generic = cc;
+    as_generic.board = armctl::ComediBoard::kGeneric;
+    as_generic.has_enable = false;
+    return armctl::comedi::plan_channels(as_generic, dev);
+  }
+  // One list to read the D/A codes back, one to write the encoder codes: as in the daemon.
+  void build_insns() {
+    for (std::size_t i = 0; i < 2; ++i) {
+      const auto& d = plan_.dacs[i];
+      read_u_[i] = Insn{armctl::comedi::kInsnRead,
+                        1,
+                        &u_codes_[i],
+                        d.subdevice,
+                        armctl::comedi::chanspec(d.channel, d.range),
+                        {}};
+      write_enc_[i] = Insn{armctl::comedi::kInsnWrite,
+                           1,
+                           &enc_codes_[i],
+                           enc_subdev_,
+                           armctl::comedi::chanspec(plan_.encoders[i].channel),
+                           {}};
+    }
+  }
+  // The command the amplifier sees: the board's output voltage through the wiring's sign [V].
+  Eigen::Vector2d command() const {
+    Eigen::Vector2d u;
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double v = plan_.dacs[i].codec.decode(u_codes_[i]);
+      u(static_cast<Eigen::Index>(i)) = cfg_.hal.comedi.dacs[i].sign * v;
+    }
+    return u;
+  }
+
+  const armctl::Config& cfg_;
+  std::unique_ptr<armctl::comedi::ComediDevice> dev_;
+  armctl::comedi::ChannelPlan plan_;
+  armctl::SimPlant plant_;
+  unsigned enc_subdev_ = 0;
+  std::array<Sample, 2> base_{65530, 3};  // near the wrap: both directions get crossed
+  std::uint64_t modulus_ = 0;
+  std::array<Sample, 2> u_codes_{}, enc_codes_{};
+  std::array<Insn, 2> read_u_{}, write_enc_{};
+  std::array<std::int64_t, 2> counts_{0, 0};
+  std::array<long, 2> wraps_up_{0, 0}, wraps_down_{0, 0};
+  std::array<std::int64_t, 2> last_raw_{0, 0};
+  std::int64_t late_steps_ = 0, dropped_ = 0, stepped_ = 0, io_errors_ = 0;
+  double max_abs_u_ = 0.0;
+};
+
+bool Emulator::encode_counts() {
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& e = plan_.encoders[i].scale;
+    // The counter's own count: the joint's counts through the wiring's sign.
+    const double delta = 2.0 * M_PI / e.counts_per_rev;
+    const double c =
+        std::floor((plant_.q()(static_cast<Eigen::Index>(i)) - e.q0_rad) / delta * e.sign + 0.5);
+    counts_[i] = static_cast<std::int64_t>(c);
+    const auto m_i = static_cast<std::int64_t>(modulus_);
+    const std::int64_t raw = ((static_cast<std::int64_t>(base_[i]) + counts_[i]) % m_i + m_i) % m_i;
+    if (raw - last_raw_[i] < -m_i / 2) ++wraps_up_[i];
+    if (raw - last_raw_[i] > m_i / 2) ++wraps_down_[i];
+    last_raw_[i] = raw;
+    enc_codes_[i] = static_cast<Sample>(raw);
+  }
+  return dev_->do_insnlist(write_enc_.data(), 2) == 2;
+}
+
+void Emulator::run(double duration_s, std::int64_t max_catch_up) {
+  const auto period_ns = static_cast<std::int64_t>(std::llround(cfg_.loop.period_s * 1e9));
+  const std::int64_t t0 = now_ns();
+  std::int64_t plant_k = 0;
+  std::int64_t k = 0;
+  while (!g_stop) {
+    ++k;
+    sleep_until(t0 + k * period_ns);
+    const std::int64_t now = now_ns();
+    if (duration_s > 0.0 && static_cast<double>(now - t0) * 1e-9 >= duration_s) break;
+    if (dev_->do_insnlist(read_u_.data(), 2) != 2) {
+      ++io_errors_;
+      continue;
+    }
+    const Eigen::Vector2d u = command();
+    max_abs_u_ = std::max(max_abs_u_, u.cwiseAbs().maxCoeff());
+    // Catch up on the periods elapsed (wall-clock time), at most max_catch_up at once.
+    const std::int64_t target = (now - t0) / period_ns;
+    if (target - plant_k > max_catch_up) {
+      dropped_ += target - plant_k - max_catch_up;
+      plant_k = target - max_catch_up;
+    }
+    if (target - plant_k > 1) late_steps_ += target - plant_k - 1;
+    for (; plant_k < target; ++plant_k, ++stepped_) plant_.step(u);
+    k = std::max(k, target);
+    if (!encode_counts()) ++io_errors_;
+  }
+}
+
+void Emulator::print_start(const std::string& device) const {
+  std::printf(
+      "armctl-plant-emulator: %s: D/A on subdevice %u channels %u, %u; encoders on AO "
+      "subdevice %u channels %u, %u (base codes %u, %u, modulo %llu); T = %g s\n",
+      device.c_str(), plan_.dacs[0].subdevice, plan_.dacs[0].channel, plan_.dacs[1].channel,
+      enc_subdev_, plan_.encoders[0].channel, plan_.encoders[1].channel, base_[0], base_[1],
+      static_cast<unsigned long long>(modulus_), cfg_.loop.period_s);
+  std::fflush(stdout);
+}
+
+void Emulator::print_end() const {
+  const Eigen::Vector2d q_deg = plant_.q() * (180.0 / M_PI);
+  std::printf(
+      "armctl-plant-emulator: %lld periods stepped, %lld of them caught up late, "
+      "%lld dropped, %lld I/O errors; "
+      "max |u| %.3f V; q = [%.3f, %.3f] deg; counts [%lld, %lld]; wraps up [%ld, %ld] "
+      "down [%ld, %ld]\n",
+      static_cast<long long>(stepped_), static_cast<long long>(late_steps_),
+      static_cast<long long>(dropped_), static_cast<long long>(io_errors_), max_abs_u_, q_deg(0),
+      q_deg(1), static_cast<long long>(counts_[0]), static_cast<long long>(counts_[1]),
+      wraps_up_[0], wraps_up_[1], wraps_down_[0], wraps_down_[1]);
+}
+
+int run(const EmulatorFlags& f) {
+  const armctl::ConfigResult r = armctl::load_config(*f.config);
   if (!r.config) {
     for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
     return 2;
   }
   const armctl::Config& cfg = *r.config;
-  const armctl::ComediConfig& cc = cfg.hal.comedi;
-  const std::string device = args.get("--device").value_or(cc.device);
-  const double duration_s = args.positive("--duration").value_or(0.0);
-  const std::int64_t max_catch_up = args.integer("--max-catch-up", 1, 100000).value_or(20);
-
+  const std::string device = f.device.value_or(cfg.hal.comedi.device);
   std::string reason;
   auto dev = armctl::comedi::open_libcomedi(device, reason);
   if (!dev) {
@@ -94,150 +230,56 @@ int run(const std::vector<std::string>& argv) {
                      .c_str());
     return 1;
   }
-  // The daemon's view of the device tells us the codes and ranges of its D/As and encoders.
-  armctl::ComediConfig as_generic = cc;
-  as_generic.board = armctl::ComediBoard::kGeneric;
-  as_generic.has_enable = false;
-  const armctl::comedi::ChannelPlan plan = armctl::comedi::plan_channels(as_generic, *dev);
-  const auto enc_subdev = static_cast<unsigned>(
-      args.integer("--encoder-subdevice", 0, 255).value_or(plan.dacs[0].subdevice));
-  const Sample enc_maxdata = dev->maxdata(enc_subdev, plan.encoders[0].channel);
-
-  std::array<Sample, 2> base{65530, 3};  // near the wrap: both directions get crossed
-  if (const auto b = args.get("--base-codes")) {
-    unsigned long a0 = 0, a1 = 0;
-    char tail = 0;
-    if (std::sscanf(b->c_str(), "%lu,%lu%c", &a0, &a1, &tail) != 2 || a0 > enc_maxdata ||
-        a1 > enc_maxdata) {
-      throw armctl::UsageError("--base-codes: expected two codes A,B within 0..maxdata");
-    }
-    base = {static_cast<Sample>(a0), static_cast<Sample>(a1)};
-  }
-  if (const auto p = args.integer("--priority", 1, 99)) {
+  Emulator emulator(cfg, std::move(dev), f);
+  if (f.priority) {
     sched_param sp{};
-    sp.sched_priority = static_cast<int>(*p);
+    sp.sched_priority = static_cast<int>(*f.priority);
     if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
       std::perror("armctl-plant-emulator: SCHED_FIFO (going on without)");
     }
   }
-
-  armctl::SimPlant plant(armctl::sim_plant_params(cfg.plant, cfg.loop.period_s));
-  const double period_s = cfg.loop.period_s;
-  const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
-
-  // One list to read the D/A codes back, one to write the encoder codes: as in the daemon.
-  std::array<Sample, 2> u_codes{}, enc_codes{};
-  std::array<Insn, 2> read_u{}, write_enc{};
-  for (std::size_t i = 0; i < 2; ++i) {
-    const auto& d = plan.dacs[i];
-    read_u[i] = Insn{armctl::comedi::kInsnRead,
-                     1,
-                     &u_codes[i],
-                     d.subdevice,
-                     armctl::comedi::chanspec(d.channel, d.range),
-                     {}};
-    write_enc[i] = Insn{armctl::comedi::kInsnWrite,
-                        1,
-                        &enc_codes[i],
-                        enc_subdev,
-                        armctl::comedi::chanspec(plan.encoders[i].channel),
-                        {}};
-  }
-  const std::uint64_t modulus = static_cast<std::uint64_t>(enc_maxdata) + 1;
-  std::array<std::int64_t, 2> counts{0, 0};
-  std::array<long, 2> wraps_up{0, 0}, wraps_down{0, 0};
-  std::array<std::int64_t, 2> last_raw{base[0], base[1]};
-  const auto encode_counts = [&]() {
-    for (std::size_t i = 0; i < 2; ++i) {
-      const auto& e = plan.encoders[i].scale;
-      // The counter's own count: the joint's counts through the wiring's sign.
-      const double delta = 2.0 * M_PI / e.counts_per_rev;
-      const double c =
-          std::floor((plant.q()(static_cast<Eigen::Index>(i)) - e.q0_rad) / delta * e.sign + 0.5);
-      counts[i] = static_cast<std::int64_t>(c);
-      const auto m_i = static_cast<std::int64_t>(modulus);
-      const std::int64_t raw = ((static_cast<std::int64_t>(base[i]) + counts[i]) % m_i + m_i) % m_i;
-      if (raw - last_raw[i] < -m_i / 2) ++wraps_up[i];
-      if (raw - last_raw[i] > m_i / 2) ++wraps_down[i];
-      last_raw[i] = raw;
-      enc_codes[i] = static_cast<Sample>(raw);
-    }
-    return dev->do_insnlist(write_enc.data(), 2) == 2;
-  };
-  if (!encode_counts()) {
+  if (!emulator.encode_counts()) {
     std::fprintf(stderr, "armctl-plant-emulator: writing encoder codes failed: %s\n",
-                 dev->error_text());
+                 emulator.error_text());
     return 1;
   }
-  if (const auto f = args.get("--ready-file")) {
-    if (std::FILE* fp = std::fopen(f->c_str(), "w")) std::fclose(fp);
+  if (f.ready_file) {
+    if (std::FILE* fp = std::fopen(f.ready_file->c_str(), "w")) std::fclose(fp);
   }
-  std::printf(
-      "armctl-plant-emulator: %s: D/A on subdevice %u channels %u, %u; encoders on AO "
-      "subdevice %u channels %u, %u (base codes %u, %u, modulo %llu); T = %g s\n",
-      device.c_str(), plan.dacs[0].subdevice, plan.dacs[0].channel, plan.dacs[1].channel,
-      enc_subdev, plan.encoders[0].channel, plan.encoders[1].channel, base[0], base[1],
-      static_cast<unsigned long long>(modulus), period_s);
-  std::fflush(stdout);
-
+  emulator.print_start(device);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
-  const std::int64_t t0 = now_ns();
-  std::int64_t plant_k = 0;
-  std::int64_t k = 0;
-  std::int64_t late_steps = 0, dropped = 0, stepped = 0, io_errors = 0;
-  double max_abs_u = 0.0;
-  while (!g_stop) {
-    ++k;
-    sleep_until(t0 + k * period_ns);
-    const std::int64_t now = now_ns();
-    if (duration_s > 0.0 && static_cast<double>(now - t0) * 1e-9 >= duration_s) break;
-    if (dev->do_insnlist(read_u.data(), 2) != 2) {
-      ++io_errors;
-      continue;
-    }
-    Eigen::Vector2d u;
-    for (std::size_t i = 0; i < 2; ++i) {
-      // The board's output voltage, seen by the amplifier as the joint's command via the sign.
-      const double v = plan.dacs[i].codec.decode(u_codes[i]);
-      u(static_cast<Eigen::Index>(i)) = cc.dacs[i].sign * v;
-    }
-    max_abs_u = std::max(max_abs_u, u.cwiseAbs().maxCoeff());
-    // Catch up on the periods elapsed (wall-clock time), at most max_catch_up at once.
-    const std::int64_t target = (now - t0) / period_ns;
-    if (target - plant_k > max_catch_up) {
-      dropped += target - plant_k - max_catch_up;
-      plant_k = target - max_catch_up;
-    }
-    if (target - plant_k > 1) late_steps += target - plant_k - 1;
-    for (; plant_k < target; ++plant_k, ++stepped) plant.step(u);
-    k = std::max(k, target);
-    if (!encode_counts()) ++io_errors;
-  }
-  const Eigen::Vector2d q_deg = plant.q() * (180.0 / M_PI);
-  std::printf(
-      "armctl-plant-emulator: %lld periods stepped, %lld of them caught up late, "
-      "%lld dropped, %lld I/O errors; "
-      "max |u| %.3f V; q = [%.3f, %.3f] deg; counts [%lld, %lld]; wraps up [%ld, %ld] "
-      "down [%ld, %ld]\n",
-      static_cast<long long>(stepped), static_cast<long long>(late_steps),
-      static_cast<long long>(dropped), static_cast<long long>(io_errors), max_abs_u, q_deg(0),
-      q_deg(1), static_cast<long long>(counts[0]), static_cast<long long>(counts[1]), wraps_up[0],
-      wraps_up[1], wraps_down[0], wraps_down[1]);
-  return io_errors == 0 ? 0 : 1;
+  emulator.run(f.duration_s.value_or(0.0), f.max_catch_up.value_or(20));
+  emulator.print_end();
+  return emulator.io_errors() == 0 ? 0 : 1;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(std::vector<std::string>(argv + 1, argv + argc));
-  } catch (const armctl::UsageError& e) {
-    std::fprintf(stderr, "armctl-plant-emulator: %s\n", e.what());
-    usage(stderr);
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "armctl-plant-emulator: %s\n", e.what());
-    return 1;
-  }
+  namespace cli = armctl::cli;
+  CLI::App app(
+      "armctl-plant-emulator: the simulated arm behind a comedi_test device. Reads the daemon's "
+      "D/A codes back from hal.comedi.dacs, integrates the plant, and writes encoder codes "
+      "(base + counts, wrapped) to AO channel k of --encoder-subdevice for each encoder on AI "
+      "channel k. After a late wake-up the plant is stepped through the elapsed periods, at "
+      "most --max-catch-up at once: beyond that its time lags, so that a stalled VM shows the "
+      "daemon a slower arm rather than a jump.",
+      "armctl-plant-emulator");
+  EmulatorFlags f;
+  cli::text(app, "--config", f.config, "the daemon's configuration file", "FILE")->required();
+  cli::text(app, "--device", f.device, "the Comedi device (default: hal.comedi.device)", "DEV");
+  cli::number(app, "--duration", f.duration_s, "exit after this long (default: until a signal)",
+              cli::kSeconds);
+  cli::text(app, "--base-codes", f.base_codes,
+            "the encoders' codes at count 0 (default 65530,3: near the wrap)", "A,B");
+  cli::integer(app, "--encoder-subdevice", f.encoder_subdevice,
+               "the AO subdevice of the encoder codes (default: the D/As')", 0, 255);
+  cli::integer(app, "--priority", f.priority, "run at this SCHED_FIFO priority", 1, 99);
+  cli::text(app, "--ready-file", f.ready_file, "created once the first codes are written", "PATH");
+  cli::integer(app, "--max-catch-up", f.max_catch_up,
+               "periods stepped at once after a late wake-up (default 20)", 1, 100000);
+  return cli::run(
+      app, std::vector<std::string>(argv + 1, argv + argc), "armctl-plant-emulator",
+      [&] { return run(f); }, 1);
 }
