@@ -65,18 +65,168 @@ std::size_t comment_start(const std::string& rest) {
   return std::string::npos;
 }
 
+// Where a mapping key is in the merged output: its line (-1 if absent), its indent and its
+// children's (-1 until one is seen).
+struct Header {
+  std::ptrdiff_t line = -1;
+  int indent = 0, child_indent = -1;
+};
+
+// What the walk over the file has found of controller: and its sections.
+struct Layout {
+  Header controller;
+  std::map<std::string, Header> sections;
+};
+
+// The keys enclosing the current line, outermost first, with their indents.
+using KeyStack = std::vector<std::pair<int, std::string>>;
+
+// "controller.synthetic_velocity": the dotted path of the stack.
+std::string dotted_path(const KeyStack& stack) {
+  std::string p;
+  for (const auto& s : stack) p += (p.empty() ? "" : ".") + s.second;
+  return p;
+}
+
+// Records the key just pushed (at output line out_line) if it is controller:, one of its
+// sections, or the first child of either (which gives the indent of inserted keys).
+void note_header(Layout& layout, const KeyStack& stack, const std::string& parent,
+                 const std::string& key, int ind, std::size_t out_line) {
+  if (parent == "controller" && layout.controller.child_indent < 0) {
+    layout.controller.child_indent = ind;
+  }
+  if (parent.rfind("controller.", 0) == 0 && stack.size() == 3) {
+    Header& h = layout.sections[parent.substr(11)];
+    if (h.child_indent < 0) h.child_indent = ind;
+  }
+  if (stack.size() == 1 && key == "controller") {
+    layout.controller.line = static_cast<std::ptrdiff_t>(out_line);
+    layout.controller.indent = ind;
+  }
+  if (stack.size() == 2 && parent == "controller") {
+    Header& h = layout.sections[key];
+    h.line = static_cast<std::ptrdiff_t>(out_line);
+    h.indent = ind;
+  }
+}
+
+// The gain not yet merged that this key is (controller.<section>.<key>), gains.size() if none.
+std::size_t gain_of_key(const std::vector<GainEntry>& gains, const std::vector<bool>& done,
+                        const KeyStack& stack, const std::string& parent, const std::string& key) {
+  std::size_t which = gains.size();
+  if (stack.size() == 3 && parent.rfind("controller.", 0) == 0) {
+    for (std::size_t g = 0; g < gains.size(); ++g) {
+      if (!done[g] && parent == "controller." + gains[g].section && key == gains[g].key) which = g;
+    }
+  }
+  return which;
+}
+
+// "  key: [a, b]", the line's trailing comment kept at its column (or one space after).
+std::string replaced_line(const std::string& l, const std::string& rest, std::size_t cpos, int ind,
+                          const std::string& key, const Vec2& value) {
+  std::string line =
+      std::string(static_cast<std::size_t>(ind), ' ') + key + ": " + pair_text(value);
+  if (cpos != std::string::npos) {
+    const std::size_t column = l.size() - rest.size() + cpos;
+    line += line.size() < column ? std::string(column - line.size(), ' ') : std::string(" ");
+    line += rest.substr(cpos);
+  }
+  return line;
+}
+
+// The last line of a block value that starts after line i (indented deeper, or a list at the
+// key's indent); i if the value was on the key's line.
+std::size_t end_of_block_value(const std::vector<std::string>& lines, std::size_t i, int ind,
+                               const std::string& value_text) {
+  if (!trim(value_text).empty()) return i;
+  while (i + 1 < lines.size()) {
+    const std::string& n = lines[i + 1];
+    const int ni = indent_of(n);
+    const bool item =
+        n.find_first_not_of(' ') != std::string::npos && n[static_cast<std::size_t>(ni)] == '-';
+    if (blank_or_comment(n) || !(ni > ind || (ni == ind && item))) break;
+    ++i;
+  }
+  return i;
+}
+
+// After output line, the text to insert there.
+using Inserts = std::vector<std::pair<std::ptrdiff_t, std::string>>;
+
+// The keys of list under their existing section header h.
+std::string block_under_section(const Header& h, const std::vector<GainEntry>& gains,
+                                const std::vector<std::size_t>& list) {
+  const int ci = h.child_indent >= 0 ? h.child_indent : h.indent + 2;
+  std::string block;
+  for (const std::size_t g : list) {
+    block += (block.empty() ? "" : "\n") + std::string(static_cast<std::size_t>(ci), ' ') +
+             gains[g].key + ": " + pair_text(gains[g].value);
+  }
+  return block;
+}
+
+// A new section with the keys of list, under controller: (or a new controller: at the end).
+void insert_new_section(const Layout& layout, std::size_t out_size, const std::string& section,
+                        const std::vector<GainEntry>& gains, const std::vector<std::size_t>& list,
+                        Inserts& inserts) {
+  const Header& controller = layout.controller;
+  const int si = controller.line >= 0 ? (controller.child_indent >= 0 ? controller.child_indent
+                                                                      : controller.indent + 2)
+                                      : 2;
+  const int step = controller.line >= 0 ? si - controller.indent : 2;
+  std::string block = std::string(static_cast<std::size_t>(si), ' ') + section + ":";
+  for (const std::size_t g : list) {
+    block += "\n" + std::string(static_cast<std::size_t>(si + step), ' ') + gains[g].key + ": " +
+             pair_text(gains[g].value);
+  }
+  if (controller.line >= 0) {
+    inserts.emplace_back(controller.line, block);
+  } else {
+    inserts.emplace_back(static_cast<std::ptrdiff_t>(out_size) - 1, "controller:\n" + block);
+  }
+}
+
+// Gains the file does not have yet: under their section (or a new one), inserted into out.
+void insert_missing_gains(const Layout& layout, const std::vector<GainEntry>& gains,
+                          const std::vector<bool>& done, std::vector<std::string>& out) {
+  Inserts inserts;
+  std::map<std::string, std::vector<std::size_t>> missing;
+  for (std::size_t g = 0; g < gains.size(); ++g) {
+    if (!done[g]) missing[gains[g].section].push_back(g);
+  }
+  for (const auto& [section, list] : missing) {
+    const auto it = layout.sections.find(section);
+    if (it != layout.sections.end() && it->second.line >= 0) {
+      inserts.emplace_back(it->second.line, block_under_section(it->second, gains, list));
+    } else {
+      insert_new_section(layout, out.size(), section, gains, list, inserts);
+    }
+  }
+  // From the bottom up, so that each insert's line number still holds.
+  std::sort(inserts.begin(), inserts.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (const auto& [after, block] : inserts) {
+    out.insert(out.begin() + (after + 1), block);
+  }
+}
+
+std::string join_lines(const std::vector<std::string>& out, bool trailing_newline) {
+  std::string result;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    result += out[i];
+    if (i + 1 < out.size() || trailing_newline) result += "\n";
+  }
+  return result;
+}
+
 std::string merge_lines(const std::string& text, const std::vector<GainEntry>& gains) {
   std::vector<std::string> lines = split(text, '\n');
   const bool trailing_newline = !text.empty() && text.back() == '\n';
   if (trailing_newline) lines.pop_back();
   std::vector<bool> done(gains.size(), false);
-  struct Header {
-    std::ptrdiff_t line = -1;
-    int indent = 0, child_indent = -1;
-  };
-  Header controller;
-  std::map<std::string, Header> sections;
-  std::vector<std::pair<int, std::string>> stack;
+  Layout layout;
+  KeyStack stack;
   std::vector<std::string> out;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     const std::string& l = lines[i];
@@ -87,104 +237,22 @@ std::string merge_lines(const std::string& text, const std::vector<GainEntry>& g
     }
     const int ind = indent_of(l);
     while (!stack.empty() && stack.back().first >= ind) stack.pop_back();
-    const std::string parent = stack.empty() ? "" : [&] {
-      std::string p;
-      for (const auto& s : stack) p += (p.empty() ? "" : ".") + s.second;
-      return p;
-    }();
+    const std::string parent = dotted_path(stack);
     stack.emplace_back(ind, key);
-    if (parent == "controller" && controller.child_indent < 0) controller.child_indent = ind;
-    if (parent.rfind("controller.", 0) == 0 && stack.size() == 3) {
-      Header& h = sections[parent.substr(11)];
-      if (h.child_indent < 0) h.child_indent = ind;
-    }
-    if (stack.size() == 1 && key == "controller") {
-      controller.line = static_cast<std::ptrdiff_t>(out.size());
-      controller.indent = ind;
-    }
-    if (stack.size() == 2 && parent == "controller") {
-      Header& h = sections[key];
-      h.line = static_cast<std::ptrdiff_t>(out.size());
-      h.indent = ind;
-    }
-    std::size_t which = gains.size();
-    if (stack.size() == 3 && parent.rfind("controller.", 0) == 0) {
-      for (std::size_t g = 0; g < gains.size(); ++g) {
-        if (!done[g] && parent == "controller." + gains[g].section && key == gains[g].key)
-          which = g;
-      }
-    }
+    note_header(layout, stack, parent, key, ind, out.size());
+    const std::size_t which = gain_of_key(gains, done, stack, parent, key);
     if (which == gains.size()) {
       out.push_back(l);
       continue;
     }
     done[which] = true;
     const std::size_t cpos = comment_start(rest);
-    std::string line = std::string(static_cast<std::size_t>(ind), ' ') + key + ": " +
-                       pair_text(gains[which].value);
-    if (cpos != std::string::npos) {
-      const std::size_t column = l.size() - rest.size() + cpos;
-      line += line.size() < column ? std::string(column - line.size(), ' ') : std::string(" ");
-      line += rest.substr(cpos);
-    }
-    out.push_back(line);
+    out.push_back(replaced_line(l, rest, cpos, ind, key, gains[which].value));
     // A block value (nothing after the colon) continues on the following lines: drop them.
-    if (trim(cpos == std::string::npos ? rest : rest.substr(0, cpos)).empty()) {
-      while (i + 1 < lines.size()) {
-        const std::string& n = lines[i + 1];
-        const int ni = indent_of(n);
-        const bool item =
-            n.find_first_not_of(' ') != std::string::npos && n[static_cast<std::size_t>(ni)] == '-';
-        if (blank_or_comment(n) || !(ni > ind || (ni == ind && item))) break;
-        ++i;
-      }
-    }
+    i = end_of_block_value(lines, i, ind, cpos == std::string::npos ? rest : rest.substr(0, cpos));
   }
-  // Gains the file does not have yet: insert them under their section (or a new one).
-  std::vector<std::pair<std::ptrdiff_t, std::string>> inserts;  // after line, text
-  std::map<std::string, std::vector<std::size_t>> missing;
-  for (std::size_t g = 0; g < gains.size(); ++g) {
-    if (!done[g]) missing[gains[g].section].push_back(g);
-  }
-  for (const auto& [section, list] : missing) {
-    const auto it = sections.find(section);
-    if (it != sections.end() && it->second.line >= 0) {
-      const Header& h = it->second;
-      const int ci = h.child_indent >= 0 ? h.child_indent : h.indent + 2;
-      std::string block;
-      for (const std::size_t g : list) {
-        block += (block.empty() ? "" : "\n") + std::string(static_cast<std::size_t>(ci), ' ') +
-                 gains[g].key + ": " + pair_text(gains[g].value);
-      }
-      inserts.emplace_back(h.line, block);
-    } else {
-      const int si = controller.line >= 0 ? (controller.child_indent >= 0 ? controller.child_indent
-                                                                          : controller.indent + 2)
-                                          : 2;
-      const int step = controller.line >= 0 ? si - controller.indent : 2;
-      std::string block = std::string(static_cast<std::size_t>(si), ' ') + section + ":";
-      for (const std::size_t g : list) {
-        block += "\n" + std::string(static_cast<std::size_t>(si + step), ' ') + gains[g].key +
-                 ": " + pair_text(gains[g].value);
-      }
-      if (controller.line >= 0) {
-        inserts.emplace_back(controller.line, block);
-      } else {
-        inserts.emplace_back(static_cast<std::ptrdiff_t>(out.size()) - 1, "controller:\n" + block);
-      }
-    }
-  }
-  std::sort(inserts.begin(), inserts.end(),
-            [](const auto& a, const auto& b) { return a.first > b.first; });
-  for (const auto& [after, block] : inserts) {
-    out.insert(out.begin() + (after + 1), block);
-  }
-  std::string result;
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    result += out[i];
-    if (i + 1 < out.size() || trailing_newline) result += "\n";
-  }
-  return result;
+  insert_missing_gains(layout, gains, done, out);
+  return join_lines(out, trailing_newline);
 }
 
 // Fallback for layouts the line merge does not follow (flow mappings, anchors): a YAML round
