@@ -34,6 +34,96 @@ bool alive_socket(const sockaddr_un& addr) {
   return alive;
 }
 
+// The socket's address; "" or why the path cannot be one. name: "socket.path X".
+std::string socket_address(const std::string& path, const std::string& name, sockaddr_un& addr) {
+  if (path.empty() || path.find('\0') != std::string::npos) {
+    return name + ": expected a path without NUL bytes";
+  }
+  addr = sockaddr_un{};
+  addr.sun_family = AF_UNIX;
+  if (path.size() >= sizeof addr.sun_path) {
+    return name + ": longer than " + std::to_string(sizeof addr.sun_path - 1) + " bytes";
+  }
+  std::memcpy(addr.sun_path, path.c_str(), path.size());
+  return "";
+}
+
+// One daemon per socket: the lock is held for the process's life (the file stays; removing
+// a lock file that another process may be opening would let two daemons hold "the" lock).
+// lock_fd: the lock file, open even when it fails (the caller closes it). "" or the refusal.
+std::string take_lock(const std::string& lock_path, const std::string& name, int& lock_fd) {
+  lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
+  struct stat lst {};
+  if (lock_fd < 0 || fstat(lock_fd, &lst) != 0 || !S_ISREG(lst.st_mode)) {
+    return name + ": cannot use the lock file " + printable(lock_path) + ": " +
+           (lock_fd < 0 ? errno_text(errno) : std::string("not a regular file"));
+  }
+  if (flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+    char pid[32] = {};
+    const ssize_t n = pread(lock_fd, pid, sizeof pid - 1, 0);
+    std::string holder = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : "?";
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    return name + ": another armctld (PID " + printable(holder) + ") is running (it holds " +
+           printable(lock_path) + ")";
+  }
+  const std::string pid = std::to_string(getpid()) + "\n";
+  if (ftruncate(lock_fd, 0) != 0 || pwrite(lock_fd, pid.data(), pid.size(), 0) < 0) {
+    spdlog::warn("{}: cannot write this PID into the lock file: {}", name, errno_text(errno));
+  }
+  return "";
+}
+
+// A stale socket (a crash's) is removed; the caller holds the lock, so no live armctld owns it.
+// Anything else is somebody's file, never deleted. "" or the refusal.
+std::string clear_stale_socket(const std::string& path, const std::string& name,
+                               const sockaddr_un& addr) {
+  struct stat st {};
+  if (lstat(path.c_str(), &st) == 0) {
+    if (!S_ISSOCK(st.st_mode)) {
+      return name + " is " + what_is(st) + ", not a socket; refusing to replace it";
+    }
+    if (alive_socket(addr)) return name + ": another process is listening there";
+    if (unlink(path.c_str()) != 0) {
+      return name + ": cannot remove the stale socket: " + errno_text(errno);
+    }
+  } else if (errno != ENOENT) {
+    return name + ": " + errno_text(errno);
+  }
+  return "";
+}
+
+// bind(2) creates the file with 0777 & ~umask: under 0177 it is 0600 whatever the caller's
+// umask (it gets its group and mode after). The supervisor is the only thread that creates
+// files at this point. "" or why not.
+std::string bind_private(int fd, const sockaddr_un& addr, const std::string& name) {
+  const mode_t old_umask = umask(0177);
+  const int bound = bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr);
+  const int bind_errno = errno;
+  umask(old_umask);
+  if (bound != 0) return name + ": cannot listen: " + errno_text(bind_errno);
+  return "";
+}
+
+// The socket's group, then its mode: it is never more open than socket.mode. "" or why not.
+std::string set_group_and_mode(const SocketConfig& s, const std::string& name) {
+  if (!s.group.empty()) {
+    group entry{};
+    group* g = nullptr;
+    std::vector<char> buf(16384);
+    const int lookup = getgrnam_r(s.group.c_str(), &entry, buf.data(), buf.size(), &g);
+    if (!g || chown(s.path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
+      return "socket.group " + printable(s.group) + ": cannot give the socket to this group: " +
+             (g ? errno_text(errno) : (lookup != 0 ? errno_text(lookup) : "no such group"));
+    }
+  }
+  if (chmod(s.path.c_str(), s.mode) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", s.mode);
+    return name + ": chmod " + mode + ": " + errno_text(errno);
+  }
+  return "";
+}
+
 }  // namespace
 
 ControlServer::~ControlServer() { close(); }
@@ -41,116 +131,30 @@ ControlServer::~ControlServer() { close(); }
 bool ControlServer::open(const SocketConfig& s, std::string& error) {
   path_ = s.path;
   const std::string name = "socket.path " + printable(s.path);
-  if (s.path.empty() || s.path.find('\0') != std::string::npos) {
-    error = name + ": expected a path without NUL bytes";
-    return false;
-  }
   sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  if (s.path.size() >= sizeof addr.sun_path) {
-    error = name + ": longer than " + std::to_string(sizeof addr.sun_path - 1) + " bytes";
+  if (std::string why = socket_address(s.path, name, addr); !why.empty()) {
+    error = std::move(why);
     return false;
   }
-  std::memcpy(addr.sun_path, s.path.c_str(), s.path.size());
-
-  // One daemon per socket: the lock is held for the process's life (the file stays; removing
-  // a lock file that another process may be opening would let two daemons hold "the" lock).
-  const std::string lock_path = s.path + ".lock";
-  lock_fd_ =
-      ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
-  struct stat lst {};
-  if (lock_fd_ < 0 || fstat(lock_fd_, &lst) != 0 || !S_ISREG(lst.st_mode)) {
-    error = name + ": cannot use the lock file " + printable(lock_path) + ": " +
-            (lock_fd_ < 0 ? errno_text(errno) : std::string("not a regular file"));
+  // Each step after the lock: on a refusal, close() undoes what the steps before it made.
+  const auto failed = [&](std::string why) {
+    if (why.empty()) return false;
+    error = std::move(why);
     close();
-    return false;
-  }
-  if (flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    char pid[32] = {};
-    const ssize_t n = pread(lock_fd_, pid, sizeof pid - 1, 0);
-    std::string holder = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : "?";
-    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
-    error = name + ": another armctld (PID " + printable(holder) + ") is running (it holds " +
-            printable(lock_path) + ")";
-    close();
-    return false;
-  }
-  const std::string pid = std::to_string(getpid()) + "\n";
-  if (ftruncate(lock_fd_, 0) != 0 || pwrite(lock_fd_, pid.data(), pid.size(), 0) < 0) {
-    spdlog::warn("{}: cannot write this PID into the lock file: {}", name, errno_text(errno));
-  }
-
-  // A stale socket (a crash's) is removed; we hold the lock, so no live armctld owns it.
-  // Anything else is somebody's file, never deleted.
-  struct stat st {};
-  if (lstat(s.path.c_str(), &st) == 0) {
-    if (!S_ISSOCK(st.st_mode)) {
-      error = name + " is " + what_is(st) + ", not a socket; refusing to replace it";
-      close();
-      return false;
-    }
-    if (alive_socket(addr)) {
-      error = name + ": another process is listening there";
-      close();
-      return false;
-    }
-    if (unlink(s.path.c_str()) != 0) {
-      error = name + ": cannot remove the stale socket: " + errno_text(errno);
-      close();
-      return false;
-    }
-  } else if (errno != ENOENT) {
-    error = name + ": " + errno_text(errno);
-    close();
-    return false;
-  }
-
+    return true;
+  };
+  if (failed(take_lock(s.path + ".lock", name, lock_fd_))) return false;
+  if (failed(clear_stale_socket(s.path, name, addr))) return false;
   listen_fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (listen_fd_ < 0) {
-    error = name + ": socket: " + errno_text(errno);
-    close();
-    return false;
-  }
-  // bind(2) creates the file with 0777 & ~umask: under 0177 it is 0600 whatever the caller's
-  // umask, then it gets its group, then its mode. It is never more open than socket.mode. The
-  // supervisor is the only thread that creates files at this point.
-  const mode_t old_umask = umask(0177);
-  const int bound = bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-  const int bind_errno = errno;
-  umask(old_umask);
-  if (bound != 0) {
-    error = name + ": cannot listen: " + errno_text(bind_errno);
-    close();
-    return false;
-  }
-  if (lstat(s.path.c_str(), &st) == 0) {
+  if (listen_fd_ < 0 && failed(name + ": socket: " + errno_text(errno))) return false;
+  if (failed(bind_private(listen_fd_, addr, name))) return false;
+  // The file this server made, so that close() removes that one and no other.
+  if (struct stat st{}; lstat(s.path.c_str(), &st) == 0) {
     socket_dev_ = st.st_dev;
     socket_ino_ = st.st_ino;
   }
-  if (!s.group.empty()) {
-    group entry{};
-    group* g = nullptr;
-    std::vector<char> buf(16384);
-    const int lookup = getgrnam_r(s.group.c_str(), &entry, buf.data(), buf.size(), &g);
-    if (!g || chown(s.path.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
-      error = "socket.group " + printable(s.group) + ": cannot give the socket to this group: " +
-              (g ? errno_text(errno) : (lookup != 0 ? errno_text(lookup) : "no such group"));
-      close();
-      return false;
-    }
-  }
-  if (chmod(s.path.c_str(), s.mode) != 0) {
-    char mode[8];
-    std::snprintf(mode, sizeof mode, "%04o", s.mode);
-    error = name + ": chmod " + mode + ": " + errno_text(errno);
-    close();
-    return false;
-  }
-  if (listen(listen_fd_, 64) != 0) {
-    error = name + ": listen: " + errno_text(errno);
-    close();
-    return false;
-  }
+  if (failed(set_group_and_mode(s, name))) return false;
+  if (listen(listen_fd_, 64) != 0 && failed(name + ": listen: " + errno_text(errno))) return false;
   return true;
 }
 
