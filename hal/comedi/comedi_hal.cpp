@@ -56,97 +56,118 @@ SubdeviceType check_channel(const ComediDevice& dev, const std::string& key,
   return type;
 }
 
-}  // namespace
-
-ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev) {
-  ChannelPlan plan;
-  plan.board = cfg.board;
-  const bool s626 = plan.board == Board::kS626;
+// The board profile s626 only on the s626 driver.
+void check_board(const ComediConfig& cfg, const ComediDevice& dev, bool s626) {
   if (s626 && dev.driver_name() != "s626") {
     fail("hal.comedi.board", "s626, but " + cfg.device + " is driven by " + dev.driver_name() +
                                  " (board " + dev.board_name() +
                                  "); use board: generic for boards other than the Sensoray 626");
   }
+}
 
-  for (std::size_t i = 0; i < 2; ++i) {
-    const std::string key = "hal.comedi.encoders[" + std::to_string(i) + "]";
-    const ComediChannel& ch = cfg.encoders[i];
-    EncoderPlan& e = plan.encoders[i];
-    e.type = s626 ? check_channel(dev, key, ch, {SubdeviceType::kCounter}, "a counter")
-                  : check_channel(dev, key, ch, {SubdeviceType::kCounter, SubdeviceType::kAi},
-                                  "a counter or an analog input");
-    e.subdevice = static_cast<unsigned>(ch.subdevice);
-    e.channel = static_cast<unsigned>(ch.channel);
-    e.maxdata = dev.maxdata(e.subdevice, e.channel);
-    if (s626 && e.maxdata != kS626CounterMaxdata) {
-      fail(key, "board s626 expects a 24-bit counter (maxdata " + hex(kS626CounterMaxdata) + "), " +
-                    where(e.subdevice, e.channel) + " has maxdata " + hex(e.maxdata));
-    }
-    if (e.maxdata < 3) {
-      fail(key, where(e.subdevice, e.channel) + " has maxdata " + hex(e.maxdata) +
-                    ": too few codes to count an encoder");
-    }
-    if (s626 && e.channel >= 4) {
-      fail(key,
-           "counter channels 4 and 5 (1B, 2B) serve the s626 driver's analog-input timing; "
-           "wire the encoders to counter channels 0..3 (normally 0 and 1)");
-    }
-    if (i == 1 && cfg.encoders[0].subdevice == ch.subdevice &&
-        cfg.encoders[0].channel == ch.channel) {
-      fail(key, where(e.subdevice, e.channel) + " is also hal.comedi.encoders[0]");
-    }
-    e.scale.q0_rad = cfg.encoder_q0_deg[i] * kDeg;
-    e.scale.sign = ch.sign;
-    e.scale.counts_per_rev = cfg.encoder_counts_per_rev[i];
-    if (e.scale.counts_per_rev <= 0) fail(key + ".counts_per_rev", "expected a positive count");
+// hal.comedi.encoders[i]: a counter (or, generic, an analog input) with enough codes, distinct
+// from encoders[0], and its scale to radians.
+EncoderPlan plan_encoder(const ComediConfig& cfg, const ComediDevice& dev, bool s626,
+                         std::size_t i) {
+  const std::string key = "hal.comedi.encoders[" + std::to_string(i) + "]";
+  const ComediChannel& ch = cfg.encoders[i];
+  EncoderPlan e;
+  e.type = s626 ? check_channel(dev, key, ch, {SubdeviceType::kCounter}, "a counter")
+                : check_channel(dev, key, ch, {SubdeviceType::kCounter, SubdeviceType::kAi},
+                                "a counter or an analog input");
+  e.subdevice = static_cast<unsigned>(ch.subdevice);
+  e.channel = static_cast<unsigned>(ch.channel);
+  e.maxdata = dev.maxdata(e.subdevice, e.channel);
+  if (s626 && e.maxdata != kS626CounterMaxdata) {
+    fail(key, "board s626 expects a 24-bit counter (maxdata " + hex(kS626CounterMaxdata) + "), " +
+                  where(e.subdevice, e.channel) + " has maxdata " + hex(e.maxdata));
   }
-
-  for (std::size_t i = 0; i < 2; ++i) {
-    const std::string key = "hal.comedi.dacs[" + std::to_string(i) + "]";
-    const ComediChannel& ch = cfg.dacs[i];
-    DacPlan& d = plan.dacs[i];
-    check_channel(dev, key, ch, {SubdeviceType::kAo}, "an analog output");
-    d.subdevice = static_cast<unsigned>(ch.subdevice);
-    d.channel = static_cast<unsigned>(ch.channel);
-    d.range = static_cast<unsigned>(ch.range);
-    d.maxdata = dev.maxdata(d.subdevice, d.channel);
-    if (s626 && d.maxdata != kS626AoMaxdata) {
-      fail(key, "board s626 expects a 14-bit D/A (maxdata " + hex(kS626AoMaxdata) + "), " +
-                    where(d.subdevice, d.channel) + " has maxdata " + hex(d.maxdata));
-    }
-    const int n_ranges = dev.n_ranges(d.subdevice, d.channel);
-    if (ch.range < 0 || ch.range >= n_ranges) {
-      fail(key, where(d.subdevice, d.channel) + " has " + std::to_string(n_ranges) +
-                    (n_ranges == 1 ? " range (0)"
-                                   : " ranges (0.." + std::to_string(n_ranges - 1) + ")") +
-                    ", range " + std::to_string(ch.range) + " requested");
-    }
-    const std::optional<RangeInfo> r = dev.range(d.subdevice, d.channel, d.range);
-    if (!r)
-      fail(key, where(d.subdevice, d.channel) + " range " + std::to_string(ch.range) +
-                    " cannot be read");
-    d.range_info = *r;
-    const std::string range_text = "range " + std::to_string(ch.range) + " of " +
-                                   where(d.subdevice, d.channel) + " (" + volts(r->min) + " .. " +
-                                   volts(r->max) + ")";
-    if (r->unit != RangeUnit::kVolt) fail(key, range_text + " is not in volts");
-    if (!(r->min < 0.0 && r->max > 0.0)) {
-      fail(key, range_text + " is not bipolar; the amplifiers need both signs");
-    }
-    if (s626 && std::abs(r->min + r->max) > 1e-9) {
-      fail(key, range_text + " is not symmetric, which board s626 expects");
-    }
-    const double full = std::min(-r->min, r->max);
-    const double limit = cfg.dac_limit_V[i] > 0.0 ? cfg.dac_limit_V[i] : full;
-    if (limit > full + 1e-9) {
-      fail(key + ".limit_V", volts(limit) + " exceeds " + range_text);
-    }
-    if (i == 1 && cfg.dacs[0].subdevice == ch.subdevice && cfg.dacs[0].channel == ch.channel) {
-      fail(key, where(d.subdevice, d.channel) + " is also hal.comedi.dacs[0]");
-    }
-    d.codec = DacCodec(plan.board, d.range_info, d.maxdata, ch.sign, limit);
+  if (e.maxdata < 3) {
+    fail(key, where(e.subdevice, e.channel) + " has maxdata " + hex(e.maxdata) +
+                  ": too few codes to count an encoder");
   }
+  if (s626 && e.channel >= 4) {
+    fail(key,
+         "counter channels 4 and 5 (1B, 2B) serve the s626 driver's analog-input timing; "
+         "wire the encoders to counter channels 0..3 (normally 0 and 1)");
+  }
+  if (i == 1 && cfg.encoders[0].subdevice == ch.subdevice &&
+      cfg.encoders[0].channel == ch.channel) {
+    fail(key, where(e.subdevice, e.channel) + " is also hal.comedi.encoders[0]");
+  }
+  e.scale.q0_rad = cfg.encoder_q0_deg[i] * kDeg;
+  e.scale.sign = ch.sign;
+  e.scale.counts_per_rev = cfg.encoder_counts_per_rev[i];
+  if (e.scale.counts_per_rev <= 0) fail(key + ".counts_per_rev", "expected a positive count");
+  return e;
+}
 
+// The D/A's range ch.range: one the device has, readable; sets d.range_info.
+void read_dac_range(const ComediDevice& dev, const std::string& key, const ComediChannel& ch,
+                    DacPlan& d) {
+  const int n_ranges = dev.n_ranges(d.subdevice, d.channel);
+  if (ch.range < 0 || ch.range >= n_ranges) {
+    fail(key,
+         where(d.subdevice, d.channel) + " has " + std::to_string(n_ranges) +
+             (n_ranges == 1 ? " range (0)" : " ranges (0.." + std::to_string(n_ranges - 1) + ")") +
+             ", range " + std::to_string(ch.range) + " requested");
+  }
+  const std::optional<RangeInfo> r = dev.range(d.subdevice, d.channel, d.range);
+  if (!r)
+    fail(key,
+         where(d.subdevice, d.channel) + " range " + std::to_string(ch.range) + " cannot be read");
+  d.range_info = *r;
+}
+
+// The D/A's voltage limit [V]: limit_V, or the range's full scale; the range must be in volts
+// and bipolar (symmetric on the s626), and the limit within it.
+double dac_limit(const ComediConfig& cfg, const std::string& key, const ComediChannel& ch,
+                 const DacPlan& d, bool s626, std::size_t i) {
+  const RangeInfo& r = d.range_info;
+  const std::string range_text = "range " + std::to_string(ch.range) + " of " +
+                                 where(d.subdevice, d.channel) + " (" + volts(r.min) + " .. " +
+                                 volts(r.max) + ")";
+  if (r.unit != RangeUnit::kVolt) fail(key, range_text + " is not in volts");
+  if (!(r.min < 0.0 && r.max > 0.0)) {
+    fail(key, range_text + " is not bipolar; the amplifiers need both signs");
+  }
+  if (s626 && std::abs(r.min + r.max) > 1e-9) {
+    fail(key, range_text + " is not symmetric, which board s626 expects");
+  }
+  const double full = std::min(-r.min, r.max);
+  const double limit = cfg.dac_limit_V[i] > 0.0 ? cfg.dac_limit_V[i] : full;
+  if (limit > full + 1e-9) {
+    fail(key + ".limit_V", volts(limit) + " exceeds " + range_text);
+  }
+  return limit;
+}
+
+// hal.comedi.dacs[i]: an analog output with a usable range, distinct from dacs[0], and its codec.
+DacPlan plan_dac(const ComediConfig& cfg, const ComediDevice& dev, Board board, std::size_t i) {
+  const bool s626 = board == Board::kS626;
+  const std::string key = "hal.comedi.dacs[" + std::to_string(i) + "]";
+  const ComediChannel& ch = cfg.dacs[i];
+  DacPlan d;
+  check_channel(dev, key, ch, {SubdeviceType::kAo}, "an analog output");
+  d.subdevice = static_cast<unsigned>(ch.subdevice);
+  d.channel = static_cast<unsigned>(ch.channel);
+  d.range = static_cast<unsigned>(ch.range);
+  d.maxdata = dev.maxdata(d.subdevice, d.channel);
+  if (s626 && d.maxdata != kS626AoMaxdata) {
+    fail(key, "board s626 expects a 14-bit D/A (maxdata " + hex(kS626AoMaxdata) + "), " +
+                  where(d.subdevice, d.channel) + " has maxdata " + hex(d.maxdata));
+  }
+  read_dac_range(dev, key, ch, d);
+  const double limit = dac_limit(cfg, key, ch, d, s626, i);
+  if (i == 1 && cfg.dacs[0].subdevice == ch.subdevice && cfg.dacs[0].channel == ch.channel) {
+    fail(key, where(d.subdevice, d.channel) + " is also hal.comedi.dacs[0]");
+  }
+  d.codec = DacCodec(board, d.range_info, d.maxdata, ch.sign, limit);
+  return d;
+}
+
+// The enable and heartbeat lines, where configured: digital outputs, not the same line.
+void plan_digital_lines(const ComediConfig& cfg, const ComediDevice& dev, ChannelPlan& plan) {
   if (cfg.has_enable) {
     const std::string key = "hal.comedi.enable";
     check_channel(dev, key, cfg.enable, {SubdeviceType::kDio, SubdeviceType::kDo},
@@ -169,6 +190,18 @@ ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev) {
     plan.heartbeat.subdevice = static_cast<unsigned>(cfg.heartbeat.subdevice);
     plan.heartbeat.channel = static_cast<unsigned>(cfg.heartbeat.channel);
   }
+}
+
+}  // namespace
+
+ChannelPlan plan_channels(const ComediConfig& cfg, const ComediDevice& dev) {
+  ChannelPlan plan;
+  plan.board = cfg.board;
+  const bool s626 = plan.board == Board::kS626;
+  check_board(cfg, dev, s626);
+  for (std::size_t i = 0; i < 2; ++i) plan.encoders[i] = plan_encoder(cfg, dev, s626, i);
+  for (std::size_t i = 0; i < 2; ++i) plan.dacs[i] = plan_dac(cfg, dev, plan.board, i);
+  plan_digital_lines(cfg, dev, plan);
   return plan;
 }
 
