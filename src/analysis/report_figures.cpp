@@ -131,15 +131,19 @@ void write_timing_data(const fs::path& dir, const Run& r) {
   }
 }
 
-std::string per_run_script(Run& r, const ReportOptions& o, const std::string& colour) {
-  const std::string dat = gp_quote(r.label + ".dat");
-  const double settle = o.metrics.settle_s;
-  std::string s;
-  s += "\n# ---- " + r.label + " (" + r.path + ")\n";
-  // Cartesian path (Figs. 3, 6).
-  r.figures.push_back(r.label + "-path.png");
-  s += "reset\nset grid\nset key outside right top box\n";
-  s += "set output " + gp_quote(r.figures.back()) + "\n";
+namespace {
+
+// Adds DIR/LABEL-SUFFIX.png to the run's figures and starts its script: reset, grid, the key
+// where `key` puts it, the output file.
+std::string start_figure(Run& r, const std::string& suffix, const char* key) {
+  r.figures.push_back(r.label + suffix);
+  return std::string("reset\nset grid\nset key ") + key + "\nset output " +
+         gp_quote(r.figures.back()) + "\n";
+}
+
+// Cartesian path (Figs. 3, 6).
+std::string path_figure(Run& r, const std::string& dat, const std::string& colour) {
+  std::string s = start_figure(r, "-path.png", "outside right top box");
   s += "set title " + gp_quote(run_title(r) + ": Cartesian path (cf. paper Figs. 3 and 6)") +
        " noenhanced\n";
   s += "set xlabel 'y_1 [m]'\nset ylabel 'y_2 [m]'\nset size ratio -1\n";
@@ -150,11 +154,12 @@ std::string per_run_script(Run& r, const ReportOptions& o, const std::string& co
        "     '' every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb '#000000' title "
        "'start y(0)'\n";
   s += "set size noratio\n";
+  return s;
+}
 
-  // Cartesian errors (Figs. 4, 7).
-  r.figures.push_back(r.label + "-errors.png");
-  s += "reset\nset grid\nset key outside right top box\n";
-  s += "set output " + gp_quote(r.figures.back()) + "\n";
+// Cartesian errors (Figs. 4, 7), the y range fitted to t >= settle [s].
+std::string errors_figure(Run& r, const std::string& dat, double settle) {
+  std::string s = start_figure(r, "-errors.png", "outside right top box");
   s +=
       "set multiplot layout 2,1 title " +
       gp_quote(run_title(r) + strf(": Cartesian errors y_d - y (cf. Figs. 4 and 7); y range fitted "
@@ -175,13 +180,13 @@ std::string per_run_script(Run& r, const ReportOptions& o, const std::string& co
              6 + j, kAxisColours[j], j + 1, settle);
   }
   s += "unset multiplot\n";
+  return s;
+}
 
-  // Voltages (Figs. 5, 8).
-  r.figures.push_back(r.label + "-voltages.png");
-  const double lim = o.metrics.u_limit_V;
+// Voltages (Figs. 5, 8); the limit lim [V] drawn when the run comes within half of it.
+std::string voltages_figure(Run& r, const std::string& dat, double lim) {
+  std::string s = start_figure(r, "-voltages.png", "outside right top box");
   const bool show_limit = std::max(r.m.max_abs_u_V[0], r.m.max_abs_u_V[1]) >= 0.5 * lim;
-  s += "reset\nset grid\nset key outside right top box\n";
-  s += "set output " + gp_quote(r.figures.back()) + "\n";
   s += "set multiplot layout 2,1 title " +
        gp_quote(run_title(r) + ": applied voltages (cf. Figs. 5 and 8)" +
                 (show_limit ? "" : strf("; limit +-%g V off scale", lim))) +
@@ -202,41 +207,58 @@ std::string per_run_script(Run& r, const ReportOptions& o, const std::string& co
     s += "\n";
   }
   s += "unset multiplot\n";
+  return s;
+}
 
+// Wake-up latency histogram (log scale), a daemon run's.
+std::string latency_figure(Run& r, const std::string& colour) {
+  std::string s = start_figure(r, "-latency.png", "top right box opaque");
+  s += "set title " +
+       gp_quote(run_title(r) +
+                strf(": wake-up latency histogram, 1 us bins (p50 %.0f, p99 %.0f, max %.0f us)",
+                     r.m.latency_us.p50_us, r.m.latency_us.p99_us, r.m.latency_us.max_us)) +
+       " noenhanced\n";
+  s += "set xlabel 'wake-up latency (wake time - deadline) [us]'\nset ylabel 'ticks per 1 us "
+       "bin'\n";
+  s += "set logscale y\nset yrange [0.8:*]\n";
+  s += "plot " + gp_quote(r.label + "-latency-hist.dat") +
+       " using 1:2 with impulses lw 2 lc rgb '" + colour +
+       "' title 'wake-up latency (rows per 1 us bin)'\n";
+  return s;
+}
+
+// Execution time over the run, a daemon run's; the period T drawn when exec comes within half.
+std::string exec_figure(Run& r, const std::string& colour) {
+  std::string s = start_figure(r, "-exec.png", "top right box opaque");
+  const double period_us = r.m.period_s * 1e6;
+  const bool show_period = r.m.exec_us.max_us >= 0.5 * period_us;
+  s += "set title " +
+       gp_quote(run_title(r) + strf(": execution time per tick (p99 %.0f us, max %.0f us, "
+                                    "period %.0f us)",
+                                    r.m.exec_us.p99_us, r.m.exec_us.max_us, period_us)) +
+       " noenhanced\n";
+  s += "set xlabel 'time since the first row [s]'\nset ylabel 'execution time [us]'\n";
+  s += "plot " + gp_quote(r.label + "-timing.dat") + " using 1:3 with lines lw 1 lc rgb '" +
+       colour + "' title 'exec (wake to end of tick)'";
+  if (show_period) {
+    s += strf(", %g with lines dt 2 lc rgb '#000000' title 'period T'", period_us);
+  }
+  s += "\n";
+  return s;
+}
+
+}  // namespace
+
+std::string per_run_script(Run& r, const ReportOptions& o, const std::string& colour) {
+  const std::string dat = gp_quote(r.label + ".dat");
+  std::string s;
+  s += "\n# ---- " + r.label + " (" + r.path + ")\n";
+  s += path_figure(r, dat, colour);
+  s += errors_figure(r, dat, o.metrics.settle_s);
+  s += voltages_figure(r, dat, o.metrics.u_limit_V);
   if (r.m.has_timing) {
-    // Wake-up latency histogram (log scale) and execution time over the run.
-    r.figures.push_back(r.label + "-latency.png");
-    s += "reset\nset grid\nset key top right box opaque\n";
-    s += "set output " + gp_quote(r.figures.back()) + "\n";
-    s += "set title " +
-         gp_quote(run_title(r) +
-                  strf(": wake-up latency histogram, 1 us bins (p50 %.0f, p99 %.0f, max %.0f us)",
-                       r.m.latency_us.p50_us, r.m.latency_us.p99_us, r.m.latency_us.max_us)) +
-         " noenhanced\n";
-    s += "set xlabel 'wake-up latency (wake time - deadline) [us]'\nset ylabel 'ticks per 1 us "
-         "bin'\n";
-    s += "set logscale y\nset yrange [0.8:*]\n";
-    s += "plot " + gp_quote(r.label + "-latency-hist.dat") +
-         " using 1:2 with impulses lw 2 lc rgb '" + colour +
-         "' title 'wake-up latency (rows per 1 us bin)'\n";
-
-    r.figures.push_back(r.label + "-exec.png");
-    const double period_us = r.m.period_s * 1e6;
-    const bool show_period = r.m.exec_us.max_us >= 0.5 * period_us;
-    s += "reset\nset grid\nset key top right box opaque\n";
-    s += "set output " + gp_quote(r.figures.back()) + "\n";
-    s += "set title " +
-         gp_quote(run_title(r) + strf(": execution time per tick (p99 %.0f us, max %.0f us, "
-                                      "period %.0f us)",
-                                      r.m.exec_us.p99_us, r.m.exec_us.max_us, period_us)) +
-         " noenhanced\n";
-    s += "set xlabel 'time since the first row [s]'\nset ylabel 'execution time [us]'\n";
-    s += "plot " + gp_quote(r.label + "-timing.dat") + " using 1:3 with lines lw 1 lc rgb '" +
-         colour + "' title 'exec (wake to end of tick)'";
-    if (show_period) {
-      s += strf(", %g with lines dt 2 lc rgb '#000000' title 'period T'", period_us);
-    }
-    s += "\n";
+    s += latency_figure(r, colour);
+    s += exec_figure(r, colour);
   }
   return s;
 }
