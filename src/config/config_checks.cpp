@@ -57,58 +57,64 @@ void check_circle_feasible(Reader& r, const YAML::Node& root, const Config& c) {
   }
 }
 
-}  // namespace
+// Where an error about a section points: the section, else the document.
+YAML::Mark mark_of(const YAML::Node& root, const char* section) {
+  const YAML::Node n = root[section];
+  return n.IsDefined() ? n.Mark() : root.Mark();
+}
 
-void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
-  const auto mark_of = [&](const char* section) {
-    const YAML::Node n = root[section];
-    return n.IsDefined() ? n.Mark() : root.Mark();
-  };
-  const Kinematics kin(c.model);
-  const auto& l = c.limits;
+void check_limits_ordered(Reader& r, const YAML::Node& root, const LimitsConfig& l) {
   for (int i = 0; i < 2; ++i) {
     if (l.q_min_deg(i) >= l.q_max_deg(i)) {
-      r.error(mark_of("limits"), "limits.q_min_deg",
+      r.error(mark_of(root, "limits"), "limits.q_min_deg",
               "expected q_min_deg < q_max_deg for joint " + std::to_string(i + 1));
     }
   }
   if (l.workspace_r_min_m >= l.workspace_r_max_m) {
-    r.error(mark_of("limits"), "limits.workspace_r_min_m",
+    r.error(mark_of(root, "limits"), "limits.workspace_r_min_m",
             "expected workspace_r_min_m < workspace_r_max_m");
   }
-  // The whole circle must be reachable, inside the workspace limits and away from singular
-  // postures: sample it finely (the extremes of |y| and of det J lie on it, 1 mrad apart).
-  const CircleTrajectory circle(c.trajectory);
-  // |y| along the circle spans [| |centre| - r0 |, |centre| + r0].
+}
+
+// The radii |y| [m] the circle spans: [| |centre| - r0 |, |centre| + r0]. false if the circle
+// cannot be followed at all (around the base axis, or out of reach): no further check of it.
+bool check_circle_radii(Reader& r, const YAML::Node& root, const Config& c, const Kinematics& kin) {
+  const auto& l = c.limits;
   const double c_norm = c.trajectory.centre_m.norm();
   const double r_lo = std::abs(c_norm - c.trajectory.radius_m);
   const double r_hi = c_norm + c.trajectory.radius_m;
+  char buf[160];
   if (c.trajectory.radius_m >= c_norm) {
     // Around (or through) the base axis joint 1 turns a full revolution per lap: the inverse
     // kinematics (50) jumps by 2 pi and the measured q1 leaves any joint limit.
-    char buf[160];
     std::snprintf(buf, sizeof buf,
                   "the circle (radius %.4f m) encloses the base axis (|centre_m| = %.4f m); "
                   "joint 1 would turn without bound",
                   c.trajectory.radius_m, c_norm);
-    r.error(mark_of("trajectory"), "trajectory", buf);
-    return;
+    r.error(mark_of(root, "trajectory"), "trajectory", buf);
+    return false;
   }
   if (r_hi > kin.reach_max() || r_lo < kin.reach_min()) {
-    char buf[160];
     std::snprintf(buf, sizeof buf,
                   "the circle spans |y| in [%.4f, %.4f] m, outside the reach [%.4f, %.4f] m", r_lo,
                   r_hi, kin.reach_min(), kin.reach_max());
-    r.error(mark_of("trajectory"), "trajectory", buf);
-    return;
+    r.error(mark_of(root, "trajectory"), "trajectory", buf);
+    return false;
   }
   if (r_hi > l.workspace_r_max_m || r_lo < l.workspace_r_min_m) {
-    char buf[160];
     std::snprintf(buf, sizeof buf,
                   "the circle spans |y| in [%.4f, %.4f] m, outside limits.workspace [%.4f, %.4f] m",
                   r_lo, r_hi, l.workspace_r_min_m, l.workspace_r_max_m);
-    r.error(mark_of("trajectory"), "trajectory", buf);
+    r.error(mark_of(root, "trajectory"), "trajectory", buf);
   }
+  return true;
+}
+
+// The postures along the circle, sampled 1 mrad apart (the extremes of det J lie on it): away
+// from singular ones and within the joint limits. true if both hold.
+bool check_circle_postures(Reader& r, const YAML::Node& root, const Config& c,
+                           const Kinematics& kin) {
+  const auto& l = c.limits;
   double det_min = 1e9;
   bool out_of_joint_limits = false;
   for (int k = 0; k < 6284; ++k) {
@@ -130,25 +136,42 @@ void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
                   "the circle comes within |det J| = %.3g m^2 of a singular posture, below "
                   "limits.det_j_min_m2 = %.3g",
                   det_min, l.det_j_min_m2);
-    r.error(mark_of("trajectory"), "trajectory", buf);
+    r.error(mark_of(root, "trajectory"), "trajectory", buf);
   }
   if (out_of_joint_limits) {
-    r.error(mark_of("trajectory"), "trajectory",
+    r.error(mark_of(root, "trajectory"), "trajectory",
             "the circle needs joint angles outside limits.q_min_deg/q_max_deg");
   }
-  if (det_min >= l.det_j_min_m2 && !out_of_joint_limits) check_circle_feasible(r, root, c);
-  // The start posture must itself be within the limits, or the loop faults on its first tick.
-  // On the rig it is where the counters were preloaded (hal.comedi.encoders[].q0_deg).
+  return det_min >= l.det_j_min_m2 && !out_of_joint_limits;
+}
+
+// The start posture must itself be within the limits, or the loop faults on its first tick.
+// On the rig it is where the counters were preloaded (hal.comedi.encoders[].q0_deg).
+void check_start_posture(Reader& r, const YAML::Node& root, const Config& c,
+                         const Kinematics& kin) {
+  const auto& l = c.limits;
   const bool rig = c.hal.backend == HalBackend::kComedi;
   const Vec2 q0 = rig ? Vec2(c.hal.comedi.encoder_q0_deg[0], c.hal.comedi.encoder_q0_deg[1]) * kDeg
                       : Vec2(c.plant.q0_deg * kDeg);
   const double r0 = kin.forward(q0).norm();
   if (r0 < l.workspace_r_min_m || r0 > l.workspace_r_max_m ||
       std::abs(kin.jacobian_det(q0)) < l.det_j_min_m2) {
-    r.error(mark_of(rig ? "hal" : "plant"), rig ? "hal.comedi.encoders.q0_deg" : "plant.q0_deg",
+    r.error(mark_of(root, rig ? "hal" : "plant"),
+            rig ? "hal.comedi.encoders.q0_deg" : "plant.q0_deg",
             "the start posture lies outside limits.workspace or near a singular posture");
   }
-  (void)circle;
+}
+
+}  // namespace
+
+void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
+  const Kinematics kin(c.model);
+  check_limits_ordered(r, root, c.limits);
+  // The whole circle must be reachable, inside the workspace limits and away from singular
+  // postures.
+  if (!check_circle_radii(r, root, c, kin)) return;
+  if (check_circle_postures(r, root, c, kin)) check_circle_feasible(r, root, c);
+  check_start_posture(r, root, c, kin);
 }
 
 void check_socket_path(Reader& r, const YAML::Node& root, const Config& c) {
