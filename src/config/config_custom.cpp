@@ -119,92 +119,123 @@ void read_comedi(Reader& r, const YAML::Node& c, const std::string& p, ComediCon
   }
 }
 
-// plant.faults: a list of {kind, at_s, ...} mappings, each checked in place. Each kind admits
-// only its own keys, so a `counts` on a freeze is an error rather than silently ignored.
-void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal,
-                 int counts_per_rev, std::vector<InjectedFault>& out) {
+namespace {
+
+// The list as a whole: a sequence, on the sim backend, not too long. false: refused.
+bool check_fault_list(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal) {
   if (!n.IsSequence()) {
     r.error(
         n.Mark(), p,
         "expected a list of faults like {kind: encoder_glitch, at_s: 2.0, ...}, got " + render(n));
-    return;
+    return false;
   }
   if (hal.backend != HalBackend::kSim) {
     // Injected faults belong to the simulated plant; on the rig they must never be active.
     r.error(n.Mark(), p,
             "fault injection is for the sim backend only, but hal.backend is " +
                 std::string(to_string(hal.backend)));
-    return;
+    return false;
   }
   if (n.size() > kMaxInjectedFaults) {
     r.error(n.Mark(), p,
             "expected at most " + std::to_string(kMaxInjectedFaults) + " faults, got " +
                 std::to_string(n.size()));
+    return false;
+  }
+  return true;
+}
+
+// The fault's kind (set in fault) and the keys it admits besides kind and at_s.
+void kind_and_keys(const std::string& kind, InjectedFault& fault, std::set<std::string>& keys) {
+  if (kind == "encoder_glitch") {
+    fault.kind = InjectedFaultKind::kEncoderGlitch;
+    keys.insert({"joint", "counts"});
+  } else if (kind == "encoder_freeze") {
+    fault.kind = InjectedFaultKind::kEncoderFreeze;
+    keys.insert("joint");
+  } else if (kind == "dac_write_fail") {
+    fault.kind = InjectedFaultKind::kDacWriteFail;
+  } else {
+    fault.kind = InjectedFaultKind::kCorruptParameter;
+    keys.insert("joint");
+  }
+}
+
+// Each kind's required keys: corrupt_parameter's joint defaults to 1; the encoder faults must
+// say which joint.
+void check_required_keys(Reader& r, const YAML::Node& f, const std::string& ip,
+                         const std::string& kind, InjectedFaultKind k) {
+  std::vector<const char*> required{"at_s"};
+  if (k == InjectedFaultKind::kEncoderGlitch) required = {"at_s", "joint", "counts"};
+  if (k == InjectedFaultKind::kEncoderFreeze) required = {"at_s", "joint"};
+  for (const char* key : required) {
+    if (!f[key].IsDefined()) {
+      r.error(f.Mark(), ip + "." + key, std::string("missing (required for ") + kind + ")");
+    }
+  }
+}
+
+// The values: at_s [s], joint (1 or 2), and an encoder glitch's jump in counts.
+void read_fault_values(Reader& r, const YAML::Node& f, const std::string& ip, int counts_per_rev,
+                       InjectedFault& fault) {
+  fault.at_s = -1.0;
+  r.number(
+      f, ip, "at_s", fault.at_s, [](double v) { return v >= 0.0 && v <= 1e6; },
+      "a time in [0, 1e6] s after entering Running");
+  int joint = 1;
+  r.integer(
+      f, ip, "joint", joint, [](long long v) { return v == 1 || v == 2; }, "a joint, 1 or 2");
+  fault.joint = joint - 1;
+  if (fault.kind == InjectedFaultKind::kEncoderGlitch) {
+    int counts = 0;
+    r.integer(
+        f, ip, "counts", counts,
+        [](long long v) { return v != 0 && v >= -(1ll << 24) && v <= (1ll << 24); },
+        "a non-zero jump in counts, |counts| <= 16777216");
+    fault.counts = counts;
+    if (counts_per_rev == 0 && f["counts"].IsDefined()) {
+      r.error(f["counts"].Mark(), ip + ".counts",
+              "an encoder glitch needs a quantised encoder, but plant.counts_per_rev is 0");
+    }
+  }
+}
+
+// One {kind, at_s, ...} mapping into out; nothing added if it is not a mapping or has no kind.
+void read_fault(Reader& r, const YAML::Node& f, const std::string& ip, int counts_per_rev,
+                std::vector<InjectedFault>& out) {
+  if (!f.IsMap()) {
+    r.error(f.Mark(), ip, "expected a mapping {kind: ..., at_s: ...}, got " + render(f));
     return;
   }
+  const YAML::Node kn = f["kind"];
+  if (!kn.IsDefined()) {
+    r.error(f.Mark(), ip + ".kind",
+            "missing (one of encoder_glitch | encoder_freeze | dac_write_fail | "
+            "corrupt_parameter)");
+    return;
+  }
+  std::string kind;
+  r.choice(f, ip, "kind",
+           {"encoder_glitch", "encoder_freeze", "dac_write_fail", "corrupt_parameter"}, kind);
+  if (kind.empty()) return;
+  InjectedFault fault;
+  std::set<std::string> keys{"kind", "at_s"};
+  kind_and_keys(kind, fault, keys);
+  r.section(f, ip, keys);
+  check_required_keys(r, f, ip, kind, fault.kind);
+  read_fault_values(r, f, ip, counts_per_rev, fault);
+  out.push_back(fault);
+}
+
+}  // namespace
+
+// plant.faults: a list of {kind, at_s, ...} mappings, each checked in place. Each kind admits
+// only its own keys, so a `counts` on a freeze is an error rather than silently ignored.
+void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal,
+                 int counts_per_rev, std::vector<InjectedFault>& out) {
+  if (!check_fault_list(r, n, p, hal)) return;
   for (std::size_t i = 0; i < n.size(); ++i) {
-    const YAML::Node f = n[i];
-    const std::string ip = p + "[" + std::to_string(i) + "]";
-    if (!f.IsMap()) {
-      r.error(f.Mark(), ip, "expected a mapping {kind: ..., at_s: ...}, got " + render(f));
-      continue;
-    }
-    const YAML::Node kn = f["kind"];
-    if (!kn.IsDefined()) {
-      r.error(f.Mark(), ip + ".kind",
-              "missing (one of encoder_glitch | encoder_freeze | dac_write_fail | "
-              "corrupt_parameter)");
-      continue;
-    }
-    std::string kind;
-    r.choice(f, ip, "kind",
-             {"encoder_glitch", "encoder_freeze", "dac_write_fail", "corrupt_parameter"}, kind);
-    if (kind.empty()) continue;
-    InjectedFault fault;
-    std::set<std::string> keys{"kind", "at_s"};
-    if (kind == "encoder_glitch") {
-      fault.kind = InjectedFaultKind::kEncoderGlitch;
-      keys.insert({"joint", "counts"});
-    } else if (kind == "encoder_freeze") {
-      fault.kind = InjectedFaultKind::kEncoderFreeze;
-      keys.insert("joint");
-    } else if (kind == "dac_write_fail") {
-      fault.kind = InjectedFaultKind::kDacWriteFail;
-    } else {
-      fault.kind = InjectedFaultKind::kCorruptParameter;
-      keys.insert("joint");
-    }
-    r.section(f, ip, keys);
-    // corrupt_parameter's joint defaults to 1; the encoder faults must say which joint.
-    std::vector<const char*> required{"at_s"};
-    if (fault.kind == InjectedFaultKind::kEncoderGlitch) required = {"at_s", "joint", "counts"};
-    if (fault.kind == InjectedFaultKind::kEncoderFreeze) required = {"at_s", "joint"};
-    for (const char* key : required) {
-      if (!f[key].IsDefined()) {
-        r.error(f.Mark(), ip + "." + key, std::string("missing (required for ") + kind + ")");
-      }
-    }
-    fault.at_s = -1.0;
-    r.number(
-        f, ip, "at_s", fault.at_s, [](double v) { return v >= 0.0 && v <= 1e6; },
-        "a time in [0, 1e6] s after entering Running");
-    int joint = 1;
-    r.integer(
-        f, ip, "joint", joint, [](long long v) { return v == 1 || v == 2; }, "a joint, 1 or 2");
-    fault.joint = joint - 1;
-    if (fault.kind == InjectedFaultKind::kEncoderGlitch) {
-      int counts = 0;
-      r.integer(
-          f, ip, "counts", counts,
-          [](long long v) { return v != 0 && v >= -(1ll << 24) && v <= (1ll << 24); },
-          "a non-zero jump in counts, |counts| <= 16777216");
-      fault.counts = counts;
-      if (counts_per_rev == 0 && f["counts"].IsDefined()) {
-        r.error(f["counts"].Mark(), ip + ".counts",
-                "an encoder glitch needs a quantised encoder, but plant.counts_per_rev is 0");
-      }
-    }
-    out.push_back(fault);
+    read_fault(r, n[i], p + "[" + std::to_string(i) + "]", counts_per_rev, out);
   }
 }
 
