@@ -47,11 +47,14 @@ std::vector<double> plant_scales(double mismatch) {
   return {1.0};
 }
 
-std::vector<Candidate> run_tune(const Config& base, const GainSpace& space,
-                                const std::vector<std::vector<double>>& points,
-                                const TuneOptions& opt,
-                                const std::function<void(std::size_t, std::size_t)>& progress) {
-  const std::vector<double> scales = plant_scales(opt.mismatch);
+namespace {
+
+// Every (point, plant scale) unit evaluated on opt.jobs threads, in unit order (point-major);
+// the first exception of any unit rethrown once all are done.
+std::vector<Evaluation> evaluate_units(
+    const Config& base, const GainSpace& space, const std::vector<std::vector<double>>& points,
+    const std::vector<double>& scales, const TuneOptions& opt,
+    const std::function<void(std::size_t, std::size_t)>& progress) {
   const std::size_t units = points.size() * scales.size();
   std::vector<Evaluation> evals(units);
   std::atomic<std::size_t> next{0}, done{0};
@@ -96,7 +99,66 @@ std::vector<Candidate> run_tune(const Config& base, const GainSpace& space,
   }
   for (std::thread& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+  return evals;
+}
 
+// "|u1| reaches ... V >= limit ... V at t = ... s (... s at the limit)" for the first joint whose
+// peak |u| reached its limit [V] (within kSaturationTol_V), "" if none did.
+std::string saturation_text(const Evaluation& e, const Config& base) {
+  char buf[256];
+  for (int j = 0; j < 2; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    const double lim = base.limits.u_max_V(j);
+    if (e.peak_abs_u_V[ju] >= lim - kSaturationTol_V) {
+      std::snprintf(buf, sizeof buf,
+                    "|u%d| reaches %.3f V >= limit %g V at t = %.3f s (%.3f s at the limit)", j + 1,
+                    e.peak_abs_u_V[ju], lim, e.peak_t_s[ju],
+                    static_cast<double>(e.saturated_ticks[ju]) * base.loop.period_s);
+      return buf;
+    }
+  }
+  return "";
+}
+
+// Adds one plant's evaluation to c: rejected if it faults, saturates the D/A or has no Running
+// samples after the settle time; else the worst figures so far. s: the plant's index.
+void add_plant(Candidate& c, const Evaluation& e, double scale, std::size_t s, const Config& base) {
+  c.plants.push_back(e);
+  const SimulationResult& r = e.sim;
+  c.peak_abs_u_V = std::max({c.peak_abs_u_V, e.peak_abs_u_V[0], e.peak_abs_u_V[1]});
+  if (s == 0) c.nominal_pp_m = r.contour_pp_m;
+  if (c.rejected) return;
+  const std::string saturation = saturation_text(e, base);
+  if (r.fault != FaultCode::kNone) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "faults on the %s: %s at t = %.3f s", plant_label(scale).c_str(),
+                  to_string(r.fault), r.fault_t_s);
+    c.rejected = true, c.reason = buf;
+    if (!saturation.empty()) c.reason += "; it also saturates the D/A: " + saturation;
+    return;
+  }
+  if (!saturation.empty()) {
+    c.rejected = true;
+    c.reason = "saturates the D/A on the " + plant_label(scale) + ": " + saturation;
+    return;
+  }
+  if (!std::isfinite(r.contour_pp_m)) {
+    c.rejected = true;
+    c.reason = "no Running samples after the settle time on the " + plant_label(scale);
+    return;
+  }
+  c.worst_pp_m = std::max(c.worst_pp_m, r.contour_pp_m);
+  c.worst_rms_m = std::max(c.worst_rms_m, r.contour_rms_m);
+}
+
+}  // namespace
+
+std::vector<Candidate> run_tune(const Config& base, const GainSpace& space,
+                                const std::vector<std::vector<double>>& points,
+                                const TuneOptions& opt,
+                                const std::function<void(std::size_t, std::size_t)>& progress) {
+  const std::vector<double> scales = plant_scales(opt.mismatch);
+  const std::vector<Evaluation> evals = evaluate_units(base, space, points, scales, opt, progress);
   std::vector<Candidate> out(points.size());
   for (std::size_t p = 0; p < points.size(); ++p) {
     Candidate& c = out[p];
@@ -105,44 +167,7 @@ std::vector<Candidate> run_tune(const Config& base, const GainSpace& space,
     c.worst_pp_m = -std::numeric_limits<double>::infinity();
     c.worst_rms_m = -std::numeric_limits<double>::infinity();
     for (std::size_t s = 0; s < scales.size(); ++s) {
-      const Evaluation& e = evals[p * scales.size() + s];
-      c.plants.push_back(e);
-      const SimulationResult& r = e.sim;
-      c.peak_abs_u_V = std::max({c.peak_abs_u_V, e.peak_abs_u_V[0], e.peak_abs_u_V[1]});
-      if (s == 0) c.nominal_pp_m = r.contour_pp_m;
-      if (c.rejected) continue;
-      char buf[256];
-      std::string saturation;
-      for (int j = 0; j < 2 && saturation.empty(); ++j) {
-        const auto ju = static_cast<std::size_t>(j);
-        const double lim = base.limits.u_max_V(j);
-        if (e.peak_abs_u_V[ju] >= lim - kSaturationTol_V) {
-          std::snprintf(buf, sizeof buf,
-                        "|u%d| reaches %.3f V >= limit %g V at t = %.3f s (%.3f s at the limit)",
-                        j + 1, e.peak_abs_u_V[ju], lim, e.peak_t_s[ju],
-                        static_cast<double>(e.saturated_ticks[ju]) * base.loop.period_s);
-          saturation = buf;
-        }
-      }
-      if (r.fault != FaultCode::kNone) {
-        std::snprintf(buf, sizeof buf, "faults on the %s: %s at t = %.3f s",
-                      plant_label(scales[s]).c_str(), to_string(r.fault), r.fault_t_s);
-        c.rejected = true, c.reason = buf;
-        if (!saturation.empty()) c.reason += "; it also saturates the D/A: " + saturation;
-        continue;
-      }
-      if (!saturation.empty()) {
-        c.rejected = true;
-        c.reason = "saturates the D/A on the " + plant_label(scales[s]) + ": " + saturation;
-        continue;
-      }
-      if (!std::isfinite(r.contour_pp_m)) {
-        c.rejected = true;
-        c.reason = "no Running samples after the settle time on the " + plant_label(scales[s]);
-        continue;
-      }
-      c.worst_pp_m = std::max(c.worst_pp_m, r.contour_pp_m);
-      c.worst_rms_m = std::max(c.worst_rms_m, r.contour_rms_m);
+      add_plant(c, evals[p * scales.size() + s], scales[s], s, base);
     }
     if (c.rejected) c.worst_pp_m = c.worst_rms_m = NAN;
   }
