@@ -45,11 +45,10 @@ Vec2* gain_ref(ControllerConfig& c, const std::string& section, const std::strin
 
 // ---- the search space ------------------------------------------------------------------------
 
-GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, bool lhs,
-                           double period_s) {
-  GainSpace space;
-  space.controller = controller;
-  const std::vector<std::string> keys = gain_keys(controller);
+namespace {
+
+// "Kp (or Kp1/Kp2), Ki (or ...)": the names --grid accepts, for its refusal.
+std::string valid_names(const std::vector<std::string>& keys) {
   std::string valid;
   for (const auto& k : keys) {
     if (!valid.empty()) valid += ", ";
@@ -58,6 +57,102 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
     valid += "1/" + k;
     valid += "2)";
   }
+  return valid;
+}
+
+// The axis's gain and joint from its name (Kp: both joints, Kp1 or Kp2: one), each joint of a
+// gain at most once over the whole spec (seen).
+void name_axis(GainAxis& axis, const std::vector<std::string>& keys, ControllerKind controller,
+               std::set<std::pair<std::string, int>>& seen) {
+  for (const std::string& k : keys) {
+    if (axis.name == k) axis.key = k, axis.joint = -1;
+    if (axis.name == k + "1") axis.key = k, axis.joint = 0;
+    if (axis.name == k + "2") axis.key = k, axis.joint = 1;
+  }
+  if (axis.key.empty()) {
+    throw TuneError("--grid: '" + axis.name + "' is not a gain of " + to_string(controller) +
+                    "; expected " + valid_names(keys));
+  }
+  for (const int j : {0, 1}) {
+    if ((axis.joint == -1 || axis.joint == j) && !seen.insert({axis.key, j}).second) {
+      throw TuneError("--grid: '" + axis.name + "': joint " + std::to_string(j + 1) + " of " +
+                      axis.key + " is set twice");
+    }
+  }
+}
+
+// An item's refusal: "--grid: 'ITEM': what".
+struct ItemError {
+  const std::string& item;
+  TuneError operator()(const std::string& what) const {
+    std::string msg = "--grid: '" + item;
+    msg += "': ";
+    msg += what;
+    return TuneError(msg);
+  }
+};
+
+// The axis's values from "lo:hi" (--samples: a range, or one value), "lo:hi:step" or "a|b|c";
+// returns every value named, for the range checks.
+std::vector<double> axis_values(GainAxis& axis, const std::string& values, bool lhs,
+                                const ItemError& bad) {
+  const std::vector<std::string> colon = split(values, ':');
+  const std::vector<std::string> bar = split(values, '|');
+  if (colon.size() > 1 && bar.size() > 1) throw bad("mixes ':' ranges and '|' lists");
+  std::vector<double> nums;
+  for (const std::string& t : colon.size() > 1 ? colon : bar) {
+    double v = 0.0;
+    if (!parse_double(t, v)) throw bad("'" + t + "' is not a number");
+    nums.push_back(v);
+  }
+  if (lhs) {
+    if (colon.size() == 2) {
+      axis.lo = nums[0], axis.hi = nums[1];
+      if (!(axis.hi >= axis.lo)) throw bad("expected lo <= hi");
+    } else if (colon.size() == 1 && bar.size() == 1) {
+      axis.lo = axis.hi = nums[0];
+    } else {
+      throw bad("with --samples, give a range lo:hi (or one value)");
+    }
+    return {axis.lo, axis.hi};
+  }
+  if (colon.size() == 3) {
+    const double lo = nums[0], hi = nums[1], step = nums[2];
+    if (!(step > 0.0)) throw bad("the step must be positive");
+    if (!(hi >= lo)) throw bad("expected lo <= hi");
+    const double n = std::floor((hi - lo) / step + 1e-9) + 1.0;
+    if (n > static_cast<double>(kMaxTunePoints)) throw bad("too many values");
+    for (long k = 0; k < static_cast<long>(n); ++k) {
+      axis.values.push_back(lo + static_cast<double>(k) * step);
+    }
+    return axis.values;
+  }
+  if (colon.size() == 2) throw bad("expected lo:hi:step (a range without a step needs --samples)");
+  if (colon.size() > 3) throw bad("expected lo:hi:step");
+  axis.values = nums;
+  return nums;
+}
+
+// Gains are positive; the filter's A also keeps 0 < A T < 2 (T = period_s [s]).
+void check_gain_values(const GainAxis& axis, const std::vector<double>& nums, double period_s,
+                       const ItemError& bad) {
+  for (const double v : nums) {
+    if (!(v > 0.0)) throw bad("gains must be positive");
+    if (axis.key == "A" && !(v * period_s < 2.0)) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "A must satisfy 0 < A T < 2, i.e. A < %g 1/s", 2.0 / period_s);
+      throw bad(buf);
+    }
+  }
+}
+
+}  // namespace
+
+GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, bool lhs,
+                           double period_s) {
+  GainSpace space;
+  space.controller = controller;
+  const std::vector<std::string> keys = gain_keys(controller);
   std::set<std::pair<std::string, int>> seen;
   for (const std::string& raw : split(spec, ',')) {
     const std::string item = trim(raw);
@@ -69,73 +164,10 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
     }
     GainAxis axis;
     axis.name = trim(item.substr(0, eq));
-    const std::string values = trim(item.substr(eq + 1));
-    for (const std::string& k : keys) {
-      if (axis.name == k) axis.key = k, axis.joint = -1;
-      if (axis.name == k + "1") axis.key = k, axis.joint = 0;
-      if (axis.name == k + "2") axis.key = k, axis.joint = 1;
-    }
-    if (axis.key.empty()) {
-      throw TuneError("--grid: '" + axis.name + "' is not a gain of " + to_string(controller) +
-                      "; expected " + valid);
-    }
-    for (const int j : {0, 1}) {
-      if ((axis.joint == -1 || axis.joint == j) && !seen.insert({axis.key, j}).second) {
-        throw TuneError("--grid: '" + axis.name + "': joint " + std::to_string(j + 1) + " of " +
-                        axis.key + " is set twice");
-      }
-    }
-    const auto bad = [&](const std::string& what) {
-      std::string msg = "--grid: '" + item;
-      msg += "': ";
-      msg += what;
-      return TuneError(msg);
-    };
-    const std::vector<std::string> colon = split(values, ':');
-    const std::vector<std::string> bar = split(values, '|');
-    if (colon.size() > 1 && bar.size() > 1) throw bad("mixes ':' ranges and '|' lists");
-    std::vector<double> nums;
-    for (const std::string& t : colon.size() > 1 ? colon : bar) {
-      double v = 0.0;
-      if (!parse_double(t, v)) throw bad("'" + t + "' is not a number");
-      nums.push_back(v);
-    }
-    if (lhs) {
-      if (colon.size() == 2) {
-        axis.lo = nums[0], axis.hi = nums[1];
-        if (!(axis.hi >= axis.lo)) throw bad("expected lo <= hi");
-      } else if (colon.size() == 1 && bar.size() == 1) {
-        axis.lo = axis.hi = nums[0];
-      } else {
-        throw bad("with --samples, give a range lo:hi (or one value)");
-      }
-      nums = {axis.lo, axis.hi};
-    } else if (colon.size() == 3) {
-      const double lo = nums[0], hi = nums[1], step = nums[2];
-      if (!(step > 0.0)) throw bad("the step must be positive");
-      if (!(hi >= lo)) throw bad("expected lo <= hi");
-      const double n = std::floor((hi - lo) / step + 1e-9) + 1.0;
-      if (n > static_cast<double>(kMaxTunePoints)) throw bad("too many values");
-      for (long k = 0; k < static_cast<long>(n); ++k) {
-        axis.values.push_back(lo + static_cast<double>(k) * step);
-      }
-      nums = axis.values;
-    } else if (colon.size() == 2) {
-      throw bad("expected lo:hi:step (a range without a step needs --samples)");
-    } else if (colon.size() > 3) {
-      throw bad("expected lo:hi:step");
-    } else {
-      axis.values = nums;
-    }
-    for (const double v : nums) {
-      if (!(v > 0.0)) throw bad("gains must be positive");
-      if (axis.key == "A" && !(v * period_s < 2.0)) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "A must satisfy 0 < A T < 2, i.e. A < %g 1/s",
-                      2.0 / period_s);
-        throw bad(buf);
-      }
-    }
+    name_axis(axis, keys, controller, seen);
+    const ItemError bad{item};
+    const std::vector<double> nums = axis_values(axis, trim(item.substr(eq + 1)), lhs, bad);
+    check_gain_values(axis, nums, period_s, bad);
     space.axes.push_back(axis);
   }
   if (space.axes.empty()) throw TuneError("--grid: expected at least one NAME=values item");
