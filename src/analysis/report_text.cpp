@@ -150,6 +150,137 @@ std::string run_json(const Run& r, const ReportOptions& o) {
   return j.str();
 }
 
+namespace {
+
+// The report's table: a column per run, a row per figure.
+class RunTable {
+ public:
+  RunTable(std::ostringstream& md, const std::vector<Run>& runs) : md_(md), runs_(runs) {}
+
+  void head() {
+    md_ << "| | ";
+    for (const Run& r : runs_) md_ << r.label << " | ";
+    md_ << "\n|---|";
+    for (std::size_t i = 0; i < runs_.size(); ++i) md_ << "---:|";
+    md_ << "\n";
+  }
+  // "| name | cell(run 1) | cell(run 2) | ...".
+  template <typename Cell>
+  void row(const std::string& name, Cell cell) {
+    md_ << "| " << name << " | ";
+    for (const Run& r : runs_) md_ << cell(r) << " | ";
+    md_ << "\n";
+  }
+
+ private:
+  std::ostringstream& md_;
+  const std::vector<Run>& runs_;
+};
+
+// What each run is: its file, controller, source, rows, period and how it ended.
+void run_rows(RunTable& t) {
+  t.row("file", [](const Run& r) { return "`" + r.path + "`"; });
+  t.row("controller (inferred)", [](const Run& r) { return r.m.controller; });
+  t.row("source",
+        [](const Run& r) { return std::string(r.m.has_timing ? "armctld" : "simulate"); });
+  t.row("rows / tick step", [](const Run& r) {
+    return strf("%zu / %llu", r.m.rows, static_cast<unsigned long long>(r.m.tick_step));
+  });
+  t.row("period T [ms]", [](const Run& r) {
+    return strf("%g%s", r.m.period_s * 1e3, r.m.period_inferred ? "" : " (assumed)");
+  });
+  t.row("Running [s]", [](const Run& r) { return strf("%.3f", r.m.running_s); });
+  t.row("final state / fault", [](const Run& r) {
+    return std::string(to_string(r.m.final_state)) +
+           (r.m.fault == FaultCode::kNone
+                ? ""
+                : strf(" / %s at t = %.3f s", to_string(r.m.fault), r.m.fault_t_s));
+  });
+}
+
+// The contouring error (Section 4.5) and the Cartesian errors after the settle time [mm].
+void error_rows(RunTable& t) {
+  t.row("**contour p-p [mm]**", [](const Run& r) { return "**" + mm(r.m.contour_pp_m) + "**"; });
+  t.row("contour RMS [mm]", [](const Run& r) { return mm(r.m.contour_rms_m); });
+  t.row("contour p-p of the true position [mm] (sim)",
+        [](const Run& r) { return mm(r.m.contour_true_pp_m); });
+  t.row("samples after settle", [](const Run& r) {
+    return std::to_string(static_cast<unsigned long long>(r.m.contour_samples));
+  });
+  for (int j = 0; j < 2; ++j) {
+    t.row(strf("max abs(y_d%d - y%d) [mm]", j + 1, j + 1),
+          [j](const Run& r) { return mm(r.m.err_max_abs_m[j]); });
+    t.row(strf("RMS (y_d%d - y%d) [mm]", j + 1, j + 1),
+          [j](const Run& r) { return mm(r.m.err_rms_m[j]); });
+  }
+}
+
+// The voltages [V] and the time at the limit u_limit_V [s].
+void voltage_rows(RunTable& t, double u_limit_V) {
+  t.row("max abs(u) after settle [V]",
+        [](const Run& r) { return strf("%.4f", r.m.max_abs_u_settled_V); });
+  t.row("max abs(u1), abs(u2), whole run [V]",
+        [](const Run& r) { return strf("%.4f, %.4f", r.m.max_abs_u_V[0], r.m.max_abs_u_V[1]); });
+  t.row(strf("time in saturation u1, u2 [s] (>= %g V)", u_limit_V),
+        [](const Run& r) { return strf("%.3f, %.3f", r.m.saturated_s[0], r.m.saturated_s[1]); });
+}
+
+// Timing from the CSV's columns (daemon runs; "-" for the others) [us].
+void csv_timing_rows(RunTable& t) {
+  const auto timing = [](const TimingSummary& s) {
+    return strf("%.0f / %.0f / %.0f / %.0f / %.1f", s.p50_us, s.p99_us, s.p999_us, s.max_us,
+                s.mean_us);
+  };
+  t.row("wake latency p50/p99/p99.9/max/mean [us] (CSV)",
+        [&](const Run& r) { return r.m.has_timing ? timing(r.m.latency_us) : std::string("-"); });
+  t.row("execution p50/p99/p99.9/max/mean [us] (CSV)",
+        [&](const Run& r) { return r.m.has_timing ? timing(r.m.exec_us) : std::string("-"); });
+  t.row("overruns: rows with latency + exec >= T (CSV)", [](const Run& r) {
+    return r.m.has_timing ? std::to_string(static_cast<unsigned long long>(r.m.overrun_rows))
+                          : std::string("-");
+  });
+  t.row("ticks missing from the CSV (after an overrun / other)", [](const Run& r) {
+    if (!r.m.has_timing) return std::string("-");
+    if (r.m.tick_step != 1) return std::string("n/a (decimated)");
+    return strf("%llu (%llu / %llu)", static_cast<unsigned long long>(r.m.missing_ticks),
+                static_cast<unsigned long long>(r.m.missing_after_overrun),
+                static_cast<unsigned long long>(r.m.missing_other));
+  });
+}
+
+// The daemon's own counters, from its --summary JSON where one was given.
+void summary_rows(RunTable& t) {
+  const auto from_summary = [](const Run&, const std::optional<unsigned long long>& v) {
+    return v ? std::to_string(*v) : std::string("-");
+  };
+  t.row("overruns (daemon summary)", [&](const Run& r) {
+    return r.summary ? from_summary(r, r.summary->overruns) : std::string("-");
+  });
+  t.row("missed periods (daemon summary)", [&](const Run& r) {
+    return r.summary ? from_summary(r, r.summary->missed_periods) : std::string("-");
+  });
+  t.row("telemetry dropped (daemon summary)", [&](const Run& r) {
+    return r.summary ? from_summary(r, r.summary->telemetry_dropped) : std::string("-");
+  });
+  t.row("wake latency p50/p99/p99.9/max [us] (daemon, every tick)", [&](const Run& r) {
+    if (!r.summary || !r.summary->latency_us) return std::string("-");
+    const TimingSummary& s = *r.summary->latency_us;
+    return strf("%.0f / %.0f / %.0f / %.0f", s.p50_us, s.p99_us, s.p999_us, s.max_us);
+  });
+}
+
+void figures_section(std::ostringstream& md, const std::vector<Run>& runs,
+                     const std::vector<std::string>& overlays) {
+  md << "\n## Figures\n\n";
+  for (const std::string& f : overlays) md << "![" << f << "](" << f << ")\n\n";
+  for (const Run& r : runs) {
+    md << "### " << r.label << "\n\n";
+    for (const std::string& f : r.figures) md << "![" << f << "](" << f << ")\n\n";
+  }
+}
+
+}  // namespace
+
 std::string markdown(const std::vector<Run>& runs, const std::vector<std::string>& overlays,
                      const ReportOptions& o) {
   std::ostringstream md;
@@ -159,106 +290,25 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
       "with t >= %g s (the definition of ContourStats, which `armctl simulate --json` and "
       "armctld use); saturation is |u_i| >= %g V - 1e-9 over every row.\n\n",
       runs.size(), o.metrics.settle_s, o.metrics.u_limit_V);
-  md << "| | ";
-  for (const Run& r : runs) md << r.label << " | ";
-  md << "\n|---|";
-  for (std::size_t i = 0; i < runs.size(); ++i) md << "---:|";
-  md << "\n";
-  const auto row = [&](const std::string& name, auto cell) {
-    md << "| " << name << " | ";
-    for (const Run& r : runs) md << cell(r) << " | ";
-    md << "\n";
-  };
-  row("file", [](const Run& r) { return "`" + r.path + "`"; });
-  row("controller (inferred)", [](const Run& r) { return r.m.controller; });
-  row("source", [](const Run& r) { return std::string(r.m.has_timing ? "armctld" : "simulate"); });
-  row("rows / tick step", [](const Run& r) {
-    return strf("%zu / %llu", r.m.rows, static_cast<unsigned long long>(r.m.tick_step));
-  });
-  row("period T [ms]", [](const Run& r) {
-    return strf("%g%s", r.m.period_s * 1e3, r.m.period_inferred ? "" : " (assumed)");
-  });
-  row("Running [s]", [](const Run& r) { return strf("%.3f", r.m.running_s); });
-  row("final state / fault", [](const Run& r) {
-    return std::string(to_string(r.m.final_state)) +
-           (r.m.fault == FaultCode::kNone
-                ? ""
-                : strf(" / %s at t = %.3f s", to_string(r.m.fault), r.m.fault_t_s));
-  });
-  row("**contour p-p [mm]**", [](const Run& r) { return "**" + mm(r.m.contour_pp_m) + "**"; });
-  row("contour RMS [mm]", [](const Run& r) { return mm(r.m.contour_rms_m); });
-  row("contour p-p of the true position [mm] (sim)",
-      [](const Run& r) { return mm(r.m.contour_true_pp_m); });
-  row("samples after settle", [](const Run& r) {
-    return std::to_string(static_cast<unsigned long long>(r.m.contour_samples));
-  });
-  for (int j = 0; j < 2; ++j) {
-    row(strf("max abs(y_d%d - y%d) [mm]", j + 1, j + 1),
-        [j](const Run& r) { return mm(r.m.err_max_abs_m[j]); });
-    row(strf("RMS (y_d%d - y%d) [mm]", j + 1, j + 1),
-        [j](const Run& r) { return mm(r.m.err_rms_m[j]); });
-  }
-  row("max abs(u) after settle [V]",
-      [](const Run& r) { return strf("%.4f", r.m.max_abs_u_settled_V); });
-  row("max abs(u1), abs(u2), whole run [V]",
-      [](const Run& r) { return strf("%.4f, %.4f", r.m.max_abs_u_V[0], r.m.max_abs_u_V[1]); });
-  row(strf("time in saturation u1, u2 [s] (>= %g V)", o.metrics.u_limit_V),
-      [](const Run& r) { return strf("%.3f, %.3f", r.m.saturated_s[0], r.m.saturated_s[1]); });
+  RunTable table(md, runs);
+  table.head();
+  run_rows(table);
+  error_rows(table);
+  voltage_rows(table, o.metrics.u_limit_V);
   const bool any_timing =
       std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.m.has_timing; });
   if (any_timing) {
-    const auto t = [](const TimingSummary& s) {
-      return strf("%.0f / %.0f / %.0f / %.0f / %.1f", s.p50_us, s.p99_us, s.p999_us, s.max_us,
-                  s.mean_us);
-    };
-    row("wake latency p50/p99/p99.9/max/mean [us] (CSV)",
-        [&](const Run& r) { return r.m.has_timing ? t(r.m.latency_us) : std::string("-"); });
-    row("execution p50/p99/p99.9/max/mean [us] (CSV)",
-        [&](const Run& r) { return r.m.has_timing ? t(r.m.exec_us) : std::string("-"); });
-    row("overruns: rows with latency + exec >= T (CSV)", [](const Run& r) {
-      return r.m.has_timing ? std::to_string(static_cast<unsigned long long>(r.m.overrun_rows))
-                            : std::string("-");
-    });
-    row("ticks missing from the CSV (after an overrun / other)", [](const Run& r) {
-      if (!r.m.has_timing) return std::string("-");
-      if (r.m.tick_step != 1) return std::string("n/a (decimated)");
-      return strf("%llu (%llu / %llu)", static_cast<unsigned long long>(r.m.missing_ticks),
-                  static_cast<unsigned long long>(r.m.missing_after_overrun),
-                  static_cast<unsigned long long>(r.m.missing_other));
-    });
-    const auto from_summary = [](const Run&, const std::optional<unsigned long long>& v) {
-      return v ? std::to_string(*v) : std::string("-");
-    };
+    csv_timing_rows(table);
     const bool any_summary =
         std::any_of(runs.begin(), runs.end(), [](const Run& r) { return r.summary.has_value(); });
-    if (any_summary) {
-      row("overruns (daemon summary)", [&](const Run& r) {
-        return r.summary ? from_summary(r, r.summary->overruns) : std::string("-");
-      });
-      row("missed periods (daemon summary)", [&](const Run& r) {
-        return r.summary ? from_summary(r, r.summary->missed_periods) : std::string("-");
-      });
-      row("telemetry dropped (daemon summary)", [&](const Run& r) {
-        return r.summary ? from_summary(r, r.summary->telemetry_dropped) : std::string("-");
-      });
-      row("wake latency p50/p99/p99.9/max [us] (daemon, every tick)", [&](const Run& r) {
-        if (!r.summary || !r.summary->latency_us) return std::string("-");
-        const TimingSummary& s = *r.summary->latency_us;
-        return strf("%.0f / %.0f / %.0f / %.0f", s.p50_us, s.p99_us, s.p999_us, s.max_us);
-      });
-    }
+    if (any_summary) summary_rows(table);
     md << "\nTiming from the CSV covers only the rows in the file. An overrun in the daemon is "
           "exactly a row with latency + exec >= T; the periods it skips show as a tick-number "
           "gap right after that row, and a telemetry drop (ring full) as any other gap. With "
           "decimation the CSV cannot tell either. The daemon's own counters are in its "
           "`--summary` JSON (pass it with `--summary`).\n";
   }
-  md << "\n## Figures\n\n";
-  for (const std::string& f : overlays) md << "![" << f << "](" << f << ")\n\n";
-  for (const Run& r : runs) {
-    md << "### " << r.label << "\n\n";
-    for (const std::string& f : r.figures) md << "![" << f << "](" << f << ")\n\n";
-  }
+  figures_section(md, runs, overlays);
   return md.str();
 }
 
