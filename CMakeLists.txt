@@ -187,8 +187,11 @@ armctl_room(armctl_alloc_hook runtime/alloc/alloc_hook.h src/runtime/alloc/alloc
 # The daemon's pieces (supervisor, control server, peer access, backends) as a library, so
 # that the unit tests reach them; armctld is its main() and the allocation hook.
 add_library(armctl_daemon STATIC
-  src/daemon/backends.cpp src/daemon/control_server.cpp src/daemon/daemon.cpp
-  src/daemon/peer_access.cpp)
+  src/daemon/backends.cpp src/daemon/commands.cpp src/daemon/config_watch.cpp
+  src/daemon/control_server.cpp src/daemon/daemon.cpp src/daemon/daemon_files.cpp
+  src/daemon/daemon_log.cpp src/daemon/loop_events.cpp src/daemon/loop_thread.cpp
+  src/daemon/peer_access.cpp src/daemon/reload.cpp src/daemon/run_text.cpp
+  src/daemon/signals.cpp src/daemon/status.cpp)
 armctl_room(armctl_daemon daemon src/daemon)
 target_link_libraries(armctl_daemon PUBLIC armctl_protocol armctl_runtime
   PRIVATE armctl_alloc_hook spdlog::spdlog)

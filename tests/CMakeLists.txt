@@ -9,7 +9,7 @@ add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS} fuzz/fuzz_targets.cpp)
 target_include_directories(armctl_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_commands armctl_daemon
   armctl_protocol armctl_analysis armctl_tuning
-  GTest::gtest GTest::gtest_main yaml-cpp)
+  GTest::gtest GTest::gtest_main yaml-cpp spdlog::spdlog)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # The Comedi backend's logic runs against its fake device (tests/unit/test_comedi_*.cpp);

@@ -1,47 +1,37 @@
 #include "daemon/daemon.h"
 
-#include <fcntl.h>
-#include <grp.h>
 #include <malloc.h>
 #include <poll.h>
-#include <pthread.h>
-#include <signal.h>
-#include <spdlog/async.h>
-#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-#include <sys/inotify.h>
-#include <sys/signalfd.h>
-#include <sys/socket.h>
-#include <sys/stat.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <functional>
-#include <future>
 #include <memory>
 #include <thread>
 #include <vector>
 
-#ifdef ARMCTL_HAVE_SYSTEMD
-#include <systemd/sd-daemon.h>
-#endif
-
 #include "config/config.h"
 #include "config/input_file.h"
-#include "config/schema.h"
 #include "daemon/backends.h"
+#include "daemon/commands.h"
+#include "daemon/config_watch.h"
 #include "daemon/control_server.h"
+#include "daemon/daemon_files.h"
+#include "daemon/daemon_log.h"
+#include "daemon/loop_events.h"
+#include "daemon/loop_thread.h"
 #include "daemon/peer_access.h"
+#include "daemon/reload.h"
+#include "daemon/run_text.h"
+#include "daemon/signals.h"
+#include "daemon/status.h"
 #include "daemon/unique_fd.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
-#include "runtime/alloc/alloc_hook.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
 #include "runtime/last_resort.h"
@@ -64,57 +54,10 @@ double elapsed_s(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-void notify(const std::string& msg) {
-#ifdef ARMCTL_HAVE_SYSTEMD
-  sd_notify(0, msg.c_str());
-#else
-  (void)msg;
-#endif
-}
-
-// Writes text to path (create_new: never over an existing file), every step checked, the
-// close too: a full disk shows at the flush, not at the write. "" or what failed (strerror).
-std::string write_whole_file(const std::string& path, const std::string& text, bool create_new) {
-  errno = 0;
-  std::FILE* f = std::fopen(path.c_str(), create_new ? "wx" : "w");
-  const bool written = f != nullptr && std::fputs(text.c_str(), f) >= 0 && std::fflush(f) == 0 &&
-                       std::ferror(f) == 0;
-  const int write_errno = errno;
-  const bool closed = f != nullptr && std::fclose(f) == 0;
-  if (written && closed) return "";
-  return std::strerror(write_errno != 0 ? write_errno : (errno != 0 ? errno : EIO));
-}
-
-// Logs each real-time set-up step; false if any failed (an error under enforce, else a warning).
-bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce) {
-  bool ok = true;
-  for (const RtStep& s : steps) {
-    if (s.ok) {
-      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
-    } else {
-      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
-                  s.name, s.detail);
-      ok = false;
-    }
-  }
-  return ok;
-}
-
-std::string gains_json(const ControllerConfig& c) {
-  JsonObject o;
-  const auto add = [&o](const char* key, const Vec2& g) { o.add_pair(key, g(0), g(1)); };
-  if (c.type == ControllerKind::kSyntheticVelocity) {
-    for_each_gain(c.synthetic_velocity, add);
-  } else {
-    for_each_gain(c.inverse_dynamics, add);
-  }
-  return o.str();
-}
-
 class Daemon {
  public:
   Daemon(const DaemonOptions& opts, std::shared_ptr<const Config> cfg)
-      : opts_(opts), active_(std::move(cfg)) {}
+      : opts_(opts), config_(std::move(cfg)) {}
   int run();
 
  private:
@@ -126,13 +69,11 @@ class Daemon {
   int start_loop();
   int supervise();
   int finish(int exit_code);
-  void setup_logging();
   std::string handle(const Request& r, const PeerCredentials& peer);
   std::string status_json();
-  // {"minor": N, "major": N}: the loop thread's page faults since it began running.
-  std::string loop_page_faults_json() const;
   std::string reload(const std::string& file);
-  void finish_reload();
+  // The file a reload applied is the daemon's configuration file from now on.
+  void follow_config_file(const std::string& old_path);
   // Waits until the loop has taken what was handed to it (taken() true); false after a bounded
   // time.
   bool wait_for_loop(const std::function<bool()>& taken) const;
@@ -144,12 +85,9 @@ class Daemon {
   // Every wake-up: SIGTERM/SIGINT end the run; any number of SIGHUPs make one reload.
   void handle_signals();
   void watch_config();
-  void config_changed();
 
   DaemonOptions opts_;
-  std::shared_ptr<const Config> active_;
-  std::shared_ptr<const Config> pending_;
-  std::shared_ptr<spdlog::logger> log_;
+  ConfigSlot config_;  // in force, and a reload's until the loop takes it
   std::unique_ptr<Hal> hal_;
   std::unique_ptr<ControlCore> core_;
   MonotonicClock clock_;
@@ -157,208 +95,64 @@ class Daemon {
   std::unique_ptr<SpscRing<LoopEvent>> events_;
   std::unique_ptr<PeriodicLoop> loop_;
   std::unique_ptr<TelemetryWriter> writer_;
-  std::thread loop_thread_;
-  std::promise<void> loop_ready_;  // the loop thread's set-up is done (start_loop)
-  std::atomic<bool> loop_go_{false};
-  std::vector<RtStep> thread_steps_;
-  CpuPlan cpus_;              // the loop's CPU and everyone else's
-  int loop_tid_ = 0;          // the loop thread's kernel id, for its page-fault counters in /proc
-  bool loop_joined_ = false;  // faults_end_ is final (supervisor thread only)
-  PageFaults faults_begin_{}, faults_end_{};
-  std::uint64_t allocs_begin_ = 0;
+  LoopThread loop_thread_;  // after loop_: joined before loop_ goes
+  CpuPlan cpus_;            // the loop's CPU and everyone else's
   ControlServer server_;
   UniqueFd signal_fd_;
-  UniqueFd inotify_fd_;      // run.reload_on_change: the config file's directory
+  ConfigWatch watch_;        // run.reload_on_change: the config file's directory
   UniqueFd dma_latency_fd_;  // /dev/cpu_dma_latency, held open while the daemon runs
-  std::string watched_name_;
-  std::chrono::steady_clock::time_point reload_due_{};
-  bool reload_pending_ = false;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   std::string telemetry_path_;
   bool exiting_ = false;
   bool telemetry_error_logged_ = false;
   bool rt_ok_ = true;  // every real-time step so far succeeded
-  std::string last_fault_;
   std::uint64_t black_boxes_seen_ = 0;
   std::string black_box_file_;
   LoopState last_logged_state_ = LoopState::kReady;
 };
 
-// Every logged line passes through here: control characters in what came from outside (a
-// path, a request, a config value) are escaped, so that nothing logged can forge a line or
-// send a terminal escape.
-class PrintableSink final : public spdlog::sinks::sink {
- public:
-  explicit PrintableSink(std::shared_ptr<spdlog::sinks::sink> inner) : inner_(std::move(inner)) {}
-  void log(const spdlog::details::log_msg& msg) override {
-    const std::string_view text(msg.payload.data(), msg.payload.size());
-    const bool clean = std::none_of(text.begin(), text.end(), [](char ch) {
-      const auto c = static_cast<unsigned char>(ch);
-      return c < 0x20 || c == 0x7f;
-    });
-    if (clean) {
-      inner_->log(msg);
-      return;
-    }
-    const std::string safe = printable(std::string(text));
-    spdlog::details::log_msg copy(msg);
-    copy.payload = spdlog::string_view_t(safe.data(), safe.size());
-    inner_->log(copy);
-  }
-  void flush() override { inner_->flush(); }
-  void set_pattern(const std::string& pattern) override { inner_->set_pattern(pattern); }
-  void set_formatter(std::unique_ptr<spdlog::formatter> f) override {
-    inner_->set_formatter(std::move(f));
-  }
-
- private:
-  std::shared_ptr<spdlog::sinks::sink> inner_;
-};
-
-void Daemon::setup_logging() {
-  // The logger's thread inherits the supervisor's housekeeping CPUs; named for ps -L / top -H.
-  spdlog::init_thread_pool(8192, 1, [] { pthread_setname_np(pthread_self(), "armctl-log"); });
-  auto sink =
-      std::make_shared<PrintableSink>(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
-  log_ = std::make_shared<spdlog::async_logger>("armctld", sink, spdlog::thread_pool(),
-                                                spdlog::async_overflow_policy::overrun_oldest);
-  // Under systemd the journal stamps the time; keep the level.
-  log_->set_pattern(getenv("JOURNAL_STREAM") ? "<%l> %v" : "%H:%M:%S.%e %^%l%$ %v");
-  spdlog::set_default_logger(log_);
-}
-
-std::string Daemon::loop_page_faults_json() const {
-  PageFaults now = faults_end_;
-  if (!loop_joined_) {
-    const std::optional<PageFaults> live = task_page_faults(loop_tid_);
-    if (!live) return "null";
-    now = *live;
-  }
-  JsonObject o;
-  o.add("minor", static_cast<long long>(now.minor - faults_begin_.minor))
-      .add("major", static_cast<long long>(now.major - faults_begin_.major));
-  return o.str();
-}
-
 std::string Daemon::status_json() {
-  TickRecord r;
-  const bool have = loop_->last_record(r);
-  const Config& c = *active_;
-  const LoopCounters& n = loop_->counters();
-  JsonObject o;
-  o.add("ok", true)
-      .add("state", to_string(core_->state()))
-      .add("fault", to_string(core_->fault()))
-      .add("tick", static_cast<unsigned long long>(have ? r.tick : 0))
-      .add("ticks_run", static_cast<unsigned long long>(n.ticks.load()))
-      .add("uptime_s", elapsed_s(started_))
-      .add("t_s", have ? r.t_s : 0.0)
-      .add("overruns", static_cast<unsigned long long>(n.overruns.load()))
-      .add("missed_periods", static_cast<unsigned long long>(n.missed_periods.load()))
-      .add("telemetry_dropped", static_cast<unsigned long long>(n.telemetry_dropped.load()))
-      .add("telemetry_rows", static_cast<unsigned long long>(writer_->rows_written()))
-      .add("telemetry_file", telemetry_path_)
-      .add("telemetry_error", writer_->error())
-      .add("telemetry_rotations", static_cast<unsigned long long>(writer_->rotations()))
-      .add("telemetry_sink_dropped", static_cast<unsigned long long>(writer_->sink_dropped()))
-      .add("blackbox_file", black_box_file_)
-      .add("blackboxes", static_cast<unsigned long long>(black_boxes_seen_))
-      .raw("loop_allocations",
-           allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_) : "null")
-      .raw("loop_page_faults", loop_page_faults_json())
-      // Bytes of heap in use by the whole process (glibc's mallinfo2, on this thread): flat in
-      // steady state, so a soak sees a leak even inside the prefaulted, locked heap.
-      .add("heap_in_use_bytes", static_cast<unsigned long long>(mallinfo2().uordblks))
-      .raw("loop_cpu", cpus_.loop_cpu >= 0 ? std::to_string(cpus_.loop_cpu) : "null")
-      .add("housekeeping_cpus", cpu_list_text(cpus_.housekeeping))
-      .add("allowed_cpus", cpu_list_text(cpus_.allowed))
-      .add("hal", hal_->name())
-      .add("controller", to_string(c.controller.type))
-      .raw("gains", gains_json(c.controller))
-      .add("config_file", c.source_path)
-      .add("started_config_file", opts_.config_path)
-      .add("config_hash", c.hash)
-      .add("config_version", core_->config_version())
-      .add("config_applied_tick", static_cast<unsigned long long>(core_->applied_tick()))
-      .raw("wake_latency_us", timing_json(loop_->wake_latency().summary()))
-      .raw("exec_us", timing_json(loop_->exec_time().summary()))
-      .add_pair("q", r.q[0], r.q[1])
-      .add_pair("y", r.y[0], r.y[1])
-      .add_pair("y_d", r.yd[0], r.yd[1])
-      .add_pair("u", r.u[0], r.u[1])
-      .add("ec_m", r.ec_m)
-      .add("contour_pp_m", writer_->contour_pp_m())
-      .add("contour_rms_m", writer_->contour_rms_m())
-      .add("contour_true_pp_m", writer_->contour_true_pp_m())
-      .add("settle_s", kSettleS);
-  if (!have) o.add("note", "no tick has run yet");
-  return o.str();
+  StatusView v;
+  read_loop_status(*core_, *loop_, *writer_, v);
+  v.uptime_s = elapsed_s(started_);
+  v.telemetry_file = telemetry_path_;
+  v.blackbox_file = black_box_file_;
+  v.blackboxes = black_boxes_seen_;
+  v.loop_allocations = loop_thread_.allocations();
+  v.loop_page_faults = loop_thread_.page_faults();
+  v.heap_in_use_bytes = mallinfo2().uordblks;  // glibc's, on this thread
+  v.cpus = cpus_;
+  v.hal = hal_->name();
+  v.config = &config_.active();
+  v.started_config_file = opts_.config_path;
+  v.settle_s = kSettleS;
+  return armctl::status_json(v);
 }
 
 std::string Daemon::reload(const std::string& file) {
-  const std::string path = file.empty() ? active_->source_path : file;
-  const std::string old_path = active_->source_path;
-  if (pending_) return error_response("a reload is still being applied; try again");
-  ConfigResult res = load_config(path);
-  if (!res.config) {
-    std::string list = "[";
-    for (std::size_t i = 0; i < res.errors.size(); ++i) {
-      list += (i ? ",\"" : "\"") + json_escape(res.errors[i]) + "\"";
-    }
-    list += "]";
-    spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
-                 res.errors.size());
-    for (const auto& e : res.errors) spdlog::warn("  {}", e);
-    return JsonObject().add("ok", false).add("error", res.errors.front()).raw("errors", list).str();
-  }
-  const LoopState s = core_->state();
-  const bool moving = s == LoopState::kRunning || s == LoopState::kStopping;
-  if (std::string why = reload_refusal(*active_, *res.config, moving); !why.empty()) {
-    spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
-    return error_response(path + ": " + why);
-  }
-  pending_ = res.config;
-  // The tick at which validation finished, to report how soon the swap followed it.
-  TickRecord at_validation;
-  const std::uint64_t validated_tick = loop_->last_record(at_validation) ? at_validation.tick : 0;
-  const std::uint32_t before = core_->config_version();
-  if (!core_->offer_config(pending_.get())) {
-    pending_.reset();
-    return error_response("the loop has not taken the previous configuration yet");
-  }
-  // The loop takes it at the start of its next tick.
-  if (!wait_for_loop([&] { return core_->config_version() != before; })) {
-    return error_response(
-        "the loop did not take the new configuration in time; it will when "
-        "it next ticks");
-  }
-  finish_reload();
-  if (active_->source_path != old_path) {
-    // Defined: the file a reload applied is the daemon's configuration file from now on; SIGHUP,
-    // `armctl reload` without a file and run.reload_on_change all follow it.
-    spdlog::info("config file is now {} (was {}); SIGHUP and run.reload_on_change follow it",
-                 printable(active_->source_path), printable(old_path));
-    inotify_fd_.reset();
-    if (active_->run.reload_on_change) watch_config();
-  }
-  const auto tick = static_cast<unsigned long long>(core_->applied_tick());
-  spdlog::info("applied config {} ({}) at tick {}", active_->hash, path, tick);
-  char msg[128];
-  std::snprintf(msg, sizeof msg, "applied config %s at tick %llu", active_->hash.c_str(), tick);
-  return JsonObject()
-      .add("ok", true)
-      .add("message", msg)
-      .add("config_hash", active_->hash)
-      .add("config_version", core_->config_version())
-      .add("applied_tick", tick)
-      .add("ticks_after_validation", static_cast<unsigned long long>(tick - validated_tick))
-      .str();
+  const ReloadHooks hooks{
+      [this] {
+        TickRecord at_validation;
+        return loop_->last_record(at_validation) ? at_validation.tick : std::uint64_t{0};
+      },
+      [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
+      [this](const std::string& old_path) { follow_config_file(old_path); }};
+  return config_.reload(file, *core_, hooks);
+}
+
+void Daemon::follow_config_file(const std::string& old_path) {
+  // Defined: SIGHUP, `armctl reload` without a file and run.reload_on_change all follow it.
+  const Config& cfg = config_.active();
+  spdlog::info("config file is now {} (was {}); SIGHUP and run.reload_on_change follow it",
+               printable(cfg.source_path), printable(old_path));
+  watch_.stop();
+  if (cfg.run.reload_on_change) watch_config();
 }
 
 bool Daemon::wait_for_loop(const std::function<bool()>& taken) const {
   // A tick normally comes within a period; a loaded machine or a sanitizer build may take far
   // longer. A stalled loop is a fault of its own (loop.stall_limit_ms), so the wait is bounded.
-  const double limit_s = std::max(1.0, 100.0 * active_->loop.period_s);
+  const double limit_s = std::max(1.0, 100.0 * config_.active().loop.period_s);
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::microseconds(static_cast<std::int64_t>(limit_s * 1e6));
   while (!taken()) {
@@ -366,15 +160,6 @@ bool Daemon::wait_for_loop(const std::function<bool()>& taken) const {
     std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
   return true;
-}
-
-void Daemon::finish_reload() {
-  if (!pending_) return;
-  if (const Config* old = core_->take_retired()) {
-    (void)old;  // == active_.get(): freed below, off the loop thread
-    active_ = std::move(pending_);
-    pending_.reset();
-  }
 }
 
 std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
@@ -390,22 +175,9 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
     }
     return reload(r.file);
   }
-  const LoopState s = core_->state();
-  if (r.cmd == "start") {
-    if (s != LoopState::kReady) {
-      return error_response(std::string("cannot start in state ") + to_string(s) +
-                            (s == LoopState::kFault ? " (clear-fault first)" : ""));
-    }
-    core_->command(Command::kStart);
-  } else if (r.cmd == "stop") {
-    if (s != LoopState::kRunning) {
-      return error_response(std::string("nothing to stop in state ") + to_string(s));
-    }
-    core_->command(Command::kStop);
-  } else if (r.cmd == "clear-fault") {
-    if (s != LoopState::kFault) return error_response("no fault to clear");
-    core_->command(Command::kClearFault);
-  }
+  const CommandCheck c = check_command(r.cmd, core_->state());
+  if (!c.refusal.empty()) return error_response(c.refusal);
+  if (c.command != Command::kNone) core_->command(c.command);
   // The loop takes a command at its next tick. Wait for that, so that the next request,
   // pipelined or not, sees the state this one left: `start` then `stop` in one write stops the
   // arm it started.
@@ -417,22 +189,17 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
 void Daemon::drain_events() {
   LoopEvent ev;
   while (events_->pop(ev)) {
-    if (ev.config_applied) {
-      spdlog::info("tick {}: configuration version {} in force", ev.tick, ev.config_version);
-    }
-    if (ev.state == LoopState::kFault) {
-      last_fault_ = to_string(ev.fault);
-      spdlog::error("tick {}: FAULT: {}; outputs at 0 V, latched until clear-fault", ev.tick,
-                    to_string(ev.fault));
-      if (ev.fault == FaultCode::kHalRead || ev.fault == FaultCode::kHalWrite) {
-        spdlog::error("HAL {}: {}", hal_->name(), hal_->last_error());
+    const EventReport report =
+        describe_event(ev, last_logged_state_, hal_->name(), hal_->last_error());
+    for (const EventLine& line : report.lines) {
+      if (line.error) {
+        spdlog::error("{}", line.text);
+      } else {
+        spdlog::info("{}", line.text);
       }
-    } else if (ev.state != last_logged_state_) {
-      spdlog::info("tick {}: state {}", ev.tick, to_string(ev.state));
     }
     last_logged_state_ = ev.state;
-    notify(std::string("STATUS=") + to_string(ev.state) +
-           (ev.state == LoopState::kFault ? std::string(": ") + to_string(ev.fault) : ""));
+    notify(report.notify);
   }
 }
 
@@ -453,83 +220,31 @@ void Daemon::finish_black_box() {
     }
   };
   write_beside(path + ".status.json", status_json() + "\n");
-  write_beside(path + ".yaml", active_->text);
+  write_beside(path + ".yaml", config_.active().text);
   spdlog::error(
       "black box: {} (the last {} s of ticks up to the fault; status and config beside it)", path,
-      active_->blackbox.seconds);
+      config_.active().blackbox.seconds);
 }
 
 void Daemon::live_line() {
   TickRecord r;
   if (!loop_->last_record(r)) return;
-  const TimingSummary lat = loop_->wake_latency().summary();
-  const TimingSummary ex = loop_->exec_time().summary();
-  const double pp = writer_->contour_pp_m();
-  char pp_text[32];
-  if (std::isnan(pp)) {
-    std::snprintf(pp_text, sizeof pp_text, "(settling) ");  // no sample after settle_s yet
-  } else {
-    std::snprintf(pp_text, sizeof pp_text, "%.6f m", pp);
-  }
-  std::printf(
-      "[%7.1f s] %-8s tick %8llu  t %6.2f s  ec %+9.6f m  p-p %s  latency p99 %4.0f us  "
-      "exec p99 %3.0f us  overruns %llu  drops %llu\n",
-      elapsed_s(started_), to_string(r.state), static_cast<unsigned long long>(r.tick), r.t_s,
-      r.ec_m, pp_text, lat.p99_us, ex.p99_us,
-      static_cast<unsigned long long>(loop_->counters().overruns.load()),
-      static_cast<unsigned long long>(loop_->counters().telemetry_dropped.load()));
+  LiveFigures f = live_figures(r, *loop_, *writer_);
+  f.uptime_s = elapsed_s(started_);
+  std::fputs(live_line_text(f).c_str(), stdout);
   std::fflush(stdout);
 }
 
-// run.reload_on_change: watch the directory, not the file, because editors save by writing a
-// new file and renaming it over the old one.
-void Daemon::watch_config() {
-  const std::string& path = active_->source_path;
-  const auto slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
-  watched_name_ = slash == std::string::npos ? path : path.substr(slash + 1);
-  inotify_fd_.reset(inotify_init1(IN_NONBLOCK | IN_CLOEXEC));
-  if (!inotify_fd_.valid() ||
-      inotify_add_watch(inotify_fd_.get(), dir.c_str(), IN_CLOSE_WRITE | IN_MOVED_TO) < 0) {
-    spdlog::warn("run.reload_on_change: cannot watch {}: {}; reload by SIGHUP or armctl reload",
-                 dir, std::strerror(errno));
-    inotify_fd_.reset();
-    return;
-  }
-  spdlog::info("run.reload_on_change: reloading {} when it is written", path);
-}
-
-void Daemon::config_changed() {
-  alignas(inotify_event) char buf[4096];
-  ssize_t n;
-  while ((n = read(inotify_fd_.get(), buf, sizeof buf)) > 0) {
-    for (char* p = buf; p < buf + n;) {
-      const auto* ev = reinterpret_cast<const inotify_event*>(p);
-      if (ev->len > 0 && watched_name_ == ev->name) {
-        // An editor may write in several steps; reload once it has been quiet for 200 ms.
-        reload_pending_ = true;
-        reload_due_ = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
-      }
-      p += sizeof(inotify_event) + ev->len;
-    }
-  }
-}
+void Daemon::watch_config() { (void)watch_.watch(config_.active().source_path); }
 
 void Daemon::handle_signals() {
-  signalfd_siginfo si{};
-  bool hup = false;
-  // A bounded number per wake-up: a signal storm cannot hold the supervisor here.
-  for (int i = 0;
-       i < 64 && read(signal_fd_.get(), &si, sizeof si) == static_cast<ssize_t>(sizeof si); ++i) {
-    if (si.ssi_signo == SIGHUP) {
-      hup = true;
-    } else if (!exiting_) {
-      spdlog::info("{}: stopping safely", strsignal(static_cast<int>(si.ssi_signo)));
-      exiting_ = true;
-    }
+  const SignalsRead sig = read_signals(signal_fd_.get());
+  if (sig.stop_signal != 0 && !exiting_) {
+    spdlog::info("{}: stopping safely", strsignal(sig.stop_signal));
+    exiting_ = true;
   }
-  if (hup && !exiting_) {
-    spdlog::info("SIGHUP: reloading {}", printable(active_->source_path));
+  if (sig.hup && !exiting_) {
+    spdlog::info("SIGHUP: reloading {}", printable(config_.active().source_path));
     spdlog::info("reload: {}", reload(""));
   }
 }
@@ -541,15 +256,14 @@ void Daemon::shutdown_loop() {
   // 0 V on its way out in any case).
   const auto limit =
       std::chrono::steady_clock::now() +
-      std::chrono::milliseconds(static_cast<int>(active_->run.stop_ramp_s * 1e3) + 1000);
+      std::chrono::milliseconds(static_cast<int>(config_.active().run.stop_ramp_s * 1e3) + 1000);
   while (std::chrono::steady_clock::now() < limit) {
     const LoopState now = core_->state();
     if (now == LoopState::kReady || now == LoopState::kFault) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   loop_->request_exit();
-  if (loop_thread_.joinable()) loop_thread_.join();
-  loop_joined_ = true;
+  loop_thread_.join();
   drain_events();
   writer_->stop();
   finish_black_box();  // one the last drain wrote
@@ -562,23 +276,16 @@ int Daemon::run() {
 }
 
 int Daemon::set_up() {
-  // Signals go to the signalfd only: block them before any thread starts (threads inherit the
-  // mask; the logger's thread pool is the first).
-  sigset_t mask;
-  sigemptyset(&mask);
-  sigaddset(&mask, SIGTERM);
-  sigaddset(&mask, SIGINT);
-  sigaddset(&mask, SIGHUP);
-  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-  signal_fd_.reset(signalfd(-1, &mask, SFD_CLOEXEC | SFD_NONBLOCK));
+  // Signals go to the signalfd only: blocked before any thread starts (the logger's thread
+  // pool is the first).
+  signal_fd_ = block_daemon_signals();
 
   // Before any other thread starts, so that each inherits it: this (the supervisor) and every
   // thread but the loop run off the loop's CPU.
-  const Config& cfg = *active_;
+  const Config& cfg = config_.active();
   cpus_ = plan_cpus(cfg.loop.cpu, allowed_cpus());
   const int housekeeping_err = set_thread_cpus(cpus_.housekeeping);
-  setup_logging();
+  start_daemon_logging();
   spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path, cfg.hash,
                to_string(cfg.hal.backend), to_string(cfg.controller.type));
 
@@ -597,16 +304,7 @@ int Daemon::set_up() {
 #else
   ProcessRt prt = setup_process_realtime(kHeapPrefault);
 #endif
-  if (housekeeping_err != 0) {
-    prt.steps.push_back(
-        {"housekeeping affinity", false,
-         "CPUs " + cpu_list_text(cpus_.housekeeping) + ": " + std::strerror(housekeeping_err)});
-  } else {
-    prt.steps.push_back({"housekeeping affinity", true,
-                         "supervisor, telemetry, logger on CPUs " +
-                             cpu_list_text(cpus_.housekeeping) +
-                             (cpus_.shared ? " (the loop's CPU is the only one: shared)" : "")});
-  }
+  prt.steps.push_back(housekeeping_step(cpus_, housekeeping_err));
   dma_latency_fd_.reset(prt.dma_latency_fd);
   rt_ok_ = log_rt_steps(prt.steps, enforce);
   if (!rt_ok_ && enforce) {
@@ -618,7 +316,7 @@ int Daemon::set_up() {
 }
 
 int Daemon::set_up_io() {
-  const Config& cfg = *active_;
+  const Config& cfg = config_.active();
   telemetry_path_ = opts_.telemetry_path.empty() ? cfg.telemetry.path : opts_.telemetry_path;
   telemetry_ring_ = std::make_unique<SpscRing<TickRecord>>(kTelemetryCapacity);
   events_ = std::make_unique<SpscRing<LoopEvent>>(kEventCapacity);
@@ -633,14 +331,7 @@ int Daemon::set_up_io() {
     return 2;
   }
   if (cfg.blackbox.seconds > 0.0) {
-    // systemd's StateDirectory= (/var/lib/armctl), else /tmp; STATE_DIRECTORY may list several.
-    std::string dir = cfg.blackbox.dir;
-    if (dir.empty()) {
-      const char* state = std::getenv("STATE_DIRECTORY");
-      dir = state != nullptr && *state != '\0'
-                ? std::string(state).substr(0, std::string(state).find(':'))
-                : "/tmp";
-    }
+    const std::string dir = black_box_dir(cfg.blackbox.dir, std::getenv("STATE_DIRECTORY"));
     writer_->set_black_box(
         {static_cast<std::size_t>(std::ceil(cfg.blackbox.seconds / cfg.loop.period_s)), dir});
     spdlog::info("black box: the last {} s of ticks go to {} on a fault", cfg.blackbox.seconds,
@@ -666,34 +357,15 @@ int Daemon::set_up_io() {
 }
 
 int Daemon::start_loop() {
-  const Config& cfg = *active_;
-  // The promise is a member, not a local: set_value() may still touch the shared state after
-  // wait() returns, so it must outlive this function (the thread is joined before it goes).
-  auto ready = loop_ready_.get_future();
-  const int priority = cfg.loop.priority;
-  loop_thread_ = std::thread([this, priority] {
-    pthread_setname_np(pthread_self(), "armctl-loop");
-    thread_steps_ = setup_thread_realtime(priority, cpus_.loop_cpu, kStackPrefault);
-    last_resort_alt_stack();
-    // The baselines are taken before set_value(), which orders them before every read of them
-    // by the supervisor (status). The thread then only spins until the go, touching nothing new.
-    loop_tid_ = static_cast<int>(gettid());
-    faults_begin_ = thread_page_faults();
-    allocs_begin_ = counted_allocations();
-    loop_ready_.set_value();
-    while (!loop_go_.load(std::memory_order_acquire)) std::this_thread::yield();
-    count_allocations_on_this_thread(true);
-    loop_->run();
-    count_allocations_on_this_thread(false);
-    faults_end_ = thread_page_faults();
-  });
-  ready.wait();
+  const Config& cfg = config_.active();
+  const std::vector<RtStep> thread_steps = loop_thread_.start(
+      [this] { loop_->run(); }, cfg.loop.priority, cpus_.loop_cpu, kStackPrefault);
   const bool enforce = cfg.loop.realtime == RealtimePolicy::kEnforce;
-  rt_ok_ = log_rt_steps(thread_steps_, enforce) && rt_ok_;
+  rt_ok_ = log_rt_steps(thread_steps, enforce) && rt_ok_;
   if (!rt_ok_ && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
     loop_->request_exit();
-    loop_go_.store(true);
+    loop_thread_.release();
     loop_thread_.join();
     disarm_last_resort();
     writer_->stop();
@@ -701,7 +373,7 @@ int Daemon::start_loop() {
     spdlog::shutdown();
     return 2;
   }
-  loop_go_.store(true, std::memory_order_release);
+  loop_thread_.release();
   if (cfg.run.autostart) {
     core_->command(Command::kStart);
     spdlog::info("run.autostart: tracking starts now");
@@ -714,12 +386,7 @@ int Daemon::start_loop() {
 }
 
 int Daemon::supervise() {
-  std::uint64_t watchdog_usec = 0;
-#ifdef ARMCTL_HAVE_SYSTEMD
-  if (sd_watchdog_enabled(0, &watchdog_usec) <= 0) watchdog_usec = 0;
-#endif
-  std::uint64_t last_ticks = 0;
-  auto last_ping = std::chrono::steady_clock::now();
+  Watchdog watchdog(Watchdog::systemd_interval_us(), std::chrono::steady_clock::now());
   auto last_live = std::chrono::steady_clock::now();
   int exit_code = 0;
   std::vector<pollfd> fds;
@@ -727,15 +394,14 @@ int Daemon::supervise() {
   while (!exiting_) {
     fds.clear();
     fds.push_back({signal_fd_.get(), POLLIN, 0});
-    fds.push_back({inotify_fd_.get(), POLLIN, 0});  // poll ignores a negative fd
+    fds.push_back({watch_.fd(), POLLIN, 0});  // poll ignores a negative fd
     server_.add_pollfds(fds);
     // Requests left over from the last wake-up's budget: look at the signals and go on.
     (void)poll(fds.data(), fds.size(), server_.has_queued_work() ? 0 : 50);
     if (fds[0].revents & POLLIN) handle_signals();
-    if (fds[1].revents & POLLIN) config_changed();
-    if (reload_pending_ && std::chrono::steady_clock::now() >= reload_due_) {
-      reload_pending_ = false;
-      spdlog::info("{} changed: reloading", active_->source_path);
+    if (fds[1].revents & POLLIN) watch_.on_readable(std::chrono::steady_clock::now());
+    if (watch_.take_due(std::chrono::steady_clock::now())) {
+      spdlog::info("{} changed: reloading", config_.active().source_path);
       spdlog::info("reload: {}", reload(""));
     }
     if (!exiting_) {
@@ -743,7 +409,7 @@ int Daemon::supervise() {
         return handle(r, peer);
       });
     }
-    finish_reload();
+    config_.finish(*core_);
     drain_events();
     finish_black_box();
     if (!telemetry_error_logged_) {
@@ -754,12 +420,8 @@ int Daemon::supervise() {
     }
     if (const Config* stray = core_->take_retired()) (void)stray;  // none expected
 
-    const std::uint64_t ticks = loop_->counters().ticks.load();
-    if (watchdog_usec > 0 && ticks != last_ticks &&
-        elapsed_s(last_ping) * 1e6 >= static_cast<double>(watchdog_usec) / 2.0) {
-      notify("WATCHDOG=1");  // only while the loop makes progress
-      last_ticks = ticks;
-      last_ping = std::chrono::steady_clock::now();
+    if (watchdog.ping_due(loop_->counters().ticks.load(), std::chrono::steady_clock::now())) {
+      notify("WATCHDOG=1");
     }
     if (opts_.live && elapsed_s(last_live) >= 1.0) {
       live_line();
@@ -787,9 +449,6 @@ int Daemon::finish(int exit_code) {
   // The loop wrote 0 V on its way out; the HAL stays open until the process ends, so a crash
   // from here on still writes 0 V (harmless twice).
   const std::string summary = status_json();
-  const TimingSummary lat = loop_->wake_latency().summary();
-  const TimingSummary ex = loop_->exec_time().summary();
-  const auto& n = loop_->counters();
   if (!opts_.summary_path.empty()) {
     if (const std::string e = write_whole_file(opts_.summary_path, summary + "\n", false);
         !e.empty()) {
@@ -797,24 +456,12 @@ int Daemon::finish(int exit_code) {
       exit_code = 1;
     }
   }
-  std::printf(
-      "armctld: stopped at 0 V after %.1f s, %llu ticks, state %s\n"
-      "  contouring error after %.0f s: p-p %.6f m, rms %.6f m\n"
-      "  wake-up latency [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
-      "  execution time  [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
-      "  overruns %llu, missed periods %llu, telemetry dropped %llu, rows written %llu\n"
-      "  loop thread: %s allocations, %ld minor / %ld major page faults while running\n",
-      elapsed_s(started_), static_cast<unsigned long long>(n.ticks.load()),
-      to_string(core_->state()), kSettleS, writer_->contour_pp_m(), writer_->contour_rms_m(),
-      lat.min_us, lat.mean_us, lat.p50_us, lat.p99_us, lat.p999_us, lat.max_us, ex.min_us,
-      ex.mean_us, ex.p50_us, ex.p99_us, ex.p999_us, ex.max_us,
-      static_cast<unsigned long long>(n.overruns.load()),
-      static_cast<unsigned long long>(n.missed_periods.load()),
-      static_cast<unsigned long long>(n.telemetry_dropped.load()),
-      static_cast<unsigned long long>(writer_->rows_written()),
-      allocations_counted() ? std::to_string(counted_allocations() - allocs_begin_).c_str()
-                            : "(not counted: sanitizer build)",
-      faults_end_.minor - faults_begin_.minor, faults_end_.major - faults_begin_.major);
+  ExitFigures f = exit_figures(*core_, *loop_, *writer_);
+  f.uptime_s = elapsed_s(started_);
+  f.settle_s = kSettleS;
+  f.loop_allocations = loop_thread_.allocations();
+  f.loop_page_faults = loop_thread_.final_page_faults();
+  std::fputs(exit_summary_text(f).c_str(), stdout);
   std::fflush(stdout);
   if (const std::string e = writer_->error(); !e.empty()) {
     // The run's record is incomplete: say so at the end too, and fail the run.
@@ -822,7 +469,7 @@ int Daemon::finish(int exit_code) {
     exit_code = 1;
   }
   server_.close();
-  inotify_fd_.reset();
+  watch_.stop();
   disarm_last_resort();  // hal_ goes with this object
   dma_latency_fd_.reset();
   spdlog::info("armctld: exit {}", exit_code);

@@ -1,0 +1,19 @@
+// The control protocol's commands to the loop (start, stop, clear-fault): which Command each
+// is, and whether the loop's state allows it now.
+#pragma once
+
+#include <string>
+
+#include "runtime/control_core.h"
+
+namespace armctl {
+
+struct CommandCheck {
+  Command command = Command::kNone;  // kNone: not a command to the loop
+  std::string refusal;               // "": allowed (the reply's error otherwise)
+};
+
+// start from Ready, stop from Running, clear-fault from Fault; any other name is kNone.
+[[nodiscard]] CommandCheck check_command(const std::string& cmd, LoopState s);
+
+}  // namespace armctl

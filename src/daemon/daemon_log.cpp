@@ -1,0 +1,100 @@
+#include "daemon/daemon_log.h"
+
+#include <pthread.h>
+#include <spdlog/async.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <string_view>
+
+#ifdef ARMCTL_HAVE_SYSTEMD
+#include <systemd/sd-daemon.h>
+#endif
+
+#include "config/input_file.h"
+
+namespace armctl {
+
+void PrintableSink::log(const spdlog::details::log_msg& msg) {
+  const std::string_view text(msg.payload.data(), msg.payload.size());
+  const bool clean = std::none_of(text.begin(), text.end(), [](char ch) {
+    const auto c = static_cast<unsigned char>(ch);
+    return c < 0x20 || c == 0x7f;
+  });
+  if (clean) {
+    inner_->log(msg);
+    return;
+  }
+  const std::string safe = printable(std::string(text));
+  spdlog::details::log_msg copy(msg);
+  copy.payload = spdlog::string_view_t(safe.data(), safe.size());
+  inner_->log(copy);
+}
+
+void start_daemon_logging() {
+  // The logger's thread inherits the supervisor's housekeeping CPUs; named for ps -L / top -H.
+  spdlog::init_thread_pool(8192, 1, [] { pthread_setname_np(pthread_self(), "armctl-log"); });
+  auto sink =
+      std::make_shared<PrintableSink>(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  auto log = std::make_shared<spdlog::async_logger>("armctld", sink, spdlog::thread_pool(),
+                                                    spdlog::async_overflow_policy::overrun_oldest);
+  // Under systemd the journal stamps the time; keep the level.
+  log->set_pattern(getenv("JOURNAL_STREAM") ? "<%l> %v" : "%H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_default_logger(log);
+}
+
+bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce) {
+  bool ok = true;
+  for (const RtStep& s : steps) {
+    if (s.ok) {
+      spdlog::info("real-time: {}: ok ({})", s.name, s.detail);
+    } else {
+      spdlog::log(enforce ? spdlog::level::err : spdlog::level::warn, "real-time: {}: FAILED: {}",
+                  s.name, s.detail);
+      ok = false;
+    }
+  }
+  return ok;
+}
+
+RtStep housekeeping_step(const CpuPlan& cpus, int error) {
+  if (error != 0) {
+    return {"housekeeping affinity", false,
+            "CPUs " + cpu_list_text(cpus.housekeeping) + ": " + std::strerror(error)};
+  }
+  return {"housekeeping affinity", true,
+          "supervisor, telemetry, logger on CPUs " + cpu_list_text(cpus.housekeeping) +
+              (cpus.shared ? " (the loop's CPU is the only one: shared)" : "")};
+}
+
+std::uint64_t Watchdog::systemd_interval_us() {
+  std::uint64_t usec = 0;
+#ifdef ARMCTL_HAVE_SYSTEMD
+  if (sd_watchdog_enabled(0, &usec) <= 0) usec = 0;
+#endif
+  return usec;
+}
+
+bool Watchdog::ping_due(std::uint64_t ticks, Clock::time_point now) {
+  const double since_us = std::chrono::duration<double>(now - last_ping_).count() * 1e6;
+  if (interval_us_ == 0 || ticks == last_ticks_ ||
+      since_us < static_cast<double>(interval_us_) / 2.0) {
+    return false;
+  }
+  last_ticks_ = ticks;
+  last_ping_ = now;
+  return true;
+}
+
+void notify(const std::string& msg) {
+#ifdef ARMCTL_HAVE_SYSTEMD
+  sd_notify(0, msg.c_str());
+#else
+  (void)msg;
+#endif
+}
+
+}  // namespace armctl

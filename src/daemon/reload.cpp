@@ -1,0 +1,96 @@
+#include "daemon/reload.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+
+#include "config/schema.h"
+#include "protocol/json.h"
+#include "protocol/protocol.h"
+
+namespace armctl {
+
+namespace {
+
+// {"ok": false, "error": the first, "errors": [all]}: a file's errors, each "file:line:col: ...".
+std::string errors_reply(const std::vector<std::string>& errors) {
+  std::string list = "[";
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    list += (i ? ",\"" : "\"") + json_escape(errors[i]) + "\"";
+  }
+  list += "]";
+  return JsonObject().add("ok", false).add("error", errors.front()).raw("errors", list).str();
+}
+
+// The reply to an applied reload; ticks_after_validation: how soon the swap followed it.
+std::string applied_reply(const Config& active, const std::string& path, const ControlCore& core,
+                          std::uint64_t validated_tick) {
+  const auto tick = static_cast<unsigned long long>(core.applied_tick());
+  spdlog::info("applied config {} ({}) at tick {}", active.hash, path, tick);
+  char msg[128];
+  std::snprintf(msg, sizeof msg, "applied config %s at tick %llu", active.hash.c_str(), tick);
+  return JsonObject()
+      .add("ok", true)
+      .add("message", msg)
+      .add("config_hash", active.hash)
+      .add("config_version", core.config_version())
+      .add("applied_tick", tick)
+      .add("ticks_after_validation", static_cast<unsigned long long>(tick - validated_tick))
+      .str();
+}
+
+}  // namespace
+
+ReloadCandidate validate_reload(const std::string& path, const Config& running,
+                                const ControlCore& core) {
+  ConfigResult res = load_config(path);
+  if (!res.config) {
+    spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
+                 res.errors.size());
+    for (const auto& e : res.errors) spdlog::warn("  {}", e);
+    return {nullptr, errors_reply(res.errors)};
+  }
+  const LoopState s = core.state();
+  const bool moving = s == LoopState::kRunning || s == LoopState::kStopping;
+  if (std::string why = reload_refusal(running, *res.config, moving); !why.empty()) {
+    spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
+    return {nullptr, error_response(path + ": " + why)};
+  }
+  return {res.config, ""};
+}
+
+std::string ConfigSlot::reload(const std::string& file, ControlCore& core,
+                               const ReloadHooks& hooks) {
+  const std::string path = file.empty() ? active_->source_path : file;
+  const std::string old_path = active_->source_path;
+  if (pending_) return error_response("a reload is still being applied; try again");
+  ReloadCandidate next = validate_reload(path, *active_, core);
+  if (!next.config) return next.refusal;
+  pending_ = std::move(next.config);
+  const std::uint64_t validated_tick = hooks.last_tick();
+  const std::uint32_t before = core.config_version();
+  if (!core.offer_config(pending_.get())) {
+    pending_.reset();
+    return error_response("the loop has not taken the previous configuration yet");
+  }
+  // The loop takes it at the start of its next tick.
+  if (!hooks.wait_for_loop([&] { return core.config_version() != before; })) {
+    return error_response(
+        "the loop did not take the new configuration in time; it will when "
+        "it next ticks");
+  }
+  finish(core);
+  if (active_->source_path != old_path) hooks.file_changed(old_path);
+  return applied_reply(*active_, path, core, validated_tick);
+}
+
+void ConfigSlot::finish(ControlCore& core) {
+  if (!pending_) return;
+  if (const Config* old = core.take_retired()) {
+    (void)old;  // == active_.get(): freed below, off the loop thread
+    active_ = std::move(pending_);
+    pending_.reset();
+  }
+}
+
+}  // namespace armctl

@@ -1,0 +1,30 @@
+// The loop's commands and the states that allow them (daemon/commands.h).
+#include <gtest/gtest.h>
+
+#include "daemon/commands.h"
+
+namespace armctl {
+namespace daemon_commands_test {
+
+TEST(DaemonCommands, EachCommandOnlyFromItsState) {
+  EXPECT_EQ(check_command("start", LoopState::kReady).command, Command::kStart);
+  EXPECT_EQ(check_command("start", LoopState::kReady).refusal, "");
+  EXPECT_EQ(check_command("stop", LoopState::kRunning).command, Command::kStop);
+  EXPECT_EQ(check_command("clear-fault", LoopState::kFault).command, Command::kClearFault);
+
+  const CommandCheck from_fault = check_command("start", LoopState::kFault);
+  EXPECT_EQ(from_fault.command, Command::kNone);
+  EXPECT_EQ(from_fault.refusal, "cannot start in state Fault (clear-fault first)");
+  EXPECT_EQ(check_command("start", LoopState::kRunning).refusal, "cannot start in state Running");
+  EXPECT_EQ(check_command("stop", LoopState::kReady).refusal, "nothing to stop in state Ready");
+  EXPECT_EQ(check_command("clear-fault", LoopState::kReady).refusal, "no fault to clear");
+}
+
+TEST(DaemonCommands, OtherRequestsAreNoCommandToTheLoop) {
+  const CommandCheck c = check_command("status", LoopState::kRunning);
+  EXPECT_EQ(c.command, Command::kNone);
+  EXPECT_EQ(c.refusal, "");
+}
+
+}  // namespace daemon_commands_test
+}  // namespace armctl

@@ -1,0 +1,47 @@
+// The daemon's own files (daemon/daemon_files.h): whole-file writes that report their failure,
+// never over a black box's existing file, and where black boxes go.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "daemon/daemon_files.h"
+
+namespace armctl {
+namespace daemon_files_test {
+
+std::string read_back(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(DaemonFiles, WritesTheWholeTextAndRefusesToReplaceWhenCreatingNew) {
+  char tmpl[] = "/tmp/armctl-files-XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl), nullptr);
+  const std::string dir = tmpl;
+  const std::string path = dir + "/summary.json";
+  EXPECT_EQ(write_whole_file(path, "{\"ok\":true}\n", true), "");
+  EXPECT_EQ(read_back(path), "{\"ok\":true}\n");
+  EXPECT_EQ(write_whole_file(path, "other\n", true), "File exists");
+  EXPECT_EQ(read_back(path), "{\"ok\":true}\n") << "an existing file is left alone";
+  EXPECT_EQ(write_whole_file(path, "replaced\n", false), "");
+  EXPECT_EQ(read_back(path), "replaced\n");
+  EXPECT_EQ(write_whole_file(dir + "/no/such/dir/x", "x", false), "No such file or directory");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(DaemonFiles, BlackBoxDirIsConfiguredElseSystemdsStateDirectoryElseTmp) {
+  EXPECT_EQ(black_box_dir("/srv/boxes", "/var/lib/armctl"), "/srv/boxes");
+  EXPECT_EQ(black_box_dir("", "/var/lib/armctl"), "/var/lib/armctl");
+  EXPECT_EQ(black_box_dir("", "/var/lib/armctl:/var/lib/other"), "/var/lib/armctl");
+  EXPECT_EQ(black_box_dir("", ""), "/tmp");
+  EXPECT_EQ(black_box_dir("", nullptr), "/tmp");
+}
+
+}  // namespace daemon_files_test
+}  // namespace armctl
