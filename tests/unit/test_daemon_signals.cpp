@@ -1,7 +1,7 @@
 // The supervisor's signals (daemon/signals.h), on a thread of their own so that the rest of the
 // suite keeps its signal mask: they arrive through the signalfd, SIGHUPs fold into one.
 #include <gtest/gtest.h>
-#include <pthread.h>
+#include <unistd.h>
 
 #include <csignal>
 #include <thread>
@@ -20,10 +20,9 @@ TEST(DaemonSignals, BlockedSignalsAreReadFromTheFdHupsFoldedFirstStopKept) {
     if (!fd_ok) return;
     before = read_signals(fd.get());
     // Thread-directed, so that no other thread of the suite is asked to take them; blocked,
-    // they stay pending for the signalfd.
-    pthread_kill(pthread_self(), SIGHUP);
-    pthread_kill(pthread_self(), SIGINT);
-    pthread_kill(pthread_self(), SIGTERM);
+    // they stay pending for the signalfd (and terminate nothing).
+    const pid_t pid = getpid(), tid = gettid();
+    for (const int sig : {SIGHUP, SIGINT, SIGTERM}) tgkill(pid, tid, sig);
     got = read_signals(fd.get());
   });
   t.join();
