@@ -119,68 +119,48 @@ struct CompareFlags {
   bool json = false;
 };
 
-int compare(const CompareFlags& f) {
-  std::string path = ARMCTL_DEFAULT_SIM_CONFIG;
-  if (access(path.c_str(), R_OK) != 0) path = ARMCTL_INSTALLED_SIM_CONFIG;
-  if (f.config) path = *f.config;
-  const auto base = load_config_or_throw(path);
-  const SimulationOptions opt = f.length.options();
+struct CompareRow {
+  int counts;
+  double phase;  // encoder phase of both joints; NaN for exact positions
+  SimulationResult id, sv;
+};
 
-  struct Row {
-    int counts;
-    double phase;  // encoder phase of both joints; NaN for exact positions
-    SimulationResult id, sv;
-  };
-  std::vector<Row> rows;
-  const double cfg_phase = base->plant.encoder_phase(0);
-  const double other_phase = cfg_phase == 0.0 ? 0.5 : 0.0;
-  for (const auto& [counts, phase] : std::vector<std::pair<int, double>>{{2000, cfg_phase},
-                                                                         {8000, cfg_phase},
-                                                                         {2000, other_phase},
-                                                                         {8000, other_phase},
-                                                                         {0, NAN}}) {
-    Config cfg = *base;
-    cfg.plant.counts_per_rev = counts;
-    if (!std::isnan(phase)) cfg.plant.encoder_phase << phase, phase;
-    Row row{counts, phase, {}, {}};
-    cfg.controller.type = ControllerKind::kInverseDynamics;
-    row.id = run_offline(cfg, opt);
-    cfg.controller.type = ControllerKind::kSyntheticVelocity;
-    row.sv = run_offline(cfg, opt);
-    rows.push_back(row);
+double improvement(double id, double sv) { return 100.0 * (id - sv) / id; }
+
+void print_compare_json(const std::vector<CompareRow>& rows, const std::string& path,
+                        const SimulationOptions& opt) {
+  std::string list = "[";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    JsonObject o;
+    o.add("counts_per_rev", rows[i].counts)
+        .add("encoder_phase", rows[i].phase)
+        .raw("inverse_dynamics", result_json(rows[i].id))
+        .raw("synthetic_velocity", result_json(rows[i].sv))
+        .add("improvement_pct", improvement(rows[i].id.contour_pp_m, rows[i].sv.contour_pp_m));
+    list += (i ? "," : "") + o.str();
   }
-  const auto improvement = [](double id, double sv) { return 100.0 * (id - sv) / id; };
-  if (f.json) {
-    std::string list = "[";
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      JsonObject o;
-      o.add("counts_per_rev", rows[i].counts)
-          .add("encoder_phase", rows[i].phase)
-          .raw("inverse_dynamics", result_json(rows[i].id))
-          .raw("synthetic_velocity", result_json(rows[i].sv))
-          .add("improvement_pct", improvement(rows[i].id.contour_pp_m, rows[i].sv.contour_pp_m));
-      list += (i ? "," : "") + o.str();
-    }
-    list += "]";
-    JsonObject top;
-    top.add("config", path)
-        .add("duration_s", opt.duration_s)
-        .add("settle_s", opt.settle_s)
-        .raw("simulation", list)
-        .raw("paper_experiment", JsonObject()
-                                     .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
-                                     .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
-                                     .add("improvement_pct", improvement(kPaperInverseDynamicsPp,
-                                                                         kPaperSyntheticVelocityPp))
-                                     .str());
-    std::cout << top.str() << "\n";
-    return 0;
-  }
+  list += "]";
+  JsonObject top;
+  top.add("config", path)
+      .add("duration_s", opt.duration_s)
+      .add("settle_s", opt.settle_s)
+      .raw("simulation", list)
+      .raw("paper_experiment", JsonObject()
+                                   .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
+                                   .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
+                                   .add("improvement_pct", improvement(kPaperInverseDynamicsPp,
+                                                                       kPaperSyntheticVelocityPp))
+                                   .str());
+  std::cout << top.str() << "\n";
+}
+
+void print_compare_text(const std::vector<CompareRow>& rows, const std::string& path,
+                        const Config& cfg, const SimulationOptions& opt) {
   std::printf(
       "Section 4.5: peak-to-peak contouring error e_C after %.1f s of settling, %.1f s runs\n",
       opt.settle_s, opt.duration_s);
-  std::printf("config %s, %d RK4 steps per %.0f ms sample\n", path.c_str(), base->plant.substeps,
-              base->loop.period_s * 1e3);
+  std::printf("config %s, %d RK4 steps per %.0f ms sample\n", path.c_str(), cfg.plant.substeps,
+              cfg.loop.period_s * 1e3);
   std::printf(
       "measured: e_C of the encoder-measured position (what the rig, and the paper, see)\n"
       "true:     e_C of the plant's true position (only a simulation can know it)\n\n");
@@ -191,7 +171,7 @@ int compare(const CompareFlags& f) {
   std::printf("%-34s %9.4f %9.4f %6.0f%%   %9s %9s   %s\n", "paper, experiment (rig)",
               kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp,
               improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp), "-", "-", "-");
-  for (const Row& row : rows) {
+  for (const CompareRow& row : rows) {
     char label[64];
     if (row.counts == 0) {
       std::snprintf(label, sizeof label, "model, exact positions");
@@ -209,6 +189,37 @@ int compare(const CompareFlags& f) {
       "unmodelled effects (amplifier dynamics and PWM, cogging, parameter error, flexibility),\n"
       "so its errors are smaller than the experiment's. Phase is where the first encoder edge\n"
       "lies (0.5 = rounding, 0 = truncation). See README, \"Simulation against the paper\".\n");
+}
+
+int compare(const CompareFlags& f) {
+  std::string path = ARMCTL_DEFAULT_SIM_CONFIG;
+  if (access(path.c_str(), R_OK) != 0) path = ARMCTL_INSTALLED_SIM_CONFIG;
+  if (f.config) path = *f.config;
+  const auto base = load_config_or_throw(path);
+  const SimulationOptions opt = f.length.options();
+  std::vector<CompareRow> rows;
+  const double cfg_phase = base->plant.encoder_phase(0);
+  const double other_phase = cfg_phase == 0.0 ? 0.5 : 0.0;
+  for (const auto& [counts, phase] : std::vector<std::pair<int, double>>{{2000, cfg_phase},
+                                                                         {8000, cfg_phase},
+                                                                         {2000, other_phase},
+                                                                         {8000, other_phase},
+                                                                         {0, NAN}}) {
+    Config cfg = *base;
+    cfg.plant.counts_per_rev = counts;
+    if (!std::isnan(phase)) cfg.plant.encoder_phase << phase, phase;
+    CompareRow row{counts, phase, {}, {}};
+    cfg.controller.type = ControllerKind::kInverseDynamics;
+    row.id = run_offline(cfg, opt);
+    cfg.controller.type = ControllerKind::kSyntheticVelocity;
+    row.sv = run_offline(cfg, opt);
+    rows.push_back(row);
+  }
+  if (f.json) {
+    print_compare_json(rows, path, opt);
+  } else {
+    print_compare_text(rows, path, *base, opt);
+  }
   return 0;
 }
 
