@@ -13,6 +13,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig)
 if(PkgConfig_FOUND)
@@ -146,7 +147,8 @@ add_library(armctl_analysis STATIC
   src/analysis/telemetry_read.cpp src/analysis/run_metrics.cpp src/analysis/report_figures.cpp
   src/analysis/report_text.cpp)
 armctl_room(armctl_analysis analysis src/analysis)
-target_link_libraries(armctl_analysis PUBLIC armctl_runtime PRIVATE armctl_protocol yaml-cpp)
+target_link_libraries(armctl_analysis PUBLIC armctl_runtime
+  PRIVATE armctl_protocol nlohmann_json::nlohmann_json)
 
 # Gain tuning: the gain space, evaluation on the simulated rig, ranking, the YAML fragment and
 # merge. Throws its own TuneError.
@@ -169,7 +171,8 @@ add_library(armctl_commands STATIC
   src/programs/armctl/report_cmd.cpp src/programs/armctl/tune_cmd.cpp)
 armctl_room(armctl_commands programs/armctl src/programs/armctl)
 target_link_libraries(armctl_commands PUBLIC armctl_cli
-  PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_runtime)
+  PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_runtime
+  nlohmann_json::nlohmann_json)
 # Where `armctl compare` finds the bench config when --config is not given: the source tree's
 # when run from a build, else the installed copy.
 target_compile_definitions(armctl_commands PRIVATE

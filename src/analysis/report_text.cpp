@@ -1,9 +1,10 @@
 // The report's text: the daemon's summary read back, report.json's runs and report.md.
-#include <yaml-cpp/yaml.h>
-
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 
@@ -17,15 +18,19 @@ namespace fs = std::filesystem;
 DaemonSummary read_summary(const std::string& path) {
   DaemonSummary s;
   s.path = path;
-  YAML::Node n;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw AnalysisError(path + ": cannot read the daemon summary: " + std::strerror(errno));
+  nlohmann::json n;
   try {
-    n = YAML::LoadFile(path);  // JSON is YAML
-  } catch (const YAML::Exception& e) {
+    n = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
     throw AnalysisError(path + ": cannot read the daemon summary: " + e.what());
   }
-  if (!n.IsMap()) throw AnalysisError(path + ": not a JSON object (expected armctld --summary)");
+  if (!n.is_object())
+    throw AnalysisError(path + ": not a JSON object (expected armctld --summary)");
   const auto count = [&](const char* key, std::optional<unsigned long long>& out) {
-    if (n[key] && n[key].IsScalar()) out = n[key].as<unsigned long long>();
+    if (const auto it = n.find(key); it != n.end() && it->is_number_unsigned())
+      out = it->get<unsigned long long>();
   };
   count("overruns", s.overruns);
   count("missed_periods", s.missed_periods);
@@ -33,11 +38,11 @@ DaemonSummary read_summary(const std::string& path) {
   count("telemetry_rows", s.telemetry_rows);
   count("ticks_run", s.ticks_run);
   const auto timing = [&](const char* key, std::optional<TimingSummary>& out) {
-    const YAML::Node t = n[key];
-    if (!t || !t.IsMap()) return;
+    const auto t = n.find(key);
+    if (t == n.end() || !t->is_object()) return;
     TimingSummary v;
     const auto get = [&](const char* k, double& d) {
-      if (t[k] && t[k].IsScalar() && t[k].Scalar() != "null") d = t[k].as<double>();
+      if (const auto it = t->find(k); it != t->end() && it->is_number()) d = it->get<double>();
     };
     get("min", v.min_us);
     get("mean", v.mean_us);
@@ -45,13 +50,14 @@ DaemonSummary read_summary(const std::string& path) {
     get("p99", v.p99_us);
     get("p999", v.p999_us);
     get("max", v.max_us);
-    if (t["samples"]) v.samples = t["samples"].as<unsigned long long>();
+    if (const auto it = t->find("samples"); it != t->end() && it->is_number_unsigned())
+      v.samples = it->get<unsigned long long>();
     out = v;
   };
   timing("wake_latency_us", s.latency_us);
   timing("exec_us", s.exec_us);
   const auto real = [&](const char* key, std::optional<double>& out) {
-    if (n[key] && n[key].IsScalar() && n[key].Scalar() != "null") out = n[key].as<double>();
+    if (const auto it = n.find(key); it != n.end() && it->is_number()) out = it->get<double>();
   };
   real("contour_pp_m", s.contour_pp_m);
   real("contour_rms_m", s.contour_rms_m);

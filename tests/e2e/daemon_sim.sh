@@ -37,6 +37,12 @@ wait_until 30 status_is 's["state"] != "Ready"' || fail "the start was not taken
 [ "$(field '["state"]')" = Running ] || fail "state after start is $(field '["state"]') ($(why))"
 wait_until 60 status_is 's["state"] != "Running" or s["t_s"] >= 1.0' || fail "not 1 s into the run"
 [ "$(field '["state"]')" = Running ] || fail "state before the stop is $(field '["state"]') ($(why))"
+# The human status reads the reply's fields (the JSON reader of the client).
+human=$("$BIN/armctl" status --socket "$SOCK") || fail "armctl status failed"
+echo "$human" | grep -q '^state        Running (fault: none)$' || fail "human status: $human"
+echo "$human" | grep -qE '^gains        Kp=\[0\.8, 0\.8\] Ki=\[8, 8\] A=\[500, 500\] Ko=\[8, 6\]$' ||
+  fail "human status gains: $human"
+echo "$human" | grep -qE '^q \[rad\]      \[-?[0-9.e-]+, -?[0-9.e-]+\]$' || fail "human status q: $human"
 "$BIN/armctl" stop --socket "$SOCK" >/dev/null || fail "armctl stop failed"
 # The ramp takes run.stop_ramp_s (50 periods) of the wall clock after the stop is taken.
 wait_until 30 status_is 's["state"] not in ("Running", "Stopping")' || fail "the stop did not end"

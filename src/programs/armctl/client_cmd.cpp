@@ -4,13 +4,13 @@
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
-#include <yaml-cpp/yaml.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "config/config.h"
@@ -38,32 +38,40 @@ std::string socket_path_from(const ClientFlags& f) {
   return kDefaultSocket;
 }
 
-void print_human_status(const YAML::Node& s) {
-  const auto get = [&](const char* k) { return s[k] ? s[k].as<std::string>() : std::string("-"); };
+// A reply's value as text: a string as it is, anything else as JSON writes it ("-": absent).
+template <class Json>
+std::string text_of(const Json& s, const char* key) {
+  const auto it = s.find(key);
+  if (it == s.end()) return "-";
+  return it->is_string() ? it->template get<std::string>() : it->dump();
+}
+
+void print_human_status(const nlohmann::ordered_json& s) {
+  const auto get = [&](const char* k) { return text_of(s, k); };
   const auto pair = [&](const char* k) {
-    const YAML::Node n = s[k];
-    if (!n || !n.IsSequence() || n.size() != 2) return std::string("-");
-    return "[" + n[0].as<std::string>() + ", " + n[1].as<std::string>() + "]";
+    const auto it = s.find(k);
+    if (it == s.end() || !it->is_array() || it->size() != 2) return std::string("-");
+    return "[" + (*it)[0].dump() + ", " + (*it)[1].dump() + "]";
   };
   const auto timing = [&](const char* k) {
-    const YAML::Node n = s[k];
-    if (!n) return std::string("-");
+    const auto it = s.find(k);
+    if (it == s.end() || !it->is_object()) return std::string("-");
+    const auto& n = *it;
     char buf[160];
     std::snprintf(buf, sizeof buf, "min %s  mean %s  p50 %s  p99 %s  p99.9 %s  max %s",
-                  n["min"].as<std::string>().c_str(), n["mean"].as<std::string>().c_str(),
-                  n["p50"].as<std::string>().c_str(), n["p99"].as<std::string>().c_str(),
-                  n["p999"].as<std::string>().c_str(), n["max"].as<std::string>().c_str());
+                  text_of(n, "min").c_str(), text_of(n, "mean").c_str(), text_of(n, "p50").c_str(),
+                  text_of(n, "p99").c_str(), text_of(n, "p999").c_str(), text_of(n, "max").c_str());
     return std::string(buf);
   };
   std::printf("state        %s (fault: %s)\n", get("state").c_str(), get("fault").c_str());
   std::printf("tick         %s   uptime %s s   trajectory t %s s\n", get("tick").c_str(),
               get("uptime_s").c_str(), get("t_s").c_str());
   std::printf("controller   %s on %s backend\n", get("controller").c_str(), get("hal").c_str());
-  if (const YAML::Node g = s["gains"]) {
+  if (const auto g = s.find("gains"); g != s.end() && g->is_object()) {
     std::printf("gains       ");
-    for (const auto& kv : g) {
-      std::printf(" %s=[%s, %s]", kv.first.as<std::string>().c_str(),
-                  kv.second[0].as<std::string>().c_str(), kv.second[1].as<std::string>().c_str());
+    for (const auto& [key, value] : g->items()) {
+      if (value.is_array() && value.size() == 2)
+        std::printf(" %s=[%s, %s]", key.c_str(), value[0].dump().c_str(), value[1].dump().c_str());
     }
     std::printf("\n");
   }
@@ -154,28 +162,32 @@ int client_command(const std::string& cmd, const ClientFlags& f) {
     std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), e.what());
     return 2;
   }
-  YAML::Node r;
-  try {
-    r = YAML::Load(reply);
-  } catch (const YAML::Exception&) {
+  // The daemon's gains keep its order (ordered_json); a reply that is not one JSON object is
+  // named, not guessed at.
+  const nlohmann::ordered_json r = nlohmann::ordered_json::parse(reply, nullptr, false);
+  if (r.is_discarded() || !r.is_object()) {
     std::fprintf(stderr, "armctl %s: unreadable reply: %s\n", cmd.c_str(), reply.c_str());
     return 2;
   }
-  const bool ok = r["ok"] && r["ok"].as<std::string>() == "true";
+  const auto ok_it = r.find("ok");
+  const bool ok = ok_it != r.end() && ok_it->is_boolean() && ok_it->get<bool>();
   if (f.json) {
     std::printf("%s\n", reply.c_str());
   } else if (!ok) {
-    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(),
-                 r["error"] ? r["error"].as<std::string>().c_str() : reply.c_str());
-    if (const YAML::Node errs = r["errors"]; errs && errs.IsSequence() && errs.size() > 1) {
-      for (std::size_t i = 1; i < errs.size(); ++i) {
-        std::fprintf(stderr, "%s\n", errs[i].as<std::string>().c_str());
+    const auto err = r.find("error");
+    std::fprintf(
+        stderr, "armctl %s: %s\n", cmd.c_str(),
+        err != r.end() && err->is_string() ? err->get<std::string>().c_str() : reply.c_str());
+    if (const auto errs = r.find("errors"); errs != r.end() && errs->is_array()) {
+      for (std::size_t i = 1; i < errs->size(); ++i) {
+        const auto& e = (*errs)[i];
+        std::fprintf(stderr, "%s\n", e.is_string() ? e.get<std::string>().c_str() : "?");
       }
     }
   } else if (cmd == "status") {
     print_human_status(r);
   } else if (cmd == "reload") {
-    std::printf("%s\n", r["message"].as<std::string>().c_str());
+    std::printf("%s\n", text_of(r, "message").c_str());
   } else {
     std::printf("%s: ok\n", cmd.c_str());
   }
