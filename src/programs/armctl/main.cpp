@@ -2,6 +2,7 @@
 // of the daemon's control socket (status, start, stop, clear-fault, reload). `armctl --help` and
 // `armctl COMMAND --help` list every flag.
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -12,7 +13,9 @@
 #include "programs/armctl/tune_cmd.h"
 #include "programs/cli.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+int program(int argc, char** argv) {
   using namespace armctl;
   CLI::App app(
       "armctl: offline studies of the arm's controllers and the client of armctld's control "
@@ -44,4 +47,19 @@ int main(int argc, char** argv) {
     }
     return 2;  // require_subcommand(1) leaves no way here
   });
+}
+
+}  // namespace
+
+// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
+// are defined) ends here instead of in std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return program(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", "armctl", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "%s: unknown error\n", "armctl");
+  }
+  return 2;
 }

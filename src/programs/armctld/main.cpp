@@ -52,9 +52,7 @@ int check_config(const std::string& file, bool file_only) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int program(int argc, char** argv) {
   namespace cli = armctl::cli;
   CLI::App app(
       "armctld: the real-time control daemon of the two-link arm (a 1 kHz SCHED_FIFO loop on the "
@@ -89,4 +87,19 @@ int main(int argc, char** argv) {
         return armctl::run_daemon(opts);
       },
       1);
+}
+
+}  // namespace
+
+// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
+// are defined) ends here instead of in std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return program(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", "armctld", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "%s: unknown error\n", "armctld");
+  }
+  return 2;
 }

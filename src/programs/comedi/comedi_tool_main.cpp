@@ -152,9 +152,7 @@ int watch(const WatchFlags& f) {
   return status;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int program(int argc, char** argv) {
   namespace cli = armctl::cli;
   CLI::App app("armctl-comedi: direct tools for the Comedi side of the rig and its tests.",
                "armctl-comedi");
@@ -195,4 +193,19 @@ int main(int argc, char** argv) {
         return watch(w);
       },
       1);
+}
+
+}  // namespace
+
+// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
+// are defined) ends here instead of in std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return program(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", "armctl-comedi", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "%s: unknown error\n", "armctl-comedi");
+  }
+  return 2;
 }

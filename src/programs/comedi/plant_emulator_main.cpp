@@ -254,9 +254,7 @@ int run(const EmulatorFlags& f) {
   return emulator.io_errors() == 0 ? 0 : 1;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int program(int argc, char** argv) {
   namespace cli = armctl::cli;
   CLI::App app(
       "armctl-plant-emulator: the simulated arm behind a comedi_test device. Reads the daemon's "
@@ -282,4 +280,19 @@ int main(int argc, char** argv) {
   return cli::run(
       app, std::vector<std::string>(argv + 1, argv + argc), "armctl-plant-emulator",
       [&] { return run(f); }, 1);
+}
+
+}  // namespace
+
+// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
+// are defined) ends here instead of in std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return program(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", "armctl-plant-emulator", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "%s: unknown error\n", "armctl-plant-emulator");
+  }
+  return 2;
 }
