@@ -67,7 +67,7 @@ TEST(Cli, IntegersAreDecimalWithinTheirBounds) {
 }
 
 TEST(Cli, RunGivesTwoForEveryMistakeZeroForHelpAndTheBodysStatus) {
-  const auto status = [](std::vector<std::string> args, const std::function<int()>& body) {
+  const auto status = [](const std::vector<std::string>& args, const std::function<int()>& body) {
     CLI::App app("test");
     std::optional<double> d;
     cli::number(app, "--duration", d, "", cli::kSeconds);
