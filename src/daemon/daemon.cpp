@@ -87,7 +87,8 @@ class Daemon {
   void watch_config();
 
   DaemonOptions opts_;
-  ConfigSlot config_;  // in force, and a reload's until the loop takes it
+  std::shared_ptr<spdlog::logger> log_;  // see start_daemon_logging
+  ConfigSlot config_;                    // in force, and a reload's until the loop takes it
   std::unique_ptr<Hal> hal_;
   std::unique_ptr<ControlCore> core_;
   MonotonicClock clock_;
@@ -285,7 +286,7 @@ int Daemon::set_up() {
   const Config& cfg = config_.active();
   cpus_ = plan_cpus(cfg.loop.cpu, allowed_cpus());
   const int housekeeping_err = set_thread_cpus(cpus_.housekeeping);
-  start_daemon_logging();
+  log_ = start_daemon_logging();
   spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path, cfg.hash,
                to_string(cfg.hal.backend), to_string(cfg.controller.type));
 

@@ -34,7 +34,7 @@ void PrintableSink::log(const spdlog::details::log_msg& msg) {
   inner_->log(copy);
 }
 
-void start_daemon_logging() {
+std::shared_ptr<spdlog::logger> start_daemon_logging() {
   // The logger's thread inherits the supervisor's housekeeping CPUs; named for ps -L / top -H.
   spdlog::init_thread_pool(8192, 1, [] { pthread_setname_np(pthread_self(), "armctl-log"); });
   auto sink =
@@ -44,6 +44,7 @@ void start_daemon_logging() {
   // Under systemd the journal stamps the time; keep the level.
   log->set_pattern(getenv("JOURNAL_STREAM") ? "<%l> %v" : "%H:%M:%S.%e %^%l%$ %v");
   spdlog::set_default_logger(log);
+  return log;
 }
 
 bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce) {

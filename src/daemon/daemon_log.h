@@ -2,6 +2,7 @@
 // real-time set-up's steps as log lines; systemd's notifications.
 #pragma once
 
+#include <spdlog/logger.h>
 #include <spdlog/sinks/sink.h>
 
 #include <chrono>
@@ -33,8 +34,11 @@ class PrintableSink final : public spdlog::sinks::sink {
 };
 
 // The default logger from now on: asynchronous (thread armctl-log), to stderr through a
-// PrintableSink; under systemd without the time (the journal stamps it).
-void start_daemon_logging();
+// PrintableSink; under systemd without the time (the journal stamps it). The caller keeps the
+// logger until after spdlog::shutdown(), so that its last reference, and with it the sink, goes
+// in our code, after the logging thread has been joined: released inside libspdlog instead,
+// ThreadSanitizer sees the sink freed while the logging thread last read it (the TSan gate).
+[[nodiscard]] std::shared_ptr<spdlog::logger> start_daemon_logging();
 
 // Logs each real-time set-up step; false if any failed (an error under enforce, else a warning).
 bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce);
