@@ -190,8 +190,13 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
 void Daemon::drain_events() {
   LoopEvent ev;
   while (events_->pop(ev)) {
-    const EventReport report =
-        describe_event(ev, last_logged_state_, hal_->name(), hal_->last_error());
+    // The HAL's error text belongs to the loop thread until the loop reports a HAL fault (the
+    // event orders this read after the loop's write): read it for that event only, never for
+    // the others (a data race, found by the TSan gate).
+    const bool hal_fault = ev.state == LoopState::kFault &&
+                           (ev.fault == FaultCode::kHalRead || ev.fault == FaultCode::kHalWrite);
+    const std::string hal_error = hal_fault ? std::string(hal_->last_error()) : std::string();
+    const EventReport report = describe_event(ev, last_logged_state_, hal_->name(), hal_error);
     for (const EventLine& line : report.lines) {
       if (line.error) {
         spdlog::error("{}", line.text);
