@@ -88,7 +88,8 @@ endfunction()
 
 # The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
 add_library(armctl_model STATIC
-  src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp)
+  src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp
+  src/model/min_jerk.cpp)
 armctl_room(armctl_model model src/model)
 target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
 
@@ -109,7 +110,8 @@ target_link_libraries(armctl_hal PUBLIC armctl_model)
 # reload classes and the README's table), and the bounded reader of input files.
 add_library(armctl_config STATIC
   src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
-  src/config/config_reference.cpp src/config/input_file.cpp)
+  src/config/config_reference.cpp src/config/input_file.cpp
+  src/config/feasibility.cpp src/config/trajectory_file.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 
@@ -118,7 +120,7 @@ target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yam
 add_library(armctl_runtime STATIC
   src/runtime/control_core.cpp src/runtime/cpu_sets.cpp src/runtime/last_resort.cpp
   src/runtime/offline_sim.cpp src/runtime/periodic_loop.cpp src/runtime/rt_setup.cpp
-  src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp)
+  src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp src/runtime/motion.cpp)
 armctl_room(armctl_runtime runtime src/runtime)
 target_link_libraries(armctl_runtime PUBLIC armctl_config armctl_control armctl_hal
   Threads::Threads)

@@ -108,24 +108,28 @@ void run_controller_step(benchmark::State& state, ControllerKind kind, const Gai
   Config cfg;
   const Recording* rec = nullptr;
   if (!get_config(state, cfg, kind) || !get_recording(state, kind, rec)) return;
-  Controller ctl(cfg.model, cfg.trajectory, gains(cfg), cfg.loop.period_s);
+  Controller ctl(cfg.model, gains(cfg), cfg.loop.period_s);
+  // The reference is evaluated inside the timing, as the controllers did before they took it
+  // as an input (comparable figures).
+  const CircleTrajectory circle(cfg.trajectory.circle());
   const std::size_t n = rec->q.size();
   const double period_s = cfg.loop.period_s;
   ControlInput in;
   in.q = rec->q[0];
+  in.ref = circle.at(0.0);
   ctl.reset(in);
   ControlOutput out;
   std::size_t i = 0;
   std::uint64_t not_ok = 0;
   for (auto _ : state) {
-    in.t_s = static_cast<double>(i) * period_s;
+    in.ref = circle.at(static_cast<double>(i) * period_s);
     in.q = rec->q[i];
     ctl.step(in, out);
     benchmark::DoNotOptimize(out);
     not_ok += out.ok ? 0 : 1;
     if (++i == n) {
       i = 0;
-      in.t_s = 0.0;
+      in.ref = circle.at(0.0);
       in.q = rec->q[0];
       ctl.reset(in);
     }

@@ -14,7 +14,10 @@ loop:
 
 run:
   autostart: true        # start tracking as soon as the daemon is up
-  stop_ramp_s: 0.05      # ramp the output to 0 V over this time on a stop [s]
+  approach: none         # none: the trajectory from t = 0 at once (the paper's experiment);
+                         # smooth: a minimum-jerk move onto its start (approach:)
+  stop_time_s: 0.5       # stop: slow to rest along the path within this time, then hold [s]
+  stop_ramp_s: 0.05      # release: ramp the output to 0 V over this time [s]
 
 hal:
   backend: comedi

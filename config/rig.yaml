@@ -11,7 +11,10 @@ loop:
 
 run:
   autostart: false       # rig: the service never starts motion by itself; `armctl start` does
-  stop_ramp_s: 0.05      # ramp the output to 0 V over this time on a stop [s]
+  approach: smooth       # start: a minimum-jerk move from where the tip rests onto the
+                         # trajectory's start (limits below), then the trajectory
+  stop_time_s: 0.5       # stop: slow to rest along the path within this time, then hold [s]
+  stop_ramp_s: 0.05      # release: ramp the output to 0 V over this time [s]
   reload_on_change: false  # true: reload when this file is written (inotify); else SIGHUP or armctl reload
 
 hal:
@@ -54,9 +57,16 @@ controller:
     Kv: [20.0, 20.0]         # Kv' [1/s]
 
 trajectory:                  # the circle (49)
+  kind: circle               # circle | lemniscate | waypoints | file | joint_fourier
   centre_m: [0.1061, 0.1061]
   radius_m: 0.05
   speed_mps: 0.30
+  laps: 5                    # a finite run: five laps, then the controlled stop and Holding
+
+approach:                    # the move onto the trajectory's start at `start`
+  max_speed_mps: 0.10        # peak tip speed [m/s] (raised to the trajectory's start speed)
+  max_accel_mps2: 0.50       # peak tip acceleration [m/s^2] (likewise)
+  max_duration_s: 30.0
 
 limits:
   u_max_V: [10.0, 10.0]      # per-joint command limit, within the D/A's +-10 V

@@ -14,6 +14,7 @@
 #include "config/config_custom.h"
 #include "config/input_file.h"
 #include "config/schema.h"
+#include "config/trajectory_file.h"
 #include "config/yaml_reader.h"
 
 namespace armctl {
@@ -98,7 +99,15 @@ std::set<std::string> schema_keys() {
 // What the reading of one section learns for later ones.
 struct ReadContext {
   std::array<bool, 2> q0_given{false, false};  // hal.comedi.encoders[i].q0_deg was given
+  const ConfigReadOptions* options = nullptr;
 };
+
+// A path named in the configuration, relative to the configuration file's directory.
+std::string resolve_beside(const std::string& config_path, const std::string& path) {
+  if (path.empty() || path.front() == '/') return path;
+  const std::size_t slash = config_path.rfind('/');
+  return slash == std::string::npos ? path : config_path.substr(0, slash + 1) + path;
+}
 
 // Reads one section's keys into `out` by its schema; `whole` is the configuration being built
 // (the custom fields read earlier sections: loop.period_s, hal.backend, plant.counts_per_rev).
@@ -150,6 +159,12 @@ class SchemaReader {
     } else if constexpr (std::is_same_v<T, std::vector<InjectedFault>>) {
       if (kind == Custom::kFaults)
         config_yaml::read_faults(r_, n, path, whole_.hal, whole_.plant.counts_per_rev, out);
+    } else if constexpr (std::is_same_v<T, std::vector<Vec2>>) {
+      if (kind == Custom::kWaypoints) config_yaml::read_waypoints(r_, n, path, out);
+    } else if constexpr (std::is_same_v<T, JointFourierParams>) {
+      if (kind == Custom::kJointFourier) config_yaml::read_joint_fourier(r_, n, path, out);
+    } else if constexpr (std::is_same_v<T, FileTrajectoryParams>) {
+      if (kind == Custom::kTrajectoryFile) read_trajectory_file(n, path, out);
     } else {
       static_assert(!sizeof(T), "a Custom field of a type no reader takes");
     }
@@ -169,6 +184,36 @@ class SchemaReader {
   }
 
  private:
+  // trajectory.file: the CSV's rows, read now (a configuration is whole once read).
+  void read_trajectory_file(const YAML::Node& n, const std::string& path,
+                            FileTrajectoryParams& out) {
+    std::string name;
+    r_.string(n_, path_, "file", name);
+    if (name.empty()) return;
+    const std::string resolved = resolve_beside(whole_.source_path, name);
+    const ConfigReadOptions* o = context_->options;
+    if (o != nullptr && o->referenced_file_refusal) {
+      if (std::string why = o->referenced_file_refusal(resolved); !why.empty()) {
+        r_.error(n.Mark(), path, why);
+        return;
+      }
+    }
+    std::string error;
+    const std::optional<std::string> text =
+        read_input_file(resolved, kMaxTrajectoryFileBytes, "trajectory file", error);
+    if (!text) {
+      r_.error(n.Mark(), path, error);
+      return;
+    }
+    std::vector<TrajectorySample> samples;
+    if (!parse_trajectory_csv(*text, samples, error)) {
+      r_.error(n.Mark(), path, resolved + ": " + error);
+      return;
+    }
+    out.path = name;
+    out.samples = std::move(samples);
+  }
+
   Reader& r_;
   const YAML::Node& n_;
   std::string path_;
@@ -180,7 +225,8 @@ class SchemaReader {
 
 }  // namespace
 
-ConfigResult parse_config(const std::string& text, const std::string& name) {
+ConfigResult parse_config(const std::string& text, const std::string& name,
+                          const ConfigReadOptions& options) {
   ConfigResult result;
   Reader r(name, result.errors);
   YAML::Node root;
@@ -211,7 +257,9 @@ ConfigResult parse_config(const std::string& text, const std::string& name) {
   cfg->hash = fnv1a_hex(text);
   cfg->text = text;
   try {
-    SchemaReader<Config> reader(r, root, "(document)", *cfg, *cfg);
+    ReadContext context;
+    context.options = &options;
+    SchemaReader<Config> reader(r, root, "(document)", *cfg, *cfg, &context);
     if (!r.section(root, "(document)", schema_keys<Config>())) return result;
     Schema<Config>::visit(reader);
     for (int i = 0; i < 2; ++i) {
@@ -244,7 +292,7 @@ std::vector<std::string> check_on_this_host(const Config& c) {
   return errors;
 }
 
-ConfigResult load_config(const std::string& path) {
+ConfigResult load_config(const std::string& path, const ConfigReadOptions& options) {
   // A configuration is a few kilobytes. A huge file (a wrong path, a log, an attack through
   // `armctl reload FILE`) would stall the supervisor while it parses and, under mlockall,
   // leave its memory locked for good; a FIFO or a device would block or never end: only a
@@ -257,7 +305,7 @@ ConfigResult load_config(const std::string& path) {
     r.errors.push_back(error);
     return r;
   }
-  return parse_config(*text, path);
+  return parse_config(*text, path, options);
 }
 
 }  // namespace armctl

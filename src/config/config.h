@@ -6,6 +6,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,10 +40,28 @@ struct LoopConfig {
   double stall_limit_ms = 20.0;
 };
 
+// run.approach: how `start` enters the trajectory. smooth: a minimum-jerk move from where the
+// tip rests to the trajectory's start state (approach.*), then the trajectory's clock starts.
+// none: the trajectory from t = 0 at once, whatever the distance (the paper's experiment).
+enum class ApproachMode : std::uint8_t { kSmooth, kNone };
+
 struct RunConfig {
-  bool autostart = false;         // enter Running when the daemon starts
-  double stop_ramp_s = 0.05;      // output ramp to 0 V on a stop [s]
+  bool autostart = false;  // start when the daemon starts
+  ApproachMode approach = ApproachMode::kSmooth;
+  // A controlled stop (stop, SIGTERM, a finite run's end) slows the reference along its path
+  // to rest within this time, then holds it there (Holding) [s].
+  double stop_time_s = 0.5;
+  double stop_ramp_s = 0.05;      // release: the output's ramp to 0 V [s]
   bool reload_on_change = false;  // reload when the config file is written (inotify)
+};
+
+// The approach's limits: the move's peak tip speed and acceleration (raised to the
+// trajectory's own start speed and acceleration where those are higher: it must arrive with
+// them).
+struct ApproachConfig {
+  double max_speed_mps = 0.10;   // [m/s]
+  double max_accel_mps2 = 0.50;  // [m/s^2]
+  double max_duration_s = 30.0;  // no slower approach than this is planned [s]
 };
 
 // hal.backend: the simulated plant (bench) or the Sensoray 626 through Comedi (rig).
@@ -71,6 +90,11 @@ struct LimitsConfig {
   double workspace_r_max_m = 0.24;
   double det_j_min_m2 = 1.5e-3;         // |det J| floor [m^2] (0.1 l1 l2 at the paper's arm)
   double max_joint_speed_rad_s = 30.0;  // a larger step between samples is an encoder glitch
+  // A reference is accepted (a trajectory, an approach) only if, sampled at T, its joint
+  // accelerations stay within this and the model's inverse dynamics within feedforward_share of
+  // u_max_V (the rest is the feedback's).
+  double max_joint_accel_rad_s2 = 2000.0;  // [rad/s^2]
+  double feedforward_share = 0.9;          // of u_max_V
   // A joint whose measured angle has not changed for longer than encoder_frozen_s and whose
   // command is |u_j| >= encoder_frozen_u_V has a frozen encoder. On the shipped circle (both
   // controllers, 2000 and 8000 counts/rev, 30 s offline) a joint sits on one count for at most
@@ -109,7 +133,8 @@ struct Config {
   RigParams model;
   PlantConfig plant;
   ControllerConfig controller;
-  CircleParams trajectory;
+  TrajectoryConfig trajectory;
+  ApproachConfig approach;
   LimitsConfig limits;
   TelemetryConfig telemetry;
   BlackBoxConfig blackbox;
@@ -124,14 +149,26 @@ struct ConfigResult {
 // Files larger than this are refused unread [bytes] (the shipped ones are about 5 KB).
 inline constexpr std::size_t kMaxConfigBytes = std::size_t{256} * 1024;
 
+// Files larger than this are refused unread: a trajectory file (trajectory.file) [bytes].
+inline constexpr std::size_t kMaxTrajectoryFileBytes = std::size_t{8} * 1024 * 1024;
+
+struct ConfigReadOptions {
+  // Asked before a file the configuration names (trajectory.file, resolved against the config
+  // file's directory) is read: "" to read it, else why not (a reload checks that its client
+  // could read the file itself: the errors quote its rows). Unset: every file is read.
+  std::function<std::string(const std::string& path)> referenced_file_refusal;
+};
+
 // Reads and validates a whole file; never throws.
-[[nodiscard]] ConfigResult load_config(const std::string& path);
+[[nodiscard]] ConfigResult load_config(const std::string& path,
+                                       const ConfigReadOptions& options = {});
 
 // What a valid file still needs of the host it runs on (socket.group exists). armctld checks
 // it at start and in --check-config; the file itself stays valid anywhere (tests, packaging).
 [[nodiscard]] std::vector<std::string> check_on_this_host(const Config& c);
 // The same from text already read; `name` is used in the messages.
-[[nodiscard]] ConfigResult parse_config(const std::string& text, const std::string& name);
+[[nodiscard]] ConfigResult parse_config(const std::string& text, const std::string& name,
+                                        const ConfigReadOptions& options = {});
 
 [[nodiscard]] std::string fnv1a_hex(const std::string& bytes);
 

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "model/dynamics.h"
 #include "model/kinematics.h"
+#include "config/feasibility.h"
 #include "model/trajectory.h"
 
 namespace armctl::config_yaml {
@@ -24,7 +26,7 @@ void check_circle_feasible(Reader& r, const YAML::Node& root, const Config& c) {
   const YAML::Mark mark = n.IsDefined() ? n.Mark() : root.Mark();
   const Kinematics kin(c.model);
   const Dynamics dyn(c.model.theta);
-  const CircleTrajectory circle(c.trajectory);
+  const CircleTrajectory circle(c.trajectory.circle());
   const double lap_s = 2.0 * M_PI * c.trajectory.radius_m / c.trajectory.speed_mps;
   constexpr double kFeedforwardShare = 0.9;
   char buf[200];
@@ -162,16 +164,71 @@ void check_start_posture(Reader& r, const YAML::Node& root, const Config& c,
   }
 }
 
+// A kind's sub-section given while another kind is selected is a mistake (it would be ignored),
+// as is a kind whose own keys are missing.
+bool check_kind_keys(Reader& r, const YAML::Node& root, const TrajectoryConfig& t) {
+  const YAML::Node n = root["trajectory"];
+  if (!n.IsDefined() || !n.IsMap()) return true;
+  struct Own {
+    const char* key;
+    TrajectoryKind kind;
+  };
+  constexpr Own kOwn[] = {{"lemniscate", TrajectoryKind::kLemniscate},
+                          {"waypoints", TrajectoryKind::kWaypoints},
+                          {"file", TrajectoryKind::kFile},
+                          {"joint_fourier", TrajectoryKind::kJointFourier},
+                          {"radius_m", TrajectoryKind::kCircle},
+                          {"centre_m", TrajectoryKind::kCircle},
+                          {"speed_mps", TrajectoryKind::kCircle}};
+  bool ok = true;
+  for (const Own& o : kOwn) {
+    if (n[o.key].IsDefined() && o.kind != t.kind) {
+      r.error(n[o.key].Mark(), std::string("trajectory.") + o.key,
+              std::string("given, but trajectory.kind is ") + to_string(t.kind) + " (this key is " +
+                  to_string(o.kind) + "'s)");
+      ok = false;
+    }
+  }
+  const char* needs = t.kind == TrajectoryKind::kWaypoints ? "waypoints"
+                      : t.kind == TrajectoryKind::kFile    ? "file"
+                      : t.kind == TrajectoryKind::kJointFourier ? "joint_fourier"
+                                                                : nullptr;
+  if (needs != nullptr && !n[needs].IsDefined()) {
+    r.error(n.Mark(), std::string("trajectory.") + needs,
+            std::string("missing (required for kind ") + to_string(t.kind) + ")");
+    ok = false;
+  }
+  if (t.kind == TrajectoryKind::kWaypoints && t.waypoints.points_m.size() < 2) ok = false;
+  if (t.kind == TrajectoryKind::kFile && t.file.samples.size() < 2) ok = false;
+  return ok;
+}
+
+// Every kind: sampled at T over its duration through the limits (config/feasibility.h).
+void check_sampled(Reader& r, const YAML::Node& root, const Config& c) {
+  try {
+    const Trajectory t(c.trajectory, c.model);
+    if (const Violation v = check_trajectory(c, t)) {
+      r.error(mark_of(root, "trajectory"), "trajectory", describe(v));
+    }
+  } catch (const std::invalid_argument& e) {
+    r.error(mark_of(root, "trajectory"), "trajectory", e.what());
+  }
+}
+
 }  // namespace
 
 void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
   const Kinematics kin(c.model);
   check_limits_ordered(r, root, c.limits);
-  // The whole circle must be reachable, inside the workspace limits and away from singular
-  // postures.
-  if (!check_circle_radii(r, root, c, kin)) return;
-  if (check_circle_postures(r, root, c, kin)) check_circle_feasible(r, root, c);
+  if (!check_kind_keys(r, root, c.trajectory)) return;
+  if (c.trajectory.kind == TrajectoryKind::kCircle) {
+    // The whole circle must be reachable, inside the workspace limits and away from singular
+    // postures (exact checks of its geometry, with messages that name the circle's keys).
+    if (!check_circle_radii(r, root, c, kin)) return;
+    if (check_circle_postures(r, root, c, kin)) check_circle_feasible(r, root, c);
+  }
   check_start_posture(r, root, c, kin);
+  if (r.errors_empty()) check_sampled(r, root, c);
 }
 
 void check_socket_path(Reader& r, const YAML::Node& root, const Config& c) {

@@ -239,4 +239,59 @@ void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const Hal
   }
 }
 
+void read_waypoints(Reader& r, const YAML::Node& n, const std::string& path,
+                    std::vector<Vec2>& points) {
+  constexpr std::size_t kMaxPoints = 1000;
+  if (!n.IsSequence() || n.size() < 2 || n.size() > kMaxPoints) {
+    r.error(n.Mark(), path, "expected a list of 2..1000 points [x, y] in metres, got " + render(n));
+    return;
+  }
+  std::vector<Vec2> out;
+  out.reserve(n.size());
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    std::vector<double> xy;
+    if (!r.number_list(
+            n[i], path + "[" + std::to_string(i) + "]", 2, 2, xy, [](double) { return true; },
+            "coordinates [m]"))
+      return;
+    out.emplace_back(xy[0], xy[1]);
+  }
+  points = std::move(out);
+}
+
+void read_joint_fourier(Reader& r, const YAML::Node& n, const std::string& path,
+                        JointFourierParams& out) {
+  if (!r.section(n, path, {"base_hz", "offset_deg", "sin_deg", "cos_deg"})) return;
+  constexpr double kDeg = M_PI / 180.0;
+  JointFourierParams p;
+  r.number(
+      n, path, "base_hz", p.base_hz, [](double v) { return v > 0.0 && v <= 50.0; },
+      "a frequency in (0, 50] Hz");
+  Vec2 offset_deg = p.offset_rad / kDeg;
+  r.vec2(
+      n, path, "offset_deg", offset_deg, [](double) { return true; }, "angles [deg]");
+  p.offset_rad = offset_deg * kDeg;
+  for (const char* key : {"sin_deg", "cos_deg"}) {
+    const YAML::Node list = n[key];
+    if (!list.IsDefined()) continue;
+    const std::string kp = path + "." + key;
+    if (!list.IsSequence() || list.size() != 2) {
+      r.error(list.Mark(), kp, "expected two lists (joint 1, joint 2) of coefficients [deg], got " +
+                                   render(list));
+      continue;
+    }
+    auto& dst = std::string(key) == "sin_deg" ? p.sin_rad : p.cos_rad;
+    for (std::size_t j = 0; j < 2; ++j) {
+      std::vector<double> c;
+      if (!r.number_list(
+              list[j], kp + "[" + std::to_string(j) + "]", 0, 16, c,
+              [](double v) { return std::abs(v) <= 360.0; }, "coefficients in [-360, 360] deg"))
+        continue;
+      for (double& v : c) v *= kDeg;
+      dst[j] = std::move(c);
+    }
+  }
+  out = std::move(p);
+}
+
 }  // namespace armctl::config_yaml

@@ -25,4 +25,12 @@ void read_comedi(Reader& r, const YAML::Node& c, const std::string& p, ComediCon
 void read_faults(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal,
                  int counts_per_rev, std::vector<InjectedFault>& out);
 
+// trajectory.waypoints.points_m: 2..1000 pairs [x, y] [m].
+void read_waypoints(Reader& r, const YAML::Node& n, const std::string& path,
+                    std::vector<Vec2>& points);
+// trajectory.joint_fourier: {base_hz, offset_deg, sin_deg: [[..], [..]], cos_deg: [[..], [..]]},
+// degrees in the file, radians in out.
+void read_joint_fourier(Reader& r, const YAML::Node& n, const std::string& path,
+                        JointFourierParams& out);
+
 }  // namespace armctl::config_yaml

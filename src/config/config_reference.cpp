@@ -156,16 +156,23 @@ std::vector<FieldChange> config_changes(const Config& a, const Config& b) {
   return out;
 }
 
-std::string reload_refusal(const Config& running, const Config& next, bool moving) {
+std::string reload_refusal(const Config& running, const Config& next, ArmMotion motion) {
   const std::vector<FieldChange> changes = config_changes(running, next);
   for (const FieldChange& c : changes) {
     if (c.reload == Reload::kRestart)
       return c.key + " differs and needs a restart; nothing was applied";
   }
-  if (!moving) return "";
+  if (motion == ArmMotion::kStill) return "";
   for (const FieldChange& c : changes) {
-    if (c.reload == Reload::kReady)
-      return c.key + " cannot change while Running; stop first (nothing was applied)";
+    if (c.reload == Reload::kReady) {
+      return c.key + (motion == ArmMotion::kHeld
+                          ? " cannot change while Holding; release first (nothing was applied)"
+                          : " cannot change while the arm moves; stop and release first "
+                            "(nothing was applied)");
+    }
+    if (c.reload == Reload::kHeld && motion == ArmMotion::kMoving) {
+      return c.key + " cannot change while the arm moves; stop first (nothing was applied)";
+    }
   }
   return "";
 }

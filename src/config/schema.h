@@ -35,11 +35,22 @@ namespace armctl {
 // When a changed key takes effect on a reload.
 enum class Reload : std::uint8_t {
   kLive,     // between two ticks, in any state
-  kReady,    // only while the arm does not move (Running, Stopping refuse it: a jump)
+  kHeld,     // while the arm stands: Ready or Holding (a new trajectory, approached from there)
+  kReady,    // only in Ready: the controller is rebuilt (moving or holding refuse it: a jump)
   kRestart,  // never by a reload: it names the key and applies nothing
 };
 [[nodiscard]] constexpr const char* to_string(Reload r) noexcept {
-  return r == Reload::kLive ? "live" : r == Reload::kReady ? "Ready" : "restart";
+  switch (r) {
+    case Reload::kLive:
+      return "live";
+    case Reload::kHeld:
+      return "Ready, Holding";
+    case Reload::kReady:
+      return "Ready";
+    case Reload::kRestart:
+      return "restart";
+  }
+  return "restart";
 }
 
 struct FieldDoc {
@@ -69,6 +80,9 @@ enum class Custom : std::uint8_t {
   kFilterPole,  // A: 0 < a T < 2, T = loop.period_s
   kComedi,      // hal.comedi: device, board and the channel lists (docs/rig.md)
   kFaults,      // plant.faults: the injected faults, sim backend only
+  kWaypoints,   // trajectory.waypoints.points_m: a list of [x, y] pairs
+  kTrajectoryFile,  // trajectory.file: a CSV path, read with the configuration
+  kJointFourier,    // trajectory.joint_fourier: per-joint coefficient lists in degrees
 };
 
 template <typename S>
@@ -88,6 +102,16 @@ inline constexpr Word<HalBackend> kHalBackendWords[] = {{"sim", HalBackend::kSim
                                                         {"comedi", HalBackend::kComedi}};
 inline constexpr Word<ComediBoard> kComediBoardWords[] = {{"s626", ComediBoard::kS626},
                                                           {"generic", ComediBoard::kGeneric}};
+inline constexpr Word<ApproachMode> kApproachWords[] = {{"smooth", ApproachMode::kSmooth},
+                                                        {"none", ApproachMode::kNone}};
+inline constexpr Word<TrajectoryKind> kTrajectoryKindWords[] = {
+    {"circle", TrajectoryKind::kCircle},
+    {"lemniscate", TrajectoryKind::kLemniscate},
+    {"waypoints", TrajectoryKind::kWaypoints},
+    {"file", TrajectoryKind::kFile},
+    {"joint_fourier", TrajectoryKind::kJointFourier}};
+inline constexpr Word<WaypointMode> kWaypointModeWords[] = {
+    {"minimum_jerk", WaypointMode::kMinimumJerk}, {"spline", WaypointMode::kSpline}};
 inline constexpr Word<ControllerKind> kControllerWords[] = {
     {"synthetic-velocity", ControllerKind::kSyntheticVelocity},
     {"inverse-dynamics", ControllerKind::kInverseDynamics}};
@@ -125,11 +149,35 @@ struct Schema<RunConfig> {
     using S = RunConfig;
     v.boolean(&S::autostart,
               {"autostart", "true or false", "", Reload::kLive, "read at start only"});
-    v.real(&S::stop_ramp_s, {"stop_ramp_s", "a duration in [0, 5] s", "s", Reload::kLive},
+    v.choice(&S::approach,
+             {"approach", nullptr, "", Reload::kLive, "taken by the next start"},
+             std::span<const Word<ApproachMode>>(kApproachWords));
+    v.real(&S::stop_time_s,
+           {"stop_time_s", "a duration in [0.01, 10] s (controlled stop to rest, then Holding)",
+            "s", Reload::kLive},
+           [](double x) { return x >= 0.01 && x <= 10.0; });
+    v.real(&S::stop_ramp_s,
+           {"stop_ramp_s", "a duration in [0, 5] s (release: ramp to 0 V)", "s", Reload::kLive},
            [](double x) { return x >= 0.0 && x <= 5.0; });
     v.boolean(&S::reload_on_change,
               {"reload_on_change", "true or false (reload when the file is written, inotify)", "",
                Reload::kRestart});
+  }
+};
+
+template <>
+struct Schema<ApproachConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = ApproachConfig;
+    v.real(&S::max_speed_mps, {"max_speed_mps", "a positive speed [m/s]", "m/s", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::max_accel_mps2,
+           {"max_accel_mps2", "a positive acceleration [m/s^2]", "m/s^2", Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::max_duration_s,
+           {"max_duration_s", "a duration in [0.1, 600] s", "s", Reload::kLive},
+           [](double x) { return x >= 0.1 && x <= 600.0; });
   }
 };
 
@@ -236,15 +284,80 @@ struct Schema<ControllerConfig> {
 };
 
 template <>
-struct Schema<CircleParams> {
+struct Schema<LemniscateParams> {
   template <class V>
   static constexpr void visit(V& v) {
-    using S = CircleParams;
-    v.real(&S::centre_m, {"centre_m", "numbers [m]", "m", Reload::kReady}, schema_rules::any);
-    v.real(&S::radius_m, {"radius_m", "a positive radius [m]", "m", Reload::kReady},
+    using S = LemniscateParams;
+    v.real(&S::centre_m, {"centre_m", "numbers [m]", "m", Reload::kHeld}, schema_rules::any);
+    v.real(&S::width_m, {"width_m", "a positive length [m]", "m", Reload::kHeld},
            schema_rules::positive);
-    v.real(&S::speed_mps, {"speed_mps", "a positive speed [m/s]", "m/s", Reload::kReady},
+    v.real(&S::height_m, {"height_m", "a positive length [m]", "m", Reload::kHeld},
            schema_rules::positive);
+    v.real(&S::period_s, {"period_s", "a positive duration [s]", "s", Reload::kHeld},
+           schema_rules::positive);
+  }
+};
+
+template <>
+struct Schema<WaypointsParams> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = WaypointsParams;
+    v.custom(&S::points_m,
+             {"points_m", "a list of 2..1000 points [x, y] in metres", "m", Reload::kHeld, "",
+              "[]"},
+             Custom::kWaypoints);
+    v.choice(&S::mode, {"mode", nullptr, "", Reload::kHeld},
+             std::span<const Word<WaypointMode>>(kWaypointModeWords));
+    v.real(&S::max_speed_mps,
+           {"max_speed_mps", "a positive speed [m/s] (minimum_jerk)", "m/s", Reload::kHeld},
+           schema_rules::positive);
+    v.real(&S::max_accel_mps2,
+           {"max_accel_mps2", "a positive acceleration [m/s^2] (minimum_jerk)", "m/s^2",
+            Reload::kHeld},
+           schema_rules::positive);
+    v.real(&S::speed_mps, {"speed_mps", "a positive speed [m/s] (spline)", "m/s", Reload::kHeld},
+           schema_rules::positive);
+    v.real(&S::dwell_s, {"dwell_s", "a duration in [0, 600] s", "s", Reload::kHeld},
+           [](double x) { return x >= 0.0 && x <= 600.0; });
+  }
+};
+
+template <>
+struct Schema<TrajectoryConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = TrajectoryConfig;
+    v.choice(&S::kind, {"kind", nullptr, "", Reload::kHeld},
+             std::span<const Word<TrajectoryKind>>(kTrajectoryKindWords));
+    v.real(&S::centre_m, {"centre_m", "numbers [m] (circle)", "m", Reload::kHeld},
+           schema_rules::any);
+    v.real(&S::radius_m, {"radius_m", "a positive radius [m] (circle)", "m", Reload::kHeld},
+           schema_rules::positive);
+    v.real(&S::speed_mps, {"speed_mps", "a positive speed [m/s] (circle)", "m/s", Reload::kHeld},
+           schema_rules::positive);
+    v.integer(&S::laps,
+              {"laps", "an integer 0..1000000 (periodic kinds; 0: endless)", "periods",
+               Reload::kHeld},
+              [](long long x) { return x >= 0 && x <= 1000000; });
+    v.real(&S::duration_s,
+           {"duration_s", "a duration in [0, 1e6] s (0: the kind's own; a finite run)", "s",
+            Reload::kHeld},
+           [](double x) { return x >= 0.0 && x <= 1e6; });
+    v.section(&S::lemniscate, "lemniscate");
+    v.section(&S::waypoints, "waypoints");
+    v.custom(&S::file,
+             {"file",
+              "a CSV path (relative to the config file) of t,x,y or t,x,y,xd,yd,xdd,ydd rows [s, "
+              "m]",
+              "", Reload::kHeld, "", "\"\""},
+             Custom::kTrajectoryFile);
+    v.custom(&S::joint_fourier,
+             {"joint_fourier",
+              "base_hz, offset_deg [q1, q2], sin_deg and cos_deg: per joint a list of at most 16 "
+              "coefficients [deg]",
+              "", Reload::kHeld, "", "none"},
+             Custom::kJointFourier);
   }
 };
 
@@ -269,6 +382,13 @@ struct Schema<LimitsConfig> {
     v.real(&S::max_joint_speed_rad_s,
            {"max_joint_speed_rad_s", "a positive speed [rad/s]", "rad/s", Reload::kLive},
            schema_rules::positive);
+    v.real(&S::max_joint_accel_rad_s2,
+           {"max_joint_accel_rad_s2", "a positive acceleration [rad/s^2]", "rad/s^2",
+            Reload::kLive},
+           schema_rules::positive);
+    v.real(&S::feedforward_share,
+           {"feedforward_share", "a fraction in (0, 1] of u_max_V", "", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 1.0; });
     v.real(&S::encoder_frozen_s,
            {"encoder_frozen_s", "a duration in (0, 60] s", "s", Reload::kLive},
            [](double x) { return x > 0.0 && x <= 60.0; });
@@ -337,6 +457,7 @@ struct Schema<Config> {
     v.section(&S::plant, "plant");
     v.section(&S::controller, "controller");
     v.section(&S::trajectory, "trajectory");
+    v.section(&S::approach, "approach");
     v.section(&S::limits, "limits");
     v.section(&S::telemetry, "telemetry");
     v.section(&S::blackbox, "blackbox");
@@ -406,8 +527,16 @@ static_assert(
 static_assert(
     schema_entries<InverseDynamicsGains>() == field_count<InverseDynamicsGains>(),
     "a member of InverseDynamicsGains is not in its Schema: give it a key and a reload class");
-static_assert(schema_entries<CircleParams>() == field_count<CircleParams>(),
-              "a member of CircleParams is not in its Schema: give it a key and a reload class");
+static_assert(
+    schema_entries<TrajectoryConfig>() == field_count<TrajectoryConfig>(),
+    "a member of TrajectoryConfig is not in its Schema: give it a key and a reload class");
+static_assert(
+    schema_entries<LemniscateParams>() == field_count<LemniscateParams>(),
+    "a member of LemniscateParams is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<WaypointsParams>() == field_count<WaypointsParams>(),
+              "a member of WaypointsParams is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<ApproachConfig>() == field_count<ApproachConfig>(),
+              "a member of ApproachConfig is not in its Schema: give it a key and a reload class");
 static_assert(schema_entries<LimitsConfig>() == field_count<LimitsConfig>(),
               "a member of LimitsConfig is not in its Schema: give it a key and a reload class");
 static_assert(schema_entries<TelemetryConfig>() == field_count<TelemetryConfig>(),
@@ -430,7 +559,14 @@ struct FieldChange {
 // Why `next` may not replace `running` by a reload now, or "" if it may: the first key that
 // differs and needs a restart ("loop.period_s differs and needs a restart; nothing was
 // applied"), else, while the arm moves, the first Ready-only key that differs.
-[[nodiscard]] std::string reload_refusal(const Config& running, const Config& next, bool moving);
+// How the arm stands when a reload comes: what may change depends on it.
+enum class ArmMotion : std::uint8_t {
+  kStill,   // Ready or Fault: 0 V, nothing driven
+  kHeld,    // Holding: driven, at rest on a constant reference
+  kMoving,  // Approaching, Running, Stopping, Releasing
+};
+[[nodiscard]] std::string reload_refusal(const Config& running, const Config& next,
+                                         ArmMotion motion);
 
 // The README's configuration reference: a Markdown table, one row per key.
 [[nodiscard]] std::string config_reference_markdown();

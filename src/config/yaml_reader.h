@@ -190,7 +190,26 @@ class Reader {
     out << a[0], a[1];
   }
 
+  // A list of min..max numbers (the node itself, not a key of it), each passing ok. false (after
+  // reporting) if it is not one.
+  bool number_list(const YAML::Node& n, const std::string& path, std::size_t min,
+                   std::size_t max, std::vector<double>& out,
+                   const std::function<bool(double)>& ok, const char* what) {
+    bool good = n.IsSequence() && n.size() >= min && n.size() <= max;
+    std::vector<double> v(good ? n.size() : 0);
+    for (std::size_t i = 0; good && i < v.size(); ++i) good = as_double(n[i], v[i]) && ok(v[i]);
+    if (!good) {
+      const std::string count =
+          min == max ? std::to_string(min) : std::to_string(min) + ".." + std::to_string(max);
+      error(n.Mark(), path, "expected a list of " + count + " " + what + ", got " + render(n));
+      return false;
+    }
+    out = std::move(v);
+    return true;
+  }
+
   const std::string& file() const { return file_; }
+  [[nodiscard]] bool errors_empty() const { return errors_.empty(); }
 
  private:
   // A number or a boolean is written plainly: "80" in quotes is a string, and a string where a

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "model/kinematics.h"
+#include "model/trajectory.h"
 
 namespace armctl {
 
@@ -15,7 +16,9 @@ enum class ControllerKind : std::uint8_t { kSyntheticVelocity, kInverseDynamics 
 [[nodiscard]] bool parse_controller_kind(const char* text, ControllerKind& kind) noexcept;
 
 struct ControlInput {
-  double t_s = 0.0;       // time on the trajectory [s]
+  // The reference this tick: the trajectory's, the approach's, the stop's or the hold's (the
+  // motion sequencer in the runtime decides; the controllers know no trajectory).
+  CartesianReference ref;
   Vec2 q = Vec2::Zero();  // measured joint position [rad]
   // Exact joint velocity [rad/s], only for studies in simulation (the rig cannot measure it).
   // When set, the inverse-dynamics controller uses it instead of the Euler difference (56).

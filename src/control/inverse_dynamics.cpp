@@ -3,15 +3,14 @@
 namespace armctl {
 
 InverseDynamicsController::InverseDynamicsController(const RigParams& model,
-                                                     const CircleParams& circle,
                                                      const InverseDynamicsGains& gains,
                                                      double period_s) noexcept
-    : kin_(model), dyn_(model.theta), circle_(circle), gains_(gains), period_s_(period_s) {}
+    : kin_(model), dyn_(model.theta), gains_(gains), period_s_(period_s) {}
 
 void InverseDynamicsController::reset(const ControlInput& in) noexcept { q_prev_ = in.q; }
 
 void InverseDynamicsController::step(const ControlInput& in, ControlOutput& out) noexcept {
-  const CartesianReference ref = circle_.at(in.t_s);
+  const CartesianReference& ref = in.ref;
   out.y = kin_.forward(in.q);
   out.yd = ref.y;
   out.det_j = kin_.jacobian_det(in.q);

@@ -1,12 +1,12 @@
 // The paper's baseline, joint-space inverse dynamics (55) with the Euler velocity (56):
 //   u = M(q) [qddot_d + Kv' (qdot_d - qdot) + Kp' (q_d - q)] + C(q, qdot) qdot + Fv qdot
 //       + f_cl(qdot),    qdot(kT) = (q(kT) - q((k-1)T)) / T
-// with q_d, qdot_d, qddot_d from the inverse kinematics (50)-(52) of the circle (49).
+// with q_d, qdot_d, qddot_d from the inverse kinematics (50)-(52) of the Cartesian reference
+// (for the circle (49), as the paper does; any trajectory likewise, elbow branch q2 in [0, pi]).
 #pragma once
 
 #include "control/controller.h"
 #include "model/dynamics.h"
-#include "model/trajectory.h"
 
 namespace armctl {
 
@@ -17,8 +17,8 @@ struct InverseDynamicsGains {
 
 class InverseDynamicsController {
  public:
-  InverseDynamicsController(const RigParams& model, const CircleParams& circle,
-                            const InverseDynamicsGains& gains, double period_s) noexcept;
+  InverseDynamicsController(const RigParams& model, const InverseDynamicsGains& gains,
+                            double period_s) noexcept;
 
   // Starts the Euler difference at rest: q[-1] = q[0].
   void reset(const ControlInput& in) noexcept;
@@ -29,7 +29,6 @@ class InverseDynamicsController {
  private:
   Kinematics kin_;
   Dynamics dyn_;
-  CircleTrajectory circle_;
   InverseDynamicsGains gains_;
   double period_s_;
   Vec2 q_prev_ = Vec2::Zero();

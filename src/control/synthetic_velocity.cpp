@@ -11,16 +11,14 @@ constexpr double kSingularDet = 1e-12;
 }  // namespace
 
 SyntheticVelocityController::SyntheticVelocityController(const RigParams& model,
-                                                         const CircleParams& circle,
                                                          const SyntheticVelocityGains& gains,
                                                          double period_s) noexcept
-    : kin_(model), dyn_(model.theta), circle_(circle), gains_(gains), period_s_(period_s) {}
+    : kin_(model), dyn_(model.theta), gains_(gains), period_s_(period_s) {}
 
-bool SyntheticVelocityController::secondary_loop(double t_s, const Vec2& q, Vec2& y, Vec2& yd,
-                                                 Vec2& omega_d, Vec2& omegadot_d) const noexcept {
-  const CartesianReference ref = circle_.at(t_s);
+bool SyntheticVelocityController::secondary_loop(const CartesianReference& ref, const Vec2& q,
+                                                 Vec2& y, Vec2& omega_d,
+                                                 Vec2& omegadot_d) const noexcept {
   y = kin_.forward(q);
-  yd = ref.y;
   const Mat2 j = kin_.jacobian(q);
   if (std::abs(j.determinant()) < kSingularDet) return false;
   const Mat2 j_inv = j.inverse();
@@ -33,13 +31,13 @@ bool SyntheticVelocityController::secondary_loop(double t_s, const Vec2& q, Vec2
 }
 
 void SyntheticVelocityController::reset(const ControlInput& in) noexcept {
-  Vec2 y, yd, omega_d, omegadot_d;
+  Vec2 y, omega_d, omegadot_d;
   if (has_pending_gains_) {
     gains_ = pending_gains_;
     has_pending_gains_ = false;
   }
   xi_.setZero();
-  if (!secondary_loop(in.t_s, in.q, y, yd, omega_d, omegadot_d)) {
+  if (!secondary_loop(in.ref, in.q, y, omega_d, omegadot_d)) {
     omega_d.setZero();
   }
   x_ = -in.q - omega_d.cwiseQuotient(gains_.a);
@@ -54,7 +52,8 @@ void SyntheticVelocityController::step(const ControlInput& in, ControlOutput& ou
     has_pending_gains_ = false;
   }
   Vec2 omega_d, omegadot_d;
-  out.ok = secondary_loop(in.t_s, in.q, out.y, out.yd, omega_d, omegadot_d);
+  out.ok = secondary_loop(in.ref, in.q, out.y, omega_d, omegadot_d);
+  out.yd = in.ref.y;
   out.det_j = kin_.jacobian_det(in.q);
   if (!out.ok) {
     out.u.setZero();

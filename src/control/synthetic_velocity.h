@@ -15,7 +15,6 @@
 
 #include "control/controller.h"
 #include "model/dynamics.h"
-#include "model/trajectory.h"
 
 namespace armctl {
 
@@ -28,8 +27,8 @@ struct SyntheticVelocityGains {
 
 class SyntheticVelocityController {
  public:
-  SyntheticVelocityController(const RigParams& model, const CircleParams& circle,
-                              const SyntheticVelocityGains& gains, double period_s) noexcept;
+  SyntheticVelocityController(const RigParams& model, const SyntheticVelocityGains& gains,
+                              double period_s) noexcept;
 
   // Initialises x so that theta(0) = 0: x(0) = -q(0) - A^-1 omega_d(0, q(0)) (docs/paper-notes.md
   // item 5), and xi(0) = 0.
@@ -49,13 +48,12 @@ class SyntheticVelocityController {
   [[nodiscard]] const Vec2& integrator_state() const noexcept { return xi_; }
 
  private:
-  // omega_d (17) and omegadot_d* (18) at time t and position q; false if J is singular.
-  bool secondary_loop(double t_s, const Vec2& q, Vec2& y, Vec2& yd, Vec2& omega_d,
+  // omega_d (17) and omegadot_d* (18) for the reference and position q; false if J is singular.
+  bool secondary_loop(const CartesianReference& ref, const Vec2& q, Vec2& y, Vec2& omega_d,
                       Vec2& omegadot_d) const noexcept;
 
   Kinematics kin_;
   Dynamics dyn_;
-  CircleTrajectory circle_;
   SyntheticVelocityGains gains_;
   double period_s_;
   Vec2 x_ = Vec2::Zero();   // filter state (15) [rad]

@@ -1,5 +1,5 @@
-// The control protocol's commands to the loop (start, stop, clear-fault): which Command each
-// is, and whether the loop's state allows it now.
+// The control protocol's commands to the loop (start, stop, release, clear-fault): which Command
+// each is, and whether the loop's state allows it now.
 #pragma once
 
 #include <string>
@@ -13,7 +13,9 @@ struct CommandCheck {
   std::string refusal;               // "": allowed (the reply's error otherwise)
 };
 
-// start from Ready, stop from Running, clear-fault from Fault; any other name is kNone.
+// start from Ready or Holding; stop from Approaching or Running (then Holding); release from
+// Holding (the ramp to 0 V), or from Approaching, Running or Stopping (the controlled stop
+// first); clear-fault from Fault; any other name is kNone.
 [[nodiscard]] CommandCheck check_command(const std::string& cmd, LoopState s);
 
 }  // namespace armctl

@@ -71,7 +71,8 @@ class Daemon {
   int finish(int exit_code);
   std::string handle(const Request& r, const PeerCredentials& peer);
   std::string status_json();
-  std::string reload(const std::string& file);
+  // peer: the client asking (null for SIGHUP and inotify), whose reads are checked.
+  std::string reload(const std::string& file, const PeerCredentials* peer = nullptr);
   // The file a reload applied is the daemon's configuration file from now on.
   void follow_config_file(const std::string& old_path);
   // Waits until the loop has taken what was handed to it (taken() true); false after a bounded
@@ -130,14 +131,22 @@ std::string Daemon::status_json() {
   return armctl::status_json(v);
 }
 
-std::string Daemon::reload(const std::string& file) {
-  const ReloadHooks hooks{
+std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
+  ReloadHooks hooks{
       [this] {
         TickRecord at_validation;
         return loop_->last_record(at_validation) ? at_validation.tick : std::uint64_t{0};
       },
       [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
-      [this](const std::string& old_path) { follow_config_file(old_path); }};
+      [this](const std::string& old_path) { follow_config_file(old_path); },
+      {}};
+  if (peer != nullptr) {
+    // A trajectory file the configuration names is read only if the client could read it.
+    const PeerCredentials who = *peer;
+    hooks.read_options.referenced_file_refusal = [who](const std::string& path) {
+      return peer_read_refusal(who, path);
+    };
+  }
   return config_.reload(file, *core_, hooks);
 }
 
@@ -174,15 +183,24 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
         return error_response(refusal);
       }
     }
-    return reload(r.file);
+    return reload(r.file, &peer);
   }
   const CommandCheck c = check_command(r.cmd, core_->state());
   if (!c.refusal.empty()) return error_response(c.refusal);
+  const std::uint32_t refusals = core_->last_start_refusal().count;
   if (c.command != Command::kNone) core_->command(c.command);
   // The loop takes a command at its next tick. Wait for that, so that the next request,
   // pipelined or not, sees the state this one left: `start` then `stop` in one write stops the
   // arm it started.
   (void)wait_for_loop([&] { return !core_->command_pending(); });
+  if (c.command == Command::kStart) {
+    // The loop checks the approach from the measured posture before it moves; a refusal left
+    // the arm where it was (0 V in Ready).
+    if (const StartRefusal refusal = core_->last_start_refusal(); refusal.count != refusals) {
+      spdlog::warn("{}", describe(refusal));
+      return error_response(describe(refusal));
+    }
+  }
   spdlog::info("command {} accepted", r.cmd);
   return JsonObject().add("ok", true).add("command", r.cmd).str();
 }
@@ -256,17 +274,28 @@ void Daemon::handle_signals() {
 }
 
 void Daemon::shutdown_loop() {
+  // Stop category 1: the controlled stop along the path (run.stop_time_s), then the release
+  // ramp to 0 V (run.stop_ramp_s), then the loop ends. Allow a second more than both before
+  // forcing the loop out (it writes 0 V on its way out in any case).
+  const auto begin = std::chrono::steady_clock::now();
+  const RunConfig& run = config_.active().run;
   const LoopState s = core_->state();
-  if (s == LoopState::kRunning) core_->command(Command::kStop);
-  // The ramp takes run.stop_ramp_s; allow a second more before forcing the loop out (it writes
-  // 0 V on its way out in any case).
+  if (driven(s) && s != LoopState::kReleasing) {
+    spdlog::info("controlled stop ({} s at most), then release ({} s)", run.stop_time_s,
+                 run.stop_ramp_s);
+    core_->command(Command::kStopRelease);
+  }
   const auto limit =
-      std::chrono::steady_clock::now() +
-      std::chrono::milliseconds(static_cast<int>(config_.active().run.stop_ramp_s * 1e3) + 1000);
+      begin + std::chrono::milliseconds(
+                  static_cast<int>((run.stop_time_s + run.stop_ramp_s) * 1e3) + 1000);
   while (std::chrono::steady_clock::now() < limit) {
     const LoopState now = core_->state();
     if (now == LoopState::kReady || now == LoopState::kFault) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (driven(s)) {
+    spdlog::info("stopped and released in {:.3f} s (state {})", elapsed_s(begin),
+                 to_string(core_->state()));
   }
   loop_->request_exit();
   loop_thread_.join();

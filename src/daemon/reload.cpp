@@ -41,18 +41,22 @@ std::string applied_reply(const Config& active, const std::string& path, const C
 
 }  // namespace
 
+ArmMotion arm_motion(LoopState s) noexcept {
+  if (s == LoopState::kReady || s == LoopState::kFault) return ArmMotion::kStill;
+  return s == LoopState::kHolding ? ArmMotion::kHeld : ArmMotion::kMoving;
+}
+
 ReloadCandidate validate_reload(const std::string& path, const Config& running,
-                                const ControlCore& core) {
-  ConfigResult res = load_config(path);
+                                const ControlCore& core, const ConfigReadOptions& options) {
+  ConfigResult res = load_config(path, options);
   if (!res.config) {
     spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
                  res.errors.size());
     for (const auto& e : res.errors) spdlog::warn("  {}", e);
     return {nullptr, errors_reply(res.errors)};
   }
-  const LoopState s = core.state();
-  const bool moving = s == LoopState::kRunning || s == LoopState::kStopping;
-  if (std::string why = reload_refusal(running, *res.config, moving); !why.empty()) {
+  if (std::string why = reload_refusal(running, *res.config, arm_motion(core.state()));
+      !why.empty()) {
     spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
     return {nullptr, error_response(path + ": " + why)};
   }
@@ -64,7 +68,7 @@ std::string ConfigSlot::reload(const std::string& file, ControlCore& core,
   const std::string path = file.empty() ? active_->source_path : file;
   const std::string old_path = active_->source_path;
   if (pending_) return error_response("a reload is still being applied; try again");
-  ReloadCandidate next = validate_reload(path, *active_, core);
+  ReloadCandidate next = validate_reload(path, *active_, core, hooks.read_options);
   if (!next.config) return next.refusal;
   pending_ = std::move(next.config);
   const std::uint64_t validated_tick = hooks.last_tick();

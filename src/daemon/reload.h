@@ -8,6 +8,7 @@
 #include <string>
 
 #include "config/config.h"
+#include "config/schema.h"
 #include "runtime/control_core.h"
 
 namespace armctl {
@@ -20,6 +21,8 @@ struct ReloadHooks {
   std::function<bool(const std::function<bool()>& taken)> wait_for_loop;
   // After the swap, when the configuration in force came from another file than old_path.
   std::function<void(const std::string& old_path)> file_changed;
+  // How files the configuration names are read (a client's reload: only what it could read).
+  ConfigReadOptions read_options;
 };
 
 // The configuration in force, and the one handed to the loop and not yet taken back as
@@ -45,12 +48,14 @@ class ConfigSlot {
 
 // The file at path, validated and checked against running: the new configuration, or null and
 // the error reply (the errors logged). What may change depends on the core's state then
-// (Running or Stopping: the arm is moving).
+// (arm_motion: still in Ready, held in Holding, else moving).
 struct ReloadCandidate {
   std::shared_ptr<const Config> config;
   std::string refusal;
 };
 [[nodiscard]] ReloadCandidate validate_reload(const std::string& path, const Config& running,
-                                              const ControlCore& core);
+                                              const ControlCore& core,
+                                              const ConfigReadOptions& options = {});
+[[nodiscard]] ArmMotion arm_motion(LoopState s) noexcept;
 
 }  // namespace armctl

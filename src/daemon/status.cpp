@@ -23,6 +23,7 @@ void read_loop_status(const ControlCore& core, const PeriodicLoop& loop,
   const LoopCounters& n = loop.counters();
   v.state = core.state();
   v.fault = core.fault();
+  v.start_refusal = core.last_start_refusal();
   v.ticks_run = n.ticks.load();
   v.overruns = n.overruns.load();
   v.missed_periods = n.missed_periods.load();
@@ -58,6 +59,8 @@ std::string status_json(const StatusView& v) {
   o.add("ok", true)
       .add("state", to_string(v.state))
       .add("fault", to_string(v.fault))
+      .add("warning", r.warning == FaultCode::kNone ? std::string() : to_string(r.warning))
+      .add("start_refusal", describe(v.start_refusal))
       .add("tick", static_cast<unsigned long long>(v.have_record ? r.tick : 0))
       .add("ticks_run", static_cast<unsigned long long>(v.ticks_run))
       .add("uptime_s", v.uptime_s)
@@ -81,6 +84,8 @@ std::string status_json(const StatusView& v) {
       .add("allowed_cpus", cpu_list_text(v.cpus.allowed))
       .add("hal", v.hal)
       .add("controller", to_string(c.controller.type))
+      .add("trajectory", to_string(c.trajectory.kind))
+      .add("approach", c.run.approach == ApproachMode::kSmooth ? "smooth" : "none")
       .raw("gains", gains_json(c.controller))
       .add("config_file", c.source_path)
       .add("started_config_file", v.started_config_file)
@@ -94,6 +99,7 @@ std::string status_json(const StatusView& v) {
       .add_pair("y_d", r.yd[0], r.yd[1])
       .add_pair("u", r.u[0], r.u[1])
       .add("ec_m", r.ec_m)
+      .add("etrack_m", r.etrack_m)
       .add("contour_pp_m", v.contour_pp_m)
       .add("contour_rms_m", v.contour_rms_m)
       .add("contour_true_pp_m", v.contour_true_pp_m)

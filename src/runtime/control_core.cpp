@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace armctl {
 
@@ -16,6 +17,12 @@ const char* to_string(LoopState s) noexcept {
       return "Stopping";
     case LoopState::kFault:
       return "Fault";
+    case LoopState::kApproaching:
+      return "Approaching";
+    case LoopState::kHolding:
+      return "Holding";
+    case LoopState::kReleasing:
+      return "Releasing";
   }
   return "unknown";
 }
@@ -71,8 +78,35 @@ double encoder_resolution(const Config& c) noexcept {
 }
 }  // namespace
 
-ControlCore::ControlCore(const Config& cfg, Hal& hal) : cfg_(&cfg), hal_(hal) {
+std::string describe(const StartRefusal& r) {
+  switch (r.why) {
+    case StartRefusal::Why::kNone:
+      return "";
+    case StartRefusal::Why::kPosture:
+      return std::string("start refused: the posture breaks a limit (") + to_string(r.posture) +
+             "); move the arm within the limits by hand first";
+    case StartRefusal::Why::kApproachPlan:
+      return "start refused: no approach within approach.max_duration_s meets approach.max_speed_mps "
+             "and approach.max_accel_mps2";
+    case StartRefusal::Why::kApproachLimit:
+      return "start refused: approach: " + describe(r.approach);
+  }
+  return "";
+}
+
+ControlCore::ControlCore(const Config& cfg, Hal& hal)
+    : cfg_(&cfg), hal_(hal), traj_(std::make_unique<Trajectory>(cfg.trajectory, cfg.model)) {
   build_controllers();
+}
+
+ControlCore::~ControlCore() {
+  delete pending_traj_.load(std::memory_order_acquire);
+  delete retired_traj_.load(std::memory_order_acquire);
+}
+
+const Config* ControlCore::take_retired() noexcept {
+  delete retired_traj_.exchange(nullptr, std::memory_order_acq_rel);
+  return retired_.exchange(nullptr, std::memory_order_acq_rel);
 }
 
 void ControlCore::corrupt_running_controller(int joint) noexcept {
@@ -116,22 +150,46 @@ bool ControlCore::encoder_frozen(const HalReading& m, std::uint64_t k) noexcept 
 
 void ControlCore::build_controllers() noexcept {
   const Config& c = *cfg_;
-  sv_.emplace(c.model, c.trajectory, c.controller.synthetic_velocity, c.loop.period_s);
-  id_.emplace(c.model, c.trajectory, c.controller.inverse_dynamics, c.loop.period_s);
+  sv_.emplace(c.model, c.controller.synthetic_velocity, c.loop.period_s);
+  id_.emplace(c.model, c.controller.inverse_dynamics, c.loop.period_s);
 }
 
 bool ControlCore::offer_config(const Config* next) noexcept {
+  if (pending_config_.load(std::memory_order_acquire) != nullptr) return false;
+  // A trajectory the last swap let go of and nobody took: freed here, off the loop, before the
+  // next swap can retire another.
+  delete retired_traj_.exchange(nullptr, std::memory_order_acq_rel);
+  const Trajectory* traj = nullptr;
+  try {
+    traj = new Trajectory(next->trajectory, next->model);
+  } catch (...) {
+    return false;  // a validated configuration builds; this is the last line of defence
+  }
+  // The trajectory is published before the configuration that the loop takes first.
+  delete pending_traj_.exchange(traj, std::memory_order_acq_rel);
   const Config* expected = nullptr;
-  return pending_config_.compare_exchange_strong(expected, next, std::memory_order_acq_rel);
+  if (pending_config_.compare_exchange_strong(expected, next, std::memory_order_acq_rel)) {
+    return true;
+  }
+  delete pending_traj_.exchange(nullptr, std::memory_order_acq_rel);
+  return false;
 }
 
-void ControlCore::apply_config(const Config& next) noexcept {
+void ControlCore::apply_config(const Config& next, const Trajectory* traj) noexcept {
   const LoopState s = state();
   cfg_ = &next;
-  if (s == LoopState::kRunning || s == LoopState::kStopping) {
+  // The new trajectory; the old one goes to the supervisor to free (no free on the loop).
+  if (traj != nullptr) {
+    const Trajectory* old = traj_.release();
+    traj_.reset(traj);
+    // Empty: offer_config freed any earlier one before it offered this configuration.
+    retired_traj_.store(old, std::memory_order_release);
+  }
+  if (driven(s)) {
     // Bumpless: the controller states survive, the gains change (set_gains rescales xi and x).
-    // The supervisor only offers configurations whose model, trajectory and controller type
-    // equal the running ones while the arm moves.
+    // The supervisor only offers configurations whose model and controller type equal the
+    // running ones while the arm is driven, and a new trajectory only while it holds (the
+    // sequencer's hold point is unchanged; the next start approaches from it).
     sv_->set_gains(next.controller.synthetic_velocity);
     id_->set_gains(next.controller.inverse_dynamics);
   } else {
@@ -157,17 +215,6 @@ void ControlCore::enter_fault(FaultCode f, TickRecord& rec) noexcept {
   rec.u = {0.0, 0.0};
 }
 
-void ControlCore::start_running(std::uint64_t k) noexcept {
-  start_tick_ = k;
-  still_ = {false, false};
-  ControlInput in;
-  in.t_s = 0.0;
-  in.q = reading_.q;
-  sv_->reset(in);
-  id_->reset(in);
-  (void)hal_.set_enable(true);
-  state_.store(LoopState::kRunning, std::memory_order_release);
-}
 
 FaultCode ControlCore::check_measurement(const HalReading& m, const Vec2& y,
                                          std::uint64_t k) const noexcept {
@@ -209,27 +256,32 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   record_geometry(y, rec);
 
   Vec2 u = Vec2::Zero();
-  if (s == LoopState::kRunning) {
-    if (const FaultCode f = control(k, rec, u); f != FaultCode::kNone) return enter_fault(f, rec);
-  } else if (s == LoopState::kStopping) {
+  if (s == LoopState::kReleasing) {
     s = ramp_down(k, u);
+  } else if (driven(s)) {
+    if (const FaultCode f = control(k, rec, u, s); f != FaultCode::kNone) {
+      return enter_fault(f, rec);
+    }
   }
   write_and_record(s, u, rec);
 }
 
 ControlCore::Requests ControlCore::take_requests(std::uint64_t k, TickRecord& rec) noexcept {
-  if (const Config* next = pending_config_.exchange(nullptr, std::memory_order_acq_rel)) {
+  if (const Config* next = pending_config_.load(std::memory_order_acquire)) {
     const Config* old = cfg_;
-    apply_config(*next);
+    // The trajectory first, then the slot freed: offer_config touches pending_traj_ only while
+    // pending_config_ is empty.
+    apply_config(*next, pending_traj_.exchange(nullptr, std::memory_order_acq_rel));
+    pending_config_.store(nullptr, std::memory_order_release);
     retired_.store(old, std::memory_order_release);
     applied_tick_.store(k, std::memory_order_release);
     version_.fetch_add(1, std::memory_order_acq_rel);
     rec.config_applied = true;
     // A new run.stop_ramp_s mid-ramp ramps from where the output is now over the new time: a
     // longer ramp never steps the output back up.
-    if (state() == LoopState::kStopping) {
+    if (state() == LoopState::kReleasing) {
       ramp_from_u_ = last_u_;
-      stop_tick_ = k;
+      release_tick_ = k;
     }
   }
   rec.config_version = version_.load(std::memory_order_relaxed);
@@ -266,7 +318,16 @@ FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2&
   y = Kinematics(cfg_->model).forward(reading_.q);  // once per tick: limits, record, contour
   put(rec.y, y);
   if (external != FaultCode::kNone) return external;
-  if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) return f;
+  ready_warning_ = FaultCode::kNone;
+  if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) {
+    const bool posture = f == FaultCode::kJointLimit || f == FaultCode::kWorkspace ||
+                         f == FaultCode::kSingular;
+    // In Ready nothing is driven: a posture beyond a limit is reported, not latched (a fault
+    // would re-latch at once after clear-fault, and only a restart would recover the bench).
+    if (!posture || state() != LoopState::kReady) return f;
+    ready_warning_ = f;
+    rec.warning = f;
+  }
   if (encoder_frozen(reading_, k)) return FaultCode::kEncoderFrozen;
   last_q_ = reading_.q;
   last_q_tick_ = k;
@@ -275,31 +336,111 @@ FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2&
 }
 
 LoopState ControlCore::transition(LoopState s, Command cmd, std::uint64_t k) noexcept {
-  if (s == LoopState::kReady && cmd == Command::kStart) {
-    start_running(k);
-    return LoopState::kRunning;
-  }
-  if (s == LoopState::kRunning && cmd == Command::kStop) {
-    stop_tick_ = k;
-    ramp_from_u_ = last_u_;
-    state_.store(LoopState::kStopping, std::memory_order_release);
-    return LoopState::kStopping;
+  const bool moving = s == LoopState::kApproaching || s == LoopState::kRunning;
+  switch (cmd) {
+    case Command::kStart:
+      if (s == LoopState::kReady) return begin_run(s, k, Kinematics(cfg_->model).forward(reading_.q), true);
+      if (s == LoopState::kHolding) return begin_run(s, k, motion_.hold_point(), false);
+      return s;
+    case Command::kStop:
+    case Command::kStopRelease:
+    case Command::kRelease:
+      if (cmd != Command::kStop) release_after_stop_ = true;
+      if (moving) {
+        motion_.stop(k, cfg_->run.stop_time_s, cfg_->loop.period_s);
+        state_.store(LoopState::kStopping, std::memory_order_release);
+        return LoopState::kStopping;
+      }
+      if (s == LoopState::kHolding && release_after_stop_) return begin_release(k);
+      return s;
+    case Command::kNone:
+    case Command::kClearFault:
+      return s;
   }
   return s;
 }
 
-void ControlCore::record_geometry(const Vec2& y, TickRecord& rec) const noexcept {
-  const Kinematics kin(cfg_->model);
-  const CircleTrajectory circle(cfg_->trajectory);
-  rec.ec_m = circle.contouring_error(y);
-  if (reading_.has_exact_qdot)
-    rec.ec_true_m = circle.contouring_error(kin.forward(reading_.exact_q));
-  rec.det_j = kin.jacobian_det(reading_.q);
+void ControlCore::refuse_start(StartRefusal::Why why, FaultCode posture,
+                               const Violation& v) noexcept {
+  StartRefusal r;
+  r.why = why;
+  r.posture = posture;
+  r.approach = v;
+  r.count = ++refusal_count_;
+  refusal_.store(r);
 }
 
-FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u) noexcept {
+LoopState ControlCore::begin_run(LoopState s, std::uint64_t k, const Vec2& from,
+                                 bool reset) noexcept {
+  if (ready_warning_ != FaultCode::kNone) {
+    refuse_start(StartRefusal::Why::kPosture, ready_warning_, Violation{});
+    return s;
+  }
+  const double period = cfg_->loop.period_s;
+  const CartesianReference target = traj_->at(0.0);
+  MinJerkMove approach;
+  std::uint64_t n_approach = 0;
+  if (cfg_->run.approach == ApproachMode::kSmooth) {
+    CartesianReference rest;
+    rest.y = from;
+    const ApproachConfig& a = cfg_->approach;
+    MinJerkMove planned;
+    if (!MinJerkMove::plan(rest, target, a.max_speed_mps, a.max_accel_mps2, a.max_duration_s,
+                           planned)) {
+      refuse_start(StartRefusal::Why::kApproachPlan, FaultCode::kNone, Violation{});
+      return s;
+    }
+    // A whole number of ticks, so that the trajectory's clock is the paper's k T arithmetic.
+    n_approach = static_cast<std::uint64_t>(std::ceil(planned.duration_s() / period - 1e-9));
+    approach = MinJerkMove(rest, target, static_cast<double>(n_approach) * period);
+    // Before anything moves: the whole approach through the limits, 129 samples of it.
+    const ReferenceCheck check(*cfg_);
+    for (int i = 0; i <= 128; ++i) {
+      const double t = approach.duration_s() * i / 128.0;
+      if (const Violation v = check.check(t, approach.at(t))) {
+        refuse_start(StartRefusal::Why::kApproachLimit, FaultCode::kNone, v);
+        return s;
+      }
+    }
+  }
+  if (reset) {
+    still_ = {false, false};
+    ControlInput in;
+    in.ref = n_approach > 0 ? approach.at(0.0) : target;
+    in.q = reading_.q;
+    sv_->reset(in);
+    id_->reset(in);
+    (void)hal_.set_enable(true);
+  }
+  release_after_stop_ = false;
+  motion_.begin(k, approach, n_approach, cfg_->run.stop_time_s);
+  const LoopState next = n_approach > 0 ? LoopState::kApproaching : LoopState::kRunning;
+  state_.store(next, std::memory_order_release);
+  return next;
+}
+
+LoopState ControlCore::begin_release(std::uint64_t k) noexcept {
+  release_tick_ = k;
+  ramp_from_u_ = last_u_;
+  release_after_stop_ = false;
+  state_.store(LoopState::kReleasing, std::memory_order_release);
+  return LoopState::kReleasing;
+}
+
+void ControlCore::record_geometry(const Vec2& y, TickRecord& rec) const noexcept {
+  const Kinematics kin(cfg_->model);
+  rec.ec_m = traj_->contouring_error(y);
+  if (reading_.has_exact_qdot)
+    rec.ec_true_m = traj_->contouring_error(kin.forward(reading_.exact_q));
+  rec.det_j = kin.jacobian_det(reading_.q);
+  rec.warning = ready_warning_;
+}
+
+FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u,
+                               LoopState& s) noexcept {
+  const MotionSample m = motion_.at(k, *traj_, cfg_->loop.period_s);
   ControlInput in;
-  in.t_s = static_cast<double>(k - start_tick_) * cfg_->loop.period_s;
+  in.ref = m.ref;
   in.q = reading_.q;
   in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
   in.exact_qdot = reading_.exact_qdot;
@@ -311,8 +452,9 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u) noexce
     id_->step(in, out);
   }
   if (!out.ok) return out.u.allFinite() ? FaultCode::kUnreachable : FaultCode::kNonFinite;
-  rec.t_s = in.t_s;
+  rec.t_s = m.trajectory_t_s;
   put(rec.yd, out.yd);
+  rec.etrack_m = (out.yd - out.y).norm();
   put(rec.omega_d, out.omega_d);
   put(rec.theta, out.theta);
   put(rec.xi, out.xi);
@@ -324,13 +466,40 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u) noexce
     if (cfg_->limits.u_policy == VoltagePolicy::kFault) return FaultCode::kVoltageLimit;
     u = u.cwiseMax(-lim).cwiseMin(lim);
   }
+  // The state follows the sequencer: the approach's end, a finite run's end, the stop's end.
+  LoopState next = s;
+  switch (m.phase) {
+    case MotionPhase::kApproach:
+      next = LoopState::kApproaching;
+      break;
+    case MotionPhase::kTrajectory:
+      next = LoopState::kRunning;
+      break;
+    case MotionPhase::kStop:
+      next = LoopState::kStopping;
+      break;
+    case MotionPhase::kHold:
+    case MotionPhase::kIdle:
+      next = LoopState::kHolding;
+      break;
+  }
+  if (next != s) {
+    s = next;
+    state_.store(s, std::memory_order_release);
+  }
+  // stop --release (or SIGTERM): once at rest, the ramp to 0 V from this tick's output.
+  if (s == LoopState::kHolding && release_after_stop_) {
+    last_u_ = u;
+    s = begin_release(k);
+  }
   return FaultCode::kNone;
 }
 
 LoopState ControlCore::ramp_down(std::uint64_t k, Vec2& u) noexcept {
   // Linear ramp of the last command to 0 V over run.stop_ramp_s, then 0 V and Ready.
   const double ramp_ticks = cfg_->run.stop_ramp_s / cfg_->loop.period_s;
-  const double done = ramp_ticks > 0.0 ? static_cast<double>(k - stop_tick_) / ramp_ticks : 1.0;
+  const double done =
+      ramp_ticks > 0.0 ? static_cast<double>(k - release_tick_) / ramp_ticks : 1.0;
   if (done >= 1.0) {
     (void)hal_.set_enable(false);
     state_.store(LoopState::kReady, std::memory_order_release);

@@ -7,21 +7,43 @@
 #include <atomic>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "config/config.h"
+#include "config/feasibility.h"
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
 #include "hal/hal.h"
+#include "model/trajectory.h"
+#include "runtime/motion.h"
+#include "runtime/seqlock.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
 
-enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault };
+// kStop: the controlled stop, then Holding. kRelease: from Holding the ramp to 0 V and Ready;
+// while moving, the controlled stop first (kStopRelease is the same from any driven state).
+enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault, kRelease, kStopRelease };
+
+// Why the last `start` did not move the arm (the loop stays where it was, at 0 V in Ready).
+struct StartRefusal {
+  enum class Why : std::uint8_t { kNone, kPosture, kApproachPlan, kApproachLimit };
+  Why why = Why::kNone;
+  FaultCode posture = FaultCode::kNone;  // kPosture: the limit the measured posture breaks
+  Violation approach;                    // kApproachLimit: what the approach would break
+  std::uint32_t count = 0;               // refusals so far
+};
+// "start refused: ..." for a reply or the log.
+[[nodiscard]] std::string describe(const StartRefusal& r);
 
 class ControlCore {
  public:
-  // cfg must outlive the core or be replaced through offer_config(); hal likewise.
+  // cfg must outlive the core or be replaced through offer_config(); hal likewise. Builds the
+  // configuration's trajectory (may throw std::invalid_argument: a kind's impossibility).
   ControlCore(const Config& cfg, Hal& hal);
+  ~ControlCore();
+  ControlCore(const ControlCore&) = delete;
+  ControlCore& operator=(const ControlCore&) = delete;
 
   // Runs tick k (the period index: trajectory time follows it, so skipped periods keep the
   // reference on the wall clock). noexcept: every failure becomes a fault with 0 V written.
@@ -37,12 +59,12 @@ class ControlCore {
   void raise_fault(FaultCode f) noexcept { external_fault_.store(f, std::memory_order_release); }
 
   // Hands a new configuration to the loop; taken at the start of a tick (see take_retired()).
-  // Returns false if an earlier one is still pending.
+  // Builds its trajectory here, off the loop. One caller (the supervisor) at a time. Returns
+  // false if an earlier one is still pending, or if the trajectory cannot be built.
   bool offer_config(const Config* next) noexcept;
-  // The configuration the loop let go of after a swap, for the caller to free (off the loop).
-  const Config* take_retired() noexcept {
-    return retired_.exchange(nullptr, std::memory_order_acq_rel);
-  }
+  // The configuration the loop let go of after a swap, for the caller to free (off the loop);
+  // the trajectory it had is freed here.
+  const Config* take_retired() noexcept;
   [[nodiscard]] std::uint64_t applied_tick() const noexcept {
     return applied_tick_.load(std::memory_order_acquire);
   }
@@ -53,6 +75,14 @@ class ControlCore {
   [[nodiscard]] LoopState state() const noexcept { return state_.load(std::memory_order_acquire); }
   [[nodiscard]] FaultCode fault() const noexcept { return fault_.load(std::memory_order_acquire); }
   [[nodiscard]] const Config& config() const noexcept { return *cfg_; }
+  // The trajectory in force (the loop's; read it off the loop only while no reload swaps it).
+  [[nodiscard]] const Trajectory& trajectory() const noexcept { return *traj_; }
+  // The last refusal of a start (count 0: none yet). Any thread.
+  [[nodiscard]] StartRefusal last_start_refusal() const noexcept {
+    StartRefusal r;
+    (void)refusal_.load(r);
+    return r;
+  }
   // Reads the encoders once (outside the loop, before it starts), so that the first tick's
   // encoder-jump check has a previous reading; the controllers are reset by every start.
   void prime() noexcept;
@@ -80,20 +110,30 @@ class ControlCore {
   // The HAL read and every check on the measurement; y = h(q) into y and the record.
   [[nodiscard]] FaultCode read_and_check(std::uint64_t k, FaultCode external, Vec2& y,
                                          TickRecord& rec) noexcept;
-  // Ready -> Running on start, Running -> Stopping on stop; the state this tick runs in.
+  // The commands' state changes (start, stop, release); the state this tick runs in.
   [[nodiscard]] LoopState transition(LoopState s, Command cmd, std::uint64_t k) noexcept;
+  // start from Ready (reset: the controllers start afresh) or Holding (they carry on from the
+  // hold point): the approach planned and checked from `from` [m], then the run begun.
+  // Approaching or Running, or s itself if refused.
+  [[nodiscard]] LoopState begin_run(LoopState s, std::uint64_t k, const Vec2& from,
+                                    bool reset) noexcept;
+  void refuse_start(StartRefusal::Why why, FaultCode posture, const Violation& v) noexcept;
+  // The ramp to 0 V from the output as it is, from tick k.
+  [[nodiscard]] LoopState begin_release(std::uint64_t k) noexcept;
   // The contouring error (true one too, where the backend knows it) and det J.
   void record_geometry(const Vec2& y, TickRecord& rec) const noexcept;
-  // Running: the controller's step and the voltage limit; u is what to write.
-  [[nodiscard]] FaultCode control(std::uint64_t k, TickRecord& rec, Vec2& u) noexcept;
-  // Stopping: the ramp of the last command to 0 V; Ready when it ends.
+  // Driven states: the reference of the sequencer, the controller's step and the voltage
+  // limit; u is what to write, s follows the sequencer's phase (Approaching -> Running ->
+  // Stopping -> Holding).
+  [[nodiscard]] FaultCode control(std::uint64_t k, TickRecord& rec, Vec2& u,
+                                  LoopState& s) noexcept;
+  // Releasing: the ramp of the last command to 0 V; Ready when it ends.
   [[nodiscard]] LoopState ramp_down(std::uint64_t k, Vec2& u) noexcept;
   // The D/A write (0 V in Ready) and the record's outputs and state.
   void write_and_record(LoopState s, const Vec2& u, TickRecord& rec) noexcept;
 
   void enter_fault(FaultCode f, TickRecord& rec) noexcept;
-  void start_running(std::uint64_t k) noexcept;
-  void apply_config(const Config& next) noexcept;
+  void apply_config(const Config& next, const Trajectory* traj) noexcept;
   // y = h(m.q), computed once per tick by the caller.
   [[nodiscard]] FaultCode check_measurement(const HalReading& m, const Vec2& y,
                                             std::uint64_t k) const noexcept;
@@ -106,6 +146,16 @@ class ControlCore {
 
   const Config* cfg_;
   Hal& hal_;
+  // The trajectory of cfg_, and of the pending configuration (built by offer_config), and the
+  // one a swap let go of (freed by take_retired, off the loop).
+  std::unique_ptr<const Trajectory> traj_;
+  std::atomic<const Trajectory*> pending_traj_{nullptr};
+  std::atomic<const Trajectory*> retired_traj_{nullptr};
+  MotionSequencer motion_;
+  bool release_after_stop_ = false;
+  FaultCode ready_warning_ = FaultCode::kNone;  // Ready: the limit the posture breaks
+  SeqLock<StartRefusal> refusal_;
+  std::uint32_t refusal_count_ = 0;
   std::optional<SyntheticVelocityController> sv_;
   std::optional<InverseDynamicsController> id_;
   std::atomic<LoopState> state_{LoopState::kReady};
@@ -123,8 +173,7 @@ class ControlCore {
   std::uint64_t last_q_tick_ = 0;
   Vec2 last_u_ = Vec2::Zero();
   Vec2 ramp_from_u_ = Vec2::Zero();
-  std::uint64_t start_tick_ = 0;
-  std::uint64_t stop_tick_ = 0;
+  std::uint64_t release_tick_ = 0;
   bool exact_velocity_ = false;
   // Frozen-encoder watch: per joint, whether the reading has been still under |u| >= the limit
   // since tick still_since_.

@@ -72,6 +72,7 @@ inline constexpr TelemetryColumn kTelemetryColumns[] = {
     {"t", "s", &TickRecord::t_s, "%.6f", ColumnPresence::kRequired},
     {"state", "", &TickRecord::state, "%s", ColumnPresence::kRequired},  // by name: "Running"
     {"fault", "", &TickRecord::fault, "%d", ColumnPresence::kOptional},  // the FaultCode's number
+    {"warning", "", &TickRecord::warning, "%d", ColumnPresence::kOptional},  // Ready's limit
     {"config_version", "", &TickRecord::config_version, "%u", ColumnPresence::kOptional},
     {"config_applied", "", &TickRecord::config_applied, "%d", ColumnPresence::kOptional},  // 0, 1
     {"q1", "rad", PairElement{&TickRecord::q, 0}, "%.9g", ColumnPresence::kOptional},
@@ -84,6 +85,7 @@ inline constexpr TelemetryColumn kTelemetryColumns[] = {
     {"u2", "V", PairElement{&TickRecord::u, 1}, "%.6g", ColumnPresence::kRequired},
     {"ec", "m", &TickRecord::ec_m, "%.9g", ColumnPresence::kRequired},
     {"ec_true", "m", &TickRecord::ec_true_m, "%.9g", ColumnPresence::kOptional},
+    {"etrack", "m", &TickRecord::etrack_m, "%.9g", ColumnPresence::kOptional},
     {"det_j", kSquareMetres, &TickRecord::det_j, "%.6g", ColumnPresence::kOptional},
     {"omega_d1", "rad/s", PairElement{&TickRecord::omega_d, 0}, "%.6g", ColumnPresence::kOptional},
     {"omega_d2", "rad/s", PairElement{&TickRecord::omega_d, 1}, "%.6g", ColumnPresence::kOptional},

@@ -9,7 +9,23 @@
 
 namespace armctl {
 
-enum class LoopState : std::uint8_t { kReady, kRunning, kStopping, kFault };
+// Ready (0 V, amplifier off) -> Approaching -> Running -> Stopping -> Holding -> Releasing ->
+// Ready, and Fault from any of them. Approaching: the minimum-jerk move onto the trajectory's
+// start; Stopping: the controlled stop along the path; Holding: driven, at rest on a constant
+// reference; Releasing: the output's ramp to 0 V (run.stop_ramp_s).
+enum class LoopState : std::uint8_t {
+  kReady,
+  kRunning,
+  kStopping,
+  kFault,
+  kApproaching,
+  kHolding,
+  kReleasing,
+};
+// Whether the loop drives the arm (the controller's output, or the release ramp, is written).
+[[nodiscard]] constexpr bool driven(LoopState s) noexcept {
+  return s != LoopState::kReady && s != LoopState::kFault;
+}
 [[nodiscard]] const char* to_string(LoopState s) noexcept;
 
 enum class FaultCode : std::uint8_t {
@@ -44,6 +60,7 @@ struct TickRecord {
   Pair yd{};                     // y_d(t) [m]
   Pair u{};                      // output written to the D/A [V]
   double ec_m = 0.0;             // contouring error of the measured y [m] (as the rig sees it)
+  double etrack_m = 0.0;         // tracking error |y_d - y| [m] (0 while not driven)
   double ec_true_m = NAN;        // of the true y, where the backend knows it (sim) [m]
   double det_j = 0.0;            // det J(q) [m^2]
   Pair omega_d{};                // (17) [rad/s]
@@ -51,6 +68,9 @@ struct TickRecord {
   Pair xi{};                     // (58) [rad]
   Pair qd{};                     // (50) [rad]
   Pair qdot_est{};               // (56) [rad/s]
+  // In Ready only: a limit the posture breaks (joint, workspace, |det J|), reported and not
+  // latched (nothing is driven); `start` is refused while it holds.
+  FaultCode warning = FaultCode::kNone;
   float wake_latency_us = 0.0f;  // wake time minus deadline [us] (daemon only)
   float exec_us = 0.0f;          // wake to end of tick [us] (daemon only)
 };

@@ -25,6 +25,7 @@ constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 struct ClientFlags {
   std::optional<std::string> socket, config, file;
   bool json = false;
+  bool release = false;  // stop --release
 };
 
 std::string socket_path_from(const ClientFlags& f) {
@@ -64,9 +65,17 @@ void print_human_status(const nlohmann::ordered_json& s) {
     return std::string(buf);
   };
   std::printf("state        %s (fault: %s)\n", get("state").c_str(), get("fault").c_str());
+  if (const std::string w = text_of(s, "warning"); !w.empty() && w != "-") {
+    std::printf("warning      %s (reported, not latched: nothing is driven)\n", w.c_str());
+  }
+  if (const std::string why = text_of(s, "start_refusal"); !why.empty() && why != "-") {
+    std::printf("last refusal %s\n", why.c_str());
+  }
   std::printf("tick         %s   uptime %s s   trajectory t %s s\n", get("tick").c_str(),
               get("uptime_s").c_str(), get("t_s").c_str());
-  std::printf("controller   %s on %s backend\n", get("controller").c_str(), get("hal").c_str());
+  std::printf("controller   %s on %s backend, trajectory %s, approach %s\n",
+              get("controller").c_str(), get("hal").c_str(), get("trajectory").c_str(),
+              get("approach").c_str());
   if (const auto g = s.find("gains"); g != s.end() && g->is_object()) {
     std::printf("gains       ");
     for (const auto& [key, value] : g->items()) {
@@ -88,6 +97,7 @@ void print_human_status(const nlohmann::ordered_json& s) {
   std::printf("u [V]        %s\n", pair("u").c_str());
   std::printf("contouring   e_c %s m   p-p %s m   rms %s m (after %s s)\n", get("ec_m").c_str(),
               get("contour_pp_m").c_str(), get("contour_rms_m").c_str(), get("settle_s").c_str());
+  std::printf("tracking     |y_d - y| %s m\n", get("etrack_m").c_str());
 }
 }  // namespace
 
@@ -144,7 +154,8 @@ namespace {
 int client_command(const std::string& cmd, const ClientFlags& f) {
   const std::string path = socket_path_from(f);
   JsonObject req;
-  req.add("cmd", cmd);
+  // stop --release is the daemon's release, which from a moving state stops first.
+  req.add("cmd", cmd == "stop" && f.release ? std::string("release") : cmd);
   if (f.file) {
     char* abs = realpath(f.file->c_str(), nullptr);
     if (!abs) {
@@ -199,8 +210,13 @@ int client_command(const std::string& cmd, const ClientFlags& f) {
 std::vector<cli::Command> add_client_commands(CLI::App& parent) {
   const std::vector<std::pair<const char*, const char*>> commands{
       {"status", "The daemon's state, fault, gains, timing and config in force"},
-      {"start", "Ready -> Running: the arm follows the trajectory"},
-      {"stop", "Running -> Ready: the outputs ramp to 0 V (run.stop_ramp_s)"},
+      {"start",
+       "Ready or Holding -> Approaching -> Running: a smooth approach (run.approach), then the "
+       "trajectory"},
+      {"stop",
+       "Running -> Stopping -> Holding: slows to rest along the path (run.stop_time_s) and holds "
+       "there; --release then ramps to 0 V"},
+      {"release", "Holding -> Releasing -> Ready: the outputs ramp to 0 V (run.stop_ramp_s)"},
       {"clear-fault", "Fault -> Ready, once the cause is gone"},
       {"reload", "Validates FILE (default: the daemon's file) and applies it between two ticks"}};
   std::vector<cli::Command> out;
@@ -210,6 +226,10 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
     const std::string cmd = name;
     if (cmd == "reload") {
       cli::text(*app, "file", f->file, "the configuration file to apply", "FILE");
+    }
+    if (cmd == "stop") {
+      cli::flag(*app, "--release", f->release,
+                "after the controlled stop, ramp to 0 V and disable the amplifier (Ready)");
     }
     cli::text(*app, "--socket", f->socket,
               "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +

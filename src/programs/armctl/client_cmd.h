@@ -1,4 +1,4 @@
-// `armctl status|start|stop|clear-fault|reload`: the client of the daemon's control socket.
+// `armctl status|start|stop|release|clear-fault|reload`: the client of the daemon's control socket.
 #pragma once
 
 #include <string>
@@ -13,7 +13,7 @@ namespace armctl {
 [[nodiscard]] std::string control_request(const std::string& socket_path,
                                           const std::string& request_line, int timeout_ms = 5000);
 
-// Adds status, start, stop, clear-fault and reload to the CLI. Exit status: 0 ok, 1 the daemon
+// Adds status, start, stop, release, clear-fault and reload to the CLI. Exit status: 0 ok, 1 the daemon
 // refused, 2 usage or connection errors.
 std::vector<cli::Command> add_client_commands(CLI::App& parent);
 

@@ -1,0 +1,158 @@
+#include "config/feasibility.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace armctl {
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+}  // namespace
+
+ReferenceCheck::ReferenceCheck(const Config& c) noexcept
+    : limits_(c.limits), kin_(c.model), dyn_(c.model.theta) {}
+
+Violation ReferenceCheck::check(double t_s, const CartesianReference& ref) const noexcept {
+  const LimitsConfig& l = limits_;
+  Violation v;
+  v.t_s = t_s;
+  const double r = ref.y.norm();
+  if (r > kin_.reach_max() || r < kin_.reach_min()) {
+    v.what = Infeasibility::kReach;
+    v.value = r;
+    v.limit = r > kin_.reach_max() ? kin_.reach_max() : kin_.reach_min();
+    return v;
+  }
+  if (r < l.workspace_r_min_m || r > l.workspace_r_max_m) {
+    v.what = Infeasibility::kWorkspace;
+    v.value = r;
+    v.limit = r < l.workspace_r_min_m ? l.workspace_r_min_m : l.workspace_r_max_m;
+    return v;
+  }
+  Vec2 q;
+  if (!kin_.inverse(ref.y, q)) {
+    v.what = Infeasibility::kReach;
+    v.value = r;
+    v.limit = kin_.reach_max();
+    return v;
+  }
+  const double det = std::abs(kin_.jacobian_det(q));
+  if (det < l.det_j_min_m2) {
+    v.what = Infeasibility::kSingular;
+    v.value = det;
+    v.limit = l.det_j_min_m2;
+    return v;
+  }
+  for (int i = 0; i < 2; ++i) {
+    const double q_deg = q(i) / kDeg;
+    if (q_deg < l.q_min_deg(i) || q_deg > l.q_max_deg(i)) {
+      v.what = Infeasibility::kJointLimit;
+      v.joint = i + 1;
+      v.value = q_deg;
+      v.limit = q_deg < l.q_min_deg(i) ? l.q_min_deg(i) : l.q_max_deg(i);
+      return v;
+    }
+  }
+  JointReference jr;
+  if (!joint_reference(kin_, ref.y, ref.ydot, ref.yddot, jr)) {
+    v.what = Infeasibility::kSingular;
+    v.value = det;
+    v.limit = l.det_j_min_m2;
+    return v;
+  }
+  const Vec2 u = dyn_.inertia(jr.q) * jr.qddot + dyn_.nonlinear_terms(jr.q, jr.qdot);
+  for (int i = 0; i < 2; ++i) {
+    v.joint = i + 1;
+    if (!(std::abs(jr.qdot(i)) <= l.max_joint_speed_rad_s)) {
+      v.what = Infeasibility::kJointSpeed;
+      v.value = std::abs(jr.qdot(i));
+      v.limit = l.max_joint_speed_rad_s;
+      return v;
+    }
+    if (!(std::abs(jr.qddot(i)) <= l.max_joint_accel_rad_s2)) {
+      v.what = Infeasibility::kJointAccel;
+      v.value = std::abs(jr.qddot(i));
+      v.limit = l.max_joint_accel_rad_s2;
+      return v;
+    }
+    const double u_lim = l.feedforward_share * l.u_max_V(i);
+    if (!(std::abs(u(i)) <= u_lim)) {
+      v.what = Infeasibility::kVoltage;
+      v.value = std::abs(u(i));
+      v.limit = u_lim;
+      return v;
+    }
+  }
+  return Violation{};
+}
+
+Violation check_trajectory(const Config& c, const Trajectory& t) {
+  const ReferenceCheck check(c);
+  const double span = std::isfinite(t.duration_s()) ? t.duration_s() : t.period_s();
+  const double step = c.loop.period_s;
+  // At most 10^7 samples (a 10 000 s file at 1 kHz): a bound on the supervisor's work.
+  const auto n = static_cast<long long>(std::min(std::ceil(span / step), 1e7));
+  for (long long k = 0; k <= n; ++k) {
+    const double ts = std::min(static_cast<double>(k) * step, span);
+    Violation v = check.check(ts, t.at(ts));
+    if (v) {
+      v.file_row = t.file_row_at(ts);
+      return v;
+    }
+  }
+  return Violation{};
+}
+
+std::string describe(const Violation& v) {
+  char buf[256];
+  const char* joint_word = v.joint == 1 ? "joint 1" : "joint 2";
+  switch (v.what) {
+    case Infeasibility::kNone:
+      return "feasible";
+    case Infeasibility::kReach:
+      std::snprintf(buf, sizeof buf, "at t = %.3f s the tip at |y| = %.4f m is out of reach (%s %.4f m)",
+                    v.t_s, v.value, v.value > v.limit ? "the links reach" : "the links fold to",
+                    v.limit);
+      break;
+    case Infeasibility::kWorkspace:
+      std::snprintf(buf, sizeof buf,
+                    "at t = %.3f s the tip at |y| = %.4f m is outside limits.workspace (%s = %.4f m)",
+                    v.t_s, v.value,
+                    v.value > v.limit ? "workspace_r_max_m" : "workspace_r_min_m", v.limit);
+      break;
+    case Infeasibility::kSingular:
+      std::snprintf(buf, sizeof buf,
+                    "at t = %.3f s |det J| = %.3g m^2 is below limits.det_j_min_m2 = %.3g m^2 (too "
+                    "near a singular posture)",
+                    v.t_s, v.value, v.limit);
+      break;
+    case Infeasibility::kJointLimit:
+      std::snprintf(buf, sizeof buf, "at t = %.3f s %s angle %.1f deg is beyond %s = %.1f deg",
+                    v.t_s, joint_word, v.value,
+                    v.value < v.limit ? "limits.q_min_deg" : "limits.q_max_deg", v.limit);
+      break;
+    case Infeasibility::kJointSpeed:
+      std::snprintf(buf, sizeof buf,
+                    "at t = %.3f s %s speed %.3g rad/s exceeds limits.max_joint_speed_rad_s = "
+                    "%.3g rad/s",
+                    v.t_s, joint_word, v.value, v.limit);
+      break;
+    case Infeasibility::kJointAccel:
+      std::snprintf(buf, sizeof buf,
+                    "at t = %.3f s %s acceleration %.3g rad/s^2 exceeds "
+                    "limits.max_joint_accel_rad_s2 = %.3g rad/s^2",
+                    v.t_s, joint_word, v.value, v.limit);
+      break;
+    case Infeasibility::kVoltage:
+      std::snprintf(buf, sizeof buf,
+                    "at t = %.3f s %s needs %.3g V by the model's inverse dynamics, over "
+                    "limits.feedforward_share of limits.u_max_V = %.3g V",
+                    v.t_s, joint_word, v.value, v.limit);
+      break;
+  }
+  std::string out = buf;
+  if (v.file_row > 0) out += " (file row " + std::to_string(v.file_row) + ")";
+  return out;
+}
+
+}  // namespace armctl
