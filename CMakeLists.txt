@@ -88,7 +88,8 @@ endfunction()
 
 # The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
 add_library(armctl_model STATIC
-  src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp)
+  src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp
+  src/model/trajectory_kinds.cpp src/model/piecewise.cpp src/model/polyline.cpp)
 armctl_room(armctl_model model src/model)
 target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
 
@@ -109,7 +110,7 @@ target_link_libraries(armctl_hal PUBLIC armctl_model)
 # reload classes and the README's table), and the bounded reader of input files.
 add_library(armctl_config STATIC
   src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
-  src/config/config_reference.cpp src/config/input_file.cpp)
+  src/config/config_reference.cpp src/config/input_file.cpp src/config/trajectory_file.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 

@@ -8,6 +8,14 @@
 //                   optional dwell at each point.
 //   file:           samples t, x, y (optionally the derivatives) from a CSV, interpolated by a C2
 //                   cubic spline where the derivatives are not given.
+//
+// Piecewise kinds in detail: the minimum-jerk waypoints rest dwell_s at each point but the last
+// before leaving it; the waypoints spline is clamped (ydot = 0 at both ends) with knot times
+// from the cumulative chord length / speed_mps, consecutive points distinct, dwell ignored. A
+// file with ydot and yddot on every row is joined by quintic Hermite segments (y, ydot, yddot
+// matched at every sample), otherwise by the not-a-knot C2 cubic spline through y (at least 4
+// samples; exact for cubics, O(h^4) at the ends too, unlike the natural spline's yddot = 0).
+// Time 0 is the first sample's t; after the last sample the file holds its last point at rest.
 //   joint_fourier:  a finite Fourier series per joint, q_d(t), tracked in operational space
 //                   through y_d = h(q_d): the excitation for identification.
 //
@@ -22,6 +30,8 @@
 #include <vector>
 
 #include "model/kinematics.h"
+#include "model/piecewise.h"
+#include "model/polyline.h"
 #include "model/rig_params.h"
 
 namespace armctl {
@@ -102,10 +112,10 @@ struct FileTrajectoryParams {
 // q_j(t) = offset_j + sum_{k=1..N} (sin_j[k-1] sin(k w t) + cos_j[k-1] cos(k w t)),
 // w = 2 pi base_hz; angles in degrees in the file, radians here.
 struct JointFourierParams {
-  double base_hz = 0.1;                            // [Hz]
-  Vec2 offset_rad{0.0, 1.5707963267948966};        // [rad]
-  std::array<std::vector<double>, 2> sin_rad{};    // [rad], one coefficient per harmonic
-  std::array<std::vector<double>, 2> cos_rad{};    // [rad]
+  double base_hz = 0.1;                          // [Hz]
+  Vec2 offset_rad{0.0, 1.5707963267948966};      // [rad]
+  std::array<std::vector<double>, 2> sin_rad{};  // [rad], one coefficient per harmonic
+  std::array<std::vector<double>, 2> cos_rad{};  // [rad]
   bool operator==(const JointFourierParams&) const = default;
 };
 
@@ -148,25 +158,34 @@ class Trajectory {
   // for every other path the distance from y to the closest point of the densely sampled path.
   [[nodiscard]] double contouring_error(const Vec2& y) const noexcept;
   // The path's geometry: one period, or the whole of a finite path, as a polyline [m].
-  [[nodiscard]] const std::vector<Vec2>& path() const noexcept { return path_; }
-  // For the file kind: the file's row (1-based, counting the header line if the file has one)
-  // of the sample at or before t, so that a refusal can name it; 0 for the other kinds.
+  [[nodiscard]] const std::vector<Vec2>& path() const noexcept { return path_polyline_.points(); }
+  // For the file kind: the row (1-based) of the sample at or before t among the file's samples
+  // (before 0: 1; from the end on: the last), so that a refusal can name it; 0 for the other
+  // kinds. The samples carry no line numbers (comments, blank lines and a header shift them):
+  // the file's line of row r is parse_trajectory_csv's sample_lines[r - 1] (config room).
   [[nodiscard]] int file_row_at(double t_s) const noexcept;
 
  private:
+  // The kinds' parts of the constructor: each sets what it owns (segments, period) and returns
+  // its own length [s] (a periodic kind: its period).
+  double build_periodic(const TrajectoryConfig& c);
+  double build_waypoints(const WaypointsParams& p);
+  double build_file(const FileTrajectoryParams& p);
+  void set_duration(const TrajectoryConfig& c, double own_length_s) noexcept;
+  // The sampled path: N = kPeriodicPathPoints over one period (closed), or one point per
+  // kFinitePathStep_s over a finite path, at most kFinitePathMaxPoints, both ends included.
+  void sample_path(double own_length_s);
+  [[nodiscard]] CartesianReference lemniscate_at(double t_s) const noexcept;
+  [[nodiscard]] CartesianReference joint_fourier_at(double t_s) const noexcept;
+
   TrajectoryKind kind_;
   CircleTrajectory circle_;
   double duration_s_ = std::numeric_limits<double>::infinity();
   double period_s_ = 0.0;
-  std::vector<Vec2> path_;
-  // Piecewise polynomials in time (waypoints, splines, file): segment i covers [t0, t1) with
-  // y = sum_n c[n] (t - t0)^n.
-  struct Segment {
-    double t0_s = 0.0, t1_s = 0.0;  // [s]
-    std::array<Vec2, 6> c{};        // [m / s^n]
-    int file_row = 0;               // the file kind's row of the segment's first sample
-  };
-  std::vector<Segment> segments_;
+  Polyline path_polyline_;
+  // The waypoints and file kinds: piecewise polynomials in time (model/piecewise.h), each
+  // segment with its file row.
+  PiecewisePoly pieces_;
   LemniscateParams lemniscate_;
   JointFourierParams fourier_;
   Kinematics kin_;
