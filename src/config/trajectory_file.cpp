@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <system_error>
 
 namespace armctl {
@@ -49,11 +51,15 @@ TrajNumber traj_parse_number(std::string_view s, double& v) {
   return std::isfinite(v) ? TrajNumber::kOk : TrajNumber::kNotFinite;
 }
 
-// Seconds with 4 decimals, or more for a small value: at least 3 significant digits.
+// Seconds with 4 decimals, or more for a small value: at least 3 significant digits. The
+// decimal exponent is that of v rounded to 3 digits (0.000999999 prints as 0.00100).
 std::string traj_format_s(double v) {
   int decimals = 4;
   if (v != 0.0 && std::isfinite(v)) {
-    decimals = std::clamp(2 - static_cast<int>(std::floor(std::log10(std::fabs(v)))), 4, 12);
+    std::array<char, 32> scientific{};
+    std::snprintf(scientific.data(), scientific.size(), "%.2e", std::fabs(v));
+    const int exponent = std::atoi(std::strchr(scientific.data(), 'e') + 1);
+    decimals = std::clamp(2 - exponent, 4, 12);
   }
   std::array<char, 64> buf{};
   std::snprintf(buf.data(), buf.size(), "%.*f", decimals, v);
