@@ -229,8 +229,8 @@ std::vector<PolySegment> quintic_hermite_segments(const std::vector<double>& t_s
   std::vector<PolySegment> out(t_s.size() - 1);
   for (std::size_t i = 0; i + 1 < t_s.size(); ++i) {
     const double h = t_s[i + 1] - t_s[i];
-    const Vec2 dp = y[i + 1] - y[i], v0 = ydot[i], v1 = ydot[i + 1];
-    const Vec2 a0 = yddot[i], a1 = yddot[i + 1];
+    const Vec2 dp = y[i + 1] - y[i];
+    const Vec2 &v0 = ydot[i], &v1 = ydot[i + 1], &a0 = yddot[i], &a1 = yddot[i + 1];
     PolySegment& s = out[i];
     s.t0_s = t_s[i];
     s.t1_s = t_s[i + 1];

@@ -7,6 +7,17 @@
 
 namespace armctl {
 
+namespace {
+
+// Whether a bounding circle (c, R) may hold a point closer to y than best [m]: every point of it
+// is at least |y - c| - R from y.
+bool may_hold(const Vec2& centre, double radius_m, const Vec2& y, double best) noexcept {
+  const double reach = radius_m + best;
+  return (y - centre).squaredNorm() < reach * reach;
+}
+
+}  // namespace
+
 Polyline::Polyline(std::vector<Vec2> points, bool closed)
     : points_(std::move(points)), closed_(closed) {
   const int segments = segment_count();
@@ -17,22 +28,15 @@ Polyline::Polyline(std::vector<Vec2> points, bool closed)
     inverse_length2_[i] = len2 > 0.0 ? 1.0 / len2 : 0.0;
   }
   for (int first = 0; first < segments; first += kBlockSegments) {
-    Block b;
-    b.first_segment = first;
-    b.end_segment = std::min(first + kBlockSegments, segments);
-    // The block's points are those of its segments: first .. end_segment (cyclically).
-    Vec2 lo = points_[first], hi = points_[first];
-    for (int i = first; i <= b.end_segment; ++i) {
-      lo = lo.cwiseMin(points_[i % n]);
-      hi = hi.cwiseMax(points_[i % n]);
-    }
-    b.centre = 0.5 * (lo + hi);
-    for (int i = first; i <= b.end_segment; ++i) {
-      b.radius_m = std::max(b.radius_m, (points_[i % n] - b.centre).norm());
-    }
-    // Rounding in the radius must not let the bound skip a block holding the closest point.
-    b.radius_m = b.radius_m * (1.0 + 1e-12) + 1e-15;
-    blocks_.push_back(b);
+    blocks_.push_back(bound_of_segments(first, std::min(first + kBlockSegments, segments)));
+  }
+  const int blocks = static_cast<int>(blocks_.size());
+  for (int first = 0; first < blocks; first += kGroupBlocks) {
+    const int end = std::min(first + kGroupBlocks, blocks);
+    Bound g = bound_of_segments(blocks_[first].first, blocks_[end - 1].end);
+    g.first = first;
+    g.end = end;
+    groups_.push_back(g);
   }
 }
 
@@ -40,6 +44,25 @@ int Polyline::segment_count() const noexcept {
   const int n = static_cast<int>(points_.size());
   if (n < 2) return 0;
   return closed_ ? n : n - 1;
+}
+
+Polyline::Bound Polyline::bound_of_segments(int first, int end) const {
+  const int n = static_cast<int>(points_.size());
+  Bound b;
+  b.first = first;
+  b.end = end;
+  Vec2 lo = points_[first], hi = points_[first];
+  for (int i = first; i <= end; ++i) {
+    lo = lo.cwiseMin(points_[i % n]);
+    hi = hi.cwiseMax(points_[i % n]);
+  }
+  b.centre = 0.5 * (lo + hi);
+  for (int i = first; i <= end; ++i) {
+    b.radius_m = std::max(b.radius_m, (points_[i % n] - b.centre).norm());
+  }
+  // Rounding in the radius must not let the bound skip the closest point.
+  b.radius_m = b.radius_m * (1.0 + 1e-12) + 1e-15;
+  return b;
 }
 
 double Polyline::min_distance2(const Vec2& y, int i, double best2) const noexcept {
@@ -52,35 +75,43 @@ double Polyline::min_distance2(const Vec2& y, int i, double best2) const noexcep
   return std::min(best2, (w - s * d).squaredNorm());
 }
 
-double Polyline::block_distance2(const Vec2& y, const Block& b, double best2) const noexcept {
-  for (int i = b.first_segment; i < b.end_segment; ++i) best2 = min_distance2(y, i, best2);
+double Polyline::block_distance2(const Vec2& y, const Bound& b, double best2) const noexcept {
+  for (int i = b.first; i < b.end; ++i) best2 = min_distance2(y, i, best2);
   return best2;
+}
+
+int Polyline::nearest(const std::vector<Bound>& bounds, int first, int end,
+                      const Vec2& y) noexcept {
+  int best = first;
+  double best2 = std::numeric_limits<double>::infinity();
+  for (int k = first; k < end; ++k) {
+    const double c2 = (y - bounds[k].centre).squaredNorm();
+    if (c2 < best2) {
+      best2 = c2;
+      best = k;
+    }
+  }
+  return best;
 }
 
 double Polyline::distance(const Vec2& y) const noexcept {
   if (points_.empty()) return std::numeric_limits<double>::infinity();
   if (blocks_.empty()) return (y - points_.front()).norm();
-  // The block whose centre is nearest first: its distance is a good bound for the others.
-  std::size_t nearest = 0;
-  double nearest2 = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 0; k < blocks_.size(); ++k) {
-    const double c2 = (y - blocks_[k].centre).squaredNorm();
-    if (c2 < nearest2) {
-      nearest2 = c2;
-      nearest = k;
-    }
-  }
-  double best2 = block_distance2(y, blocks_[nearest], std::numeric_limits<double>::infinity());
+  // A first bound from the nearest block of the nearest group, to prune the rest with.
+  const Bound& seed_group = groups_[nearest(groups_, 0, static_cast<int>(groups_.size()), y)];
+  const int seed = nearest(blocks_, seed_group.first, seed_group.end, y);
+  double best2 = block_distance2(y, blocks_[seed], std::numeric_limits<double>::infinity());
   double best = std::sqrt(best2);
-  for (std::size_t k = 0; k < blocks_.size(); ++k) {
-    const Block& b = blocks_[k];
-    // Skip unless |y - c| < R + best: every point of the block is at least |y - c| - R away.
-    const double reach = b.radius_m + best;
-    if (k == nearest || (y - b.centre).squaredNorm() >= reach * reach) continue;
-    const double d2 = block_distance2(y, b, best2);
-    if (d2 < best2) {
-      best2 = d2;
-      best = std::sqrt(best2);
+  for (const Bound& g : groups_) {
+    if (!may_hold(g.centre, g.radius_m, y, best)) continue;
+    for (int k = g.first; k < g.end; ++k) {
+      const Bound& b = blocks_[k];
+      if (k == seed || !may_hold(b.centre, b.radius_m, y, best)) continue;
+      const double d2 = block_distance2(y, b, best2);
+      if (d2 < best2) {
+        best2 = d2;
+        best = std::sqrt(best2);
+      }
     }
   }
   return best;

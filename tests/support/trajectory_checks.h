@@ -64,6 +64,7 @@ inline int traj_check_derivatives(const Trajectory& tr, const std::vector<double
 // n times spread over [t0, t1], away from both ends by margin.
 inline std::vector<double> traj_times(double t0, double t1, int n, double margin) {
   std::vector<double> out;
+  out.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) out.push_back(t0 + margin + (t1 - t0 - 2 * margin) * i / (n - 1));
   return out;
 }

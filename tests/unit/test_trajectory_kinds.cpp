@@ -250,6 +250,27 @@ TEST(TrajectoryMinimumJerk, DwellHoldsStillAtEachPointButTheLast) {
   EXPECT_GT(tr.at(moves[2].t0_s + 0.1).ydot.norm(), 0.01);
 }
 
+// Only repeated points: no move at all. Without a dwell the path is one point of length 0;
+// with one it is the dwells (one per point but the last), the path all at that point.
+TEST(TrajectoryMinimumJerk, RepeatedPointsOnlyDwell) {
+  TrajectoryConfig c = traj_min_jerk(0.0);
+  const Vec2 p(0.13, 0.11);
+  c.waypoints.points_m = {p, p};
+  const Trajectory still(c, kTrajRig);
+  EXPECT_EQ(still.duration_s(), 0.0);
+  ASSERT_EQ(still.path().size(), 1u);
+  EXPECT_EQ(still.at(0.0).y, p);
+  EXPECT_EQ(still.at(3.0).ydot, Vec2::Zero());
+  const Vec2 q = p + Vec2(0.003, 0.004);  // 5 mm away
+  EXPECT_EQ(still.contouring_error(q), (q - p).norm());
+  c.waypoints.points_m = {p, p, p};
+  c.waypoints.dwell_s = 0.5;
+  const Trajectory dwelling(c, kTrajRig);
+  EXPECT_EQ(dwelling.duration_s(), 1.0);
+  EXPECT_EQ(dwelling.at(0.7).y, p);
+  EXPECT_EQ(dwelling.contouring_error(q), (q - p).norm());
+}
+
 // y^(5) = 720 D / T^5 on a move (s(tau) is a quintic), y^(6) = 0; dwells are constant.
 TEST(TrajectoryMinimumJerk, DerivativesMatchCentralDifferences) {
   const TrajectoryConfig c = traj_min_jerk(0.1);

@@ -444,7 +444,8 @@ TEST(TrajectoryContouring, EqualsTheDistanceToEverySegment) {
     double best = kPathsInf;
     const std::size_t n = pts.size(), segments = closed ? n : n - 1;
     for (std::size_t i = 0; i < segments; ++i) {
-      const Vec2 a = pts[i], d = pts[(i + 1) % n] - a;
+      const Vec2& a = pts[i];
+      const Vec2 d = pts[(i + 1) % n] - a;
       const double s = std::clamp((y - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
       best = std::min(best, (y - a - s * d).norm());
     }
