@@ -8,6 +8,8 @@
 //                   optional dwell at each point.
 //   file:           samples t, x, y (optionally the derivatives) from a CSV, interpolated by a C2
 //                   cubic spline where the derivatives are not given.
+//   joint_fourier:  a finite Fourier series per joint, q_d(t), tracked in operational space
+//                   through y_d = h(q_d): the excitation for identification.
 //
 // Piecewise kinds in detail: the minimum-jerk waypoints rest dwell_s at each point but the last
 // before leaving it; the waypoints spline is clamped (ydot = 0 at both ends) with knot times
@@ -16,8 +18,6 @@
 // matched at every sample), otherwise by the not-a-knot C2 cubic spline through y (at least 4
 // samples; exact for cubics, O(h^4) at the ends too, unlike the natural spline's yddot = 0).
 // Time 0 is the first sample's t; after the last sample the file holds its last point at rest.
-//   joint_fourier:  a finite Fourier series per joint, q_d(t), tracked in operational space
-//                   through y_d = h(q_d): the excitation for identification.
 //
 // A Trajectory is built off the loop (it may allocate); everything it offers after that is
 // noexcept and allocation-free, for the loop to call every tick.
