@@ -89,6 +89,7 @@ endfunction()
 # The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
 add_library(armctl_model STATIC
   src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp
+  src/model/trajectory_kinds.cpp src/model/piecewise.cpp src/model/polyline.cpp
   src/model/min_jerk.cpp)
 armctl_room(armctl_model model src/model)
 target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
