@@ -190,7 +190,8 @@ class RowReader {
 
 bool parse_loop_state(std::string_view text, LoopState& s) noexcept {
   for (const LoopState c :
-       {LoopState::kReady, LoopState::kRunning, LoopState::kStopping, LoopState::kFault}) {
+       {LoopState::kReady, LoopState::kApproaching, LoopState::kRunning, LoopState::kStopping,
+        LoopState::kHolding, LoopState::kReleasing, LoopState::kFault}) {
     if (text == to_string(c)) {
       s = c;
       return true;

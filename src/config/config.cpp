@@ -206,12 +206,14 @@ class SchemaReader {
       return;
     }
     std::vector<TrajectorySample> samples;
-    if (!parse_trajectory_csv(*text, samples, error)) {
+    std::vector<int> lines;
+    if (!parse_trajectory_csv(*text, samples, error, &lines)) {
       r_.error(n.Mark(), path, resolved + ": " + error);
       return;
     }
     out.path = name;
     out.samples = std::move(samples);
+    out.lines = std::move(lines);
   }
 
   Reader& r_;

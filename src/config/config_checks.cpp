@@ -5,9 +5,10 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "config/feasibility.h"
+#include "config/trajectory_file.h"
 #include "model/dynamics.h"
 #include "model/kinematics.h"
-#include "config/feasibility.h"
 #include "model/trajectory.h"
 
 namespace armctl::config_yaml {
@@ -189,8 +190,8 @@ bool check_kind_keys(Reader& r, const YAML::Node& root, const TrajectoryConfig& 
       ok = false;
     }
   }
-  const char* needs = t.kind == TrajectoryKind::kWaypoints ? "waypoints"
-                      : t.kind == TrajectoryKind::kFile    ? "file"
+  const char* needs = t.kind == TrajectoryKind::kWaypoints      ? "waypoints"
+                      : t.kind == TrajectoryKind::kFile         ? "file"
                       : t.kind == TrajectoryKind::kJointFourier ? "joint_fourier"
                                                                 : nullptr;
   if (needs != nullptr && !n[needs].IsDefined()) {
@@ -204,10 +205,26 @@ bool check_kind_keys(Reader& r, const YAML::Node& root, const TrajectoryConfig& 
 }
 
 // Every kind: sampled at T over its duration through the limits (config/feasibility.h).
+// The file kind's samples must also be smooth enough to track: their spline's acceleration
+// within kFileMaxAccel (a rough file shows as spikes between samples, named by row).
+constexpr double kFileMaxAccelMps2 = 20.0;
+
 void check_sampled(Reader& r, const YAML::Node& root, const Config& c) {
   try {
     const Trajectory t(c.trajectory, c.model);
-    if (const Violation v = check_trajectory(c, t)) {
+    const std::vector<int>& lines = c.trajectory.file.lines;
+    if (c.trajectory.kind == TrajectoryKind::kFile) {
+      const std::string rough = check_file_smoothness(t, c.loop.period_s, kFileMaxAccelMps2, lines);
+      if (!rough.empty()) {
+        r.error(mark_of(root, "trajectory"), "trajectory.file",
+                c.trajectory.file.path + ": " + rough);
+        return;
+      }
+    }
+    if (Violation v = check_trajectory(c, t)) {
+      // file_row_at gives the sample's index; the file's line is what a person looks for.
+      if (v.file_row > 0 && static_cast<std::size_t>(v.file_row) <= lines.size())
+        v.file_row = lines[static_cast<std::size_t>(v.file_row) - 1];
       r.error(mark_of(root, "trajectory"), "trajectory", describe(v));
     }
   } catch (const std::invalid_argument& e) {

@@ -110,15 +110,15 @@ std::string describe(const Violation& v) {
     case Infeasibility::kNone:
       return "feasible";
     case Infeasibility::kReach:
-      std::snprintf(buf, sizeof buf, "at t = %.3f s the tip at |y| = %.4f m is out of reach (%s %.4f m)",
-                    v.t_s, v.value, v.value > v.limit ? "the links reach" : "the links fold to",
-                    v.limit);
+      std::snprintf(buf, sizeof buf,
+                    "at t = %.3f s the tip at |y| = %.4f m is out of reach (%s %.4f m)", v.t_s,
+                    v.value, v.value > v.limit ? "the links reach" : "the links fold to", v.limit);
       break;
     case Infeasibility::kWorkspace:
-      std::snprintf(buf, sizeof buf,
-                    "at t = %.3f s the tip at |y| = %.4f m is outside limits.workspace (%s = %.4f m)",
-                    v.t_s, v.value,
-                    v.value > v.limit ? "workspace_r_max_m" : "workspace_r_min_m", v.limit);
+      std::snprintf(
+          buf, sizeof buf,
+          "at t = %.3f s the tip at |y| = %.4f m is outside limits.workspace (%s = %.4f m)", v.t_s,
+          v.value, v.value > v.limit ? "workspace_r_max_m" : "workspace_r_min_m", v.limit);
       break;
     case Infeasibility::kSingular:
       std::snprintf(buf, sizeof buf,

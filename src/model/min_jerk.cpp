@@ -15,14 +15,13 @@ MinJerkMove::MinJerkMove(const CartesianReference& from, const CartesianReferenc
   c_[0] = from.y;
   c_[1] = from.ydot;
   c_[2] = 0.5 * from.yddot;
-  c_[3] = (20.0 * dx - (8.0 * to.ydot + 12.0 * from.ydot) * t -
-           (3.0 * from.yddot - to.yddot) * t2) /
-          (2.0 * t3);
+  c_[3] =
+      (20.0 * dx - (8.0 * to.ydot + 12.0 * from.ydot) * t - (3.0 * from.yddot - to.yddot) * t2) /
+      (2.0 * t3);
   c_[4] = (-30.0 * dx + (14.0 * to.ydot + 16.0 * from.ydot) * t +
            (3.0 * from.yddot - 2.0 * to.yddot) * t2) /
           (2.0 * t4);
-  c_[5] = (12.0 * dx - 6.0 * (to.ydot + from.ydot) * t - (from.yddot - to.yddot) * t2) /
-          (2.0 * t5);
+  c_[5] = (12.0 * dx - 6.0 * (to.ydot + from.ydot) * t - (from.yddot - to.yddot) * t2) / (2.0 * t5);
 }
 
 CartesianReference MinJerkMove::at(double t_s) const noexcept {

@@ -24,8 +24,8 @@ class MinJerkMove {
   // duration up to max_duration_s meets them. Bounded work: no allocation, at most 200
   // candidates of 128 samples each.
   [[nodiscard]] static bool plan(const CartesianReference& from, const CartesianReference& to,
-                                 double max_speed_mps, double max_accel_mps2,
-                                 double max_duration_s, MinJerkMove& out) noexcept;
+                                 double max_speed_mps, double max_accel_mps2, double max_duration_s,
+                                 MinJerkMove& out) noexcept;
 
   // The reference at t [s] from the move's start; after its end, the end state's position
   // moved on with its velocity and acceleration (callers switch to what follows at T).

@@ -106,6 +106,7 @@ struct TrajectorySample {
 struct FileTrajectoryParams {
   std::string path;                       // the CSV as named in the config ("" until given)
   std::vector<TrajectorySample> samples;  // its rows, read by the config room
+  std::vector<int> lines;                 // the file's line of each sample (1-based)
   bool operator==(const FileTrajectoryParams&) const = default;
 };
 

@@ -86,7 +86,8 @@ std::string describe(const StartRefusal& r) {
       return std::string("start refused: the posture breaks a limit (") + to_string(r.posture) +
              "); move the arm within the limits by hand first";
     case StartRefusal::Why::kApproachPlan:
-      return "start refused: no approach within approach.max_duration_s meets approach.max_speed_mps "
+      return "start refused: no approach within approach.max_duration_s meets "
+             "approach.max_speed_mps "
              "and approach.max_accel_mps2";
     case StartRefusal::Why::kApproachLimit:
       return "start refused: approach: " + describe(r.approach);
@@ -215,7 +216,6 @@ void ControlCore::enter_fault(FaultCode f, TickRecord& rec) noexcept {
   rec.u = {0.0, 0.0};
 }
 
-
 FaultCode ControlCore::check_measurement(const HalReading& m, const Vec2& y,
                                          std::uint64_t k) const noexcept {
   const LimitsConfig& l = cfg_->limits;
@@ -320,8 +320,8 @@ FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2&
   if (external != FaultCode::kNone) return external;
   ready_warning_ = FaultCode::kNone;
   if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) {
-    const bool posture = f == FaultCode::kJointLimit || f == FaultCode::kWorkspace ||
-                         f == FaultCode::kSingular;
+    const bool posture =
+        f == FaultCode::kJointLimit || f == FaultCode::kWorkspace || f == FaultCode::kSingular;
     // In Ready nothing is driven: a posture beyond a limit is reported, not latched (a fault
     // would re-latch at once after clear-fault, and only a restart would recover the bench).
     if (!posture || state() != LoopState::kReady) return f;
@@ -339,7 +339,8 @@ LoopState ControlCore::transition(LoopState s, Command cmd, std::uint64_t k) noe
   const bool moving = s == LoopState::kApproaching || s == LoopState::kRunning;
   switch (cmd) {
     case Command::kStart:
-      if (s == LoopState::kReady) return begin_run(s, k, Kinematics(cfg_->model).forward(reading_.q), true);
+      if (s == LoopState::kReady)
+        return begin_run(s, k, Kinematics(cfg_->model).forward(reading_.q), true);
       if (s == LoopState::kHolding) return begin_run(s, k, motion_.hold_point(), false);
       return s;
     case Command::kStop:
@@ -436,8 +437,7 @@ void ControlCore::record_geometry(const Vec2& y, TickRecord& rec) const noexcept
   rec.warning = ready_warning_;
 }
 
-FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u,
-                               LoopState& s) noexcept {
+FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopState& s) noexcept {
   const MotionSample m = motion_.at(k, *traj_, cfg_->loop.period_s);
   ControlInput in;
   in.ref = m.ref;
@@ -498,8 +498,7 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u,
 LoopState ControlCore::ramp_down(std::uint64_t k, Vec2& u) noexcept {
   // Linear ramp of the last command to 0 V over run.stop_ramp_s, then 0 V and Ready.
   const double ramp_ticks = cfg_->run.stop_ramp_s / cfg_->loop.period_s;
-  const double done =
-      ramp_ticks > 0.0 ? static_cast<double>(k - release_tick_) / ramp_ticks : 1.0;
+  const double done = ramp_ticks > 0.0 ? static_cast<double>(k - release_tick_) / ramp_ticks : 1.0;
   if (done >= 1.0) {
     (void)hal_.set_enable(false);
     state_.store(LoopState::kReady, std::memory_order_release);
@@ -508,7 +507,7 @@ LoopState ControlCore::ramp_down(std::uint64_t k, Vec2& u) noexcept {
   // limits.u_max_V holds in every state, from the tick a reload lowers it.
   const Vec2& lim = cfg_->limits.u_max_V;
   u = ((1.0 - done) * ramp_from_u_).cwiseMax(-lim).cwiseMin(lim);
-  return LoopState::kStopping;
+  return LoopState::kReleasing;
 }
 
 void ControlCore::write_and_record(LoopState s, const Vec2& u, TickRecord& rec) noexcept {

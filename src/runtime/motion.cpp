@@ -5,8 +5,8 @@
 
 namespace armctl {
 
-void MotionSequencer::begin(std::uint64_t k, const MinJerkMove& approach,
-                            std::uint64_t n_approach, double stop_s) noexcept {
+void MotionSequencer::begin(std::uint64_t k, const MinJerkMove& approach, std::uint64_t n_approach,
+                            double stop_s) noexcept {
   start_tick_ = k;
   default_stop_s_ = stop_s;
   approach_ = approach;
@@ -62,8 +62,7 @@ MotionSample MotionSequencer::at(std::uint64_t k, const Trajectory& traj,
     }
   }
   if (phase_ == MotionPhase::kStop) {
-    const double sigma =
-        std::min(static_cast<double>(k - stop_tick_) * period_s / stop_s_, 1.0);
+    const double sigma = std::min(static_cast<double>(k - stop_tick_) * period_s / stop_s_, 1.0);
     const double s2 = sigma * sigma, s3 = s2 * sigma, s4 = s3 * sigma;
     const double rate = 1.0 - (10.0 * s3 - 15.0 * s4 + 6.0 * s4 * sigma);
     const double rate_dot = -(30.0 * s2 - 60.0 * s3 + 30.0 * s4) / stop_s_;  // [1/s]

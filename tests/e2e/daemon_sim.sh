@@ -12,12 +12,9 @@ bench_config "$WORK/sim.yaml"
 "$BIN/armctld" --check-config "$WORK/sim.yaml" >/dev/null || fail "--check-config rejected the bench config"
 
 # Phase A, as on the rig: autostart false. The daemon comes up Ready at 0 V and moves only on
-# `armctl start`; `armctl stop` ramps to 0 V and returns to Ready.
-# In Ready the amplifier is off and the arm coasts: from the shipped 0.3 m/s circle it coasts out
-# of limits.workspace_* 0.3-2.3 s after the stop from most points of the circle (a Fault, as the
-# limits say), so the state a moment after the stop would depend on where on the circle the
-# stop landed, i.e. on timing. From the circle at 0.05 m/s it comes to rest inside the limits
-# wherever it stops.
+# `armctl start`; `armctl stop` slows the arm to rest along the circle (run.stop_time_s) and
+# holds it there (Holding, driven); `armctl release` ramps to 0 V and returns to Ready. The
+# circle runs at 0.05 m/s here: after the release the arm is at rest and stays inside the limits.
 sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
   "$WORK/sim.yaml" >"$WORK/manual.yaml"
 grep -q "^  speed_mps: 0.05" "$WORK/manual.yaml" || fail "could not slow the circle for the manual phase"
@@ -44,9 +41,15 @@ echo "$human" | grep -qE '^gains        Kp=\[0\.8, 0\.8\] Ki=\[8, 8\] A=\[500, 5
   fail "human status gains: $human"
 echo "$human" | grep -qE '^q \[rad\]      \[-?[0-9.e-]+, -?[0-9.e-]+\]$' || fail "human status q: $human"
 "$BIN/armctl" stop --socket "$SOCK" >/dev/null || fail "armctl stop failed"
-# The ramp takes run.stop_ramp_s (50 periods) of the wall clock after the stop is taken.
+# The controlled stop takes run.stop_time_s (0.5 s) of the wall clock after it is taken.
 wait_until 30 status_is 's["state"] not in ("Running", "Stopping")' || fail "the stop did not end"
-[ "$(field '["state"]')" = Ready ] || fail "state after stop is $(field '["state"]') ($(why))"
+[ "$(field '["state"]')" = Holding ] || fail "state after stop is $(field '["state"]') ($(why))"
+if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Holding was accepted"; fi
+sleep 0.3
+"$BIN/armctl" release --socket "$SOCK" >/dev/null || fail "armctl release failed"
+# The ramp takes run.stop_ramp_s (50 periods) of the wall clock after the release is taken.
+wait_until 30 status_is 's["state"] not in ("Holding", "Releasing")' || fail "the release did not end"
+[ "$(field '["state"]')" = Ready ] || fail "state after release is $(field '["state"]') ($(why))"
 # u is that of the last published tick, which follows the state change by a moment.
 wait_until 10 status_is 's["u"] == [0, 0]' || fail "stopped but u = $(field '["u"]')"
 kill -TERM "$DPID"
@@ -65,6 +68,11 @@ first_run = states.index("Running")
 assert tick(first_run) - tick(0) > 100, (tick(0), tick(first_run))
 assert all(float(r["u1"]) == 0 and float(r["u2"]) == 0 for r in rows[:first_run])
 stop = states.index("Stopping")
+hold = states.index("Holding", stop)
+# The controlled stop: run.stop_time_s = 0.5 s of ticks from the tick that took it to Holding.
+assert 495 <= tick(hold) - tick(stop) <= 505, (tick(stop), tick(hold))
+assert set(states[stop:hold]) == {"Stopping"}, set(states[stop:hold])
+stop = states.index("Releasing", hold)
 ready = states.index("Ready", stop)
 ramp = [abs(float(r["u1"])) + abs(float(r["u2"])) for r in rows[stop:ready]]
 # run.stop_ramp_s = 0.05 s = 50 periods from the tick that took the stop: Ready at the first

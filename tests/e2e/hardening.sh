@@ -193,11 +193,12 @@ PY
 [ "$(grep -c '"ok":true' <<<"$replies")" = 2 ] || fail "start+stop in one write: $replies"
 for _ in $(seq 100); do
   st=$(field '["state"]')
-  [ "$st" = Ready ] && break
+  [ "$st" = Holding ] && break
   [ "$st" = Running ] && fail "the arm kept running after start+stop in one write"
   sleep 0.05
 done
-echo "ok: start then stop in one write stops the arm"
+[ "$st" = Holding ] || fail "after start+stop in one write the state is $st, not Holding"
+echo "ok: start then stop in one write stops the arm (Holding)"
 
 # ---- 5. reload of another file: it becomes the daemon's file ------------------------------------
 cp "$WORK/manual.yaml" "$WORK/other.yaml"

@@ -303,7 +303,8 @@ TEST(ComediRealtime, HeartbeatTogglesOnlyWhileTheOutputsAreLive) {
   Config cfg = *r.config;
   cfg.hal.comedi.has_heartbeat = true;
   cfg.hal.comedi.heartbeat = ComediChannel{2, 0, 0, 1.0};
-  cfg.limits.encoder_frozen_s = 60.0;  // the fake's encoders never move
+  cfg.limits.encoder_frozen_s = 60.0;      // the fake's encoders never move
+  cfg.run.approach = ApproachMode::kNone;  // Running from the first tick
   FakeComediDevice f(s626_device_info());
   auto hal = make(cfg.hal.comedi, f);
   EXPECT_EQ(f.value(2, 0), 0u) << "driven low at set-up";
@@ -328,8 +329,8 @@ TEST(ComediRealtime, HeartbeatTogglesOnlyWhileTheOutputsAreLive) {
   for (std::size_t i = 1; i < running.size(); ++i) {
     EXPECT_NE(running[i], running[i - 1]) << "no edge at running tick " << i;
   }
-  core.command(Command::kStop);
-  (void)run(200);  // Stopping (still live: toggling), then Ready
+  core.command(Command::kStopRelease);
+  (void)run(700);  // Stopping, Releasing (still live: toggling), then Ready
   ASSERT_EQ(rec.state, LoopState::kReady);
   std::vector<unsigned> after = run(20);
   EXPECT_TRUE(std::all_of(after.begin(), after.end(), [&](unsigned v) { return v == after[0]; }))

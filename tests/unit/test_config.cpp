@@ -117,9 +117,9 @@ TEST(ConfigErrors, UnknownKeyTypo) {
             "sim.yaml:3:5: controller.synthetic_velocity.Kpp: unknown key (known keys: A, Ki, Ko, "
             "Kp)");
   // At the top level the key path is the key itself.
-  EXPECT_TRUE(
-      starts_with(single_error("loop: {}\ncontrller:\n  type: inverse-dynamics\n"),
-                  "sim.yaml:2:1: contrller: unknown key (known keys: blackbox, controller, hal,"));
+  EXPECT_TRUE(starts_with(
+      single_error("loop: {}\ncontrller:\n  type: inverse-dynamics\n"),
+      "sim.yaml:2:1: contrller: unknown key (known keys: approach, blackbox, controller,"));
 }
 
 TEST(ConfigErrors, WrongType) {

@@ -112,7 +112,8 @@ TEST(ConfigSchema, TheReaderReadsEveryKeyOfTheSchema) {
 TEST(ConfigSchema, AnUnknownKeyListsTheSchemasKeys) {
   const ConfigResult r = parse_config("run: {autostrat: true}\n", "s.yaml");
   ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
-  EXPECT_NE(r.errors[0].find("known keys: autostart, reload_on_change, stop_ramp_s"),
+  EXPECT_NE(r.errors[0].find(
+                "known keys: approach, autostart, reload_on_change, stop_ramp_s, stop_time_s"),
             std::string::npos)
       << r.errors[0];
 }
@@ -145,22 +146,32 @@ TEST(ConfigSchema, AReloadIsRefusedByTheChangedKeysClass) {
   Config gains = default_config();
   gains.controller.inverse_dynamics.kv(0) = 30.0;
   gains.limits.u_max_V(1) = 5.0;
-  EXPECT_EQ(reload_refusal(default_config(), gains, true), "") << "gains and limits are live";
+  EXPECT_EQ(reload_refusal(default_config(), gains, ArmMotion::kMoving), "")
+      << "gains and limits are live";
 
   Config traj = default_config();
   traj.trajectory.radius_m = 0.04;
-  EXPECT_EQ(reload_refusal(default_config(), traj, false), "") << "Ready-only while not moving";
-  EXPECT_EQ(reload_refusal(default_config(), traj, true),
-            "trajectory.radius_m cannot change while Running; stop first (nothing was applied)");
+  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kStill), "")
+      << "a trajectory changes in Ready";
+  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kHeld), "")
+      << "and in Holding (approached from the hold point at the next start)";
+  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kMoving),
+            "trajectory.radius_m cannot change while the arm moves; stop first (nothing was "
+            "applied)");
+  Config model = default_config();
+  model.model.l1_m = 0.16;
+  EXPECT_EQ(reload_refusal(default_config(), model, ArmMotion::kStill), "");
+  EXPECT_EQ(reload_refusal(default_config(), model, ArmMotion::kHeld),
+            "model.l1_m cannot change while Holding; release first (nothing was applied)");
 
   Config both = traj;
   both.socket.mode = 0600;
-  EXPECT_EQ(reload_refusal(default_config(), both, false),
+  EXPECT_EQ(reload_refusal(default_config(), both, ArmMotion::kStill),
             "socket.mode differs and needs a restart; nothing was applied")
       << "a restart-only key is named first, in any state";
   Config plant = default_config();
   plant.plant.noise_seed = 7;
-  EXPECT_EQ(reload_refusal(default_config(), plant, false),
+  EXPECT_EQ(reload_refusal(default_config(), plant, ArmMotion::kStill),
             "plant.noise_seed differs and needs a restart; nothing was applied");
 }
 

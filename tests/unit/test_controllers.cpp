@@ -29,17 +29,20 @@ const Vec2 kQ0(M_PI / 4.0, M_PI / 2.0);
 // The filter alone: with a motionless reference (v0 = 0) and Ko = 0 the secondary loop gives
 // omega_d = 0 and omegadot_d* = 0, so theta is the filter's response to q only.
 SyntheticVelocityController filter_only(const Vec2& a) {
-  CircleParams still;
-  still.speed_mps = 0.0;
   SyntheticVelocityGains g;
   g.ko = Vec2::Zero();
   g.a = a;
-  return SyntheticVelocityController(RigParams{}, still, g, kT);
+  return SyntheticVelocityController(RigParams{}, g, kT);
 }
 
-ControlInput input(double t, const Vec2& q) {
+// The reference the controllers are handed: the paper's circle (49) at t (the shipped config's),
+// or, still, its top point at rest.
+ControlInput input(double t, const Vec2& q, bool still = false) {
   ControlInput in;
-  in.t_s = t;
+  const CircleParams circle;
+  in.ref = still ? CartesianReference{circle.centre_m + Vec2(0.0, circle.radius_m), Vec2::Zero(),
+                                      Vec2::Zero()}
+                 : CircleTrajectory(circle).at(t);
   in.q = q;
   return in;
 }
@@ -55,10 +58,10 @@ TEST(SyntheticVelocityFilter, RampConvergesToTheVelocityWithoutBias) {
   for (const double a : {500.0, 1000.0, 1900.0}) {  // aT = 0.5, 1, 1.9 (stable for aT < 2)
     SyntheticVelocityController c = filter_only(Vec2(a, a));
     const Vec2 v(0.8, -2.5);  // [rad/s]
-    c.reset(input(0.0, kQ0));
+    c.reset(input(0.0, kQ0, true));
     ControlOutput out;
     for (int k = 0; k <= 600; ++k) {
-      c.step(input(k * kT, kQ0 + v * (k * kT)), out);
+      c.step(input(k * kT, kQ0 + v * (k * kT), true), out);
       if (k == 0) {
         EXPECT_LE(out.theta.cwiseAbs().maxCoeff(), 1e-12);
       }
@@ -78,8 +81,7 @@ TEST(SyntheticVelocityFilter, RecursionHoldsWithTheFullSecondaryLoop) {
   // With the paper's circle and gains, omega_d moves; (*) must hold sample by sample.
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
-  SyntheticVelocityController c(cfg->model, cfg->trajectory, cfg->controller.synthetic_velocity,
-                                kT);
+  SyntheticVelocityController c(cfg->model, cfg->controller.synthetic_velocity, kT);
   const Vec2 a = cfg->controller.synthetic_velocity.a;
   c.reset(input(0.0, kQ0));
   ControlOutput prev, out;
@@ -112,7 +114,7 @@ TEST(SyntheticVelocityFilter, SinusoidFollowsQdotWithThePredictedLag) {
   const double amp = 0.2;               // [rad]
   for (const double w : {6.0, 60.0}) {  // [rad/s]: the circle's rate, and ten times it
     SyntheticVelocityController c = filter_only(Vec2(a, a));
-    c.reset(input(0.0, kQ0));
+    c.reset(input(0.0, kQ0, true));
     const std::complex<double> z = std::polar(1.0, w * kT);
     const std::complex<double> h = a * (z - 1.0) / (z - 1.0 + a * kT);
     const std::complex<double> g = h / std::complex<double>(0.0, w);
@@ -121,7 +123,7 @@ TEST(SyntheticVelocityFilter, SinusoidFollowsQdotWithThePredictedLag) {
     ControlOutput out;
     for (int k = 0; k < 3000; ++k) {
       const double t = k * kT;
-      c.step(input(t, kQ0 + Vec2(amp * std::sin(w * t), -amp * std::sin(w * t))), out);
+      c.step(input(t, kQ0 + Vec2(amp * std::sin(w * t), -amp * std::sin(w * t)), true), out);
       if (k < 200) continue;  // transient (1 - aT)^200 = 6e-61
       const double expected = std::imag(h * amp * std::polar(1.0, w * t));
       worst_exact = std::max(worst_exact, std::abs(out.theta(0) - expected));
@@ -142,7 +144,7 @@ TEST(SyntheticVelocityController, ResetMakesThetaZeroAtTheStart) {
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
   const SyntheticVelocityGains& g = cfg->controller.synthetic_velocity;
-  SyntheticVelocityController c(cfg->model, cfg->trajectory, g, kT);
+  SyntheticVelocityController c(cfg->model, g, kT);
   // theta = omega_d + a (x + q) with x = -q - omega_d / a: rounding ~ a eps |q|.
   const double tol = 10.0 * g.a.maxCoeff() * kEps * 3.0;
   ControlOutput out;
@@ -172,7 +174,7 @@ TEST(SyntheticVelocityController, SetGainsIsBumpless) {
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
   const SyntheticVelocityGains g1 = cfg->controller.synthetic_velocity;
-  SyntheticVelocityController c1(cfg->model, cfg->trajectory, g1, kT);
+  SyntheticVelocityController c1(cfg->model, g1, kT);
   c1.reset(input(0.0, kQ0));
   ControlOutput out;
   Vec2 q = kQ0;
@@ -228,7 +230,7 @@ TEST(SyntheticVelocityController, SetGainsIsBumpless) {
 TEST(InverseDynamicsController, UsesTheEulerDifferenceOrTheExactVelocity) {
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
-  InverseDynamicsController c(cfg->model, cfg->trajectory, cfg->controller.inverse_dynamics, kT);
+  InverseDynamicsController c(cfg->model, cfg->controller.inverse_dynamics, kT);
   ControlOutput out;
   c.reset(input(0.0, kQ0));
   c.step(input(0.0, kQ0), out);
@@ -244,7 +246,8 @@ TEST(InverseDynamicsController, UsesTheEulerDifferenceOrTheExactVelocity) {
   EXPECT_EQ(out.qdot_est, in.exact_qdot);
   // q_d is the inverse kinematics of y_d.
   Vec2 qd;
-  ASSERT_TRUE(Kinematics(cfg->model).inverse(CircleTrajectory(cfg->trajectory).at(2 * kT).y, qd));
+  ASSERT_TRUE(
+      Kinematics(cfg->model).inverse(CircleTrajectory(cfg->trajectory.circle()).at(2 * kT).y, qd));
   EXPECT_LE((out.qd - qd).norm(), 1e-15);
 }
 
@@ -252,10 +255,10 @@ TEST(InverseDynamicsController, ReproducesTheModelOnTheReference) {
   // On the reference (q = q_d, qdot = qdot_d), u is the model's torque for qddot_d.
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
-  InverseDynamicsController c(cfg->model, cfg->trajectory, cfg->controller.inverse_dynamics, kT);
+  InverseDynamicsController c(cfg->model, cfg->controller.inverse_dynamics, kT);
   const Kinematics kin(cfg->model);
   const Dynamics dyn(cfg->model.theta);
-  const CartesianReference ref = CircleTrajectory(cfg->trajectory).at(0.4);
+  const CartesianReference ref = CircleTrajectory(cfg->trajectory.circle()).at(0.4);
   JointReference jr;
   ASSERT_TRUE(joint_reference(kin, ref.y, ref.ydot, ref.yddot, jr));
   ControlInput in = input(0.4, jr.q);
@@ -340,9 +343,8 @@ TEST(RealTime, NoAllocationAfterWarmUp) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);
-  SyntheticVelocityController sv(cfg->model, cfg->trajectory, cfg->controller.synthetic_velocity,
-                                 kT);
-  InverseDynamicsController id(cfg->model, cfg->trajectory, cfg->controller.inverse_dynamics, kT);
+  SyntheticVelocityController sv(cfg->model, cfg->controller.synthetic_velocity, kT);
+  InverseDynamicsController id(cfg->model, cfg->controller.inverse_dynamics, kT);
   SimPlantParams pp = sim_plant_params(cfg->plant, cfg->loop.period_s);
   pp.noise_std_rad = 1e-5;  // exercise the noise path too
   SimPlant plant(pp);

@@ -232,7 +232,9 @@ TEST(LastResort, OnTheComediBackendTheDeviceIsLeftAtZeroVolts) {
     comedi::FakeComediDevice f(comedi::s626_device_info());
     comedi::ComediHal comedi_hal(cfg.hal.comedi, std::make_unique<MirroredDevice>(f, ao));
     Mirrored hal(comedi_hal);
-    ControlCore core(cfg, hal);
+    Config running = cfg;
+    running.run.approach = ApproachMode::kNone;  // Running from the first tick
+    ControlCore core(running, hal);
     core.prime();
     arm_last_resort(&hal, &core, nullptr, 1'000'000);
     core.command(Command::kStart);

@@ -202,16 +202,24 @@ TEST(TuneEvaluate, WholeRunPeakAndSaturationMatchTheTelemetry) {
     EXPECT_EQ(res.ticks, ev.sim.ticks);
     std::ifstream csv(opt.telemetry_path);
     std::string line;
-    std::getline(csv, line);  // header: u1, u2 are columns 12 and 13
+    std::getline(csv, line);  // the header: find u1 (u2 follows it)
+    int u1_column = -1;
+    {
+      std::stringstream header(line);
+      std::string name;
+      for (int c = 0; std::getline(header, name, ','); ++c)
+        if (name == "u1") u1_column = c;
+    }
+    ASSERT_GE(u1_column, 0) << line;
     std::array<double, 2> peak{0.0, 0.0};
     std::array<std::uint64_t, 2> saturated{0, 0};
     while (std::getline(csv, line)) {
       std::stringstream row(line);
       std::string cell;
       for (int c = 0; std::getline(row, cell, ','); ++c) {
-        if (c == 12 || c == 13) {
+        if (c == u1_column || c == u1_column + 1) {
           const double u = std::abs(std::stod(cell));
-          const std::size_t j = static_cast<std::size_t>(c - 12);
+          const std::size_t j = static_cast<std::size_t>(c - u1_column);
           peak[j] = std::max(peak[j], u);
           if (u >= 3.0 - 1e-9) ++saturated[j];
         }

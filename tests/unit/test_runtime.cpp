@@ -276,7 +276,9 @@ TEST(ControlCore, SkippedPeriodsWidenTheJumpAllowance) {
   EXPECT_EQ(rec.state, LoopState::kRunning) << to_string(rec.fault);
 }
 
-TEST(ControlCore, WorkspaceAndSingularityFaults) {
+// In Ready nothing is driven: a posture beyond the limits is a warning, not a latched fault (a
+// fault would re-latch at once after clear-fault). Driven, the same posture faults.
+TEST(ControlCore, WorkspaceAndSingularityWarnInReadyAndFaultWhenDriven) {
   const auto cfg = shipped_sim_config();
   {
     FakeHal hal;
@@ -284,19 +286,32 @@ TEST(ControlCore, WorkspaceAndSingularityFaults) {
     ControlCore core(*cfg, hal);
     TickRecord rec;
     core.tick(0, rec);
-    EXPECT_EQ(rec.state, LoopState::kFault);
-    EXPECT_TRUE(rec.fault == FaultCode::kWorkspace || rec.fault == FaultCode::kSingular ||
-                rec.fault == FaultCode::kJointLimit);
+    EXPECT_EQ(rec.state, LoopState::kReady);
+    EXPECT_EQ(rec.fault, FaultCode::kNone);
+    EXPECT_TRUE(rec.warning == FaultCode::kWorkspace || rec.warning == FaultCode::kSingular ||
+                rec.warning == FaultCode::kJointLimit);
+    core.command(Command::kStart);
+    core.tick(1, rec);
+    EXPECT_EQ(rec.state, LoopState::kReady) << "start accepted from beyond a limit";
+    EXPECT_EQ(hal.last_u.norm(), 0.0);
   }
   {
     Config c = *cfg;
     c.limits.workspace_r_max_m = 0.5;  // let the singular-posture check be the one that trips
     c.limits.q_min_deg(1) = -10;
     FakeHal hal;
-    hal.q << M_PI / 4, 0.05;
+    hal.q << M_PI / 4, M_PI / 2;
     ControlCore core(c, hal);
     TickRecord rec;
+    core.command(Command::kStart);
     core.tick(0, rec);
+    ASSERT_EQ(rec.state, LoopState::kRunning);
+    // Towards the stretched posture at 20 rad/s (within the encoder-jump bound).
+    std::uint64_t k = 1;
+    for (; k < 200 && rec.state != LoopState::kFault; ++k) {
+      hal.q(1) = std::max(0.05, hal.q(1) - 0.02);
+      core.tick(k, rec);
+    }
     EXPECT_EQ(rec.fault, FaultCode::kSingular);
   }
 }
@@ -337,23 +352,29 @@ TEST(ControlCore, ReadyWritesZeroAndDoesNotMoveUntilStarted) {
   EXPECT_EQ(hal.zero_writes, 20);
 }
 
-TEST(ControlCore, StopRampsLinearlyToZeroThenReady) {
+TEST(ControlCore, ReleaseRampsLinearlyToZeroThenReady) {
   auto base = shipped_sim_config();
   Config c = *base;
-  c.run.stop_ramp_s = 0.010;  // 10 ticks
+  c.run.stop_ramp_s = 0.010;         // 10 ticks
+  c.run.stop_time_s = 0.010;         // the controlled stop before it: 10 ticks
+  c.limits.encoder_frozen_s = 60.0;  // the fake's encoders never move
   FakeHal hal;
   ControlCore core(c, hal);
   core.command(Command::kStart);
   TickRecord rec;
-  for (std::uint64_t k = 0; k < 5; ++k) core.tick(k, rec);
+  std::uint64_t k = 0;
+  for (; k < 5; ++k) core.tick(k, rec);
+  core.command(Command::kStop);
+  for (; k < 40 && core.state() != LoopState::kHolding; ++k) core.tick(k, rec);
+  ASSERT_EQ(core.state(), LoopState::kHolding);
+  core.tick(k++, rec);
   const Pair u_last = rec.u;
   ASSERT_GT(std::abs(u_last[0]) + std::abs(u_last[1]), 0.0);
-  core.command(Command::kStop);
+  core.command(Command::kRelease);
   std::vector<double> ramp;
-  std::uint64_t k = 5;
-  for (; k < 40 && core.state() != LoopState::kReady; ++k) {
+  for (const std::uint64_t end = k + 40; k < end && core.state() != LoopState::kReady; ++k) {
     core.tick(k, rec);
-    if (rec.state == LoopState::kStopping) ramp.push_back(rec.u[0]);
+    if (rec.state == LoopState::kReleasing) ramp.push_back(rec.u[0]);
   }
   EXPECT_EQ(core.state(), LoopState::kReady);
   ASSERT_EQ(ramp.size(), 10u);
@@ -364,9 +385,9 @@ TEST(ControlCore, StopRampsLinearlyToZeroThenReady) {
   EXPECT_EQ(hal.last_u.norm(), 0.0);
 }
 
-// A reload while Stopping: a longer ramp continues from the output as it is (never a step
+// A reload while Releasing: a longer ramp continues from the output as it is (never a step
 // up), and a lower u_max_V holds from the very tick it is applied.
-TEST(ControlCore, AReloadWhileStoppingNeverStepsTheOutputUp) {
+TEST(ControlCore, AReloadWhileReleasingNeverStepsTheOutputUp) {
   auto base = shipped_sim_config();
   Config c = *base;
   c.run.stop_ramp_s = 0.5;
@@ -377,9 +398,10 @@ TEST(ControlCore, AReloadWhileStoppingNeverStepsTheOutputUp) {
   TickRecord rec;
   std::uint64_t k = 0;
   for (; k < 50; ++k) core.tick(k, rec);
-  core.command(Command::kStop);
+  core.command(Command::kStopRelease);
+  while (k < 5000 && rec.state != LoopState::kReleasing) core.tick(k++, rec);
   for (int i = 0; i < 200; ++i) core.tick(k++, rec);  // 40 % down the 0.5 s ramp
-  ASSERT_EQ(rec.state, LoopState::kStopping);
+  ASSERT_EQ(rec.state, LoopState::kReleasing);
   const double before = std::abs(rec.u[0]) + std::abs(rec.u[1]);
   ASSERT_GT(before, 0.0);
   Config longer = c;
@@ -403,20 +425,36 @@ TEST(ControlCore, AReloadWhileStoppingNeverStepsTheOutputUp) {
 
 TEST(ControlCore, TickDoesNotAllocateInAnyState) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
-  const auto cfg = shipped_sim_config();
+  Config c = *shipped_sim_config();
+  c.run.approach = ApproachMode::kSmooth;  // the approach is planned and checked in the tick
+  c.run.stop_time_s = 0.05;
+  c.limits.encoder_frozen_s = 60.0;  // the fake's encoders never move
   FakeHal hal;
-  hal.fail_read_at = 300;
-  ControlCore core(*cfg, hal);
+  hal.fail_read_at = 1600;
+  ControlCore core(c, hal);
   TickRecord rec;
   core.tick(0, rec);  // warm-up
+  std::vector<LoopState> seen;
+  seen.reserve(8);
   const std::size_t before = test::allocations_on_this_thread();
   core.command(Command::kStart);
-  for (std::uint64_t k = 1; k < 200; ++k) core.tick(k, rec);
+  const auto run = [&](std::uint64_t from, std::uint64_t to) {
+    for (std::uint64_t k = from; k < to; ++k) {
+      core.tick(k, rec);
+      if (seen.size() < 8 && (seen.empty() || seen.back() != rec.state)) seen.push_back(rec.state);
+    }
+  };
+  run(1, 800);  // Approaching (the fake's tip is 16 cm from the circle's start)
   core.command(Command::kStop);
-  for (std::uint64_t k = 200; k < 400; ++k) core.tick(k, rec);  // Stopping, Ready, then Fault
+  run(800, 1000);  // Stopping, Holding
+  core.command(Command::kRelease);
+  run(1000, 1700);  // Releasing, Ready, then Fault (the read failure)
   core.command(Command::kClearFault);
-  core.tick(400, rec);
+  core.tick(1700, rec);
   EXPECT_EQ(test::allocations_on_this_thread(), before);
+  EXPECT_EQ(seen, (std::vector<LoopState>{LoopState::kApproaching, LoopState::kStopping,
+                                          LoopState::kHolding, LoopState::kReleasing,
+                                          LoopState::kReady, LoopState::kFault}));
 }
 
 // ---- The periodic loop with an injected clock ---------------------------------------------

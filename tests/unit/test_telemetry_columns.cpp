@@ -28,7 +28,8 @@ namespace telemetry_columns_test {
 // ---- the oracle: the writer as it was before the table, copied unchanged --------------------
 
 constexpr const char* kLegacyColumns =
-    "tick,t,state,fault,config_version,config_applied,q1,q2,y1,y2,yd1,yd2,u1,u2,ec,ec_true,det_j,"
+    "tick,t,state,fault,warning,config_version,config_applied,q1,q2,y1,y2,yd1,yd2,u1,u2,ec,"
+    "ec_true,etrack,det_j,"
     "omega_d1,omega_d2,theta1,theta2,xi1,xi2,qd1,qd2,qdot_est1,qdot_est2";
 constexpr const char* kLegacyTimingColumns = ",wake_latency_us,exec_us";
 
@@ -36,13 +37,14 @@ std::size_t legacy_format_csv_row(char* buf, const TickRecord& r, bool with_timi
   // Leave room for the timing columns and the newline whatever the first part took.
   constexpr std::size_t kMainCap = kCsvRowMaxBytes - 64;
   int n = std::snprintf(buf, kMainCap,
-                        "%llu,%.6f,%s,%d,%u,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g,%.9g,%.9g,"
-                        "%.6g,%.6g,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g",
+                        "%llu,%.6f,%s,%d,%d,%u,%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g,%.9g,"
+                        "%.9g,%.9g,%.6g,%.6g,%.6g,%.6g,%.6g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g",
                         static_cast<unsigned long long>(r.tick), r.t_s, to_string(r.state),
-                        static_cast<int>(r.fault), r.config_version, r.config_applied ? 1 : 0,
-                        r.q[0], r.q[1], r.y[0], r.y[1], r.yd[0], r.yd[1], r.u[0], r.u[1], r.ec_m,
-                        r.ec_true_m, r.det_j, r.omega_d[0], r.omega_d[1], r.theta[0], r.theta[1],
-                        r.xi[0], r.xi[1], r.qd[0], r.qd[1], r.qdot_est[0], r.qdot_est[1]);
+                        static_cast<int>(r.fault), static_cast<int>(r.warning), r.config_version,
+                        r.config_applied ? 1 : 0, r.q[0], r.q[1], r.y[0], r.y[1], r.yd[0], r.yd[1],
+                        r.u[0], r.u[1], r.ec_m, r.ec_true_m, r.etrack_m, r.det_j, r.omega_d[0],
+                        r.omega_d[1], r.theta[0], r.theta[1], r.xi[0], r.xi[1], r.qd[0], r.qd[1],
+                        r.qdot_est[0], r.qdot_est[1]);
   std::size_t len = std::min<std::size_t>(n < 0 ? 0 : static_cast<std::size_t>(n), kMainCap - 1);
   if (with_timing) {
     n = std::snprintf(buf + len, kCsvRowMaxBytes - len - 1, ",%.3f,%.3f", r.wake_latency_us,
@@ -64,10 +66,10 @@ constexpr float kFloatMax = std::numeric_limits<float>::max();
 
 // Every double of the record (the pairs' elements included), in the writer's order.
 std::vector<double*> doubles_of(TickRecord& r) {
-  return {&r.t_s,        &r.q[0],       &r.q[1],        &r.y[0],       &r.y[1],      &r.yd[0],
-          &r.yd[1],      &r.u[0],       &r.u[1],        &r.ec_m,       &r.ec_true_m, &r.det_j,
-          &r.omega_d[0], &r.omega_d[1], &r.theta[0],    &r.theta[1],   &r.xi[0],     &r.xi[1],
-          &r.qd[0],      &r.qd[1],      &r.qdot_est[0], &r.qdot_est[1]};
+  return {&r.t_s,   &r.q[0],       &r.q[1],       &r.y[0],        &r.y[1],       &r.yd[0],
+          &r.yd[1], &r.u[0],       &r.u[1],       &r.ec_m,        &r.ec_true_m,  &r.etrack_m,
+          &r.det_j, &r.omega_d[0], &r.omega_d[1], &r.theta[0],    &r.theta[1],   &r.xi[0],
+          &r.xi[1], &r.qd[0],      &r.qd[1],      &r.qdot_est[0], &r.qdot_est[1]};
 }
 
 TickRecord all_doubles(double v) {
@@ -165,7 +167,8 @@ std::vector<TickRecord> random_records(std::size_t n) {
     r.tick = rng();
     r.config_version = static_cast<std::uint32_t>(rng());
     r.config_applied = (rng() & 1) != 0;
-    r.state = static_cast<LoopState>(rng() % 4);
+    r.state = static_cast<LoopState>(rng() % 7);
+    r.warning = static_cast<FaultCode>(rng() % 8);
     r.fault = static_cast<FaultCode>(rng() % 14);
     out.push_back(r);
   }
