@@ -202,19 +202,23 @@ for col in ("t", "q1", "q2", "y1", "y2", "yd1", "yd2", "u1", "u2", "ec", "omega_
             "xi1", "wake_latency_us", "exec_us"):
     assert col in rows[0], col
 states = [r["state"] for r in rows]
-last_stopping = len(states) - 1 - states[::-1].index("Stopping")
-after = rows[last_stopping + 1:]
-assert after, "no row after the stop ramp"
+# SIGTERM is a category 1 stop: the controlled stop along the path (Stopping, run.stop_time_s =
+# 0.5 s), then the release ramp to 0 V (Releasing, run.stop_ramp_s = 50 periods), then Ready.
+last_releasing = len(states) - 1 - states[::-1].index("Releasing")
+after = rows[last_releasing + 1:]
+assert after, "no row after the release ramp"
 assert all(r["state"] == "Ready" and float(r["u1"]) == 0.0 and float(r["u2"]) == 0.0
            for r in after), after
 running = [r for r in rows if r["state"] == "Running"]
 assert any(abs(float(r["u1"])) > 0.05 for r in running), "the arm never moved"
-# The stop ramp: Stopping rows exist and last the ramp's 50 periods (counted in tick numbers:
-# periods skipped under load have no row), and decrease towards 0 V.
+# Counted in tick numbers: periods skipped under load have no row.
 stopping = [int(r["tick"]) for r in rows if r["state"] == "Stopping"]
-assert stopping, "no Stopping row"
-assert int(after[0]["tick"]) - stopping[0] >= 50 > stopping[-1] - stopping[0], (stopping, after[0]["tick"])
-ramp = [abs(float(r["u1"])) + abs(float(r["u2"])) for r in rows if r["state"] == "Stopping"]
+releasing = [int(r["tick"]) for r in rows if r["state"] == "Releasing"]
+assert stopping and releasing, "no Stopping or no Releasing row"
+assert stopping[-1] < releasing[0], (stopping[-1], releasing[0])
+assert 495 <= releasing[0] - stopping[0] <= 510, (stopping[0], releasing[0])
+assert int(after[0]["tick"]) - releasing[0] >= 50 > releasing[-1] - releasing[0], (releasing, after[0]["tick"])
+ramp = [abs(float(r["u1"])) + abs(float(r["u2"])) for r in rows if r["state"] == "Releasing"]
 assert all(b <= a + 1e-9 for a, b in zip(ramp, ramp[1:])), "ramp not monotone"
 s = json.load(open(sys.argv[2]))
 assert s["state"] == "Ready" and s["ticks_run"] > 2000, s
