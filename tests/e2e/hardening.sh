@@ -77,7 +77,17 @@ grep -q "may not read this file; nothing was read" <<<"$out" || fail "unprivileg
 # The same file by root (who could read it anyway) is read and refused as a config.
 out=$(ctl reload "$WORK/shadow" 2>&1) && fail "the shadow file applied as a config"
 grep -q "unknown key\|expected" <<<"$out" || fail "root reload: $out"
-echo "ok: reload of a file the client cannot read is refused unread"
+# A configuration the client may read that names, as its trajectory file, one it may not: the
+# trajectory file is checked against the client too, before it is read.
+sed -e 's|^trajectory:.*|trajectory:\n  kind: file\n  file: '"$WORK/shadow"'|' \
+  -e '/^  centre_m:/d' -e '/^  radius_m:/d' -e '/^  speed_mps:/d' "$WORK/open.yaml" >"$WORK/traj-secret.yaml"
+chmod 644 "$WORK/traj-secret.yaml"
+grep -q "^  file: $WORK/shadow" "$WORK/traj-secret.yaml" || fail "could not write traj-secret.yaml"
+out=$(setpriv --reuid=nobody --regid=nogroup --clear-groups "$WORK/armctl-client" reload \
+  "$WORK/traj-secret.yaml" --socket "$SOCK" 2>&1) && fail "a trajectory file the client cannot read applied"
+grep -q "SECRET" <<<"$out" && fail "the reply disclosed the trajectory file: $out"
+grep -q "may not read" <<<"$out" || fail "unprivileged reload naming a root-only trajectory file: $out"
+echo "ok: reload of a file the client cannot read is refused unread (a trajectory file too)"
 
 # ---- 3. idle clients cannot lock stop out; a flood does not delay it -----------------------------
 python3 - "$SOCK" "$SOCK.flood.json" <<'PY' || fail "flood"
@@ -126,10 +136,11 @@ assert b'"ok":true' in reply, reply
 # and far below the 13 s the old supervisor took.
 assert dt < 3.0, dt
 PY
-wait_state Ready
+wait_state Holding  # stop: the controlled stop, then Holding (release would ramp to 0 V)
 echo "ok: stop reaches the daemon through idle and flooding clients"
 # SIGTERM under the same load: the daemon begins its safe stop within a wake-up and exits after
-# the ramp (run.stop_ramp_s 0.05 s) and the telemetry flush.
+# the controlled stop (run.stop_time_s 0.5 s), the ramp (run.stop_ramp_s 0.05 s) and the
+# telemetry flush.
 stop_daemon  # (after a stop at 0.3 m/s the unpowered arm may coast into a Fault: start anew)
 start "$WORK/sim.yaml"
 wait_state Running
@@ -157,12 +168,19 @@ for _ in range(20):
 time.sleep(0.2)
 t0 = time.monotonic()
 os.kill(pid, signal.SIGTERM)
-while os.path.exists(f"/proc/{pid}") and open(f"/proc/{pid}/stat").read().split()[2] != "Z":
+def running():
+    # The shell may reap the exited daemon at any moment: a vanished /proc entry is an exit too.
+    try:
+        return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+while running():
     if time.monotonic() - t0 > 30:
         sys.exit("armctld still running 30 s after SIGTERM under the flood")
     time.sleep(0.005)
 dt = time.monotonic() - t0
-print(f"SIGTERM to exit under the flood: {dt * 1e3:.0f} ms (of which the stop ramp is 50 ms)")
+print(f"SIGTERM to exit under the flood: {dt * 1e3:.0f} ms (of which the controlled stop and "
+      f"the ramp are 550 ms)")
 assert dt < 5.0, dt
 PY
 rc=0
