@@ -276,8 +276,8 @@ void read_joint_fourier(Reader& r, const YAML::Node& n, const std::string& path,
     if (!list.IsDefined()) continue;
     const std::string kp = path + "." + key;
     if (!list.IsSequence() || list.size() != 2) {
-      r.error(list.Mark(), kp, "expected two lists (joint 1, joint 2) of coefficients [deg], got " +
-                                   render(list));
+      r.error(list.Mark(), kp,
+              "expected two lists (joint 1, joint 2) of coefficients [deg], got " + render(list));
       continue;
     }
     auto& dst = std::string(key) == "sin_deg" ? p.sin_rad : p.cos_rad;

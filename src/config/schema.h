@@ -75,12 +75,12 @@ struct Word {
 
 // Fields whose reading needs more than one value's check, each read by its own function.
 enum class Custom : std::uint8_t {
-  kLoopCpu,     // "auto", a CPU index or -1
-  kSocketMode,  // an octal string
-  kFilterPole,  // A: 0 < a T < 2, T = loop.period_s
-  kComedi,      // hal.comedi: device, board and the channel lists (docs/rig.md)
-  kFaults,      // plant.faults: the injected faults, sim backend only
-  kWaypoints,   // trajectory.waypoints.points_m: a list of [x, y] pairs
+  kLoopCpu,         // "auto", a CPU index or -1
+  kSocketMode,      // an octal string
+  kFilterPole,      // A: 0 < a T < 2, T = loop.period_s
+  kComedi,          // hal.comedi: device, board and the channel lists (docs/rig.md)
+  kFaults,          // plant.faults: the injected faults, sim backend only
+  kWaypoints,       // trajectory.waypoints.points_m: a list of [x, y] pairs
   kTrajectoryFile,  // trajectory.file: a CSV path, read with the configuration
   kJointFourier,    // trajectory.joint_fourier: per-joint coefficient lists in degrees
 };
@@ -149,8 +149,7 @@ struct Schema<RunConfig> {
     using S = RunConfig;
     v.boolean(&S::autostart,
               {"autostart", "true or false", "", Reload::kLive, "read at start only"});
-    v.choice(&S::approach,
-             {"approach", nullptr, "", Reload::kLive, "taken by the next start"},
+    v.choice(&S::approach, {"approach", nullptr, "", Reload::kLive, "taken by the next start"},
              std::span<const Word<ApproachMode>>(kApproachWords));
     v.real(&S::stop_time_s,
            {"stop_time_s", "a duration in [0.01, 10] s (controlled stop to rest, then Holding)",
@@ -175,8 +174,7 @@ struct Schema<ApproachConfig> {
     v.real(&S::max_accel_mps2,
            {"max_accel_mps2", "a positive acceleration [m/s^2]", "m/s^2", Reload::kLive},
            schema_rules::positive);
-    v.real(&S::max_duration_s,
-           {"max_duration_s", "a duration in [0.1, 600] s", "s", Reload::kLive},
+    v.real(&S::max_duration_s, {"max_duration_s", "a duration in [0.1, 600] s", "s", Reload::kLive},
            [](double x) { return x >= 0.1 && x <= 600.0; });
   }
 };
@@ -303,10 +301,10 @@ struct Schema<WaypointsParams> {
   template <class V>
   static constexpr void visit(V& v) {
     using S = WaypointsParams;
-    v.custom(&S::points_m,
-             {"points_m", "a list of 2..1000 points [x, y] in metres", "m", Reload::kHeld, "",
-              "[]"},
-             Custom::kWaypoints);
+    v.custom(
+        &S::points_m,
+        {"points_m", "a list of 2..1000 points [x, y] in metres", "m", Reload::kHeld, "", "[]"},
+        Custom::kWaypoints);
     v.choice(&S::mode, {"mode", nullptr, "", Reload::kHeld},
              std::span<const Word<WaypointMode>>(kWaypointModeWords));
     v.real(&S::max_speed_mps,
@@ -336,10 +334,10 @@ struct Schema<TrajectoryConfig> {
            schema_rules::positive);
     v.real(&S::speed_mps, {"speed_mps", "a positive speed [m/s] (circle)", "m/s", Reload::kHeld},
            schema_rules::positive);
-    v.integer(&S::laps,
-              {"laps", "an integer 0..1000000 (periodic kinds; 0: endless)", "periods",
-               Reload::kHeld},
-              [](long long x) { return x >= 0 && x <= 1000000; });
+    v.integer(
+        &S::laps,
+        {"laps", "an integer 0..1000000 (periodic kinds; 0: endless)", "periods", Reload::kHeld},
+        [](long long x) { return x >= 0 && x <= 1000000; });
     v.real(&S::duration_s,
            {"duration_s", "a duration in [0, 1e6] s (0: the kind's own; a finite run)", "s",
             Reload::kHeld},
@@ -382,10 +380,10 @@ struct Schema<LimitsConfig> {
     v.real(&S::max_joint_speed_rad_s,
            {"max_joint_speed_rad_s", "a positive speed [rad/s]", "rad/s", Reload::kLive},
            schema_rules::positive);
-    v.real(&S::max_joint_accel_rad_s2,
-           {"max_joint_accel_rad_s2", "a positive acceleration [rad/s^2]", "rad/s^2",
-            Reload::kLive},
-           schema_rules::positive);
+    v.real(
+        &S::max_joint_accel_rad_s2,
+        {"max_joint_accel_rad_s2", "a positive acceleration [rad/s^2]", "rad/s^2", Reload::kLive},
+        schema_rules::positive);
     v.real(&S::feedforward_share,
            {"feedforward_share", "a fraction in (0, 1] of u_max_V", "", Reload::kLive},
            [](double x) { return x > 0.0 && x <= 1.0; });

@@ -192,9 +192,9 @@ class Reader {
 
   // A list of min..max numbers (the node itself, not a key of it), each passing ok. false (after
   // reporting) if it is not one.
-  bool number_list(const YAML::Node& n, const std::string& path, std::size_t min,
-                   std::size_t max, std::vector<double>& out,
-                   const std::function<bool(double)>& ok, const char* what) {
+  bool number_list(const YAML::Node& n, const std::string& path, std::size_t min, std::size_t max,
+                   std::vector<double>& out, const std::function<bool(double)>& ok,
+                   const char* what) {
     bool good = n.IsSequence() && n.size() >= min && n.size() <= max;
     std::vector<double> v(good ? n.size() : 0);
     for (std::size_t i = 0; good && i < v.size(); ++i) good = as_double(n[i], v[i]) && ok(v[i]);

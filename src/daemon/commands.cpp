@@ -12,9 +12,8 @@ CommandCheck check_command(const std::string& cmd, LoopState s) {
   }
   if (cmd == "stop") {
     if (s != LoopState::kRunning && s != LoopState::kApproaching) {
-      return {Command::kNone,
-              std::string("nothing to stop in state ") + to_string(s) +
-                  (s == LoopState::kHolding ? " (release ramps to 0 V)" : "")};
+      return {Command::kNone, std::string("nothing to stop in state ") + to_string(s) +
+                                  (s == LoopState::kHolding ? " (release ramps to 0 V)" : "")};
     }
     return {Command::kStop, ""};
   }

@@ -132,14 +132,14 @@ std::string Daemon::status_json() {
 }
 
 std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
-  ReloadHooks hooks{
-      [this] {
-        TickRecord at_validation;
-        return loop_->last_record(at_validation) ? at_validation.tick : std::uint64_t{0};
-      },
-      [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
-      [this](const std::string& old_path) { follow_config_file(old_path); },
-      {}};
+  ReloadHooks hooks{[this] {
+                      TickRecord at_validation;
+                      return loop_->last_record(at_validation) ? at_validation.tick
+                                                               : std::uint64_t{0};
+                    },
+                    [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
+                    [this](const std::string& old_path) { follow_config_file(old_path); },
+                    {}};
   if (peer != nullptr) {
     // A trajectory file the configuration names is read only if the client could read it.
     const PeerCredentials who = *peer;
@@ -286,8 +286,8 @@ void Daemon::shutdown_loop() {
     core_->command(Command::kStopRelease);
   }
   const auto limit =
-      begin + std::chrono::milliseconds(
-                  static_cast<int>((run.stop_time_s + run.stop_ramp_s) * 1e3) + 1000);
+      begin +
+      std::chrono::milliseconds(static_cast<int>((run.stop_time_s + run.stop_ramp_s) * 1e3) + 1000);
   while (std::chrono::steady_clock::now() < limit) {
     const LoopState now = core_->state();
     if (now == LoopState::kReady || now == LoopState::kFault) break;

@@ -22,7 +22,7 @@ struct StatusView {
   LoopState state = LoopState::kReady;
   FaultCode fault = FaultCode::kNone;
   StartRefusal start_refusal;  // the last start the loop refused (count 0: none)
-  bool have_record = false;  // a tick has run: record is the latest one
+  bool have_record = false;    // a tick has run: record is the latest one
   TickRecord record;
   std::uint64_t ticks_run = 0, overruns = 0, missed_periods = 0, telemetry_dropped = 0;
   double uptime_s = 0.0;  // since the daemon started [s]

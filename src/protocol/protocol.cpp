@@ -312,14 +312,15 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
       },
       error);
   if (!taken) return std::nullopt;
-  static const std::set<std::string> kCommands{"status",      "start",  "stop", "release",
-                                               "clear-fault", "reload"};
+  static const std::set<std::string> kCommands{"status",  "start",       "stop",
+                                               "release", "clear-fault", "reload"};
   if (req.cmd.empty()) {
     error = "missing field 'cmd'";
     return std::nullopt;
   }
   if (!kCommands.count(req.cmd)) {
-    error = "unknown command '" + req.cmd + "' (known: status, start, stop, release, clear-fault, reload)";
+    error = "unknown command '" + req.cmd +
+            "' (known: status, start, stop, release, clear-fault, reload)";
     return std::nullopt;
   }
   if (req.file.find('\0') != std::string::npos) {

@@ -1,6 +1,6 @@
 // The control socket's protocol: one JSON object per line each way.
-//   request:  {"cmd": "status" | "start" | "stop" | "release" | "clear-fault" | "reload" [, "file": PATH]}
-//   response: {"ok": true, ...} or {"ok": false, "error": "what was wrong"}
+//   request:  {"cmd": "status" | "start" | "stop" | "release" | "clear-fault" | "reload" [, "file":
+//   PATH]} response: {"ok": true, ...} or {"ok": false, "error": "what was wrong"}
 // Requests longer than kMaxRequestBytes, or not UTF-8 (JSON text is; the error reply quotes the
 // request), are refused; so is a file name with a NUL in it.
 #pragma once

@@ -125,8 +125,7 @@ class ControlCore {
   // Driven states: the reference of the sequencer, the controller's step and the voltage
   // limit; u is what to write, s follows the sequencer's phase (Approaching -> Running ->
   // Stopping -> Holding).
-  [[nodiscard]] FaultCode control(std::uint64_t k, TickRecord& rec, Vec2& u,
-                                  LoopState& s) noexcept;
+  [[nodiscard]] FaultCode control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopState& s) noexcept;
   // Releasing: the ramp of the last command to 0 V; Ready when it ends.
   [[nodiscard]] LoopState ramp_down(std::uint64_t k, Vec2& u) noexcept;
   // The D/A write (0 V in Ready) and the record's outputs and state.

@@ -55,19 +55,19 @@ struct TickRecord {
   FaultCode fault = FaultCode::kNone;
   bool config_applied = false;  // a reloaded configuration took effect at this tick
   std::uint32_t config_version = 0;
-  Pair q{};                      // measured joint angles [rad]
-  Pair y{};                      // h(q) [m]
-  Pair yd{};                     // y_d(t) [m]
-  Pair u{};                      // output written to the D/A [V]
-  double ec_m = 0.0;             // contouring error of the measured y [m] (as the rig sees it)
-  double etrack_m = 0.0;         // tracking error |y_d - y| [m] (0 while not driven)
-  double ec_true_m = NAN;        // of the true y, where the backend knows it (sim) [m]
-  double det_j = 0.0;            // det J(q) [m^2]
-  Pair omega_d{};                // (17) [rad/s]
-  Pair theta{};                  // (16) [rad/s]
-  Pair xi{};                     // (58) [rad]
-  Pair qd{};                     // (50) [rad]
-  Pair qdot_est{};               // (56) [rad/s]
+  Pair q{};                // measured joint angles [rad]
+  Pair y{};                // h(q) [m]
+  Pair yd{};               // y_d(t) [m]
+  Pair u{};                // output written to the D/A [V]
+  double ec_m = 0.0;       // contouring error of the measured y [m] (as the rig sees it)
+  double etrack_m = 0.0;   // tracking error |y_d - y| [m] (0 while not driven)
+  double ec_true_m = NAN;  // of the true y, where the backend knows it (sim) [m]
+  double det_j = 0.0;      // det J(q) [m^2]
+  Pair omega_d{};          // (17) [rad/s]
+  Pair theta{};            // (16) [rad/s]
+  Pair xi{};               // (58) [rad]
+  Pair qd{};               // (50) [rad]
+  Pair qdot_est{};         // (56) [rad/s]
   // In Ready only: a limit the posture breaks (joint, workspace, |det J|), reported and not
   // latched (nothing is driven); `start` is refused while it holds.
   FaultCode warning = FaultCode::kNone;

@@ -13,8 +13,8 @@ namespace armctl {
 [[nodiscard]] std::string control_request(const std::string& socket_path,
                                           const std::string& request_line, int timeout_ms = 5000);
 
-// Adds status, start, stop, release, clear-fault and reload to the CLI. Exit status: 0 ok, 1 the daemon
-// refused, 2 usage or connection errors.
+// Adds status, start, stop, release, clear-fault and reload to the CLI. Exit status: 0 ok, 1 the
+// daemon refused, 2 usage or connection errors.
 std::vector<cli::Command> add_client_commands(CLI::App& parent);
 
 }  // namespace armctl
