@@ -22,7 +22,7 @@ namespace {
 
 using test::shipped_sim_config;
 
-CartesianReference motion_state(Vec2 y, Vec2 v, Vec2 a) {
+CartesianReference motion_state(const Vec2& y, const Vec2& v, const Vec2& a) {
   CartesianReference r;
   r.y = y;
   r.ydot = v;
