@@ -42,12 +42,32 @@ CartesianReference MinJerkMove::at(double t_s) const noexcept {
   return r;
 }
 
+namespace {
+bool plan_within(const CartesianReference& from, const CartesianReference& to, double v_lim,
+                 double a_lim, double max_duration_s, MinJerkMove& out) noexcept;
+}  // namespace
+
 bool MinJerkMove::plan(const CartesianReference& from, const CartesianReference& to,
                        double max_speed_mps, double max_accel_mps2, double max_duration_s,
                        MinJerkMove& out) noexcept {
   const double v_lim = std::max(max_speed_mps, 1.05 * std::max(to.ydot.norm(), from.ydot.norm()));
-  const double a_lim =
-      std::max(max_accel_mps2, 1.05 * std::max(to.yddot.norm(), from.yddot.norm()));
+  const double a_end = std::max(to.yddot.norm(), from.yddot.norm());
+  if (plan_within(from, to, v_lim, std::max(max_accel_mps2, 1.05 * a_end), max_duration_s, out))
+    return true;
+  // An end acceleration reached at rest (a clamped spline's start): its part of the quintic adds
+  // a speed that grows with the duration, so no duration may keep within max_speed_mps. Such a
+  // trajectory starts with a step in acceleration from rest in any case: arrive at rest with
+  // none, and let the trajectory take its first step.
+  if (to.ydot.norm() > 1e-6 || a_end == 0.0) return false;
+  CartesianReference at_rest = to;
+  at_rest.yddot.setZero();
+  return plan_within(from, at_rest, v_lim, std::max(max_accel_mps2, 1.05 * from.yddot.norm()),
+                     max_duration_s, out);
+}
+
+namespace {
+bool plan_within(const CartesianReference& from, const CartesianReference& to, double v_lim,
+                 double a_lim, double max_duration_s, MinJerkMove& out) noexcept {
   const double d = (to.y - from.y).norm();
   // The rest-to-rest minimum: peak speed 15/8 d/T, peak acceleration 10/sqrt(3) d/T^2; and at
   // least the time to reach the end speed at the acceleration limit.
@@ -68,5 +88,7 @@ bool MinJerkMove::plan(const CartesianReference& from, const CartesianReference&
   }
   return false;
 }
+
+}  // namespace
 
 }  // namespace armctl

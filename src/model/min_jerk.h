@@ -20,7 +20,9 @@ class MinJerkMove {
 
   // The shortest move, on a grid of durations growing by 5 %, whose sampled peak speed and
   // acceleration stay within the limits [m/s, m/s^2]; limits below the end state's own speed
-  // or acceleration are raised to 1.05 of it (the move must arrive with them). false if no
+  // or acceleration are raised to 1.05 of it (the move must arrive with them). An end state at
+  // rest whose acceleration makes that impossible (a clamped spline's start) is approached at
+  // rest with no acceleration: the trajectory's own first step then follows. false if no
   // duration up to max_duration_s meets them. Bounded work: no allocation, at most 200
   // candidates of 128 samples each.
   [[nodiscard]] static bool plan(const CartesianReference& from, const CartesianReference& to,

@@ -64,6 +64,9 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
     throw std::runtime_error(opt.telemetry_path + ": telemetry write failed: " +
                              std::strerror(errno != 0 ? errno : EIO));
   }
+  if (const StartRefusal refusal = core.last_start_refusal(); refusal.count > 0) {
+    res.start_refusal = describe(refusal);
+  }
   res.contour_pp_m = stats.peak_to_peak_m();
   res.contour_rms_m = stats.rms_m();
   res.contour_true_pp_m = stats.true_peak_to_peak_m();

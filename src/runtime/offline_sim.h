@@ -30,6 +30,8 @@ struct SimulationResult {
   std::uint64_t ticks = 0;
   FaultCode fault = FaultCode::kNone;
   double fault_t_s = 0.0;
+  // Why the start was refused ("" if it was not): the run then never moved.
+  std::string start_refusal;
 };
 
 // Throws std::runtime_error if the telemetry file cannot be written. `observe`, if given, sees

@@ -139,7 +139,7 @@ std::string fz_check_error_response(const std::string& message) {
 }
 
 bool fz_known_command(const std::string& cmd) {
-  for (const char* c : {"status", "start", "stop", "clear-fault", "reload"}) {
+  for (const char* c : {"status", "start", "stop", "release", "clear-fault", "reload"}) {
     if (cmd == c) return true;
   }
   return false;

@@ -86,6 +86,22 @@ TEST(MinJerkMove, PlanKeepsWithinTheLimitsAndIsNotMuchLonger) {
   EXPECT_FALSE(MinJerkMove::plan(from, to, 0.1, 0.5, 0.5, m));
 }
 
+TEST(MinJerkMove, AStartAtRestWithAnAccelerationIsApproachedAtRest) {
+  // A clamped spline starts at rest with an acceleration: arriving with it would add a speed
+  // that grows with the duration (no duration keeps 0.1 m/s), so the move arrives at rest.
+  const CartesianReference from = motion_state({0.173, 0.011}, Vec2::Zero(), Vec2::Zero());
+  const CartesianReference to = motion_state({0.12, 0.14}, Vec2::Zero(), {0.1528, -0.5642});
+  MinJerkMove m;
+  ASSERT_TRUE(MinJerkMove::plan(from, to, 0.1, 0.5, 30.0, m));
+  const CartesianReference end = m.at(m.duration_s());
+  EXPECT_LE((end.y - to.y).norm(), 1e-12);
+  EXPECT_LE(end.ydot.norm(), 1e-12);
+  EXPECT_LE(end.yddot.norm(), 1e-9);
+  for (int i = 0; i <= 512; ++i) {
+    EXPECT_LE(m.at(m.duration_s() * i / 512.0).ydot.norm(), 0.1 * 1.001) << i;
+  }
+}
+
 TEST(MotionSequencer, ControlledStopComesToRestAlongThePathAndHolds) {
   const auto cfg = shipped_sim_config();
   ASSERT_TRUE(cfg);

@@ -67,6 +67,7 @@ std::string result_json(const SimulationResult& r) {
       .add("max_abs_u_V", r.max_abs_u_V)
       .add("ticks", static_cast<unsigned long long>(r.ticks))
       .add("fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault));
+  if (!r.start_refusal.empty()) o.add("start_refusal", r.start_refusal);
   return o.str();
 }
 
@@ -109,6 +110,10 @@ int simulate(const SimulateFlags& f) {
     if (r.fault != FaultCode::kNone) {
       std::printf("FAULT            %s at t = %.3f s\n", to_string(r.fault), r.fault_t_s);
     }
+  }
+  if (!r.start_refusal.empty()) {
+    std::fprintf(stderr, "armctl simulate: %s; the arm never moved\n", r.start_refusal.c_str());
+    return 1;
   }
   return r.fault == FaultCode::kNone ? 0 : 1;
 }
@@ -230,7 +235,7 @@ cli::Command add_simulate_command(CLI::App& parent) {
   CLI::App* app = parent.add_subcommand(
       "simulate",
       "Runs the configured loop offline on the simulated plant and prints the "
-      "contouring error (exit status 1 if it faults)");
+      "contouring error (exit status 1 if it faults or the start is refused)");
   cli::text(*app, "--config", f->config, "the configuration file", "FILE")->required();
   cli::text(*app, "--controller", f->controller,
             "synthetic-velocity | inverse-dynamics (default: the file's)", "NAME");
