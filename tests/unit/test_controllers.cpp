@@ -282,7 +282,7 @@ SimulationResult simulate(const Config& base, ControllerKind kind, int counts,
   if (period_s > 0.0) cfg.loop.period_s = period_s;
   SimulationOptions opt;
   opt.exact_velocity = exact_velocity;
-  const SimulationResult r = run_offline(cfg, opt);
+  SimulationResult r = run_offline(cfg, opt);  // not const: returned (moved)
   EXPECT_EQ(r.fault, FaultCode::kNone) << to_string(kind) << " faulted at " << r.fault_t_s;
   EXPECT_EQ(r.ticks,
             static_cast<std::uint64_t>(std::llround(opt.duration_s / cfg.loop.period_s)) + 1);
