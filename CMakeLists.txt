@@ -225,6 +225,8 @@ if(ARMCTL_FUZZ_OBJECTS)
   file(GLOB ARMCTL_FUZZ_SOURCES CONFIGURE_DEPENDS tests/fuzz/*.cpp)
   add_library(armctl_fuzz_lint OBJECT EXCLUDE_FROM_ALL ${ARMCTL_FUZZ_SOURCES})
   target_include_directories(armctl_fuzz_lint PRIVATE tests)
+  # Each target defines libFuzzer's entry point: one translation unit each.
+  set_target_properties(armctl_fuzz_lint PROPERTIES UNITY_BUILD OFF)
   target_link_libraries(armctl_fuzz_lint PRIVATE armctl_protocol armctl_analysis yaml-cpp)
 endif()
 
