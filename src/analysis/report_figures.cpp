@@ -149,7 +149,7 @@ std::string path_figure(Run& r, const std::string& dat, const std::string& colou
   s += "set xlabel 'y_1 [m]'\nset ylabel 'y_2 [m]'\nset size ratio -1\n";
   s += "plot " + dat + " using 2:3 with lines lw 1.5 lc rgb '" + colour +
        "' title 'measured y = h(q)', \\\n"
-       "     '' using 4:5 with lines lw 1.5 dt 2 lc rgb '#000000' title 'desired y_d(t), (49)', "
+       "     '' using 4:5 with lines lw 1.5 dt 2 lc rgb '#000000' title 'desired path y_d(t)', "
        "\\\n"
        "     '' every ::0::0 using 2:3 with points pt 7 ps 1.5 lc rgb '#000000' title "
        "'start y(0)'\n";

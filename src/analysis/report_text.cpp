@@ -102,6 +102,8 @@ std::string run_json(const Run& r, const ReportOptions& o) {
       .add("contour_pp_m", m.contour_pp_m)
       .add("contour_rms_m", m.contour_rms_m)
       .add("contour_true_pp_m", m.contour_true_pp_m)
+      .add("track_max_m", m.track_max_m)
+      .add("track_rms_m", m.track_rms_m)
       .add("max_abs_u_V", m.max_abs_u_settled_V)
       .raw("cartesian_error_m", JsonObject()
                                     .add_pair("max_abs", m.err_max_abs_m[0], m.err_max_abs_m[1])
@@ -210,6 +212,8 @@ void error_rows(RunTable& t) {
   t.row("contour RMS [mm]", [](const Run& r) { return mm(r.m.contour_rms_m); });
   t.row("contour p-p of the true position [mm] (sim)",
         [](const Run& r) { return mm(r.m.contour_true_pp_m); });
+  t.row("tracking max |y_d - y| [mm]", [](const Run& r) { return mm(r.m.track_max_m); });
+  t.row("tracking RMS |y_d - y| [mm]", [](const Run& r) { return mm(r.m.track_rms_m); });
   t.row("samples after settle", [](const Run& r) {
     return std::to_string(static_cast<unsigned long long>(r.m.contour_samples));
   });

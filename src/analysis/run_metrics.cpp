@@ -108,6 +108,8 @@ class RowPass {
     m_.contour_rms_m = stats_.rms_m();
     m_.contour_true_pp_m = stats_.true_peak_to_peak_m();
     m_.max_abs_u_settled_V = stats_.max_abs_u_V();
+    m_.track_max_m = stats_.track_max_m();
+    m_.track_rms_m = stats_.track_rms_m();
     if (!std::isnan(t_run_first_)) m_.running_s = t_run_last_ - t_run_first_;
     errors_.finish(m_);
     for (int j = 0; j < 2; ++j) {
@@ -196,6 +198,7 @@ RunMetrics compute_run_metrics(const std::vector<TickRecord>& rows, const RunMet
   if (rows.empty()) {
     m.period_s = opt.period_s > 0.0 ? opt.period_s : 1e-3;
     m.contour_pp_m = m.contour_rms_m = m.contour_true_pp_m = m.max_abs_u_settled_V = NAN;
+    m.track_max_m = m.track_rms_m = NAN;
     return m;
   }
   m.first_tick = rows.front().tick;

@@ -42,6 +42,7 @@ struct RunMetrics {
   double contour_pp_m = 0.0, contour_rms_m = 0.0;
   double contour_true_pp_m = 0.0;    // of the plant's true position (sim only; NaN otherwise)
   double max_abs_u_settled_V = 0.0;  // ContourStats' max |u|: `armctl simulate --json`'s figure
+  double track_max_m = 0.0, track_rms_m = 0.0;  // tracking error |y_d - y| (ContourStats) [m]
   // Cartesian errors y_d - y per axis, after the settle time [m].
   Pair err_max_abs_m{}, err_rms_m{}, err_pp_m{};
   // Voltages over every row (whole run, transient included).

@@ -100,6 +100,8 @@ std::set<std::string> schema_keys() {
 struct ReadContext {
   std::array<bool, 2> q0_given{false, false};  // hal.comedi.encoders[i].q0_deg was given
   const ConfigReadOptions* options = nullptr;
+  // The file whose directory a trajectory.file CSV is found in ("": the configuration's).
+  std::string trajectory_beside;
 };
 
 // A path named in the configuration, relative to the configuration file's directory.
@@ -190,7 +192,9 @@ class SchemaReader {
     std::string name;
     r_.string(n_, path_, "file", name);
     if (name.empty()) return;
-    const std::string resolved = resolve_beside(whole_.source_path, name);
+    const std::string resolved = resolve_beside(
+        context_->trajectory_beside.empty() ? whole_.source_path : context_->trajectory_beside,
+        name);
     const ConfigReadOptions* o = context_->options;
     if (o != nullptr && o->referenced_file_refusal) {
       if (std::string why = o->referenced_file_refusal(resolved); !why.empty()) {
@@ -225,12 +229,8 @@ class SchemaReader {
   ReadContext* context_;
 };
 
-}  // namespace
-
-ConfigResult parse_config(const std::string& text, const std::string& name,
-                          const ConfigReadOptions& options) {
-  ConfigResult result;
-  Reader r(name, result.errors);
+// The one YAML document in text, or nothing (the error reported).
+std::optional<YAML::Node> load_document(const std::string& text, Reader& r) {
   YAML::Node root;
   try {
     // A second document is an error: yaml-cpp's Load() would silently ignore it. Counted with
@@ -243,38 +243,95 @@ ConfigResult parse_config(const std::string& text, const std::string& name,
         counter.documents > 1) {
       r.error(counter.second_start, "(document)",
               "a second YAML document (after ---); a config file holds exactly one");
-      return result;
+      return std::nullopt;
     }
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     r.error(e.mark, "(document)", "YAML syntax error: " + e.msg);
-    return result;
+    return std::nullopt;
   }
   if (!root.IsDefined() || root.IsNull()) {
     r.error(YAML::Mark(), "(document)", "the file is empty; expected a mapping of sections");
-    return result;
+    return std::nullopt;
   }
+  return root;
+}
+
+// cfg.trajectory from the override file's `trajectory:` section, its only key. False if the
+// file is not that (the errors reported through tr).
+bool read_trajectory_section(Reader& tr, const YAML::Node& troot, Config& cfg,
+                             const ConfigReadOptions& options, const std::string& beside) {
+  if (!tr.section(troot, "(document)", {"trajectory"})) return false;
+  const YAML::Node n = troot["trajectory"];
+  if (!n.IsDefined()) {
+    tr.error(troot.Mark(), "trajectory",
+             "missing: a trajectory file holds one section, trajectory: (as in a config file)");
+    return false;
+  }
+  if (!tr.section(n, "trajectory", schema_keys<TrajectoryConfig>())) return false;
+  cfg.trajectory = TrajectoryConfig{};
+  ReadContext context;
+  context.options = &options;
+  context.trajectory_beside = beside;
+  SchemaReader<TrajectoryConfig> reader(tr, n, "trajectory", cfg.trajectory, cfg, &context);
+  Schema<TrajectoryConfig>::visit(reader);
+  return true;
+}
+
+}  // namespace
+
+ConfigResult parse_config(const std::string& text, const std::string& name,
+                          const ConfigReadOptions& options) {
+  return parse_config(text, name, options, nullptr);
+}
+
+ConfigResult parse_config(const std::string& text, const std::string& name,
+                          const ConfigReadOptions& options, const TrajectoryOverride* trajectory) {
+  ConfigResult result;
+  Reader r(name, result.errors);
+  const std::optional<YAML::Node> root = load_document(text, r);
+  if (!root) return result;
   auto cfg = std::make_shared<Config>();
   cfg->source_path = name;
   cfg->hash = fnv1a_hex(text);
   cfg->text = text;
+  Reader tr(trajectory != nullptr ? trajectory->path : name, result.errors);
+  std::optional<YAML::Node> troot;
   try {
     ReadContext context;
     context.options = &options;
-    SchemaReader<Config> reader(r, root, "(document)", *cfg, *cfg, &context);
-    if (!r.section(root, "(document)", schema_keys<Config>())) return result;
+    SchemaReader<Config> reader(r, *root, "(document)", *cfg, *cfg, &context);
+    if (!r.section(*root, "(document)", schema_keys<Config>())) return result;
     Schema<Config>::visit(reader);
     for (int i = 0; i < 2; ++i) {
       if (!reader.context().q0_given[static_cast<std::size_t>(i)])
         cfg->hal.comedi.encoder_q0_deg[static_cast<std::size_t>(i)] = cfg->plant.q0_deg(i);
     }
-    check_socket_path(r, root, *cfg);
-    if (result.errors.empty()) validate_whole(r, root, *cfg);
+    check_socket_path(r, *root, *cfg);
+    if (trajectory != nullptr && result.errors.empty()) {
+      troot = load_document(trajectory->text, tr);
+      if (!troot || !read_trajectory_section(tr, *troot, *cfg, options, trajectory->path))
+        return result;
+      cfg->trajectory_source = trajectory->path;
+      cfg->trajectory_text = trajectory->text;
+      cfg->hash = fnv1a_hex(text + '\0' + trajectory->text);
+    }
+    if (result.errors.empty()) {
+      validate_whole(r, *root, troot ? tr : r, troot ? *troot : *root, *cfg);
+    }
   } catch (const YAML::Exception& e) {
-    r.error(e.mark, "(document)", std::string("unreadable: ") + e.what());
+    (troot ? tr : r).error(e.mark, "(document)", std::string("unreadable: ") + e.what());
   }
   if (result.errors.empty()) result.config = std::move(cfg);
   return result;
+}
+
+std::optional<TrajectoryOverride> read_trajectory_override(const std::string& path,
+                                                           std::string& error) {
+  std::optional<std::string> text =
+      read_input_file(path, kMaxConfigBytes, "trajectory file", error);
+  if (!text) return std::nullopt;
+  return TrajectoryOverride{path, std::move(*text)};
 }
 
 std::vector<std::string> check_on_this_host(const Config& c) {
@@ -295,6 +352,11 @@ std::vector<std::string> check_on_this_host(const Config& c) {
 }
 
 ConfigResult load_config(const std::string& path, const ConfigReadOptions& options) {
+  return load_config(path, options, nullptr);
+}
+
+ConfigResult load_config(const std::string& path, const ConfigReadOptions& options,
+                         const TrajectoryOverride* trajectory) {
   // A configuration is a few kilobytes. A huge file (a wrong path, a log, an attack through
   // `armctl reload FILE`) would stall the supervisor while it parses and, under mlockall,
   // leave its memory locked for good; a FIFO or a device would block or never end: only a
@@ -307,7 +369,7 @@ ConfigResult load_config(const std::string& path, const ConfigReadOptions& optio
     r.errors.push_back(error);
     return r;
   }
-  return parse_config(*text, path, options);
+  return parse_config(*text, path, options, trajectory);
 }
 
 }  // namespace armctl

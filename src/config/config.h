@@ -127,6 +127,10 @@ struct Config {
   std::string source_path;  // the file it was read from
   std::string hash;         // FNV-1a 64 of the file's bytes, 16 hex digits
   std::string text;         // the file's bytes (the black box keeps the config in force)
+  // The file whose `trajectory:` section replaced source_path's (`armctl start --trajectory`),
+  // and its bytes; empty: the trajectory is source_path's own. hash then covers both files.
+  std::string trajectory_source;
+  std::string trajectory_text;
   LoopConfig loop;
   RunConfig run;
   HalConfig hal;
@@ -163,12 +167,29 @@ struct ConfigReadOptions {
 [[nodiscard]] ConfigResult load_config(const std::string& path,
                                        const ConfigReadOptions& options = {});
 
+// A file holding only a `trajectory:` section (`armctl start --trajectory FILE`), to run in
+// place of the configuration's own trajectory.
+struct TrajectoryOverride {
+  std::string path;  // errors name it; a trajectory.file CSV is found beside it
+  std::string text;
+};
+// Reads path as a TrajectoryOverride (the size limit of a config file); nullopt and `error`.
+[[nodiscard]] std::optional<TrajectoryOverride> read_trajectory_override(const std::string& path,
+                                                                         std::string& error);
+
 // What a valid file still needs of the host it runs on (socket.group exists). armctld checks
 // it at start and in --check-config; the file itself stays valid anywhere (tests, packaging).
 [[nodiscard]] std::vector<std::string> check_on_this_host(const Config& c);
 // The same from text already read; `name` is used in the messages.
 [[nodiscard]] ConfigResult parse_config(const std::string& text, const std::string& name,
                                         const ConfigReadOptions& options = {});
+// The same with the trajectory section taken from `trajectory` (null: the file's own): the whole
+// is validated as one configuration (the feasibility checks use this file's model and limits).
+[[nodiscard]] ConfigResult parse_config(const std::string& text, const std::string& name,
+                                        const ConfigReadOptions& options,
+                                        const TrajectoryOverride* trajectory);
+[[nodiscard]] ConfigResult load_config(const std::string& path, const ConfigReadOptions& options,
+                                       const TrajectoryOverride* trajectory);
 
 [[nodiscard]] std::string fnv1a_hex(const std::string& bytes);
 

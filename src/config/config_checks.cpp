@@ -235,17 +235,22 @@ void check_sampled(Reader& r, const YAML::Node& root, const Config& c) {
 }  // namespace
 
 void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
+  validate_whole(r, root, r, root, c);
+}
+
+void validate_whole(Reader& r, const YAML::Node& root, Reader& tr, const YAML::Node& troot,
+                    const Config& c) {
   const Kinematics kin(c.model);
   check_limits_ordered(r, root, c.limits);
-  if (!check_kind_keys(r, root, c.trajectory)) return;
+  if (!check_kind_keys(tr, troot, c.trajectory)) return;
   if (c.trajectory.kind == TrajectoryKind::kCircle) {
     // The whole circle must be reachable, inside the workspace limits and away from singular
     // postures (exact checks of its geometry, with messages that name the circle's keys).
-    if (!check_circle_radii(r, root, c, kin)) return;
-    if (check_circle_postures(r, root, c, kin)) check_circle_feasible(r, root, c);
+    if (!check_circle_radii(tr, troot, c, kin)) return;
+    if (check_circle_postures(tr, troot, c, kin)) check_circle_feasible(tr, troot, c);
   }
   check_start_posture(r, root, c, kin);
-  if (r.errors_empty()) check_sampled(r, root, c);
+  if (r.errors_empty()) check_sampled(tr, troot, c);
 }
 
 void check_socket_path(Reader& r, const YAML::Node& root, const Config& c) {

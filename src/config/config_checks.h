@@ -9,6 +9,10 @@
 namespace armctl::config_yaml {
 
 void validate_whole(Reader& r, const YAML::Node& root, const Config& c);
+// The same, the trajectory's checks reported through tr against troot: the file the trajectory
+// section came from (`armctl start --trajectory`).
+void validate_whole(Reader& r, const YAML::Node& root, Reader& tr, const YAML::Node& troot,
+                    const Config& c);
 // socket.path fits a sockaddr_un (107 characters and the NUL) and holds no NUL byte.
 void check_socket_path(Reader& r, const YAML::Node& root, const Config& c);
 

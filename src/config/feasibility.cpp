@@ -61,25 +61,19 @@ Violation ReferenceCheck::check(double t_s, const CartesianReference& ref) const
     return v;
   }
   const Vec2 u = dyn_.inertia(jr.q) * jr.qddot + dyn_.nonlinear_terms(jr.q, jr.qdot);
+  // Records the violation if value is over limit; a NaN value is over any limit.
+  const auto over = [&v](Infeasibility what, double value, double limit) noexcept {
+    if (value <= limit) return false;
+    v.what = what;
+    v.value = value;
+    v.limit = limit;
+    return true;
+  };
   for (int i = 0; i < 2; ++i) {
     v.joint = i + 1;
-    if (!(std::abs(jr.qdot(i)) <= l.max_joint_speed_rad_s)) {
-      v.what = Infeasibility::kJointSpeed;
-      v.value = std::abs(jr.qdot(i));
-      v.limit = l.max_joint_speed_rad_s;
-      return v;
-    }
-    if (!(std::abs(jr.qddot(i)) <= l.max_joint_accel_rad_s2)) {
-      v.what = Infeasibility::kJointAccel;
-      v.value = std::abs(jr.qddot(i));
-      v.limit = l.max_joint_accel_rad_s2;
-      return v;
-    }
-    const double u_lim = l.feedforward_share * l.u_max_V(i);
-    if (!(std::abs(u(i)) <= u_lim)) {
-      v.what = Infeasibility::kVoltage;
-      v.value = std::abs(u(i));
-      v.limit = u_lim;
+    if (over(Infeasibility::kJointSpeed, std::abs(jr.qdot(i)), l.max_joint_speed_rad_s) ||
+        over(Infeasibility::kJointAccel, std::abs(jr.qddot(i)), l.max_joint_accel_rad_s2) ||
+        over(Infeasibility::kVoltage, std::abs(u(i)), l.feedforward_share * l.u_max_V(i))) {
       return v;
     }
   }

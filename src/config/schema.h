@@ -105,11 +105,11 @@ inline constexpr Word<ComediBoard> kComediBoardWords[] = {{"s626", ComediBoard::
 inline constexpr Word<ApproachMode> kApproachWords[] = {{"smooth", ApproachMode::kSmooth},
                                                         {"none", ApproachMode::kNone}};
 inline constexpr Word<TrajectoryKind> kTrajectoryKindWords[] = {
-    {"circle", TrajectoryKind::kCircle},
-    {"lemniscate", TrajectoryKind::kLemniscate},
-    {"waypoints", TrajectoryKind::kWaypoints},
-    {"file", TrajectoryKind::kFile},
-    {"joint_fourier", TrajectoryKind::kJointFourier}};
+    {to_string(TrajectoryKind::kCircle), TrajectoryKind::kCircle},
+    {to_string(TrajectoryKind::kLemniscate), TrajectoryKind::kLemniscate},
+    {to_string(TrajectoryKind::kWaypoints), TrajectoryKind::kWaypoints},
+    {to_string(TrajectoryKind::kFile), TrajectoryKind::kFile},
+    {to_string(TrajectoryKind::kJointFourier), TrajectoryKind::kJointFourier}};
 inline constexpr Word<WaypointMode> kWaypointModeWords[] = {
     {"minimum_jerk", WaypointMode::kMinimumJerk}, {"spline", WaypointMode::kSpline}};
 inline constexpr Word<ControllerKind> kControllerWords[] = {
@@ -502,10 +502,11 @@ template <class S>
   return c.n;
 }
 
-// Every member of every section is in the schema. Config's own three (source_path, hash, text)
-// are the file's, not keys. hal.comedi and plant.faults are compared whole (restart), so a
-// member added to ComediConfig or InjectedFault is covered without an entry here.
-static_assert(schema_entries<Config>() + 3 == field_count<Config>(), "a section not in Schema");
+// Every member of every section is in the schema. Config's own five (source_path, hash, text,
+// trajectory_source, trajectory_text) are the files', not keys. hal.comedi and plant.faults are
+// compared whole (restart), so a member added to ComediConfig or InjectedFault is covered without
+// an entry here.
+static_assert(schema_entries<Config>() + 5 == field_count<Config>(), "a section not in Schema");
 static_assert(schema_entries<LoopConfig>() == field_count<LoopConfig>(),
               "a member of LoopConfig is not in its Schema: give it a key and a reload class");
 static_assert(schema_entries<RunConfig>() == field_count<RunConfig>(),

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -73,6 +74,9 @@ class Daemon {
   std::string status_json();
   // peer: the client asking (null for SIGHUP and inotify), whose reads are checked.
   std::string reload(const std::string& file, const PeerCredentials* peer = nullptr);
+  // start --trajectory: the error reply, or nullopt once the loop runs the new trajectory.
+  std::optional<std::string> set_trajectory(const std::string& file, const PeerCredentials& peer);
+  ReloadHooks reload_hooks(const PeerCredentials* peer);
   // The file a reload applied is the daemon's configuration file from now on.
   void follow_config_file(const std::string& old_path);
   // Waits until the loop has taken what was handed to it (taken() true); false after a bounded
@@ -131,7 +135,7 @@ std::string Daemon::status_json() {
   return armctl::status_json(v);
 }
 
-std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
+ReloadHooks Daemon::reload_hooks(const PeerCredentials* peer) {
   ReloadHooks hooks{[this] {
                       TickRecord at_validation;
                       return loop_->last_record(at_validation) ? at_validation.tick
@@ -147,7 +151,25 @@ std::string Daemon::reload(const std::string& file, const PeerCredentials* peer)
       return peer_read_refusal(who, path);
     };
   }
-  return config_.reload(file, *core_, hooks);
+  return hooks;
+}
+
+std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
+  return config_.reload(file, *core_, reload_hooks(peer));
+}
+
+std::optional<std::string> Daemon::set_trajectory(const std::string& file,
+                                                  const PeerCredentials& peer) {
+  if (file.empty()) return config_.set_trajectory(nullptr, *core_, reload_hooks(&peer));
+  // As a reload's FILE: read only if the client could read it itself (peer_access.h).
+  if (const std::string refusal = peer_read_refusal(peer, file); !refusal.empty()) {
+    spdlog::warn("start refused: {} (PID {})", refusal, peer.pid);
+    return error_response(refusal);
+  }
+  std::string error;
+  const std::optional<TrajectoryOverride> t = read_trajectory_override(file, error);
+  if (!t) return error_response(error);
+  return config_.set_trajectory(&*t, *core_, reload_hooks(&peer));
 }
 
 void Daemon::follow_config_file(const std::string& old_path) {
@@ -187,6 +209,11 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
   }
   const CommandCheck c = check_command(r.cmd, core_->state());
   if (!c.refusal.empty()) return error_response(c.refusal);
+  if (r.trajectory) {
+    // The new trajectory is in force before the start that runs it (the loop takes both in
+    // order; a refused start leaves it in force, at 0 V or holding).
+    if (std::optional<std::string> refused = set_trajectory(*r.trajectory, peer)) return *refused;
+  }
   const std::uint32_t refusals = core_->last_start_refusal().count;
   if (c.command != Command::kNone) core_->command(c.command);
   // The loop takes a command at its next tick. Wait for that, so that the next request,
@@ -202,7 +229,15 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
     }
   }
   spdlog::info("command {} accepted", r.cmd);
-  return JsonObject().add("ok", true).add("command", r.cmd).str();
+  JsonObject reply;
+  reply.add("ok", true).add("command", r.cmd);
+  if (c.command == Command::kStart) {
+    const Config& cfg = config_.active();
+    reply.add("trajectory", to_string(cfg.trajectory.kind))
+        .add("trajectory_file", cfg.trajectory_source)
+        .add("config_hash", cfg.hash);
+  }
+  return reply.str();
 }
 
 void Daemon::drain_events() {
@@ -245,6 +280,10 @@ void Daemon::finish_black_box() {
   };
   write_beside(path + ".status.json", status_json() + "\n");
   write_beside(path + ".yaml", config_.active().text);
+  if (!config_.active().trajectory_source.empty()) {
+    // The trajectory in force came from its own file (start --trajectory): kept beside too.
+    write_beside(path + ".trajectory.yaml", config_.active().trajectory_text);
+  }
   spdlog::error(
       "black box: {} (the last {} s of ticks up to the fault; status and config beside it)", path,
       config_.active().blackbox.seconds);

@@ -48,7 +48,9 @@ ArmMotion arm_motion(LoopState s) noexcept {
 
 ReloadCandidate validate_reload(const std::string& path, const Config& running,
                                 const ControlCore& core, const ConfigReadOptions& options) {
-  ConfigResult res = load_config(path, options);
+  const TrajectoryOverride kept{running.trajectory_source, running.trajectory_text};
+  ConfigResult res =
+      load_config(path, options, running.trajectory_source.empty() ? nullptr : &kept);
   if (!res.config) {
     spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
                  res.errors.size());
@@ -70,22 +72,56 @@ std::string ConfigSlot::reload(const std::string& file, ControlCore& core,
   if (pending_) return error_response("a reload is still being applied; try again");
   ReloadCandidate next = validate_reload(path, *active_, core, hooks.read_options);
   if (!next.config) return next.refusal;
-  pending_ = std::move(next.config);
+  std::string reply;
+  if (install(std::move(next.config), path, core, hooks, reply) &&
+      active_->source_path != old_path) {
+    hooks.file_changed(old_path);
+  }
+  return reply;
+}
+
+std::optional<std::string> ConfigSlot::set_trajectory(const TrajectoryOverride* trajectory,
+                                                      ControlCore& core, const ReloadHooks& hooks) {
+  if (pending_) return error_response("a reload is still being applied; try again");
+  const std::string what = trajectory != nullptr ? trajectory->path : active_->source_path;
+  ConfigResult res =
+      parse_config(active_->text, active_->source_path, hooks.read_options, trajectory);
+  if (!res.config) {
+    spdlog::warn("trajectory of {} rejected, {} error(s); running configuration kept", what,
+                 res.errors.size());
+    for (const auto& e : res.errors) spdlog::warn("  {}", e);
+    return errors_reply(res.errors);
+  }
+  if (std::string why = reload_refusal(*active_, *res.config, arm_motion(core.state()));
+      !why.empty()) {
+    spdlog::warn("trajectory of {} rejected: {}; running configuration kept", what, why);
+    return error_response(what + ": " + why);
+  }
+  std::string reply;
+  if (!install(std::move(res.config), what, core, hooks, reply)) return reply;
+  return std::nullopt;
+}
+
+bool ConfigSlot::install(std::shared_ptr<const Config> next, const std::string& path,
+                         ControlCore& core, const ReloadHooks& hooks, std::string& reply) {
+  pending_ = std::move(next);
   const std::uint64_t validated_tick = hooks.last_tick();
   const std::uint32_t before = core.config_version();
   if (!core.offer_config(pending_.get())) {
     pending_.reset();
-    return error_response("the loop has not taken the previous configuration yet");
+    reply = error_response("the loop has not taken the previous configuration yet");
+    return false;
   }
   // The loop takes it at the start of its next tick.
   if (!hooks.wait_for_loop([&] { return core.config_version() != before; })) {
-    return error_response(
+    reply = error_response(
         "the loop did not take the new configuration in time; it will when "
         "it next ticks");
+    return false;
   }
   finish(core);
-  if (active_->source_path != old_path) hooks.file_changed(old_path);
-  return applied_reply(*active_, path, core, validated_tick);
+  reply = applied_reply(*active_, path, core, validated_tick);
+  return true;
 }
 
 void ConfigSlot::finish(ControlCore& core) {

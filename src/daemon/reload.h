@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "config/config.h"
@@ -38,17 +39,30 @@ class ConfigSlot {
   // "applied config HASH at tick N", ...}, or an error, the running configuration kept.
   [[nodiscard]] std::string reload(const std::string& file, ControlCore& core,
                                    const ReloadHooks& hooks);
+  // `start --trajectory`: the configuration in force (its bytes, not its file anew) with
+  // trajectory's section in place of its own (null: its own again), validated and handed to
+  // the loop like a reload. nullopt once the loop runs it; else the error reply, the
+  // configuration in force kept.
+  [[nodiscard]] std::optional<std::string> set_trajectory(const TrajectoryOverride* trajectory,
+                                                          ControlCore& core,
+                                                          const ReloadHooks& hooks);
   // Once the loop has taken a pending configuration: it is the one in force, the old one freed.
   void finish(ControlCore& core);
 
  private:
+  // Hands next to the loop and waits until it takes it: true and the applied reply, or false
+  // and the error reply.
+  bool install(std::shared_ptr<const Config> next, const std::string& path, ControlCore& core,
+               const ReloadHooks& hooks, std::string& reply);
+
   std::shared_ptr<const Config> active_;
   std::shared_ptr<const Config> pending_;
 };
 
 // The file at path, validated and checked against running: the new configuration, or null and
 // the error reply (the errors logged). What may change depends on the core's state then
-// (arm_motion: still in Ready, held in Holding, else moving).
+// (arm_motion: still in Ready, held in Holding, else moving). A trajectory that `start
+// --trajectory` put in force stays: the file's own trajectory section is then not run.
 struct ReloadCandidate {
   std::shared_ptr<const Config> config;
   std::string refusal;

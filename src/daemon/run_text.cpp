@@ -31,6 +31,7 @@ LiveFigures live_figures(const TickRecord& r, const PeriodicLoop& loop,
   f.tick = r.tick;
   f.t_s = r.t_s;
   f.ec_m = r.ec_m;
+  f.etrack_m = r.etrack_m;
   f.latency_p99_us = loop.wake_latency().summary().p99_us;
   f.exec_p99_us = loop.exec_time().summary().p99_us;
   f.contour_pp_m = writer.contour_pp_m();
@@ -47,6 +48,8 @@ ExitFigures exit_figures(const ControlCore& core, const PeriodicLoop& loop,
   f.state = core.state();
   f.contour_pp_m = writer.contour_pp_m();
   f.contour_rms_m = writer.contour_rms_m();
+  f.track_max_m = writer.track_max_m();
+  f.track_rms_m = writer.track_rms_m();
   f.latency_us = loop.wake_latency().summary();
   f.exec_us = loop.exec_time().summary();
   f.overruns = n.overruns.load();
@@ -64,10 +67,11 @@ std::string live_line_text(const LiveFigures& f) {
     std::snprintf(pp_text, sizeof pp_text, "%.6f m", f.contour_pp_m);
   }
   return format_text(
-      "[%7.1f s] %-8s tick %8llu  t %6.2f s  ec %+9.6f m  p-p %s  latency p99 %4.0f us  "
-      "exec p99 %3.0f us  overruns %llu  drops %llu\n",
+      "[%7.1f s] %-11s tick %8llu  t %6.2f s  ec %+9.6f m  p-p %s  track %8.6f m  "
+      "latency p99 %4.0f us  exec p99 %3.0f us  overruns %llu  drops %llu\n",
       f.uptime_s, to_string(f.state), static_cast<unsigned long long>(f.tick), f.t_s, f.ec_m,
-      pp_text, f.latency_p99_us, f.exec_p99_us, static_cast<unsigned long long>(f.overruns),
+      pp_text, f.etrack_m, f.latency_p99_us, f.exec_p99_us,
+      static_cast<unsigned long long>(f.overruns),
       static_cast<unsigned long long>(f.telemetry_dropped));
 }
 
@@ -79,14 +83,15 @@ std::string exit_summary_text(const ExitFigures& f) {
   return format_text(
       "armctld: stopped at 0 V after %.1f s, %llu ticks, state %s\n"
       "  contouring error after %.0f s: p-p %.6f m, rms %.6f m\n"
+      "  tracking error |y_d - y|: max %.6f m, rms %.6f m\n"
       "  wake-up latency [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
       "  execution time  [us]: min %.1f  mean %.1f  p50 %.0f  p99 %.0f  p99.9 %.0f  max %.1f\n"
       "  overruns %llu, missed periods %llu, telemetry dropped %llu, rows written %llu\n"
       "  loop thread: %s allocations, %ld minor / %ld major page faults while running\n",
       f.uptime_s, static_cast<unsigned long long>(f.ticks), to_string(f.state), f.settle_s,
-      f.contour_pp_m, f.contour_rms_m, lat.min_us, lat.mean_us, lat.p50_us, lat.p99_us, lat.p999_us,
-      lat.max_us, ex.min_us, ex.mean_us, ex.p50_us, ex.p99_us, ex.p999_us, ex.max_us,
-      static_cast<unsigned long long>(f.overruns),
+      f.contour_pp_m, f.contour_rms_m, f.track_max_m, f.track_rms_m, lat.min_us, lat.mean_us,
+      lat.p50_us, lat.p99_us, lat.p999_us, lat.max_us, ex.min_us, ex.mean_us, ex.p50_us, ex.p99_us,
+      ex.p999_us, ex.max_us, static_cast<unsigned long long>(f.overruns),
       static_cast<unsigned long long>(f.missed_periods),
       static_cast<unsigned long long>(f.telemetry_dropped),
       static_cast<unsigned long long>(f.rows_written), allocations.c_str(),

@@ -21,6 +21,7 @@ struct LiveFigures {
   std::uint64_t tick = 0;
   double t_s = 0.0;             // [s]
   double ec_m = 0.0;            // contouring error (Section 4.5) [m]
+  double etrack_m = 0.0;        // tracking error |y_d - y| [m]
   double contour_pp_m = 0.0;    // its peak-to-peak after settle_s; NaN: none yet [m]
   double latency_p99_us = 0.0;  // wake-up latency [us]
   double exec_p99_us = 0.0;     // execution time [us]
@@ -40,6 +41,7 @@ struct ExitFigures {
   LoopState state = LoopState::kReady;
   double settle_s = 0.0;                           // [s]
   double contour_pp_m = 0.0, contour_rms_m = 0.0;  // after settle_s [m]
+  double track_max_m = 0.0, track_rms_m = 0.0;     // |y_d - y| after settle_s [m]
   TimingSummary latency_us, exec_us;
   std::uint64_t overruns = 0, missed_periods = 0, telemetry_dropped = 0, rows_written = 0;
   std::optional<std::uint64_t> loop_allocations;  // none: not counted (a sanitizer build)

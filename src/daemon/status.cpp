@@ -39,6 +39,8 @@ void read_loop_status(const ControlCore& core, const PeriodicLoop& loop,
   v.contour_pp_m = writer.contour_pp_m();
   v.contour_rms_m = writer.contour_rms_m();
   v.contour_true_pp_m = writer.contour_true_pp_m();
+  v.track_max_m = writer.track_max_m();
+  v.track_rms_m = writer.track_rms_m();
 }
 
 std::string gains_json(const ControllerConfig& c) {
@@ -85,6 +87,7 @@ std::string status_json(const StatusView& v) {
       .add("hal", v.hal)
       .add("controller", to_string(c.controller.type))
       .add("trajectory", to_string(c.trajectory.kind))
+      .add("trajectory_file", c.trajectory_source)
       .add("approach", c.run.approach == ApproachMode::kSmooth ? "smooth" : "none")
       .raw("gains", gains_json(c.controller))
       .add("config_file", c.source_path)
@@ -103,6 +106,8 @@ std::string status_json(const StatusView& v) {
       .add("contour_pp_m", v.contour_pp_m)
       .add("contour_rms_m", v.contour_rms_m)
       .add("contour_true_pp_m", v.contour_true_pp_m)
+      .add("track_max_m", v.track_max_m)
+      .add("track_rms_m", v.track_rms_m)
       .add("settle_s", v.settle_s);
   if (!v.have_record) o.add("note", "no tick has run yet");
   return o.str();

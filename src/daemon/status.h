@@ -45,6 +45,7 @@ struct StatusView {
   TimingSummary wake_latency_us, exec_us;          // the loop's histograms [us]
   double contour_pp_m = 0.0, contour_rms_m = 0.0;  // after settle_s (the writer's) [m]
   double contour_true_pp_m = 0.0;                  // of the true position (sim) [m]
+  double track_max_m = 0.0, track_rms_m = 0.0;     // |y_d - y| after settle_s [m]
   double settle_s = 0.0;                           // contouring statistics skip this [s]
 };
 

@@ -23,22 +23,6 @@ double CircleTrajectory::contouring_error(const Vec2& y) const noexcept {
   return p_.radius_m - (y - p_.centre_m).norm();
 }
 
-const char* to_string(TrajectoryKind k) noexcept {
-  switch (k) {
-    case TrajectoryKind::kCircle:
-      return "circle";
-    case TrajectoryKind::kLemniscate:
-      return "lemniscate";
-    case TrajectoryKind::kWaypoints:
-      return "waypoints";
-    case TrajectoryKind::kFile:
-      return "file";
-    case TrajectoryKind::kJointFourier:
-      return "joint_fourier";
-  }
-  return "unknown";
-}
-
 namespace {
 
 // The sampled path (the report's figure and the contouring error's polyline): a periodic

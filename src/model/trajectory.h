@@ -64,7 +64,22 @@ class CircleTrajectory {
 };
 
 enum class TrajectoryKind : std::uint8_t { kCircle, kLemniscate, kWaypoints, kFile, kJointFourier };
-[[nodiscard]] const char* to_string(TrajectoryKind k) noexcept;
+// The kind's word in trajectory.kind (the config room's table is built from these).
+[[nodiscard]] constexpr const char* to_string(TrajectoryKind k) noexcept {
+  switch (k) {
+    case TrajectoryKind::kCircle:
+      return "circle";
+    case TrajectoryKind::kLemniscate:
+      return "lemniscate";
+    case TrajectoryKind::kWaypoints:
+      return "waypoints";
+    case TrajectoryKind::kFile:
+      return "file";
+    case TrajectoryKind::kJointFourier:
+      return "joint_fourier";
+  }
+  return "unknown";
+}
 
 // x = c_x + (w/2) sin(2 pi t / P),  y = c_y + (h/2) sin(4 pi t / P): starts at the centre.
 struct LemniscateParams {

@@ -3,13 +3,21 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "config/config.h"
 
 namespace armctl {
 
-std::shared_ptr<const Config> load_config_or_throw(const std::string& path) {
-  ConfigResult r = load_config(path);
+std::shared_ptr<const Config> load_config_or_throw(const std::string& path,
+                                                   const std::string& trajectory_file) {
+  std::optional<TrajectoryOverride> trajectory;
+  if (!trajectory_file.empty()) {
+    std::string error;
+    trajectory = read_trajectory_override(trajectory_file, error);
+    if (!trajectory) throw UsageError(error);
+  }
+  ConfigResult r = load_config(path, {}, trajectory ? &*trajectory : nullptr);
   if (!r.config) {
     std::string all;
     for (const auto& e : r.errors) all += (all.empty() ? "" : "\n") + e;

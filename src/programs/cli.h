@@ -22,8 +22,10 @@ class UsageError : public std::runtime_error {
 
 struct Config;
 // Loads and validates a configuration file; every error of the file, one per line, in a
-// UsageError (exit status 2).
-[[nodiscard]] std::shared_ptr<const Config> load_config_or_throw(const std::string& path);
+// UsageError (exit status 2). trajectory_file: a file whose trajectory: section runs instead of
+// the configuration's own (as `armctl start --trajectory` does); "": none.
+[[nodiscard]] std::shared_ptr<const Config> load_config_or_throw(
+    const std::string& path, const std::string& trajectory_file = "");
 
 namespace cli {
 

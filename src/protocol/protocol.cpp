@@ -290,24 +290,30 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
     return std::nullopt;
   }
   Request req;
-  bool have_cmd = false, have_file = false;
+  bool have_cmd = false, have_file = false, have_trajectory = false;
   const bool taken = JsonObjectReader(line).read(
       [&](const std::string& key, const std::optional<std::string>& value) {
-        if (key != "cmd" && key != "file") {
-          error = "unknown field '" + key + "' (known: cmd, file)";
+        if (key != "cmd" && key != "file" && key != "trajectory") {
+          error = "unknown field '" + key + "' (known: cmd, file, trajectory)";
           return false;
         }
         if (!value) {
           error = "field '" + key + "' must be a string";
           return false;
         }
-        bool& seen = key == "cmd" ? have_cmd : have_file;
+        bool& seen = key == "cmd" ? have_cmd : key == "file" ? have_file : have_trajectory;
         if (seen) {
           error = "field '" + key + "' given twice";
           return false;
         }
         seen = true;
-        (key == "cmd" ? req.cmd : req.file) = *value;
+        if (key == "cmd") {
+          req.cmd = *value;
+        } else if (key == "file") {
+          req.file = *value;
+        } else {
+          req.trajectory = *value;
+        }
         return true;
       },
       error);
@@ -330,6 +336,16 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
   if (!req.file.empty() && req.cmd != "reload") {
     error = "field 'file' is only for reload";
     return std::nullopt;
+  }
+  if (req.trajectory) {
+    if (req.cmd != "start") {
+      error = "field 'trajectory' is only for start";
+      return std::nullopt;
+    }
+    if (req.trajectory->find('\0') != std::string::npos) {
+      error = "field 'trajectory' holds a NUL character";
+      return std::nullopt;
+    }
   }
   return req;
 }

@@ -18,6 +18,9 @@ inline constexpr std::size_t kMaxRequestBytes = 4096;
 struct Request {
   std::string cmd;
   std::string file;  // reload only; empty: the daemon's own config file
+  // start only: a file holding a `trajectory:` section to run from now on; "": the config
+  // file's own trajectory again; absent: the trajectory in force.
+  std::optional<std::string> trajectory;
 };
 
 // nullopt with `error` set for anything but a well-formed known request.

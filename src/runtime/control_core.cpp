@@ -252,7 +252,7 @@ void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
   if (const FaultCode f = read_and_check(k, req.external_fault, y, rec); f != FaultCode::kNone) {
     return enter_fault(f, rec);
   }
-  LoopState s = transition(state(), req.command, k);
+  LoopState s = transition(state(), req.command, k, y);
   record_geometry(y, rec);
 
   Vec2 u = Vec2::Zero();
@@ -335,12 +335,12 @@ FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2&
   return FaultCode::kNone;
 }
 
-LoopState ControlCore::transition(LoopState s, Command cmd, std::uint64_t k) noexcept {
+LoopState ControlCore::transition(LoopState s, Command cmd, std::uint64_t k,
+                                  const Vec2& y) noexcept {
   const bool moving = s == LoopState::kApproaching || s == LoopState::kRunning;
   switch (cmd) {
     case Command::kStart:
-      if (s == LoopState::kReady)
-        return begin_run(s, k, Kinematics(cfg_->model).forward(reading_.q), true);
+      if (s == LoopState::kReady) return begin_run(s, k, y, true);
       if (s == LoopState::kHolding) return begin_run(s, k, motion_.hold_point(), false);
       return s;
     case Command::kStop:

@@ -111,7 +111,9 @@ class ControlCore {
   [[nodiscard]] FaultCode read_and_check(std::uint64_t k, FaultCode external, Vec2& y,
                                          TickRecord& rec) noexcept;
   // The commands' state changes (start, stop, release); the state this tick runs in.
-  [[nodiscard]] LoopState transition(LoopState s, Command cmd, std::uint64_t k) noexcept;
+  // y: h(q) of this tick's reading (where an approach from Ready begins).
+  [[nodiscard]] LoopState transition(LoopState s, Command cmd, std::uint64_t k,
+                                     const Vec2& y) noexcept;
   // start from Ready (reset: the controllers start afresh) or Holding (they carry on from the
   // hold point): the approach planned and checked from `from` [m], then the run begun.
   // Approaching or Running, or s itself if refused.

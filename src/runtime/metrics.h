@@ -1,5 +1,7 @@
 // Figures of merit of a run, accumulated tick by tick (no allocation): the contouring error
-// e_C after the settle time (Section 4.5) and the largest |u|.
+// e_C after the settle time (Section 4.5), the tracking error |y_d - y| over the same ticks, and
+// the largest |u|. The settle time counts on the trajectory's clock, so a smooth approach is
+// never in the figures.
 #pragma once
 
 #include <algorithm>
@@ -19,6 +21,8 @@ class ContourStats {
     ec_min_ = std::min(ec_min_, r.ec_m);
     ec_max_ = std::max(ec_max_, r.ec_m);
     sum_sq_ += r.ec_m * r.ec_m;
+    track_max_ = std::max(track_max_, r.etrack_m);
+    track_sum_sq_ += r.etrack_m * r.etrack_m;
     if (!std::isnan(r.ec_true_m)) {
       true_min_ = std::min(true_min_, r.ec_true_m);
       true_max_ = std::max(true_max_, r.ec_true_m);
@@ -32,6 +36,11 @@ class ContourStats {
   [[nodiscard]] double rms_m() const noexcept {
     return n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : NAN;
   }
+  // |y_d - y|: its largest value and rms. Not a peak-to-peak: it is never negative.
+  [[nodiscard]] double track_max_m() const noexcept { return n_ ? track_max_ : NAN; }
+  [[nodiscard]] double track_rms_m() const noexcept {
+    return n_ ? std::sqrt(track_sum_sq_ / static_cast<double>(n_)) : NAN;
+  }
   // The same of the true position (simulation only; NaN when the backend cannot know it).
   [[nodiscard]] double true_peak_to_peak_m() const noexcept {
     return n_true_ ? true_max_ - true_min_ : NAN;
@@ -44,6 +53,8 @@ class ContourStats {
   double ec_min_ = std::numeric_limits<double>::infinity();
   double ec_max_ = -std::numeric_limits<double>::infinity();
   double sum_sq_ = 0.0;
+  double track_max_ = 0.0;
+  double track_sum_sq_ = 0.0;
   double u_max_ = 0.0;
   std::uint64_t n_ = 0;
   double true_min_ = std::numeric_limits<double>::infinity();

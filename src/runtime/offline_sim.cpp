@@ -70,6 +70,8 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
   res.contour_pp_m = stats.peak_to_peak_m();
   res.contour_rms_m = stats.rms_m();
   res.contour_true_pp_m = stats.true_peak_to_peak_m();
+  res.track_max_m = stats.track_max_m();
+  res.track_rms_m = stats.track_rms_m();
   res.max_abs_u_V = stats.max_abs_u_V();
   return res;
 }

@@ -26,6 +26,8 @@ struct SimulationResult {
   double contour_pp_m = 0.0;
   double contour_rms_m = 0.0;
   double contour_true_pp_m = 0.0;  // of the plant's true position (not seen by the rig)
+  double track_max_m = 0.0;        // |y_d - y| after the settle time: largest, rms [m]
+  double track_rms_m = 0.0;
   double max_abs_u_V = 0.0;
   std::uint64_t ticks = 0;
   FaultCode fault = FaultCode::kNone;

@@ -210,6 +210,8 @@ void TelemetryWriter::drain() {
   rms_.store(stats_.rms_m(), std::memory_order_relaxed);
   umax_.store(stats_.max_abs_u_V(), std::memory_order_relaxed);
   true_pp_.store(stats_.true_peak_to_peak_m(), std::memory_order_relaxed);
+  track_max_.store(stats_.track_max_m(), std::memory_order_relaxed);
+  track_rms_.store(stats_.track_rms_m(), std::memory_order_relaxed);
 }
 
 void TelemetryWriter::set_black_box(const BlackBoxOptions& options) {

@@ -62,6 +62,13 @@ class TelemetryWriter {
   [[nodiscard]] double contour_true_pp_m() const noexcept {
     return true_pp_.load(std::memory_order_relaxed);
   }
+  // Tracking error |y_d - y| over the same ticks as the contouring statistics [m].
+  [[nodiscard]] double track_max_m() const noexcept {
+    return track_max_.load(std::memory_order_relaxed);
+  }
+  [[nodiscard]] double track_rms_m() const noexcept {
+    return track_rms_.load(std::memory_order_relaxed);
+  }
   [[nodiscard]] double max_abs_u_V() const noexcept {
     return umax_.load(std::memory_order_relaxed);
   }
@@ -125,6 +132,7 @@ class TelemetryWriter {
   std::atomic<std::uint64_t> rotations_{0};
   std::atomic<std::uint64_t> sink_dropped_{0};
   std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
+  std::atomic<double> track_max_{0.0}, track_rms_{0.0};
   LoopState prev_state_ = LoopState::kReady;
   BlackBoxOptions box_options_;
   std::vector<TickRecord> box_;  // a ring: box_next_ % size() is the oldest once full

@@ -52,8 +52,10 @@ for label, ctrl in (("sv", "synthetic-velocity"), ("id", "inverse-dynamics")):
     r = runs[label]
     assert r["controller"] == ctrl, (label, r["controller"])
     assert r["settle_s"] == sim["settle_s"]
-    # ec is printed with 9 significant digits in the CSV, u with 6: the metrics agree to that.
-    for key, tol in (("contour_pp_m", 1e-10), ("contour_rms_m", 1e-10)):
+    # ec and etrack are printed with 9 significant digits in the CSV, u with 6: the metrics agree
+    # to that.
+    for key, tol in (("contour_pp_m", 1e-10), ("contour_rms_m", 1e-10), ("track_max_m", 1e-10),
+                     ("track_rms_m", 1e-10)):
         assert abs(r[key] - sim[key]) <= tol, (label, key, r[key], sim[key])
     assert abs(r["max_abs_u_V"] - sim["max_abs_u_V"]) <= 5e-6 * sim["max_abs_u_V"], label
     assert r["rows"] == sim["ticks"], (r["rows"], sim["ticks"])

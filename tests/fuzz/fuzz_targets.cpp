@@ -215,17 +215,23 @@ std::string fuzz_request(const std::uint8_t* data, std::size_t size) {
   if (!fz_known_command(req->cmd)) return "accepted an unknown command '" + req->cmd + "'";
   if (!req->file.empty() && req->cmd != "reload") return "accepted a file for " + req->cmd;
   if (req->file.find('\0') != std::string::npos) return "accepted a file name with a NUL";
+  if (req->trajectory && req->cmd != "start") return "accepted a trajectory for " + req->cmd;
+  if (req->trajectory && req->trajectory->find('\0') != std::string::npos) {
+    return "accepted a trajectory file name with a NUL";
+  }
   // The client encodes a request with JsonObject (client_cmd.cpp): that text must mean the same
   // request to the daemon, or a file name would be reloaded as another one.
   JsonObject o;
   o.add("cmd", req->cmd);
   if (!req->file.empty()) o.add("file", req->file);
+  if (req->trajectory) o.add("trajectory", *req->trajectory);
   const std::string encoded = o.str();
   if (encoded.size() <= kMaxRequestBytes) {
     std::string error2;
     const std::optional<Request> again = parse_request(encoded, error2);
     if (!again) return "the client's encoding " + encoded + " of an accepted request: " + error2;
-    if (again->cmd != req->cmd || again->file != req->file) {
+    if (again->cmd != req->cmd || again->file != req->file ||
+        again->trajectory != req->trajectory) {
       return "the client's encoding " + encoded + " parses to another request";
     }
   }

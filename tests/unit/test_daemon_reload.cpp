@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -139,6 +140,173 @@ TEST_F(DaemonReloadTest, LoopThatDoesNotTakeItInTimeLeavesItPending) {
   slot.finish(*core_);
   EXPECT_FALSE(slot.pending());
   EXPECT_EQ(slot.active().source_path, gains);
+}
+
+// The shipped text with its trajectory section (from "trajectory:" to the next blank line)
+// replaced by `section`.
+std::string with_trajectory(std::string text, const std::string& section) {
+  const auto at = text.find("\ntrajectory:");
+  EXPECT_NE(at, std::string::npos);
+  const auto end = text.find("\n\n", at + 1);
+  return text.replace(at + 1, end - at - 1, section);
+}
+
+// One infeasible trajectory per limit the feasibility check guards (config/feasibility.h), with
+// the limits it is checked against: each is refused naming the quantity and the limit.
+struct Infeasible {
+  const char* what;
+  const char* trajectory;  // a trajectory: section
+  const char* limits;      // lines for the limits: section's end ("" = the shipped limits)
+  const char* expect;      // in the error
+};
+const Infeasible kInfeasible[] = {
+    {"out of reach",
+     "trajectory:\n  kind: waypoints\n  waypoints: {points_m: [[0.30, 0.05], [0.15, 0.05]], "
+     "mode: minimum_jerk, max_speed_mps: 0.1, max_accel_mps2: 0.5}",
+     "", "is out of reach (the links reach 0.2450 m)"},
+    {"outside the workspace",
+     "trajectory:\n  kind: waypoints\n  waypoints: {points_m: [[0.15, 0.05], [0.24, 0.03]], "
+     "mode: minimum_jerk, max_speed_mps: 0.1, max_accel_mps2: 0.5}",
+     "", "is outside limits.workspace (workspace_r_max_m = 0.2400 m)"},
+    {"through the singularity",
+     "trajectory:\n  kind: waypoints\n  waypoints: {points_m: [[0.15, 0.05], [0.05, 0.033]], "
+     "mode: minimum_jerk, max_speed_mps: 0.1, max_accel_mps2: 0.5}",
+     "  det_j_min_m2: 0.008", "is below limits.det_j_min_m2 = 0.008 m^2"},
+    {"over a joint limit",
+     "trajectory:\n  kind: waypoints\n  waypoints: {points_m: [[0.15, 0.05], [0.05, 0.033]], "
+     "mode: minimum_jerk, max_speed_mps: 0.1, max_accel_mps2: 0.5}",
+     "  q_max_deg: [180, 120]", "joint 2 angle"},
+    {"too fast",
+     "trajectory:\n  kind: lemniscate\n  lemniscate: {centre_m: [0.11, 0.11], width_m: 0.08, "
+     "height_m: 0.04, period_s: 0.1}",
+     "", "at t = 0.000 s joint 2 speed 37.7 rad/s exceeds limits.max_joint_speed_rad_s = 30 rad/s"},
+    {"saturating",
+     "trajectory:\n  kind: lemniscate\n  lemniscate: {centre_m: [0.11, 0.11], width_m: 0.08, "
+     "height_m: 0.04, period_s: 0.3}",
+     "",
+     "joint 1 needs 9.32 V by the model's inverse dynamics, over limits.feedforward_share of "
+     "limits.u_max_V = 9 V"},
+};
+
+// The shipped text with the case's trajectory and limits (a limit the file does not set is
+// added to its limits: section).
+std::string infeasible_text(const Infeasible& c) {
+  std::string text = with_trajectory(shipped_sim_text(), c.trajectory);
+  if (*c.limits != '\0') {
+    const std::string line = c.limits;
+    const std::string key = line.substr(0, line.find(':') + 1);
+    if (text.find("\n" + key) != std::string::npos) return with_line(text, key, line);
+    const auto at = text.find("\nlimits:\n");
+    EXPECT_NE(at, std::string::npos);
+    text.insert(at + 9, line + "\n");
+  }
+  return text;
+}
+
+TEST(TrajectoryRefusals, EachInfeasibleTrajectoryIsRefusedAtCheckConfigNamingTheLimit) {
+  for (const Infeasible& c : kInfeasible) {
+    const ConfigResult r = parse_config(infeasible_text(c), "sim.yaml");
+    ASSERT_FALSE(r.config) << c.what << ": accepted";
+    ASSERT_EQ(r.errors.size(), 1u) << c.what << ": " << test::joined(r.errors);
+    EXPECT_EQ(r.errors[0].rfind("sim.yaml:", 0), 0u) << r.errors[0];
+    EXPECT_NE(r.errors[0].find(": trajectory: at t = "), std::string::npos) << r.errors[0];
+    EXPECT_NE(r.errors[0].find(c.expect), std::string::npos) << c.what << ": " << r.errors[0];
+  }
+}
+
+TEST_F(DaemonReloadTest, EachInfeasibleTrajectoryIsRefusedAtReloadAndChangesNothing) {
+  ConfigSlot slot(running_);
+  for (const Infeasible& c : kInfeasible) {
+    const std::string file = write("infeasible.yaml", infeasible_text(c));
+    const std::string reply = slot.reload(file, *core_, ticking_hooks());
+    EXPECT_EQ(reply.rfind("{\"ok\":false,\"error\":\"" + file + ":", 0), 0u) << reply;
+    EXPECT_NE(reply.find(c.expect), std::string::npos) << c.what << ": " << reply;
+    EXPECT_EQ(&slot.active(), running_.get()) << c.what;
+    EXPECT_EQ(core_->config_version(), 1u) << c.what;
+  }
+  // In Ready, where a new trajectory is allowed: only feasibility refused them. The loop never
+  // saw any of them.
+  run_ticks(2);
+  EXPECT_EQ(core_->state(), LoopState::kReady);
+  EXPECT_EQ(slot.active().trajectory.kind, TrajectoryKind::kCircle);
+}
+
+// A trajectory file: the lemniscate of config/trajectories/, endless.
+constexpr const char* kFigureEight =
+    "trajectory:\n  kind: lemniscate\n  lemniscate: {centre_m: [0.11, 0.11], width_m: 0.08, "
+    "height_m: 0.04, period_s: 4}\n";
+
+TEST_F(DaemonReloadTest, StartTrajectoryIsInForceAcrossReloadsUntilTheConfigsOwnIsAsked) {
+  // start --trajectory in Ready: the file's section replaces the configuration's circle.
+  ASSERT_EQ(core_->state(), LoopState::kReady);
+  ConfigSlot slot(running_);
+  const std::string fig8 = write("fig8.yaml", kFigureEight);
+  std::string error;
+  const std::optional<TrajectoryOverride> t = read_trajectory_override(fig8, error);
+  ASSERT_TRUE(t) << error;
+  ASSERT_EQ(slot.set_trajectory(&*t, *core_, ticking_hooks()), std::nullopt);
+  EXPECT_EQ(slot.active().trajectory.kind, TrajectoryKind::kLemniscate);
+  EXPECT_EQ(slot.active().trajectory_source, fig8);
+  EXPECT_EQ(slot.active().source_path, running_->source_path) << "the config file is the same";
+  EXPECT_NE(slot.active().hash, running_->hash) << "the hash covers the trajectory file too";
+  EXPECT_EQ(core_->config_version(), 2u);
+  // A reload (new gains) keeps the started trajectory; the file's own circle is not run.
+  const std::string gains =
+      write("gains.yaml", with_line(shipped_sim_text(), "    Ki:", "    Ki: [12.0, 4.0]"));
+  const std::string reply = slot.reload(gains, *core_, ticking_hooks());
+  ASSERT_EQ(reply.rfind("{\"ok\":true", 0), 0u) << reply;
+  EXPECT_DOUBLE_EQ(slot.active().controller.synthetic_velocity.ki(0), 12.0);
+  EXPECT_EQ(slot.active().trajectory.kind, TrajectoryKind::kLemniscate);
+  EXPECT_EQ(slot.active().trajectory_source, fig8);
+  // start --config-trajectory: the configuration file's own again, the new gains kept.
+  ASSERT_EQ(slot.set_trajectory(nullptr, *core_, ticking_hooks()), std::nullopt);
+  EXPECT_EQ(slot.active().trajectory.kind, TrajectoryKind::kCircle);
+  EXPECT_EQ(slot.active().trajectory_source, "");
+  EXPECT_DOUBLE_EQ(slot.active().controller.synthetic_velocity.ki(0), 12.0);
+  EXPECT_EQ(slot.active().hash, fnv1a_hex(slot.active().text));
+}
+
+TEST_F(DaemonReloadTest, AStartTrajectoryFileIsValidatedLikeAReloadAndNamedInItsErrors) {
+  ASSERT_EQ(core_->state(), LoopState::kReady);
+  ConfigSlot slot(running_);
+  const auto refused = [&](const std::string& name, const std::string& text) {
+    const std::string path = write(name, text);
+    std::string error;
+    const std::optional<TrajectoryOverride> t = read_trajectory_override(path, error);
+    EXPECT_TRUE(t) << error;
+    const std::optional<std::string> reply = slot.set_trajectory(&*t, *core_, ticking_hooks());
+    EXPECT_TRUE(reply) << name << ": accepted";
+    EXPECT_EQ(&slot.active(), running_.get()) << name;
+    return std::make_pair(path, reply.value_or(""));
+  };
+  // Another section than trajectory: a trajectory file changes nothing else.
+  auto [gains, r1] = refused("gains.yaml", "controller: {synthetic_velocity: {Ki: [1, 1]}}\n");
+  EXPECT_NE(r1.find(gains + ":1:1: controller: unknown key (known keys: trajectory)"),
+            std::string::npos)
+      << r1;
+  // An unknown kind, at its line and column in the trajectory file.
+  auto [kind, r2] = refused("kind.yaml", "trajectory:\n  kind: spiral\n");
+  EXPECT_NE(r2.find(kind + ":2:9: trajectory.kind:"), std::string::npos) << r2;
+  // Infeasible against the configuration's limits: named in the trajectory file.
+  auto [far, r3] = refused("far.yaml", std::string(kInfeasible[0].trajectory) + "\n");
+  EXPECT_NE(r3.find(far + ":"), std::string::npos) << r3;
+  EXPECT_NE(r3.find("is out of reach"), std::string::npos) << r3;
+  EXPECT_EQ(core_->config_version(), 1u);
+}
+
+TEST_F(DaemonReloadTest, ANewTrajectoryWhileTheArmMovesIsRefused) {
+  core_->command(Command::kStart);
+  run_ticks(5);
+  ASSERT_EQ(core_->state(), LoopState::kRunning);
+  ConfigSlot slot(running_);
+  const std::string fig8 = write("fig8.yaml", kFigureEight);
+  std::string error;
+  const std::optional<TrajectoryOverride> t = read_trajectory_override(fig8, error);
+  ASSERT_TRUE(t) << error;
+  const std::optional<std::string> reply = slot.set_trajectory(&*t, *core_, ticking_hooks());
+  ASSERT_TRUE(reply);
+  EXPECT_NE(reply->find("while the arm moves"), std::string::npos) << *reply;
+  EXPECT_EQ(&slot.active(), running_.get());
 }
 
 }  // namespace daemon_reload_test

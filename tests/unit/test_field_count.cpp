@@ -38,7 +38,7 @@ TEST(FieldCount, CountsEveryMemberOnceAndNoStatic) {
   // The shipped sections, member by member (the numbers the daemon's asserts hold).
   EXPECT_EQ(field_count<LimitsConfig>(), 12u);
   EXPECT_EQ(field_count<ComediConfig>(), 11u);
-  EXPECT_EQ(field_count<Config>(), 15u);
+  EXPECT_EQ(field_count<Config>(), 17u);  // 12 sections and five of the files (config.h)
 }
 
 }  // namespace field_count_test

@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
+#include <string>
 #include <vector>
 
+#include "config/config.h"
 #include "config/feasibility.h"
 #include "hal/sim/sim_config.h"
 #include "hal/sim/sim_plant.h"
@@ -140,10 +143,6 @@ struct Bench {
   }
   // The plant's true tip position and speed.
   [[nodiscard]] Vec2 tip() { return Kinematics(cfg.model).forward(hal.plant().q()); }
-  [[nodiscard]] double tip_speed() {
-    const Kinematics kin(cfg.model);
-    return (kin.jacobian(hal.plant().q()) * hal.plant().qdot()).norm();
-  }
   void tick(TickRecord& rec) { core.tick(k++, rec); }
   Config cfg;
   SimHal hal;
@@ -220,6 +219,43 @@ TEST(ApproachOnTheRig, ArrivesOnTheTrajectoryWithoutAJumpInU) {
   EXPECT_GT(step_approach, 0.0);
   EXPECT_LE(step_approach, step_lap)
       << "the approach's largest tick-to-tick step in u exceeds the lap's";
+}
+
+// A trajectory that starts at rest (config/trajectories/waypoints.yaml): there the tip arrives
+// within the 1 mm and 1 mm/s (50 ms mean), which a moving start cannot give (above).
+TEST(ApproachOnTheRig, ArrivesAtAStartAtRestWithin1mmAnd1mmPerSecond) {
+  const std::string sim = test::source_path("config/sim.yaml");
+  const std::string file = test::source_path("config/trajectories/waypoints.yaml");
+  std::string error;
+  const std::optional<TrajectoryOverride> t = read_trajectory_override(file, error);
+  ASSERT_TRUE(t) << error;
+  const ConfigResult r = load_config(sim, {}, &*t);
+  ASSERT_TRUE(r.config) << test::joined(r.errors);
+  Config c = *r.config;
+  c.run.approach = ApproachMode::kSmooth;
+  c.run.autostart = false;
+  Bench b(c);
+  const Trajectory traj(c.trajectory, c.model);
+  TickRecord rec;
+  b.tick(rec);
+  b.core.command(Command::kStart);
+  std::vector<Vec2> tips;
+  std::size_t arrival = 0;
+  for (int i = 0; i < 40000 && (arrival == 0 || tips.size() < arrival + 30); ++i) {
+    b.tick(rec);
+    ASSERT_EQ(rec.fault, FaultCode::kNone) << i;
+    tips.push_back(b.tip());
+    if (rec.state == LoopState::kRunning && arrival == 0) arrival = tips.size() - 1;
+  }
+  ASSERT_GT(arrival, 25u) << "never left the approach";
+  const double period = c.loop.period_s;
+  const double position_error = (tips[arrival] - traj.at(0.0).y).norm();
+  // The start is at rest: the tip's mean velocity over the 50 ms around the arrival.
+  const double speed = (tips[arrival + 25] - tips[arrival - 25]).norm() / (50 * period);
+  std::printf("arrival at a start at rest: %.3f mm from it, %.3f mm/s (50 ms mean)\n",
+              position_error * 1e3, speed * 1e3);
+  EXPECT_LE(position_error, 1e-3);
+  EXPECT_LE(speed, 1e-3);
 }
 
 TEST(ControlledStopOnTheRig, RestsWithinStopTimeHoldsThenReleasesToZero) {

@@ -102,10 +102,36 @@ TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
   EXPECT_EQ(refusal(R"({"cmd":"status","cmd":"stop"})"), "field 'cmd' given twice");
   EXPECT_EQ(refusal(R"({"cmd":5})"), "field 'cmd' must be a string");
   EXPECT_EQ(refusal(R"({"cmd":"status","x":[1,-2.5e3,true,null,{"a":[]}]})"),
-            "unknown field 'x' (known: cmd, file)");
+            "unknown field 'x' (known: cmd, file, trajectory)");
   // Nesting is bounded: a deep value is refused, never recursed into without end.
   EXPECT_EQ(refusal(R"({"x":)" + std::string(100, '[') + std::string(100, ']') + "}"),
             "malformed JSON at column 39: nested too deeply");
+}
+
+// start's trajectory: absent (the one in force), "" (the config file's own) or a file; for start
+// only, and never a name with a NUL in it.
+TEST(ParseRequest, StartTakesATrajectoryFieldThatNoOtherCommandTakes) {
+  std::string error;
+  auto r = parse_request(R"({"cmd":"start"})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_FALSE(r->trajectory);
+  r = parse_request(R"({"cmd":"start","trajectory":""})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->trajectory, std::string());
+  r = parse_request(R"({"trajectory":"/lab/fig8.yaml","cmd":"start"})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->trajectory, std::string("/lab/fig8.yaml"));
+  EXPECT_EQ(r->file, "");
+  EXPECT_FALSE(parse_request(R"({"cmd":"reload","trajectory":"/a.yaml"})", error));
+  EXPECT_EQ(error, "field 'trajectory' is only for start");
+  EXPECT_FALSE(parse_request(R"({"cmd":"start","file":"/a.yaml"})", error));
+  EXPECT_EQ(error, "field 'file' is only for reload");
+  EXPECT_FALSE(parse_request(R"({"cmd":"start","trajectory":"/a\u0000b"})", error));
+  EXPECT_EQ(error, "field 'trajectory' holds a NUL character");
+  EXPECT_FALSE(parse_request(R"({"cmd":"start","trajectory":"a","trajectory":"b"})", error));
+  EXPECT_EQ(error, "field 'trajectory' given twice");
+  EXPECT_FALSE(parse_request(R"({"cmd":"start","trajectory":1})", error));
+  EXPECT_EQ(error, "field 'trajectory' must be a string");
 }
 
 }  // namespace

@@ -24,9 +24,20 @@ constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 
 struct ClientFlags {
   std::optional<std::string> socket, config, file;
+  std::optional<std::string> trajectory;  // start --trajectory FILE
+  bool config_trajectory = false;         // start --config-trajectory
   bool json = false;
   bool release = false;  // stop --release
 };
+
+// The daemon reads FILE for its client: an absolute path, so that it names the same file.
+std::string absolute_path(const std::string& file) {
+  char* abs = realpath(file.c_str(), nullptr);
+  if (!abs) throw UsageError(file + ": " + std::strerror(errno));
+  std::string out(abs);
+  std::free(abs);
+  return out;
+}
 
 std::string socket_path_from(const ClientFlags& f) {
   if (f.socket) return *f.socket;
@@ -73,8 +84,11 @@ void print_human_status(const nlohmann::ordered_json& s) {
   }
   std::printf("tick         %s   uptime %s s   trajectory t %s s\n", get("tick").c_str(),
               get("uptime_s").c_str(), get("t_s").c_str());
-  std::printf("controller   %s on %s backend, trajectory %s, approach %s\n",
+  const std::string traj_file = get("trajectory_file");
+  std::printf("controller   %s on %s backend, trajectory %s%s%s, approach %s\n",
               get("controller").c_str(), get("hal").c_str(), get("trajectory").c_str(),
+              traj_file.empty() || traj_file == "-" ? "" : " from ",
+              traj_file.empty() || traj_file == "-" ? "" : traj_file.c_str(),
               get("approach").c_str());
   if (const auto g = s.find("gains"); g != s.end() && g->is_object()) {
     std::printf("gains       ");
@@ -97,7 +111,9 @@ void print_human_status(const nlohmann::ordered_json& s) {
   std::printf("u [V]        %s\n", pair("u").c_str());
   std::printf("contouring   e_c %s m   p-p %s m   rms %s m (after %s s)\n", get("ec_m").c_str(),
               get("contour_pp_m").c_str(), get("contour_rms_m").c_str(), get("settle_s").c_str());
-  std::printf("tracking     |y_d - y| %s m\n", get("etrack_m").c_str());
+  std::printf("tracking     |y_d - y| %s m   max %s m   rms %s m (after %s s)\n",
+              get("etrack_m").c_str(), get("track_max_m").c_str(), get("track_rms_m").c_str(),
+              get("settle_s").c_str());
 }
 }  // namespace
 
@@ -156,14 +172,12 @@ int client_command(const std::string& cmd, const ClientFlags& f) {
   JsonObject req;
   // stop --release is the daemon's release, which from a moving state stops first.
   req.add("cmd", cmd == "stop" && f.release ? std::string("release") : cmd);
-  if (f.file) {
-    char* abs = realpath(f.file->c_str(), nullptr);
-    if (!abs) {
-      throw UsageError(*f.file + ": " + std::strerror(errno));
-    }
-    req.add("file", std::string(abs));
-    std::free(abs);
+  if (f.file) req.add("file", absolute_path(*f.file));
+  if (f.trajectory && f.config_trajectory) {
+    throw UsageError("--trajectory and --config-trajectory: give one of them");
   }
+  if (f.trajectory) req.add("trajectory", absolute_path(*f.trajectory));
+  if (f.config_trajectory) req.add("trajectory", std::string());
   std::string reply;
   try {
     reply = control_request(path, req.str());
@@ -199,6 +213,11 @@ int client_command(const std::string& cmd, const ClientFlags& f) {
     print_human_status(r);
   } else if (cmd == "reload") {
     std::printf("%s\n", text_of(r, "message").c_str());
+  } else if (cmd == "start" && r.find("trajectory_file") != r.end()) {
+    const std::string file = text_of(r, "trajectory_file");
+    std::printf("start: ok (trajectory %s from %s, config %s)\n", text_of(r, "trajectory").c_str(),
+                file.empty() ? "the configuration file" : file.c_str(),
+                text_of(r, "config_hash").c_str());
   } else {
     std::printf("%s: ok\n", cmd.c_str());
   }
@@ -212,7 +231,7 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
       {"status", "The daemon's state, fault, gains, timing and config in force"},
       {"start",
        "Ready or Holding -> Approaching -> Running: a smooth approach (run.approach), then the "
-       "trajectory"},
+       "trajectory (--trajectory FILE: the trajectory: section of FILE, from now on)"},
       {"stop",
        "Running -> Stopping -> Holding: slows to rest along the path (run.stop_time_s) and holds "
        "there; --release then ramps to 0 V"},
@@ -226,6 +245,14 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
     const std::string cmd = name;
     if (cmd == "reload") {
       cli::text(*app, "file", f->file, "the configuration file to apply", "FILE");
+    }
+    if (cmd == "start") {
+      cli::text(*app, "--trajectory", f->trajectory,
+                "run the trajectory: section of this file (validated like a reload; it stays in "
+                "force across reloads until another start names one)",
+                "FILE");
+      cli::flag(*app, "--config-trajectory", f->config_trajectory,
+                "run the configuration file's own trajectory again");
     }
     if (cmd == "stop") {
       cli::flag(*app, "--release", f->release,

@@ -64,6 +64,8 @@ std::string result_json(const SimulationResult& r) {
       .add("contour_pp_m", r.contour_pp_m)
       .add("contour_rms_m", r.contour_rms_m)
       .add("contour_true_pp_m", r.contour_true_pp_m)
+      .add("track_max_m", r.track_max_m)
+      .add("track_rms_m", r.track_rms_m)
       .add("max_abs_u_V", r.max_abs_u_V)
       .add("ticks", static_cast<unsigned long long>(r.ticks))
       .add("fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault));
@@ -72,7 +74,7 @@ std::string result_json(const SimulationResult& r) {
 }
 
 struct SimulateFlags {
-  std::optional<std::string> config, controller, telemetry;
+  std::optional<std::string> config, controller, telemetry, trajectory, approach;
   std::optional<long long> counts_per_rev;
   std::optional<double> encoder_phase;
   RunLengthFlags length;
@@ -80,8 +82,14 @@ struct SimulateFlags {
 };
 
 int simulate(const SimulateFlags& f) {
-  auto base = load_config_or_throw(*f.config);
+  auto base = load_config_or_throw(*f.config, f.trajectory.value_or(""));
   Config cfg = *base;
+  if (f.approach) {
+    if (*f.approach != "smooth" && *f.approach != "none") {
+      throw UsageError("--approach: expected smooth or none, got '" + *f.approach + "'");
+    }
+    cfg.run.approach = *f.approach == "smooth" ? ApproachMode::kSmooth : ApproachMode::kNone;
+  }
   if (f.controller && !parse_controller_kind(f.controller->c_str(), cfg.controller.type)) {
     throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
                      *f.controller + "'");
@@ -106,6 +114,7 @@ int simulate(const SimulateFlags& f) {
     std::printf("contour rms      %.6f m\n", r.contour_rms_m);
     std::printf("contour p-p true %.6f m (the plant's true position, which the rig cannot see)\n",
                 r.contour_true_pp_m);
+    std::printf("tracking |yd-y|  max %.6f m, rms %.6f m\n", r.track_max_m, r.track_rms_m);
     std::printf("max |u|          %.3f V\n", r.max_abs_u_V);
     if (r.fault != FaultCode::kNone) {
       std::printf("FAULT            %s at t = %.3f s\n", to_string(r.fault), r.fault_t_s);
@@ -239,6 +248,11 @@ cli::Command add_simulate_command(CLI::App& parent) {
   cli::text(*app, "--config", f->config, "the configuration file", "FILE")->required();
   cli::text(*app, "--controller", f->controller,
             "synthetic-velocity | inverse-dynamics (default: the file's)", "NAME");
+  cli::text(*app, "--trajectory", f->trajectory,
+            "run the trajectory: section of this file instead (as armctl start --trajectory)",
+            "FILE");
+  cli::text(*app, "--approach", f->approach, "smooth | none (default: the file's run.approach)",
+            "MODE");
   f->length.add(*app);
   cli::integer(*app, "--counts-per-rev", f->counts_per_rev,
                "encoder resolution (0: exact positions; default: the file's)", 0, 1 << 24);
