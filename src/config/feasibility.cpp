@@ -7,6 +7,27 @@ namespace armctl {
 
 namespace {
 constexpr double kDeg = M_PI / 180.0;
+
+const char* unit_of(Infeasibility what) noexcept {
+  switch (what) {
+    case Infeasibility::kReach:
+    case Infeasibility::kWorkspace:
+      return "m";
+    case Infeasibility::kSingular:
+      return "m^2";
+    case Infeasibility::kJointLimit:
+      return "deg";
+    case Infeasibility::kJointSpeed:
+      return "rad/s";
+    case Infeasibility::kJointAccel:
+      return "rad/s^2";
+    case Infeasibility::kVoltage:
+      return "V";
+    case Infeasibility::kNone:
+      break;
+  }
+  return "";
+}
 }  // namespace
 
 ReferenceCheck::ReferenceCheck(const Config& c) noexcept
@@ -86,15 +107,23 @@ Violation check_trajectory(const Config& c, const Trajectory& t) {
   const double step = c.loop.period_s;
   // At most 10^7 samples (a 10 000 s file at 1 kHz): a bound on the supervisor's work.
   const auto n = static_cast<long long>(std::min(std::ceil(span / step), 1e7));
+  Violation first;
   for (long long k = 0; k <= n; ++k) {
     const double ts = std::min(static_cast<double>(k) * step, span);
-    Violation v = check.check(ts, t.at(ts));
-    if (v) {
-      v.file_row = t.file_row_at(ts);
-      return v;
+    const Violation v = check.check(ts, t.at(ts));
+    if (!v) continue;
+    if (!first) {
+      first = v;
+      first.file_row = t.file_row_at(ts);
+      first.worst_value = v.value;
+      first.worst_t_s = ts;
+    } else if (v.what == first.what && v.joint == first.joint && v.limit == first.limit &&
+               std::abs(v.value - v.limit) > std::abs(first.worst_value - first.limit)) {
+      first.worst_value = v.value;
+      first.worst_t_s = ts;
     }
   }
-  return Violation{};
+  return first;
 }
 
 std::string describe(const Violation& v) {
@@ -116,12 +145,12 @@ std::string describe(const Violation& v) {
       break;
     case Infeasibility::kSingular:
       std::snprintf(buf, sizeof buf,
-                    "at t = %.3f s |det J| = %.3g m^2 is below limits.det_j_min_m2 = %.3g m^2 (too "
+                    "at t = %.3f s |det J| = %.4g m^2 is below limits.det_j_min_m2 = %.4g m^2 (too "
                     "near a singular posture)",
                     v.t_s, v.value, v.limit);
       break;
     case Infeasibility::kJointLimit:
-      std::snprintf(buf, sizeof buf, "at t = %.3f s %s angle %.1f deg is beyond %s = %.1f deg",
+      std::snprintf(buf, sizeof buf, "at t = %.3f s %s angle %.2f deg is beyond %s = %.4g deg",
                     v.t_s, joint_word, v.value,
                     v.value < v.limit ? "limits.q_min_deg" : "limits.q_max_deg", v.limit);
       break;
@@ -145,7 +174,17 @@ std::string describe(const Violation& v) {
       break;
   }
   std::string out = buf;
-  if (v.file_row > 0) out += " (file row " + std::to_string(v.file_row) + ")";
+  const bool worse = v.worst_t_s != v.t_s && v.worst_value != v.value;
+  if (v.file_row > 0 || worse) {
+    out += " (";
+    if (v.file_row > 0) out += "file row " + std::to_string(v.file_row) + (worse ? "; " : "");
+    if (worse) {
+      std::snprintf(buf, sizeof buf, "worst %.4g %s at t = %.3f s", v.worst_value, unit_of(v.what),
+                    v.worst_t_s);
+      out += buf;
+    }
+    out += ")";
+  }
   return out;
 }
 

@@ -39,6 +39,10 @@ struct Violation {
   double value = 0.0;  // in the quantity's unit (deg for joint angles)
   double limit = 0.0;
   int file_row = 0;  // the file kind's row at t_s, 0 otherwise
+  // check_trajectory only: the same quantity's value farthest beyond the same limit, and when
+  // (the first violation only grazes the limit; the worst says how far off the trajectory is).
+  double worst_value = 0.0;
+  double worst_t_s = 0.0;
   [[nodiscard]] explicit operator bool() const noexcept { return what != Infeasibility::kNone; }
 };
 
@@ -54,11 +58,12 @@ class ReferenceCheck {
   Dynamics dyn_;
 };
 
-// The trajectory sampled at loop.period_s over its duration (one period if it is endless).
+// The trajectory sampled at loop.period_s over its duration (one period if it is endless): the
+// first violation, with the worst of its kind over the rest.
 [[nodiscard]] Violation check_trajectory(const Config& c, const Trajectory& t);
 
 // "at t = 3.412 s joint 2 speed 14.2 rad/s exceeds limits.max_joint_speed_rad_s = 12 rad/s
-// (file row 17)": the sentence after "<what>: ".
+// (file row 17; worst 15.1 rad/s at t = 3.600 s)": the sentence after "<what>: ".
 [[nodiscard]] std::string describe(const Violation& v);
 
 }  // namespace armctl

@@ -72,7 +72,7 @@ hash=$(field '["config_hash"]')
 printf '# too fast\ntrajectory:\n  kind: lemniscate\n  lemniscate: {centre_m: [0.11, 0.11], width_m: 0.08, height_m: 0.04, period_s: 0.1}\n' \
   >"$WORK/fast.yaml"
 out=$(ctl start --trajectory "$WORK/fast.yaml" 2>&1) && fail "an infeasible trajectory was started"
-grep -q "^armctl start: $WORK/fast.yaml:3:3: trajectory: at t = 0.000 s joint 2 speed 37.7 rad/s exceeds limits.max_joint_speed_rad_s = 30 rad/s$" <<<"$out" ||
+grep -qE "^armctl start: $WORK/fast.yaml:3:3: trajectory: at t = 0.000 s joint 2 speed 37.7 rad/s exceeds limits.max_joint_speed_rad_s = 30 rad/s( \(worst [0-9.]+ rad/s at t = [0-9.]+ s\))?$" <<<"$out" ||
   fail "infeasible start --trajectory: $out"
 [ "$(field '["config_hash"]')" = "$hash" ] || fail "a refused trajectory changed the configuration"
 [ "$(field '["state"]')" = Holding ] || fail "a refused trajectory left Holding: $(field '["state"]')"

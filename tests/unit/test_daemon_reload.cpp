@@ -203,6 +203,18 @@ std::string infeasible_text(const Infeasible& c) {
   return text;
 }
 
+// The first sample past a limit only grazes it: the refusal also gives the worst.
+TEST(TrajectoryRefusals, ARefusalGivesTheWorstValueOfItsKindAndWhen) {
+  const ConfigResult r = parse_config(infeasible_text(kInfeasible[3]), "sim.yaml");
+  ASSERT_FALSE(r.config);
+  const std::string& e = r.errors.front();
+  // The waypoint at |y| = 0.06 m folds joint 2 to 152.56 deg (law of cosines), at rest there.
+  EXPECT_NE(e.find("joint 2 angle 120."), std::string::npos) << e;
+  EXPECT_NE(e.find("is beyond limits.q_max_deg = 120 deg (worst 152.6 deg at t = "),
+            std::string::npos)
+      << e;
+}
+
 TEST(TrajectoryRefusals, EachInfeasibleTrajectoryIsRefusedAtCheckConfigNamingTheLimit) {
   for (const Infeasible& c : kInfeasible) {
     const ConfigResult r = parse_config(infeasible_text(c), "sim.yaml");
