@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -36,8 +37,9 @@ struct KindCase {
   double contour_pp_mm, contour_rms_mm, track_max_mm, track_rms_mm;  // bounds
 };
 
-// The bench configuration with the case's trajectory, approached smoothly.
-Config case_config(const KindCase& k) {
+// The bench configuration with the case's trajectory, approached smoothly; nullopt (and the
+// errors reported) if it does not load.
+std::optional<Config> case_config(const KindCase& k) {
   const std::string sim = test::source_path("config/sim.yaml");
   ConfigResult r;
   if (*k.file == '\0') {
@@ -48,7 +50,7 @@ Config case_config(const KindCase& k) {
     r = parse_config(file_text(sim), sim, {}, &t);
   }
   EXPECT_TRUE(r.config) << (r.errors.empty() ? "" : r.errors.front());
-  if (!r.config) return Config{};
+  if (!r.config) return std::nullopt;
   Config c = *r.config;
   c.run.approach = ApproachMode::kSmooth;
   return c;
@@ -58,7 +60,9 @@ class KindsTracking : public ::testing::TestWithParam<KindCase> {};
 
 TEST_P(KindsTracking, TrackedWithinTheBoundsOfItsRecordedRun) {
   const KindCase& k = GetParam();
-  const Config c = case_config(k);
+  const std::optional<Config> loaded = case_config(k);
+  ASSERT_TRUE(loaded) << k.file << " does not load";
+  const Config& c = *loaded;
   ASSERT_EQ(c.plant.counts_per_rev, 2000);
   SimulationOptions opt;
   opt.duration_s = k.duration_s;
