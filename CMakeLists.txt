@@ -139,19 +139,19 @@ if(ARMCTL_WITH_COMEDI)
   target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal PRIVATE PkgConfig::COMEDI)
 endif()
 
-# The control protocol, the one part both programs share: request framing and parsing, the
-# replies' JSON. Reads runtime's TimingSummary (a header) for the timing figures.
+# The control protocol, the one part both programs share: request framing and parsing (on
+# nlohmann's SAX parser), the replies' JSON (nlohmann, whose header protocol/json.h exports).
+# Reads runtime's TimingSummary (a header) for the timing figures.
 add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/json.cpp)
 armctl_room(armctl_protocol protocol src/protocol)
-target_link_libraries(armctl_protocol PUBLIC armctl_runtime)
+target_link_libraries(armctl_protocol PUBLIC armctl_runtime nlohmann_json::nlohmann_json)
 
 # Analysis of runs: telemetry reading, run metrics, the report's figures and text.
 add_library(armctl_analysis STATIC
   src/analysis/telemetry_read.cpp src/analysis/run_metrics.cpp src/analysis/report_figures.cpp
   src/analysis/report_text.cpp)
 armctl_room(armctl_analysis analysis src/analysis)
-target_link_libraries(armctl_analysis PUBLIC armctl_runtime
-  PRIVATE armctl_protocol nlohmann_json::nlohmann_json)
+target_link_libraries(armctl_analysis PUBLIC armctl_runtime armctl_protocol)
 
 # Gain tuning: the gain space, evaluation on the simulated rig, ranking, the YAML fragment and
 # merge. Throws its own TuneError.

@@ -15,6 +15,7 @@
 
 #include "analysis/run_metrics.h"
 #include "analysis/telemetry_read.h"
+#include "protocol/json.h"
 
 namespace armctl {
 
@@ -74,7 +75,7 @@ void write_timing_data(const std::filesystem::path& dir, const Run& r);
 [[nodiscard]] std::string run_gnuplot(const std::filesystem::path& dir);
 
 // A run's entry in report.json.
-[[nodiscard]] std::string run_json(const Run& r, const ReportOptions& o);
+[[nodiscard]] Json run_json(const Run& r, const ReportOptions& o);
 // report.md: the figures of merit of every run and the figures.
 [[nodiscard]] std::string markdown(const std::vector<Run>& runs,
                                    const std::vector<std::string>& overlays,

@@ -66,96 +66,81 @@ DaemonSummary read_summary(const std::string& path) {
 
 namespace {
 
-std::string pair_json(const std::array<std::uint64_t, 2>& p) {
-  return "[" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "]";
-}
-
 std::string mm(double m_value) {
   return std::isfinite(m_value) ? strf("%.4f", m_value * 1e3) : std::string("n/a");
 }
 
 }  // namespace
 
-std::string run_json(const Run& r, const ReportOptions& o) {
+Json run_json(const Run& r, const ReportOptions& o) {
   const RunMetrics& m = r.m;
-  JsonObject j;
-  j.add("file", r.path)
-      .add("label", r.label)
-      .add("controller", m.controller)
-      .add("source", m.has_timing ? "armctld" : "armctl simulate")
-      .add("rows", static_cast<unsigned long long>(m.rows))
-      .add("first_tick", static_cast<unsigned long long>(m.first_tick))
-      .add("last_tick", static_cast<unsigned long long>(m.last_tick))
-      .add("tick_step", static_cast<unsigned long long>(m.tick_step))
-      .add("period_s", m.period_s)
-      .add("period_inferred", m.period_inferred)
-      .add("running_rows", static_cast<unsigned long long>(m.running_rows))
-      .add("running_s", m.running_s)
-      .add("final_state", to_string(m.final_state))
-      .add("fault", m.fault == FaultCode::kNone ? "none" : to_string(m.fault));
+  Json j{{"file", r.path},
+         {"label", r.label},
+         {"controller", m.controller},
+         {"source", m.has_timing ? "armctld" : "armctl simulate"},
+         {"rows", m.rows},
+         {"first_tick", m.first_tick},
+         {"last_tick", m.last_tick},
+         {"tick_step", m.tick_step},
+         {"period_s", m.period_s},
+         {"period_inferred", m.period_inferred},
+         {"running_rows", m.running_rows},
+         {"running_s", m.running_s},
+         {"final_state", to_string(m.final_state)},
+         {"fault", m.fault == FaultCode::kNone ? "none" : to_string(m.fault)}};
   if (m.fault != FaultCode::kNone) {
-    j.add("fault_tick", static_cast<unsigned long long>(m.fault_tick))
-        .add("fault_t_s", m.fault_t_s);
+    j["fault_tick"] = m.fault_tick;
+    j["fault_t_s"] = m.fault_t_s;
   }
-  j.add("settle_s", o.metrics.settle_s)
-      .add("contour_samples", static_cast<unsigned long long>(m.contour_samples))
-      .add("contour_pp_m", m.contour_pp_m)
-      .add("contour_rms_m", m.contour_rms_m)
-      .add("contour_true_pp_m", m.contour_true_pp_m)
-      .add("track_max_m", m.track_max_m)
-      .add("track_rms_m", m.track_rms_m)
-      .add("max_abs_u_V", m.max_abs_u_settled_V)
-      .raw("cartesian_error_m", JsonObject()
-                                    .add_pair("max_abs", m.err_max_abs_m[0], m.err_max_abs_m[1])
-                                    .add_pair("rms", m.err_rms_m[0], m.err_rms_m[1])
-                                    .add_pair("pp", m.err_pp_m[0], m.err_pp_m[1])
-                                    .str())
-      .add_pair("max_abs_u_run_V", m.max_abs_u_V[0], m.max_abs_u_V[1])
-      .raw("saturation", JsonObject()
-                             .add("u_limit_V", o.metrics.u_limit_V)
-                             .raw("rows", pair_json(m.saturated_rows))
-                             .add_pair("time_s", m.saturated_s[0], m.saturated_s[1])
-                             .add("rows_any", static_cast<unsigned long long>(m.saturated_rows_any))
-                             .add("time_any_s", m.saturated_any_s)
-                             .str());
+  j["settle_s"] = o.metrics.settle_s;
+  j["contour_samples"] = m.contour_samples;
+  j["contour_pp_m"] = m.contour_pp_m;
+  j["contour_rms_m"] = m.contour_rms_m;
+  j["contour_true_pp_m"] = m.contour_true_pp_m;
+  j["track_max_m"] = m.track_max_m;
+  j["track_rms_m"] = m.track_rms_m;
+  j["max_abs_u_V"] = m.max_abs_u_settled_V;
+  j["cartesian_error_m"] = Json{{"max_abs", json_pair(m.err_max_abs_m[0], m.err_max_abs_m[1])},
+                                {"rms", json_pair(m.err_rms_m[0], m.err_rms_m[1])},
+                                {"pp", json_pair(m.err_pp_m[0], m.err_pp_m[1])}};
+  j["max_abs_u_run_V"] = json_pair(m.max_abs_u_V[0], m.max_abs_u_V[1]);
+  j["saturation"] = Json{{"u_limit_V", o.metrics.u_limit_V},
+                         {"rows", m.saturated_rows},
+                         {"time_s", json_pair(m.saturated_s[0], m.saturated_s[1])},
+                         {"rows_any", m.saturated_rows_any},
+                         {"time_any_s", m.saturated_any_s}};
   if (m.has_timing) {
-    JsonObject t;
-    t.raw("wake_latency_us", timing_json(m.latency_us))
-        .raw("exec_us", timing_json(m.exec_us))
-        .add("max_busy_us", m.max_busy_us)
-        .add("overrun_rows", static_cast<unsigned long long>(m.overrun_rows));
+    Json t{{"wake_latency_us", timing_json(m.latency_us)},
+           {"exec_us", timing_json(m.exec_us)},
+           {"max_busy_us", m.max_busy_us},
+           {"overrun_rows", m.overrun_rows}};
     if (m.tick_step == 1) {
-      t.add("missing_ticks", static_cast<unsigned long long>(m.missing_ticks))
-          .add("gaps", static_cast<unsigned long long>(m.gaps))
-          .add("missing_after_overrun", static_cast<unsigned long long>(m.missing_after_overrun))
-          .add("missing_other", static_cast<unsigned long long>(m.missing_other));
+      t["missing_ticks"] = m.missing_ticks;
+      t["gaps"] = m.gaps;
+      t["missing_after_overrun"] = m.missing_after_overrun;
+      t["missing_other"] = m.missing_other;
     }
-    j.raw("timing_from_csv", t.str());
+    j["timing_from_csv"] = std::move(t);
   }
   if (r.summary) {
     const DaemonSummary& s = *r.summary;
-    JsonObject t;
-    t.add("file", s.path);
-    const auto opt = [&](const char* k, const std::optional<unsigned long long>& v) {
-      if (v) t.add(k, *v);
+    Json t{{"file", s.path}};
+    const auto opt = [&t](const char* k, const auto& v) {
+      if (v) t[k] = *v;
     };
     opt("ticks_run", s.ticks_run);
     opt("overruns", s.overruns);
     opt("missed_periods", s.missed_periods);
     opt("telemetry_dropped", s.telemetry_dropped);
     opt("telemetry_rows", s.telemetry_rows);
-    if (s.latency_us) t.raw("wake_latency_us", timing_json(*s.latency_us));
-    if (s.exec_us) t.raw("exec_us", timing_json(*s.exec_us));
-    if (s.contour_pp_m) t.add("contour_pp_m", *s.contour_pp_m);
-    if (s.contour_rms_m) t.add("contour_rms_m", *s.contour_rms_m);
-    j.raw("daemon_summary", t.str());
+    if (s.latency_us) t["wake_latency_us"] = timing_json(*s.latency_us);
+    if (s.exec_us) t["exec_us"] = timing_json(*s.exec_us);
+    opt("contour_pp_m", s.contour_pp_m);
+    opt("contour_rms_m", s.contour_rms_m);
+    j["daemon_summary"] = std::move(t);
   }
-  std::string figs = "[";
-  for (std::size_t i = 0; i < r.figures.size(); ++i) {
-    figs += (i ? ",\"" : "\"") + json_escape(r.figures[i]) + "\"";
-  }
-  j.raw("figures", figs + "]");
-  return j.str();
+  j["figures"] = r.figures;
+  return j;
 }
 
 namespace {

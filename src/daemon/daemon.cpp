@@ -229,15 +229,14 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
     }
   }
   spdlog::info("command {} accepted", r.cmd);
-  JsonObject reply;
-  reply.add("ok", true).add("command", r.cmd);
+  Json reply{{"ok", true}, {"command", r.cmd}};
   if (c.command == Command::kStart) {
     const Config& cfg = config_.active();
-    reply.add("trajectory", to_string(cfg.trajectory.kind))
-        .add("trajectory_file", cfg.trajectory_source)
-        .add("config_hash", cfg.hash);
+    reply["trajectory"] = to_string(cfg.trajectory.kind);
+    reply["trajectory_file"] = cfg.trajectory_source;
+    reply["config_hash"] = cfg.hash;
   }
-  return reply.str();
+  return json_text(reply);
 }
 
 void Daemon::drain_events() {

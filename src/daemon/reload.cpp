@@ -14,12 +14,7 @@ namespace {
 
 // {"ok": false, "error": the first, "errors": [all]}: a file's errors, each "file:line:col: ...".
 std::string errors_reply(const std::vector<std::string>& errors) {
-  std::string list = "[";
-  for (std::size_t i = 0; i < errors.size(); ++i) {
-    list += (i ? ",\"" : "\"") + json_escape(errors[i]) + "\"";
-  }
-  list += "]";
-  return JsonObject().add("ok", false).add("error", errors.front()).raw("errors", list).str();
+  return json_text(Json{{"ok", false}, {"error", errors.front()}, {"errors", errors}});
 }
 
 // The reply to an applied reload; ticks_after_validation: how soon the swap followed it.
@@ -29,14 +24,12 @@ std::string applied_reply(const Config& active, const std::string& path, const C
   spdlog::info("applied config {} ({}) at tick {}", active.hash, path, tick);
   char msg[128];
   std::snprintf(msg, sizeof msg, "applied config %s at tick %llu", active.hash.c_str(), tick);
-  return JsonObject()
-      .add("ok", true)
-      .add("message", msg)
-      .add("config_hash", active.hash)
-      .add("config_version", core.config_version())
-      .add("applied_tick", tick)
-      .add("ticks_after_validation", static_cast<unsigned long long>(tick - validated_tick))
-      .str();
+  return json_text(Json{{"ok", true},
+                        {"message", msg},
+                        {"config_hash", active.hash},
+                        {"config_version", core.config_version()},
+                        {"applied_tick", tick},
+                        {"ticks_after_validation", tick - validated_tick}});
 }
 
 }  // namespace
@@ -46,23 +39,36 @@ ArmMotion arm_motion(LoopState s) noexcept {
   return s == LoopState::kHolding ? ArmMotion::kHeld : ArmMotion::kMoving;
 }
 
-ReloadCandidate validate_reload(const std::string& path, const Config& running,
-                                const ControlCore& core, const ConfigReadOptions& options) {
-  const TrajectoryOverride kept{running.trajectory_source, running.trajectory_text};
-  ConfigResult res =
-      load_config(path, options, running.trajectory_source.empty() ? nullptr : &kept);
+namespace {
+
+// A new configuration read from `what` (what: "reload" or "trajectory"): the one to install,
+// or the refusal to reply with, logged, when it does not read or may not replace the running
+// one now.
+ReloadCandidate judge_candidate(const char* what, const std::string& path, ConfigResult res,
+                                const Config& running, const ControlCore& core) {
   if (!res.config) {
-    spdlog::warn("reload of {} rejected, {} error(s); running configuration kept", path,
+    spdlog::warn("{} of {} rejected, {} error(s); running configuration kept", what, path,
                  res.errors.size());
     for (const auto& e : res.errors) spdlog::warn("  {}", e);
     return {nullptr, errors_reply(res.errors)};
   }
   if (std::string why = reload_refusal(running, *res.config, arm_motion(core.state()));
       !why.empty()) {
-    spdlog::warn("reload of {} rejected: {}; running configuration kept", path, why);
+    spdlog::warn("{} of {} rejected: {}; running configuration kept", what, path, why);
     return {nullptr, error_response(path + ": " + why)};
   }
-  return {res.config, ""};
+  return {std::move(res.config), ""};
+}
+
+}  // namespace
+
+ReloadCandidate validate_reload(const std::string& path, const Config& running,
+                                const ControlCore& core, const ConfigReadOptions& options) {
+  const TrajectoryOverride kept{running.trajectory_source, running.trajectory_text};
+  return judge_candidate(
+      "reload", path,
+      load_config(path, options, running.trajectory_source.empty() ? nullptr : &kept), running,
+      core);
 }
 
 std::string ConfigSlot::reload(const std::string& file, ControlCore& core,
@@ -84,21 +90,13 @@ std::optional<std::string> ConfigSlot::set_trajectory(const TrajectoryOverride* 
                                                       ControlCore& core, const ReloadHooks& hooks) {
   if (pending_) return error_response("a reload is still being applied; try again");
   const std::string what = trajectory != nullptr ? trajectory->path : active_->source_path;
-  ConfigResult res =
-      parse_config(active_->text, active_->source_path, hooks.read_options, trajectory);
-  if (!res.config) {
-    spdlog::warn("trajectory of {} rejected, {} error(s); running configuration kept", what,
-                 res.errors.size());
-    for (const auto& e : res.errors) spdlog::warn("  {}", e);
-    return errors_reply(res.errors);
-  }
-  if (std::string why = reload_refusal(*active_, *res.config, arm_motion(core.state()));
-      !why.empty()) {
-    spdlog::warn("trajectory of {} rejected: {}; running configuration kept", what, why);
-    return error_response(what + ": " + why);
-  }
+  ReloadCandidate next = judge_candidate(
+      "trajectory", what,
+      parse_config(active_->text, active_->source_path, hooks.read_options, trajectory), *active_,
+      core);
+  if (!next.config) return next.refusal;
   std::string reply;
-  if (!install(std::move(res.config), what, core, hooks, reply)) return reply;
+  if (!install(std::move(next.config), what, core, hooks, reply)) return reply;
   return std::nullopt;
 }
 

@@ -4,64 +4,15 @@
 
 namespace armctl {
 
-std::string json_escape(std::string_view s) {
-  std::string out;
-  out.reserve(s.size() + 2);
-  for (const char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(c));
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out;
+std::string json_text(const Json& j) {
+  return j.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 
-std::string timing_json(const TimingSummary& s) {
-  return JsonObject()
-      .add("min", s.min_us)
-      .add("mean", s.mean_us)
-      .add("p50", s.p50_us)
-      .add("p99", s.p99_us)
-      .add("p999", s.p999_us)
-      .add("max", s.max_us)
-      .add("samples", static_cast<unsigned long long>(s.samples))
-      .str();
-}
+Json json_pair(double a, double b) { return Json::array({a, b}); }
 
-JsonObject& JsonObject::raw(std::string_view key, std::string_view json) {
-  if (!body_.empty()) body_ += ",";
-  body_ += "\"";
-  body_ += json_escape(key);
-  body_ += "\":";
-  body_ += json;
-  return *this;
-}
-
-JsonObject& JsonObject::add_pair(std::string_view key, double a, double b) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "[%.9g,%.9g]", a, b);
-  return raw(key, buf);
+Json timing_json(const TimingSummary& s) {
+  return Json{{"min", s.min_us},   {"mean", s.mean_us}, {"p50", s.p50_us},     {"p99", s.p99_us},
+              {"p999", s.p999_us}, {"max", s.max_us},   {"samples", s.samples}};
 }
 
 }  // namespace armctl

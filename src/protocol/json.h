@@ -1,52 +1,24 @@
-// A small JSON text builder for the CLI's and the daemon's output (no dependency beyond the
-// standard library). Not for the loop thread: it allocates.
+// JSON off the loop thread (it allocates): nlohmann's, with the members of an object kept in
+// the order they are added, as every reply, summary and report prints them.
 #pragma once
 
-#include <cmath>
-#include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
-#include <string_view>
 
 namespace armctl {
 
-[[nodiscard]] std::string json_escape(std::string_view s);
+using Json = nlohmann::ordered_json;
+
+// One line of JSON text. A byte that is not UTF-8 (a file name may hold any) is written as
+// U+FFFD, so that a reply stays valid JSON instead of dump() throwing in the supervisor.
+// Non-finite numbers are written as null.
+[[nodiscard]] std::string json_text(const Json& j);
+
+// [a, b]: a joint or Cartesian pair.
+[[nodiscard]] Json json_pair(double a, double b);
 
 struct TimingSummary;
 // {min, mean, p50, p99, p999, max, samples} [us], as status, summaries and reports print them.
-[[nodiscard]] std::string timing_json(const TimingSummary& s);
-
-class JsonObject {
- public:
-  JsonObject& add(std::string_view key, double v) {
-    char buf[40];
-    if (std::isfinite(v)) {
-      std::snprintf(buf, sizeof buf, "%.9g", v);
-    } else {
-      std::snprintf(buf, sizeof buf, "null");
-    }
-    return raw(key, buf);
-  }
-  JsonObject& add(std::string_view key, long long v) { return raw(key, std::to_string(v)); }
-  JsonObject& add(std::string_view key, unsigned long long v) {
-    return raw(key, std::to_string(v));
-  }
-  JsonObject& add(std::string_view key, int v) { return add(key, static_cast<long long>(v)); }
-  JsonObject& add(std::string_view key, unsigned v) {
-    return add(key, static_cast<unsigned long long>(v));
-  }
-  JsonObject& add(std::string_view key, bool v) { return raw(key, v ? "true" : "false"); }
-  JsonObject& add(std::string_view key, std::string_view v) {
-    return raw(key, "\"" + json_escape(v) + "\"");
-  }
-  JsonObject& add(std::string_view key, const char* v) { return add(key, std::string_view(v)); }
-  JsonObject& add(std::string_view key, const JsonObject& o) { return raw(key, o.str()); }
-  JsonObject& add_pair(std::string_view key, double a, double b);
-  // Inserts already-formatted JSON text.
-  JsonObject& raw(std::string_view key, std::string_view json);
-  [[nodiscard]] std::string str() const { return "{" + body_ + "}"; }
-
- private:
-  std::string body_;
-};
+[[nodiscard]] Json timing_json(const TimingSummary& s);
 
 }  // namespace armctl

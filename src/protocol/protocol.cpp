@@ -1,9 +1,11 @@
 #include "protocol/protocol.h"
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "protocol/json.h"
 
@@ -46,224 +48,130 @@ bool is_utf8(std::string_view s) {
   return true;
 }
 
-// A strict reader of one JSON object (RFC 8259) whose members the protocol knows: string
-// values are decoded, any other value is checked and skipped so that the error can say what
-// was wrong with it. Errors give the 1-based column of the offending byte.
-class JsonObjectReader {
- public:
-  explicit JsonObjectReader(std::string_view text) : s_(text) {}
+// A value nested deeper than this is refused (the top-level object is level 1), so that no
+// request can make a reader recurse without end or a reply quote a huge structure.
+constexpr std::size_t kMaxLevels = 34;
 
-  // Calls member(key, string value or nullopt for a non-string value) for each member, in
-  // order. False with `error` set on malformed text, or as soon as member() refuses one (it
-  // sets `error` itself).
-  template <typename Member>
-  bool read(Member&& member, std::string& error) {
-    skip_ws();
-    if (!eat('{')) return fail("expected '{'", error);
-    skip_ws();
-    if (eat('}')) return end(error);
-    for (;;) {
-      std::string key;
-      skip_ws();
-      if (peek() != '"') return fail("expected a field name in double quotes", error);
-      if (!string(key, error)) return false;
-      skip_ws();
-      if (!eat(':')) return fail("expected ':' after the field name", error);
-      skip_ws();
-      std::optional<std::string> value;
-      if (peek() == '"') {
-        value.emplace();
-        if (!string(*value, error)) return false;
-      } else if (!skip_value(0, error)) {
-        return false;
-      }
-      if (!member(key, value)) return false;
-      skip_ws();
-      if (eat('}')) return end(error);
-      if (!eat(',')) return fail("expected ',' or '}'", error);
+// The column (1-based) of the first value more than kMaxLevels deep in text that is valid JSON
+// up to that value: the SAX events below carry no position, so it is found again here.
+std::size_t column_of_deep_value(std::string_view s) {
+  std::vector<char> open;  // '{' or '[' of each container around the byte read
+  bool key_next = false;   // a '"' here starts a field name, not a value
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const char c = s[i];
+    if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == ':') continue;
+    if (c == ',') {
+      key_next = !open.empty() && open.back() == '{';
+      continue;
     }
+    if (c == '}' || c == ']') {
+      if (!open.empty()) open.pop_back();
+      continue;
+    }
+    const bool is_key = key_next && c == '"';
+    key_next = false;
+    if (!is_key && open.size() >= kMaxLevels) return i + 1;
+    if (c == '{' || c == '[') {
+      open.push_back(c);
+      key_next = c == '{';
+    } else if (c == '"') {
+      for (++i; i < s.size() && s[i] != '"'; ++i) {
+        if (s[i] == '\\') ++i;
+      }
+    } else {
+      while (i + 1 < s.size() && std::string_view(" \t\r\n,:]}").find(s[i + 1]) == s.npos) ++i;
+    }
+  }
+  return s.size() + 1;
+}
+
+// nlohmann's parse error without its "[json.exception...] parse error at line 1, column N: "
+// prefix: what was wrong and what was expected there. Its "last read: '...'" quotes the bytes
+// it stopped in, which can end inside a UTF-8 character: any byte that does not begin a whole
+// one becomes '?', so that the reply carries the message back unchanged (a fuzz finding).
+std::string library_reason(const nlohmann::detail::exception& ex) {
+  const std::string_view what = ex.what();
+  const std::size_t column = what.find("column ");
+  std::size_t from = what.find(": ", column == what.npos ? 0 : column);
+  if (column == what.npos) from = what.find("] ");  // e.g. a number too large for a double
+  const std::string_view reason = from == what.npos ? what : what.substr(from + 2);
+  std::string out;
+  out.reserve(reason.size());
+  for (std::size_t i = 0; i < reason.size();) {
+    const std::size_t n = utf8_length(reason, i);
+    if (n == 0) {
+      out += '?';
+      ++i;
+    } else {
+      out.append(reason.substr(i, n));
+      i += n;
+    }
+  }
+  return out;
+}
+
+// Reads one request object (RFC 8259, strictly: nlohmann's SAX parser) and hands each
+// top-level member to `member(key, string value or nullopt)` once its value is complete, so
+// that a malformed value is reported before its field name is judged. Values below the top
+// level are checked by the parser and dropped.
+template <typename Member>
+class RequestSax final : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  RequestSax(std::string_view text, Member& member, std::string& error)
+      : text_(text), member_(member), error_(error) {}
+
+  bool null() override { return scalar(); }
+  bool boolean(bool /*value*/) override { return scalar(); }
+  bool number_integer(number_integer_t /*value*/) override { return scalar(); }
+  bool number_unsigned(number_unsigned_t /*value*/) override { return scalar(); }
+  bool number_float(number_float_t /*value*/, const string_t& /*text*/) override {
+    return scalar();
+  }
+  bool string(string_t& value) override {
+    if (!room_for_a_value()) return false;
+    return level_ != 1 || member_(key_, std::optional<std::string>(std::move(value)));
+  }
+  bool binary(binary_t& /*value*/) override { return scalar(); }  // never from JSON text
+  bool key(string_t& value) override {
+    if (level_ == 1) key_ = std::move(value);
+    return true;
+  }
+  bool start_object(std::size_t /*elements*/) override { return open(); }
+  bool start_array(std::size_t /*elements*/) override { return open(); }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+  bool parse_error(std::size_t position, const std::string& /*last_token*/,
+                   const nlohmann::detail::exception& ex) override {
+    error_ = "malformed JSON at column " + std::to_string(position) + ": " + library_reason(ex);
+    return false;
   }
 
  private:
-  static constexpr int kMaxDepth = 32;
-
-  [[nodiscard]] char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
-  bool eat(char c) {
-    if (i_ < s_.size() && s_[i_] == c) {
-      ++i_;
-      return true;
-    }
+  bool room_for_a_value() {
+    if (level_ < kMaxLevels) return true;
+    error_ = "malformed JSON at column " + std::to_string(column_of_deep_value(text_)) +
+             ": nested too deeply";
     return false;
   }
-  void skip_ws() {
-    while (i_ < s_.size() &&
-           (s_[i_] == ' ' || s_[i_] == '\t' || s_[i_] == '\r' || s_[i_] == '\n')) {
-      ++i_;
-    }
+  bool scalar() {
+    if (!room_for_a_value()) return false;
+    return level_ != 1 || member_(key_, std::nullopt);
   }
-  bool fail(const char* what, std::string& error) const {
-    error = "malformed JSON at column " + std::to_string(i_ + 1) + ": " + what;
-    return false;
-  }
-  bool end(std::string& error) {
-    skip_ws();
-    return i_ == s_.size() || fail("text after the object", error);
-  }
-  bool hex4(std::uint32_t& v) {
-    if (i_ + 4 > s_.size()) return false;
-    v = 0;
-    for (int k = 0; k < 4; ++k) {
-      const char c = s_[i_++];
-      v <<= 4;
-      if (c >= '0' && c <= '9') {
-        v |= static_cast<std::uint32_t>(c - '0');
-      } else if (c >= 'a' && c <= 'f') {
-        v |= static_cast<std::uint32_t>(c - 'a' + 10);
-      } else if (c >= 'A' && c <= 'F') {
-        v |= static_cast<std::uint32_t>(c - 'A' + 10);
-      } else {
-        return false;
-      }
-    }
+  bool open() {
+    if (level_ > 0 && !room_for_a_value()) return false;
+    ++level_;
     return true;
   }
-  static void append_utf8(std::string& out, std::uint32_t cp) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    }
-  }
-  // At the opening quote. The line is valid UTF-8 already (parse_request checks first), so
-  // only the escapes need decoding.
-  bool string(std::string& out, std::string& error) {
-    ++i_;
-    for (;;) {
-      if (i_ >= s_.size()) return fail("unterminated string", error);
-      const char c = s_[i_];
-      if (c == '"') {
-        ++i_;
-        return true;
-      }
-      if (static_cast<unsigned char>(c) < 0x20) return fail("control character in a string", error);
-      if (c != '\\') {
-        out += c;
-        ++i_;
-        continue;
-      }
-      ++i_;
-      const char e = peek();
-      ++i_;
-      switch (e) {
-        case '"':
-          out += '"';
-          break;
-        case '\\':
-          out += '\\';
-          break;
-        case '/':
-          out += '/';
-          break;
-        case 'b':
-          out += '\b';
-          break;
-        case 'f':
-          out += '\f';
-          break;
-        case 'n':
-          out += '\n';
-          break;
-        case 'r':
-          out += '\r';
-          break;
-        case 't':
-          out += '\t';
-          break;
-        case 'u': {
-          std::uint32_t cp = 0;
-          if (!hex4(cp)) return fail("expected 4 hex digits after \\u", error);
-          if (cp >= 0xDC00 && cp <= 0xDFFF) return fail("a lone low surrogate", error);
-          if (cp >= 0xD800 && cp <= 0xDBFF) {
-            std::uint32_t lo = 0;
-            if (!eat('\\') || !eat('u') || !hex4(lo) || lo < 0xDC00 || lo > 0xDFFF) {
-              return fail("a high surrogate without its low half", error);
-            }
-            cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
-          }
-          append_utf8(out, cp);
-          break;
-        }
-        default:
-          i_ -= 2;  // the column of the backslash
-          return fail("unknown escape in a string", error);
-      }
-    }
-  }
-  bool literal(std::string_view word) {
-    if (s_.substr(i_, word.size()) != word) return false;
-    i_ += word.size();
-    return true;
-  }
-  bool digits() {
-    const std::size_t from = i_;
-    while (i_ < s_.size() && s_[i_] >= '0' && s_[i_] <= '9') ++i_;
-    return i_ > from;
-  }
-  bool number() {
-    eat('-');
-    if (!eat('0') && !digits()) return false;
-    if (eat('.') && !digits()) return false;
-    if (eat('e') || eat('E')) {
-      if (!eat('+')) eat('-');
-      if (!digits()) return false;
-    }
-    return true;
-  }
-  bool skip_value(int depth, std::string& error) {
-    if (depth > kMaxDepth) return fail("nested too deeply", error);
-    const char c = peek();
-    if (c == '"') {
-      std::string ignored;
-      return string(ignored, error);
-    }
-    if (c == '{' || c == '[') {
-      const char close = c == '{' ? '}' : ']';
-      ++i_;
-      skip_ws();
-      if (eat(close)) return true;
-      for (;;) {
-        skip_ws();
-        if (c == '{') {
-          std::string ignored;
-          if (peek() != '"') return fail("expected a field name in double quotes", error);
-          if (!string(ignored, error)) return false;
-          skip_ws();
-          if (!eat(':')) return fail("expected ':' after the field name", error);
-          skip_ws();
-        }
-        if (!skip_value(depth + 1, error)) return false;
-        skip_ws();
-        if (eat(close)) return true;
-        if (!eat(',')) return fail(c == '{' ? "expected ',' or '}'" : "expected ',' or ']'", error);
-      }
-    }
-    if (literal("true") || literal("false") || literal("null")) return true;
-    if ((c == '-' || (c >= '0' && c <= '9')) && number()) return true;
-    return fail("expected a value", error);
+  bool close() {
+    --level_;
+    return level_ != 1 || member_(key_, std::nullopt);  // a member's object or array ended
   }
 
-  std::string_view s_;
-  std::size_t i_ = 0;
+  std::string_view text_;
+  Member& member_;
+  std::string& error_;
+  std::size_t level_ = 0;  // containers open around the event
+  std::string key_;        // the top-level member being read
 };
 
 }  // namespace
@@ -291,33 +199,32 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
   }
   Request req;
   bool have_cmd = false, have_file = false, have_trajectory = false;
-  const bool taken = JsonObjectReader(line).read(
-      [&](const std::string& key, const std::optional<std::string>& value) {
-        if (key != "cmd" && key != "file" && key != "trajectory") {
-          error = "unknown field '" + key + "' (known: cmd, file, trajectory)";
-          return false;
-        }
-        if (!value) {
-          error = "field '" + key + "' must be a string";
-          return false;
-        }
-        bool& seen = key == "cmd" ? have_cmd : key == "file" ? have_file : have_trajectory;
-        if (seen) {
-          error = "field '" + key + "' given twice";
-          return false;
-        }
-        seen = true;
-        if (key == "cmd") {
-          req.cmd = *value;
-        } else if (key == "file") {
-          req.file = *value;
-        } else {
-          req.trajectory = *value;
-        }
-        return true;
-      },
-      error);
-  if (!taken) return std::nullopt;
+  auto member = [&](const std::string& key, const std::optional<std::string>& value) {
+    if (key != "cmd" && key != "file" && key != "trajectory") {
+      error = "unknown field '" + key + "' (known: cmd, file, trajectory)";
+      return false;
+    }
+    if (!value) {
+      error = "field '" + key + "' must be a string";
+      return false;
+    }
+    bool& seen = key == "cmd" ? have_cmd : key == "file" ? have_file : have_trajectory;
+    if (seen) {
+      error = "field '" + key + "' given twice";
+      return false;
+    }
+    seen = true;
+    if (key == "cmd") {
+      req.cmd = *value;
+    } else if (key == "file") {
+      req.file = *value;
+    } else {
+      req.trajectory = *value;
+    }
+    return true;
+  };
+  RequestSax<decltype(member)> sax(line, member, error);
+  if (!nlohmann::json::sax_parse(line, &sax)) return std::nullopt;
   static const std::set<std::string> kCommands{"status",  "start",       "stop",
                                                "release", "clear-fault", "reload"};
   if (req.cmd.empty()) {
@@ -351,7 +258,7 @@ std::optional<Request> parse_request(std::string_view line, std::string& error) 
 }
 
 std::string error_response(std::string_view message) {
-  return JsonObject().add("ok", false).add("error", message).str();
+  return json_text(Json{{"ok", false}, {"error", std::string(message)}});
 }
 
 void RequestFramer::feed(std::string_view bytes, std::vector<Item>& out) {

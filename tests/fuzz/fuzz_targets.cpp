@@ -10,6 +10,7 @@
 #include "analysis/run_metrics.h"
 #include "analysis/telemetry_read.h"
 #include "config/config.h"
+#include "fuzz/request_oracle.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
 
@@ -100,8 +101,9 @@ bool fz_decode_json_string(std::string_view s, std::size_t& pos, std::string& ou
             return false;
           }
         }
-        // json_escape only writes \u00XX for control characters; decode those exactly and
-        // anything else as UTF-8 of the BMP code point (no surrogate pairs needed here).
+        // The replies' JSON writer (nlohmann) only writes \u00XX for control characters; decode
+        // those exactly and anything else as UTF-8 of the BMP code point (no surrogate pairs
+        // needed here).
         if (v < 0x80) {
           out += static_cast<char>(v);
         } else if (v < 0x800) {
@@ -206,6 +208,24 @@ std::string fuzz_request(const std::uint8_t* data, std::size_t size) {
     // The daemon calls it without a try: an exception would end the supervisor.
     return std::string("parse_request threw: ") + e.what();
   }
+  // The oracle: the hand-written strict reader the daemon used before nlohmann. Both must take
+  // exactly the same lines, read the same request from them, and refuse a well-formed line
+  // with the same words (malformed JSON is worded by each reader its own way).
+  std::string oracle_error;
+  const std::optional<Request> want = oracle::parse_request(line, oracle_error);
+  if (req.has_value() != want.has_value()) {
+    return req ? "parse_request accepted what the oracle refuses: " + oracle_error
+               : "parse_request refused what the oracle accepts: " + error;
+  }
+  const std::string_view malformed = "malformed JSON";
+  if (!req && error != oracle_error && error.rfind(malformed, 0) != 0 &&
+      oracle_error.rfind(malformed, 0) != 0) {
+    return "parse_request says '" + error + "' where the oracle says '" + oracle_error + "'";
+  }
+  if (req &&
+      (req->cmd != want->cmd || req->file != want->file || req->trajectory != want->trajectory)) {
+    return "parse_request and the oracle read different requests";
+  }
   if (!req) {
     if (error.empty()) return "parse_request refused the request without an error";
     return fz_check_error_response(error);
@@ -219,13 +239,12 @@ std::string fuzz_request(const std::uint8_t* data, std::size_t size) {
   if (req->trajectory && req->trajectory->find('\0') != std::string::npos) {
     return "accepted a trajectory file name with a NUL";
   }
-  // The client encodes a request with JsonObject (client_cmd.cpp): that text must mean the same
+  // The client encodes a request with nlohmann (client_cmd.cpp): that text must mean the same
   // request to the daemon, or a file name would be reloaded as another one.
-  JsonObject o;
-  o.add("cmd", req->cmd);
-  if (!req->file.empty()) o.add("file", req->file);
-  if (req->trajectory) o.add("trajectory", *req->trajectory);
-  const std::string encoded = o.str();
+  Json o{{"cmd", req->cmd}};
+  if (!req->file.empty()) o["file"] = req->file;
+  if (req->trajectory) o["trajectory"] = *req->trajectory;
+  const std::string encoded = json_text(o);
   if (encoded.size() <= kMaxRequestBytes) {
     std::string error2;
     const std::optional<Request> again = parse_request(encoded, error2);

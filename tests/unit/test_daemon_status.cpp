@@ -98,7 +98,7 @@ TEST(DaemonStatus, GainsAreTheControllersInForce) {
   Config c = *cfg;
   c.controller.synthetic_velocity.ki << 12.5, 4.0;
   const std::string sv = gains_json(c.controller);
-  EXPECT_NE(sv.find("\"Ki\":[12.5,4]"), std::string::npos) << sv;
+  EXPECT_NE(sv.find("\"Ki\":[12.5,4.0]"), std::string::npos) << sv;
   c.controller.type = ControllerKind::kInverseDynamics;
   const std::string id = gains_json(c.controller);
   EXPECT_NE(id.find("\"Kv\""), std::string::npos) << id;

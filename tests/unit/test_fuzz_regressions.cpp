@@ -114,7 +114,8 @@ TEST(FuzzFindings, RefusedWithAMessageThatNamesTheProblem) {
   EXPECT_EQ(error.find('\xd8'), std::string::npos) << error;
   // yaml-cpp, which read the requests before, decoded this YAML escape to one raw byte 0x85.
   EXPECT_FALSE(parse_request(R"({"cmd":"\N"})", error));
-  EXPECT_EQ(error, "malformed JSON at column 9: unknown escape in a string");
+  EXPECT_EQ(error.rfind("malformed JSON at column 10: ", 0), 0u) << error;
+  EXPECT_NE(error.find("forbidden character after backslash"), std::string::npos) << error;
   EXPECT_TRUE(parse_request(R"({"cmd":"reload","file":"/tmp/\u00e9.yaml"})", error)) << error;
 
   const auto telemetry_error = [](const std::string& text) -> std::string {

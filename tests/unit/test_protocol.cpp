@@ -75,37 +75,52 @@ TEST(ParseRequest, AcceptsJsonWithEscapesInAnyOrder) {
   EXPECT_EQ(error, "");
 }
 
+// Malformed JSON is refused at its column, with the parser's (nlohmann's) words for what was
+// wrong there and what was expected: the column and those words are checked, not the rest of
+// the library's sentence.
 TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
   const auto refusal = [](const std::string& line) {
     std::string error;
     EXPECT_FALSE(parse_request(line, error)) << line;
     return error;
   };
-  EXPECT_EQ(refusal("{cmd: status}"),
-            "malformed JSON at column 2: expected a field name in double quotes");
-  EXPECT_EQ(refusal("{'cmd': 'status'}"),
-            "malformed JSON at column 2: expected a field name in double quotes");
-  EXPECT_EQ(refusal(R"({"cmd": stop})"), "malformed JSON at column 9: expected a value");
-  EXPECT_EQ(refusal(R"({"cmd": !!str stop})"), "malformed JSON at column 9: expected a value");
-  EXPECT_EQ(refusal(R"({"cmd":"status",})"),
-            "malformed JSON at column 17: expected a field name in double quotes");
-  EXPECT_EQ(refusal(R"({"cmd":"status"} x)"), "malformed JSON at column 18: text after the object");
-  EXPECT_EQ(refusal(R"({"cmd":"status")"), "malformed JSON at column 16: expected ',' or '}'");
-  EXPECT_EQ(refusal("{\"cmd\":\"st\tatus\"}"),
-            "malformed JSON at column 11: control character in a string");
-  EXPECT_EQ(refusal(R"({"cmd":"\ud800"})"),
-            "malformed JSON at column 15: a high surrogate without its low half");
-  EXPECT_EQ(refusal(R"({"cmd":"\udc00x"})"), "malformed JSON at column 15: a lone low surrogate");
-  EXPECT_EQ(refusal(R"({"cmd":"\u12g4"})"),
-            "malformed JSON at column 14: expected 4 hex digits after \\u");
-  EXPECT_EQ(refusal(R"({"x":-})"), "malformed JSON at column 7: expected a value");
+  const auto malformed_at = [&](const std::string& line, int column, const std::string& words) {
+    const std::string error = refusal(line);
+    const std::string head = "malformed JSON at column " + std::to_string(column) + ": ";
+    EXPECT_EQ(error.rfind(head, 0), 0u) << line << "\n" << error;
+    EXPECT_NE(error.find(words), std::string::npos) << line << "\n" << error;
+  };
+  malformed_at("{cmd: status}", 2, "parsing object key - invalid literal");
+  malformed_at("{cmd: status}", 2, "expected string literal");
+  malformed_at("{'cmd': 'status'}", 2, "expected string literal");
+  malformed_at(R"({"cmd": stop})", 9, "parsing value - invalid literal");
+  malformed_at(R"({"cmd": !!str stop})", 9, "parsing value - invalid literal");
+  malformed_at(R"({"cmd":"status",})", 17, "unexpected '}'; expected string literal");
+  malformed_at(R"({"cmd":"status"} x)", 18, "expected end of input");
+  malformed_at(R"({"cmd":"status")", 16, "unexpected end of input; expected '}'");
+  malformed_at("{\"cmd\":\"st\tatus\"}", 11, "control character U+0009 (HT) must be escaped");
+  malformed_at(R"({"cmd":"\ud800"})", 15, "U+D800..U+DBFF must be followed by U+DC00..U+DFFF");
+  malformed_at(R"({"cmd":"\udc00x"})", 14, "U+DC00..U+DFFF must follow U+D800..U+DBFF");
+  malformed_at(R"({"cmd":"\u12g4"})", 13, "'\\u' must be followed by 4 hex digits");
+  malformed_at(R"({"x":-})", 7, "invalid number; expected digit after '-'");
+  malformed_at(R"({"x":1e400})", 10, "number overflow");
   EXPECT_EQ(refusal(R"({"cmd":"status","cmd":"stop"})"), "field 'cmd' given twice");
   EXPECT_EQ(refusal(R"({"cmd":5})"), "field 'cmd' must be a string");
+  EXPECT_EQ(refusal(R"({"cmd":{"a":1}})"), "field 'cmd' must be a string");
   EXPECT_EQ(refusal(R"({"cmd":"status","x":[1,-2.5e3,true,null,{"a":[]}]})"),
             "unknown field 'x' (known: cmd, file, trajectory)");
-  // Nesting is bounded: a deep value is refused, never recursed into without end.
+  // A malformed value is reported before its field name is judged.
+  malformed_at(R"({"x":[1,})", 9, "parsing value");
+  // Nesting is bounded: a deep value is refused, never recursed into without end. 34 levels
+  // (the request object and 33 inside it) are read; the 34th '[' would open the 35th.
   EXPECT_EQ(refusal(R"({"x":)" + std::string(100, '[') + std::string(100, ']') + "}"),
             "malformed JSON at column 39: nested too deeply");
+  EXPECT_EQ(refusal(R"({"x":)" + std::string(33, '[') + std::string(33, ']') + "}"),
+            "unknown field 'x' (known: cmd, file, trajectory)");
+  EXPECT_EQ(refusal(R"({"x":)" + std::string(33, '[') + "7" + std::string(33, ']') + "}"),
+            "malformed JSON at column 39: nested too deeply");
+  EXPECT_EQ(refusal(R"({"x":)" + std::string(32, '[') + R"({"k":1})" + std::string(32, ']') + "}"),
+            "malformed JSON at column 43: nested too deeply");
 }
 
 // start's trajectory: absent (the one in force), "" (the config file's own) or a file; for start

@@ -169,18 +169,17 @@ namespace {
 
 int client_command(const std::string& cmd, const ClientFlags& f) {
   const std::string path = socket_path_from(f);
-  JsonObject req;
   // stop --release is the daemon's release, which from a moving state stops first.
-  req.add("cmd", cmd == "stop" && f.release ? std::string("release") : cmd);
-  if (f.file) req.add("file", absolute_path(*f.file));
+  Json req{{"cmd", cmd == "stop" && f.release ? std::string("release") : cmd}};
+  if (f.file) req["file"] = absolute_path(*f.file);
   if (f.trajectory && f.config_trajectory) {
     throw UsageError("--trajectory and --config-trajectory: give one of them");
   }
-  if (f.trajectory) req.add("trajectory", absolute_path(*f.trajectory));
-  if (f.config_trajectory) req.add("trajectory", std::string());
+  if (f.trajectory) req["trajectory"] = absolute_path(*f.trajectory);
+  if (f.config_trajectory) req["trajectory"] = std::string();
   std::string reply;
   try {
-    reply = control_request(path, req.str());
+    reply = control_request(path, json_text(req));
   } catch (const UsageError&) {
     throw;
   } catch (const std::exception& e) {

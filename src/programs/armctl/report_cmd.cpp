@@ -159,20 +159,16 @@ std::string write_report_files(std::vector<Run>& runs, const std::vector<Overlay
   }
   write_text(o.out / "plots.gp", gp);
 
-  JsonObject top;
-  top.add("settle_s", o.metrics.settle_s).add("u_limit_V", o.metrics.u_limit_V);
-  std::string list = "[";
-  for (std::size_t i = 0; i < runs.size(); ++i) list += (i ? "," : "") + run_json(runs[i], o);
-  top.raw("runs", list + "]");
-  std::string figs = "[";
-  for (std::size_t i = 0; i < figures.size(); ++i) {
-    figs += (i ? ",\"" : "\"") + json_escape(figures[i]) + "\"";
-  }
-  top.raw("overlays", figs + "]");
-  top.add("plots", o.plots);
-  write_text(o.out / "report.json", top.str() + "\n");
+  Json list = Json::array();
+  for (const Run& run : runs) list.push_back(run_json(run, o));
+  const std::string top = json_text(Json{{"settle_s", o.metrics.settle_s},
+                                         {"u_limit_V", o.metrics.u_limit_V},
+                                         {"runs", std::move(list)},
+                                         {"overlays", figures},
+                                         {"plots", o.plots}});
+  write_text(o.out / "report.json", top + "\n");
   write_text(o.out / "report.md", markdown(runs, figures, o));
-  return top.str();
+  return top;
 }
 
 void print_table(const std::vector<Run>& runs) {

@@ -55,22 +55,21 @@ struct RunLengthFlags {
 constexpr double kPaperInverseDynamicsPp = 0.0071;
 constexpr double kPaperSyntheticVelocityPp = 0.0022;
 
-std::string result_json(const SimulationResult& r) {
-  JsonObject o;
-  o.add("controller", to_string(r.controller))
-      .add("duration_s", r.duration_s)
-      .add("settle_s", r.settle_s)
-      .add("counts_per_rev", r.counts_per_rev)
-      .add("contour_pp_m", r.contour_pp_m)
-      .add("contour_rms_m", r.contour_rms_m)
-      .add("contour_true_pp_m", r.contour_true_pp_m)
-      .add("track_max_m", r.track_max_m)
-      .add("track_rms_m", r.track_rms_m)
-      .add("max_abs_u_V", r.max_abs_u_V)
-      .add("ticks", static_cast<unsigned long long>(r.ticks))
-      .add("fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault));
-  if (!r.start_refusal.empty()) o.add("start_refusal", r.start_refusal);
-  return o.str();
+Json result_json(const SimulationResult& r) {
+  Json o{{"controller", to_string(r.controller)},
+         {"duration_s", r.duration_s},
+         {"settle_s", r.settle_s},
+         {"counts_per_rev", r.counts_per_rev},
+         {"contour_pp_m", r.contour_pp_m},
+         {"contour_rms_m", r.contour_rms_m},
+         {"contour_true_pp_m", r.contour_true_pp_m},
+         {"track_max_m", r.track_max_m},
+         {"track_rms_m", r.track_rms_m},
+         {"max_abs_u_V", r.max_abs_u_V},
+         {"ticks", r.ticks},
+         {"fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault)}};
+  if (!r.start_refusal.empty()) o["start_refusal"] = r.start_refusal;
+  return o;
 }
 
 struct SimulateFlags {
@@ -103,7 +102,7 @@ int simulate(const SimulateFlags& f) {
   const SimulationResult r = run_offline(cfg, opt);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (f.json) {
-    std::cout << result_json(r) << "\n";
+    std::cout << json_text(result_json(r)) << "\n";
   } else {
     std::printf("controller       %s\n", to_string(r.controller));
     std::printf("counts/rev       %d%s\n", r.counts_per_rev,
@@ -143,29 +142,25 @@ double improvement(double id, double sv) { return 100.0 * (id - sv) / id; }
 
 void print_compare_json(const std::vector<CompareRow>& rows, const std::string& path,
                         const SimulationOptions& opt) {
-  std::string list = "[";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    JsonObject o;
-    o.add("counts_per_rev", rows[i].counts)
-        .add("encoder_phase", rows[i].phase)
-        .raw("inverse_dynamics", result_json(rows[i].id))
-        .raw("synthetic_velocity", result_json(rows[i].sv))
-        .add("improvement_pct", improvement(rows[i].id.contour_pp_m, rows[i].sv.contour_pp_m));
-    list += (i ? "," : "") + o.str();
+  Json list = Json::array();
+  for (const CompareRow& row : rows) {
+    list.push_back(
+        Json{{"counts_per_rev", row.counts},
+             {"encoder_phase", row.phase},
+             {"inverse_dynamics", result_json(row.id)},
+             {"synthetic_velocity", result_json(row.sv)},
+             {"improvement_pct", improvement(row.id.contour_pp_m, row.sv.contour_pp_m)}});
   }
-  list += "]";
-  JsonObject top;
-  top.add("config", path)
-      .add("duration_s", opt.duration_s)
-      .add("settle_s", opt.settle_s)
-      .raw("simulation", list)
-      .raw("paper_experiment", JsonObject()
-                                   .add("inverse_dynamics_pp_m", kPaperInverseDynamicsPp)
-                                   .add("synthetic_velocity_pp_m", kPaperSyntheticVelocityPp)
-                                   .add("improvement_pct", improvement(kPaperInverseDynamicsPp,
-                                                                       kPaperSyntheticVelocityPp))
-                                   .str());
-  std::cout << top.str() << "\n";
+  const Json paper{
+      {"inverse_dynamics_pp_m", kPaperInverseDynamicsPp},
+      {"synthetic_velocity_pp_m", kPaperSyntheticVelocityPp},
+      {"improvement_pct", improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp)}};
+  std::cout << json_text(Json{{"config", path},
+                              {"duration_s", opt.duration_s},
+                              {"settle_s", opt.settle_s},
+                              {"simulation", std::move(list)},
+                              {"paper_experiment", paper}})
+            << "\n";
 }
 
 void print_compare_text(const std::vector<CompareRow>& rows, const std::string& path,

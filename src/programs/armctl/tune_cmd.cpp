@@ -74,15 +74,15 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
-std::string gains_json(const GainSpace& space, const Config& base, const std::vector<double>& p) {
+Json gains_json(const GainSpace& space, const Config& base, const std::vector<double>& p) {
   ControllerConfig c = base.controller;
   apply_gains(space, p, c);
-  JsonObject o;
+  Json o = Json::object();
   for (const std::string& k : gain_keys(space.controller)) {
     const Vec2* v = gain_ref(c, gain_section_name(space.controller), k);
-    o.add_pair(k, (*v)(0), (*v)(1));
+    o[k] = json_pair((*v)(0), (*v)(1));
   }
-  return o.str();
+  return o;
 }
 
 struct TuneFlags {
@@ -195,46 +195,42 @@ void print_json(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_
   const GainSpace& space = p.space;
   const std::vector<Candidate>& cands = t.cands;
   const std::size_t top = p.top;
-  JsonObject o;
-  o.add("config", cfg_path)
-      .add("controller", to_string(p.kind))
-      .add("mode", p.lhs ? "latin-hypercube" : "grid")
-      .add("sets", static_cast<unsigned long long>(cands.size()))
-      .add("runs", static_cast<unsigned long long>(t.runs))
-      .add("accepted", static_cast<unsigned long long>(t.accepted))
-      .add("jobs", p.opt.jobs)
-      .add("wall_s", t.wall)
-      .add("duration_s", p.opt.sim.duration_s)
-      .add("settle_s", p.opt.sim.settle_s)
-      .add("mismatch", p.opt.mismatch);
-  if (p.lhs) o.add("seed", static_cast<unsigned long long>(p.seed));
-  std::string ranking = "[", rejected = "[";
-  std::size_t rank = 0, shown_rejected = 0;
+  Json o{{"config", cfg_path},
+         {"controller", to_string(p.kind)},
+         {"mode", p.lhs ? "latin-hypercube" : "grid"},
+         {"sets", cands.size()},
+         {"runs", t.runs},
+         {"accepted", t.accepted},
+         {"jobs", p.opt.jobs},
+         {"wall_s", t.wall},
+         {"duration_s", p.opt.sim.duration_s},
+         {"settle_s", p.opt.sim.settle_s},
+         {"mismatch", p.opt.mismatch}};
+  if (p.lhs) o["seed"] = p.seed;
+  Json ranking = Json::array(), rejected = Json::array();
+  std::size_t rank = 0;
   for (const std::size_t i : t.order) {
     const Candidate& c = cands[i];
     if (!c.rejected) {
       if (rank >= top) continue;
-      JsonObject r;
-      r.add("rank", static_cast<unsigned long long>(++rank))
-          .add("index", static_cast<unsigned long long>(c.index))
-          .raw("gains", gains_json(space, base, c.point))
-          .add("worst_pp_m", c.worst_pp_m)
-          .add("nominal_pp_m", c.nominal_pp_m)
-          .add("worst_rms_m", c.worst_rms_m)
-          .add("peak_abs_u_V", c.peak_abs_u_V);
-      ranking += (rank > 1 ? "," : "") + r.str();
+      ranking.push_back(Json{{"rank", ++rank},
+                             {"index", c.index},
+                             {"gains", gains_json(space, base, c.point)},
+                             {"worst_pp_m", c.worst_pp_m},
+                             {"nominal_pp_m", c.nominal_pp_m},
+                             {"worst_rms_m", c.worst_rms_m},
+                             {"peak_abs_u_V", c.peak_abs_u_V}});
     } else {
-      JsonObject r;
-      r.add("index", static_cast<unsigned long long>(c.index))
-          .raw("gains", gains_json(space, base, c.point))
-          .add("reason", c.reason)
-          .add("peak_abs_u_V", c.peak_abs_u_V);
-      rejected += (shown_rejected++ ? "," : "") + r.str();
+      rejected.push_back(Json{{"index", c.index},
+                              {"gains", gains_json(space, base, c.point)},
+                              {"reason", c.reason},
+                              {"peak_abs_u_V", c.peak_abs_u_V}});
     }
   }
-  o.raw("ranking", ranking + "]").raw("rejected", rejected + "]");
-  if (!t.fragment.empty()) o.add("fragment", t.fragment);
-  std::cout << o.str() << "\n";
+  o["ranking"] = std::move(ranking);
+  o["rejected"] = std::move(rejected);
+  if (!t.fragment.empty()) o["fragment"] = t.fragment;
+  std::cout << json_text(o) << "\n";
 }
 
 void print_text(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_path) {

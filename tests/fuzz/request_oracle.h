@@ -1,0 +1,354 @@
+// The fuzz target's independent oracle for parse_request: the protocol's earlier hand-written
+// strict reader of one JSON object (RFC 8259), kept here when the daemon moved to nlohmann's
+// parser. fuzz_request checks that both accept exactly the same lines and read the same
+// request from them. Only fuzz_targets.cpp includes it.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+
+#include "protocol/protocol.h"
+
+namespace armctl::fuzz::oracle {
+
+// The length of the UTF-8 character at s[i], or 0 if the bytes there are not one (RFC 3629:
+// no overlong forms, no surrogates, nothing beyond U+10FFFF).
+inline std::size_t utf8_length(std::string_view s, std::size_t i) {
+  const auto b = static_cast<unsigned char>(s[i]);
+  if (b < 0x80) return 1;
+  std::size_t n = 0;
+  std::uint32_t cp = 0, min = 0;
+  if ((b & 0xE0) == 0xC0) {
+    n = 1, cp = b & 0x1Fu, min = 0x80;
+  } else if ((b & 0xF0) == 0xE0) {
+    n = 2, cp = b & 0x0Fu, min = 0x800;
+  } else if ((b & 0xF8) == 0xF0) {
+    n = 3, cp = b & 0x07u, min = 0x10000;
+  } else {
+    return 0;
+  }
+  if (i + n >= s.size()) return 0;
+  for (std::size_t k = 1; k <= n; ++k) {
+    const auto c = static_cast<unsigned char>(s[i + k]);
+    if ((c & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (c & 0x3Fu);
+  }
+  if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return n + 1;
+}
+
+// JSON text is UTF-8, and the reply echoes parts of the request: a byte that is not UTF-8 would
+// make the daemon's reply invalid JSON for the client.
+inline bool is_utf8(std::string_view s) {
+  for (std::size_t i = 0, n = 0; i < s.size(); i += n) {
+    if ((n = utf8_length(s, i)) == 0) return false;
+  }
+  return true;
+}
+
+// A strict reader of one JSON object (RFC 8259) whose members the protocol knows: string
+// values are decoded, any other value is checked and skipped so that the error can say what
+// was wrong with it. Errors give the 1-based column of the offending byte.
+class JsonObjectReader {
+ public:
+  explicit JsonObjectReader(std::string_view text) : s_(text) {}
+
+  // Calls member(key, string value or nullopt for a non-string value) for each member, in
+  // order. False with `error` set on malformed text, or as soon as member() refuses one (it
+  // sets `error` itself).
+  template <typename Member>
+  bool read(Member&& member, std::string& error) {
+    skip_ws();
+    if (!eat('{')) return fail("expected '{'", error);
+    skip_ws();
+    if (eat('}')) return end(error);
+    for (;;) {
+      std::string key;
+      skip_ws();
+      if (peek() != '"') return fail("expected a field name in double quotes", error);
+      if (!string(key, error)) return false;
+      skip_ws();
+      if (!eat(':')) return fail("expected ':' after the field name", error);
+      skip_ws();
+      std::optional<std::string> value;
+      if (peek() == '"') {
+        value.emplace();
+        if (!string(*value, error)) return false;
+      } else if (!skip_value(0, error)) {
+        return false;
+      }
+      if (!member(key, value)) return false;
+      skip_ws();
+      if (eat('}')) return end(error);
+      if (!eat(',')) return fail("expected ',' or '}'", error);
+    }
+  }
+
+ private:
+  static constexpr int kMaxDepth = 32;
+
+  [[nodiscard]] char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
+  bool eat(char c) {
+    if (i_ < s_.size() && s_[i_] == c) {
+      ++i_;
+      return true;
+    }
+    return false;
+  }
+  void skip_ws() {
+    while (i_ < s_.size() &&
+           (s_[i_] == ' ' || s_[i_] == '\t' || s_[i_] == '\r' || s_[i_] == '\n')) {
+      ++i_;
+    }
+  }
+  bool fail(const char* what, std::string& error) const {
+    error = "malformed JSON at column " + std::to_string(i_ + 1) + ": " + what;
+    return false;
+  }
+  bool end(std::string& error) {
+    skip_ws();
+    return i_ == s_.size() || fail("text after the object", error);
+  }
+  bool hex4(std::uint32_t& v) {
+    if (i_ + 4 > s_.size()) return false;
+    v = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = s_[i_++];
+      v <<= 4;
+      if (c >= '0' && c <= '9') {
+        v |= static_cast<std::uint32_t>(c - '0');
+      } else if (c >= 'a' && c <= 'f') {
+        v |= static_cast<std::uint32_t>(c - 'a' + 10);
+      } else if (c >= 'A' && c <= 'F') {
+        v |= static_cast<std::uint32_t>(c - 'A' + 10);
+      } else {
+        return false;
+      }
+    }
+    return true;
+  }
+  static void append_utf8(std::string& out, std::uint32_t cp) {
+    if (cp < 0x80) {
+      out += static_cast<char>(cp);
+    } else if (cp < 0x800) {
+      out += static_cast<char>(0xC0 | (cp >> 6));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
+      out += static_cast<char>(0xE0 | (cp >> 12));
+      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else {
+      out += static_cast<char>(0xF0 | (cp >> 18));
+      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
+      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+      out += static_cast<char>(0x80 | (cp & 0x3F));
+    }
+  }
+  // At the opening quote. The line is valid UTF-8 already (parse_request checks first), so
+  // only the escapes need decoding.
+  bool string(std::string& out, std::string& error) {
+    ++i_;
+    for (;;) {
+      if (i_ >= s_.size()) return fail("unterminated string", error);
+      const char c = s_[i_];
+      if (c == '"') {
+        ++i_;
+        return true;
+      }
+      if (static_cast<unsigned char>(c) < 0x20) return fail("control character in a string", error);
+      if (c != '\\') {
+        out += c;
+        ++i_;
+        continue;
+      }
+      ++i_;
+      const char e = peek();
+      ++i_;
+      switch (e) {
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
+        case 'u': {
+          std::uint32_t cp = 0;
+          if (!hex4(cp)) return fail("expected 4 hex digits after \\u", error);
+          if (cp >= 0xDC00 && cp <= 0xDFFF) return fail("a lone low surrogate", error);
+          if (cp >= 0xD800 && cp <= 0xDBFF) {
+            std::uint32_t lo = 0;
+            if (!eat('\\') || !eat('u') || !hex4(lo) || lo < 0xDC00 || lo > 0xDFFF) {
+              return fail("a high surrogate without its low half", error);
+            }
+            cp = 0x10000 + ((cp - 0xD800) << 10) + (lo - 0xDC00);
+          }
+          append_utf8(out, cp);
+          break;
+        }
+        default:
+          i_ -= 2;  // the column of the backslash
+          return fail("unknown escape in a string", error);
+      }
+    }
+  }
+  bool literal(std::string_view word) {
+    if (s_.substr(i_, word.size()) != word) return false;
+    i_ += word.size();
+    return true;
+  }
+  bool digits() {
+    const std::size_t from = i_;
+    while (i_ < s_.size() && s_[i_] >= '0' && s_[i_] <= '9') ++i_;
+    return i_ > from;
+  }
+  bool number() {
+    eat('-');
+    if (!eat('0') && !digits()) return false;
+    if (eat('.') && !digits()) return false;
+    if (eat('e') || eat('E')) {
+      if (!eat('+')) eat('-');
+      if (!digits()) return false;
+    }
+    return true;
+  }
+  bool skip_value(int depth, std::string& error) {
+    if (depth > kMaxDepth) return fail("nested too deeply", error);
+    const char c = peek();
+    if (c == '"') {
+      std::string ignored;
+      return string(ignored, error);
+    }
+    if (c == '{' || c == '[') {
+      const char close = c == '{' ? '}' : ']';
+      ++i_;
+      skip_ws();
+      if (eat(close)) return true;
+      for (;;) {
+        skip_ws();
+        if (c == '{') {
+          std::string ignored;
+          if (peek() != '"') return fail("expected a field name in double quotes", error);
+          if (!string(ignored, error)) return false;
+          skip_ws();
+          if (!eat(':')) return fail("expected ':' after the field name", error);
+          skip_ws();
+        }
+        if (!skip_value(depth + 1, error)) return false;
+        skip_ws();
+        if (eat(close)) return true;
+        if (!eat(',')) return fail(c == '{' ? "expected ',' or '}'" : "expected ',' or ']'", error);
+      }
+    }
+    if (literal("true") || literal("false") || literal("null")) return true;
+    if ((c == '-' || (c >= '0' && c <= '9')) && number()) return true;
+    return fail("expected a value", error);
+  }
+
+  std::string_view s_;
+  std::size_t i_ = 0;
+};
+
+inline std::optional<Request> parse_request(std::string_view line, std::string& error) {
+  error.clear();
+  if (line.size() > kMaxRequestBytes) {
+    error = "request longer than 4096 bytes";
+    return std::nullopt;
+  }
+  std::size_t first = line.find_first_not_of(" \t\r");
+  if (first == std::string_view::npos || line[first] != '{') {
+    error = "expected a JSON object like {\"cmd\":\"status\"}";
+    return std::nullopt;
+  }
+  for (const char c : line) {
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r') {
+      error = "control characters in request";
+      return std::nullopt;
+    }
+  }
+  if (!is_utf8(line)) {
+    error = "request is not valid UTF-8";
+    return std::nullopt;
+  }
+  Request req;
+  bool have_cmd = false, have_file = false, have_trajectory = false;
+  const bool taken = JsonObjectReader(line).read(
+      [&](const std::string& key, const std::optional<std::string>& value) {
+        if (key != "cmd" && key != "file" && key != "trajectory") {
+          error = "unknown field '" + key + "' (known: cmd, file, trajectory)";
+          return false;
+        }
+        if (!value) {
+          error = "field '" + key + "' must be a string";
+          return false;
+        }
+        bool& seen = key == "cmd" ? have_cmd : key == "file" ? have_file : have_trajectory;
+        if (seen) {
+          error = "field '" + key + "' given twice";
+          return false;
+        }
+        seen = true;
+        if (key == "cmd") {
+          req.cmd = *value;
+        } else if (key == "file") {
+          req.file = *value;
+        } else {
+          req.trajectory = *value;
+        }
+        return true;
+      },
+      error);
+  if (!taken) return std::nullopt;
+  static const std::set<std::string> kCommands{"status",  "start",       "stop",
+                                               "release", "clear-fault", "reload"};
+  if (req.cmd.empty()) {
+    error = "missing field 'cmd'";
+    return std::nullopt;
+  }
+  if (!kCommands.count(req.cmd)) {
+    error = "unknown command '" + req.cmd +
+            "' (known: status, start, stop, release, clear-fault, reload)";
+    return std::nullopt;
+  }
+  if (req.file.find('\0') != std::string::npos) {
+    error = "field 'file' holds a NUL character";  // "\u0000": no path can
+    return std::nullopt;
+  }
+  if (!req.file.empty() && req.cmd != "reload") {
+    error = "field 'file' is only for reload";
+    return std::nullopt;
+  }
+  if (req.trajectory) {
+    if (req.cmd != "start") {
+      error = "field 'trajectory' is only for start";
+      return std::nullopt;
+    }
+    if (req.trajectory->find('\0') != std::string::npos) {
+      error = "field 'trajectory' holds a NUL character";
+      return std::nullopt;
+    }
+  }
+  return req;
+}
+
+}  // namespace armctl::fuzz::oracle
