@@ -108,8 +108,9 @@ class RowPass {
     m_.contour_rms_m = stats_.rms_m();
     m_.contour_true_pp_m = stats_.true_peak_to_peak_m();
     m_.max_abs_u_settled_V = stats_.max_abs_u_V();
-    m_.track_max_m = stats_.track_max_m();
-    m_.track_rms_m = stats_.track_rms_m();
+    // A file without the etrack column read 0 there: unknown, not zero.
+    m_.track_max_m = opt_.tracking_column ? stats_.track_max_m() : NAN;
+    m_.track_rms_m = opt_.tracking_column ? stats_.track_rms_m() : NAN;
     if (!std::isnan(t_run_first_)) m_.running_s = t_run_last_ - t_run_first_;
     errors_.finish(m_);
     for (int j = 0; j < 2; ++j) {

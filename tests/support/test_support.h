@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,6 +21,14 @@ inline constexpr double kEps = std::numeric_limits<double>::epsilon();
 // A path in the source tree.
 inline std::string source_path(const std::string& rel) {
   return std::string(ARMCTL_SOURCE_DIR) + "/" + rel;
+}
+
+// A file's whole text; "" if it cannot be read (the assertion on the text then says so).
+inline std::string file_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 // The bench twin's configuration as shipped; a test fails if it does not validate.

@@ -4,21 +4,13 @@
 #include <unistd.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "daemon/daemon_files.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace daemon_files_test {
-
-std::string read_back(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 TEST(DaemonFiles, WritesTheWholeTextAndRefusesToReplaceWhenCreatingNew) {
   char tmpl[] = "/tmp/armctl-files-XXXXXX";
@@ -26,11 +18,11 @@ TEST(DaemonFiles, WritesTheWholeTextAndRefusesToReplaceWhenCreatingNew) {
   const std::string dir = tmpl;
   const std::string path = dir + "/summary.json";
   EXPECT_EQ(write_whole_file(path, "{\"ok\":true}\n", true), "");
-  EXPECT_EQ(read_back(path), "{\"ok\":true}\n");
+  EXPECT_EQ(test::file_text(path), "{\"ok\":true}\n");
   EXPECT_EQ(write_whole_file(path, "other\n", true), "File exists");
-  EXPECT_EQ(read_back(path), "{\"ok\":true}\n") << "an existing file is left alone";
+  EXPECT_EQ(test::file_text(path), "{\"ok\":true}\n") << "an existing file is left alone";
   EXPECT_EQ(write_whole_file(path, "replaced\n", false), "");
-  EXPECT_EQ(read_back(path), "replaced\n");
+  EXPECT_EQ(test::file_text(path), "replaced\n");
   EXPECT_EQ(write_whole_file(dir + "/no/such/dir/x", "x", false), "No such file or directory");
   std::filesystem::remove_all(dir);
 }

@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include "daemon/reload.h"
@@ -17,12 +16,7 @@
 namespace armctl {
 namespace daemon_reload_test {
 
-std::string shipped_sim_text() {
-  std::ifstream in(test::source_path("config/sim.yaml"));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string shipped_sim_text() { return test::file_text(test::source_path("config/sim.yaml")); }
 
 // The shipped text with one line's value replaced ("  Ki: [8.0, 8.0]" -> with).
 std::string with_line(std::string text, const std::string& starts, const std::string& with) {
@@ -31,6 +25,11 @@ std::string with_line(std::string text, const std::string& starts, const std::st
   const auto end = text.find('\n', at);
   return text.replace(at, end - at, with);
 }
+
+// A trajectory file: the lemniscate of config/trajectories/, endless.
+constexpr const char* kFigureEight =
+    "trajectory:\n  kind: lemniscate\n  lemniscate: {centre_m: [0.11, 0.11], width_m: 0.08, "
+    "height_m: 0.04, period_s: 4}\n";
 
 class DaemonReloadTest : public ::testing::Test {
  protected:
@@ -50,6 +49,14 @@ class DaemonReloadTest : public ::testing::Test {
     std::string path = dir_ + "/" + name;
     std::ofstream(path) << text;
     return path;
+  }
+  // The figure-eight file written and read as `armctl start --trajectory` has the daemon read it.
+  TrajectoryOverride figure_eight_override() {
+    const std::string path = write("fig8.yaml", kFigureEight);
+    std::string error;
+    std::optional<TrajectoryOverride> t = read_trajectory_override(path, error);
+    EXPECT_TRUE(t) << error;
+    return t.value_or(TrajectoryOverride{path, ""});
   }
   void run_ticks(int n) {
     for (int i = 0; i < n; ++i) core_->tick(k_++, rec_);
@@ -243,20 +250,13 @@ TEST_F(DaemonReloadTest, EachInfeasibleTrajectoryIsRefusedAtReloadAndChangesNoth
   EXPECT_EQ(slot.active().trajectory.kind, TrajectoryKind::kCircle);
 }
 
-// A trajectory file: the lemniscate of config/trajectories/, endless.
-constexpr const char* kFigureEight =
-    "trajectory:\n  kind: lemniscate\n  lemniscate: {centre_m: [0.11, 0.11], width_m: 0.08, "
-    "height_m: 0.04, period_s: 4}\n";
-
 TEST_F(DaemonReloadTest, StartTrajectoryIsInForceAcrossReloadsUntilTheConfigsOwnIsAsked) {
   // start --trajectory in Ready: the file's section replaces the configuration's circle.
   ASSERT_EQ(core_->state(), LoopState::kReady);
   ConfigSlot slot(running_);
-  const std::string fig8 = write("fig8.yaml", kFigureEight);
-  std::string error;
-  const std::optional<TrajectoryOverride> t = read_trajectory_override(fig8, error);
-  ASSERT_TRUE(t) << error;
-  ASSERT_EQ(slot.set_trajectory(&*t, *core_, ticking_hooks()), std::nullopt);
+  const TrajectoryOverride t = figure_eight_override();
+  const std::string& fig8 = t.path;
+  ASSERT_EQ(slot.set_trajectory(&t, *core_, ticking_hooks()), std::nullopt);
   EXPECT_EQ(slot.active().trajectory.kind, TrajectoryKind::kLemniscate);
   EXPECT_EQ(slot.active().trajectory_source, fig8);
   EXPECT_EQ(slot.active().source_path, running_->source_path) << "the config file is the same";
@@ -311,11 +311,8 @@ TEST_F(DaemonReloadTest, ANewTrajectoryWhileTheArmMovesIsRefused) {
   run_ticks(5);
   ASSERT_EQ(core_->state(), LoopState::kRunning);
   ConfigSlot slot(running_);
-  const std::string fig8 = write("fig8.yaml", kFigureEight);
-  std::string error;
-  const std::optional<TrajectoryOverride> t = read_trajectory_override(fig8, error);
-  ASSERT_TRUE(t) << error;
-  const std::optional<std::string> reply = slot.set_trajectory(&*t, *core_, ticking_hooks());
+  const TrajectoryOverride t = figure_eight_override();
+  const std::optional<std::string> reply = slot.set_trajectory(&t, *core_, ticking_hooks());
   ASSERT_TRUE(reply);
   EXPECT_NE(reply->find("while the arm moves"), std::string::npos) << *reply;
   EXPECT_EQ(&slot.active(), running_.get());

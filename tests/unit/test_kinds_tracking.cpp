@@ -12,9 +12,7 @@
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <optional>
-#include <sstream>
 #include <string>
 
 #include "config/config.h"
@@ -23,13 +21,6 @@
 
 namespace armctl {
 namespace kinds_tracking_test {
-
-std::string file_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 struct KindCase {
   const char* file;  // in config/trajectories/; "" = the configuration's own circle
@@ -46,8 +37,8 @@ std::optional<Config> case_config(const KindCase& k) {
     r = load_config(sim);
   } else {
     const std::string path = test::source_path(std::string("config/trajectories/") + k.file);
-    const TrajectoryOverride t{path, file_text(path)};
-    r = parse_config(file_text(sim), sim, {}, &t);
+    const TrajectoryOverride t{path, test::file_text(path)};
+    r = parse_config(test::file_text(sim), sim, {}, &t);
   }
   EXPECT_TRUE(r.config) << (r.errors.empty() ? "" : r.errors.front());
   if (!r.config) return std::nullopt;

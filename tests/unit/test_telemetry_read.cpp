@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "analysis/run_metrics.h"
 #include "analysis/telemetry_read.h"
 #include "runtime/telemetry_csv.h"
 
@@ -139,10 +141,26 @@ TEST(TelemetryRead, AFileWithoutARequiredColumnIsRefusedNamingIt) {
 
 TEST(TelemetryRead, AnyOtherColumnMayBeMissingAndLeavesItsFieldAtItsDefault) {
   const std::vector<std::string> defaults = written_cells(TickRecord{});
-  for (const std::string column :
-       {"fault", "config_version", "config_applied", "q1", "q2", "ec_true", "det_j", "omega_d1",
-        "omega_d2", "theta1", "theta2", "xi1", "xi2", "qd1", "qd2", "qdot_est1", "qdot_est2",
-        "wake_latency_us", "exec_us"}) {
+  for (const std::string column : {"fault",
+                                   "config_version",
+                                   "config_applied",
+                                   "q1",
+                                   "q2",
+                                   "ec_true",
+                                   "det_j",
+                                   "omega_d1",
+                                   "omega_d2",
+                                   "theta1",
+                                   "theta2",
+                                   "xi1",
+                                   "xi2",
+                                   "qd1",
+                                   "qd2",
+                                   "qdot_est1",
+                                   "qdot_est2",
+                                   "etrack",
+                                   "wake_latency_us",
+                                   "exec_us"}) {
     const bool timing = column == "wake_latency_us" || column == "exec_us";
     // Where the row holds other than the default, and the default is expected once the column
     // is gone: the column, or both timing columns (without both, neither is read).
@@ -161,9 +179,33 @@ TEST(TelemetryRead, AnyOtherColumnMayBeMissingAndLeavesItsFieldAtItsDefault) {
     std::istringstream in(csv.text());
     const Telemetry t = parse_telemetry_csv(in, "run.csv");
     EXPECT_EQ(t.has_timing, !timing) << column;
+    EXPECT_EQ(t.has_tracking, column != std::string("etrack")) << column;
     ASSERT_EQ(t.rows.size(), 1u) << column;
     EXPECT_EQ(written_cells(t.rows[0]), want) << "without " << column;
   }
+}
+
+// A file written before the etrack column existed: its tracking error is unknown (NaN, "n/a" in
+// the report), not the 0 its rows were read with.
+TEST(TelemetryRead, WithoutTheEtrackColumnTheTrackingErrorIsUnknownNotZero) {
+  CsvCells csv(csv_of(3));
+  for (std::size_t line = 1; line <= 3; ++line) csv.set(line, "etrack", "0.002");
+  RunMetricsOptions opt;
+  opt.settle_s = 0.0;
+  std::istringstream with(csv.text());
+  const Telemetry t = parse_telemetry_csv(with, "run.csv");
+  ASSERT_TRUE(t.has_tracking);
+  opt.tracking_column = t.has_tracking;
+  EXPECT_DOUBLE_EQ(compute_run_metrics(t.rows, opt).track_max_m, 0.002);
+  csv.erase("etrack");
+  std::istringstream without(csv.text());
+  const Telemetry old = parse_telemetry_csv(without, "run.csv");
+  ASSERT_FALSE(old.has_tracking);
+  opt.tracking_column = old.has_tracking;
+  const RunMetrics m = compute_run_metrics(old.rows, opt);
+  EXPECT_TRUE(std::isnan(m.track_max_m)) << m.track_max_m;
+  EXPECT_TRUE(std::isnan(m.track_rms_m)) << m.track_rms_m;
+  EXPECT_EQ(m.contour_samples, 3u) << "the other figures are computed as before";
 }
 
 TEST(TelemetryRead, ALoneTimingColumnIsNotRead) {

@@ -107,6 +107,7 @@ std::vector<Run> load_runs(const ReportFlags& f, const ReportOptions& o) {
     r.label = unique_label(f, labels, i, used);
     RunMetricsOptions mo = o.metrics;
     mo.timing_columns = r.tel.has_timing;
+    mo.tracking_column = r.tel.has_tracking;
     r.m = compute_run_metrics(r.tel.rows, mo);
     if (i < summaries.size() && !summaries[i].empty()) r.summary = read_summary(summaries[i]);
   }
