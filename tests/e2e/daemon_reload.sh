@@ -33,8 +33,8 @@ tick1=$(echo "$out" | awk '{print $6}')
 [ "$hash1" != "$hash0" ] || fail "hash did not change"
 [ "$(get '["config_hash"]')" = "$hash1" ] || fail "status shows another hash"
 [ "$(get '["config_version"]')" = 2 ] || fail "config_version is not 2"
-[ "$(get '["gains"]["Ki"]')" = "[12, 12]" ] || fail "Ki not in force: $(get '["gains"]')"
-[ "$(get '["gains"]["Ko"]')" = "[10, 8]" ] || fail "Ko not in force"
+[ "$(get '["gains"]["Ki"]')" = "[12.0, 12.0]" ] || fail "Ki not in force: $(get '["gains"]')"
+[ "$(get '["gains"]["Ko"]')" = "[10.0, 8.0]" ] || fail "Ko not in force"
 
 # 2. An invalid file: every error reported, nothing changes.
 sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [-1, 0.8]/' -e 's/^  radius_m: 0.05/  radius_m: fifty/' \
@@ -65,7 +65,7 @@ after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["c
 sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [10.0, 10.0]/' "$WORK/original.yaml" >"$CFG"
 kill -HUP "$DPID"
 wait_until 30 status_is 's["config_version"] == 3' || fail "SIGHUP did not reload"
-[ "$(get '["gains"]["Ki"]')" = "[10, 10]" ] || fail "SIGHUP gains not in force"
+[ "$(get '["gains"]["Ki"]')" = "[10.0, 10.0]" ] || fail "SIGHUP gains not in force"
 
 # 5. 100 reloads, valid and invalid alternating.
 cp "$WORK/original.yaml" "$WORK/good.yaml"
@@ -143,7 +143,7 @@ sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [9.0, 9.0]/' -e 's/^  reload_on_change: 
   "$WORK/original.yaml" >"$CFG.new"
 mv "$CFG.new" "$CFG"
 wait_until 30 status_is 's["config_version"] == 2' || fail "writing the file did not reload it"
-[ "$(get '["gains"]["Ki"]')" = "[9, 9]" ] || fail "watch: gains not in force"
+[ "$(get '["gains"]["Ki"]')" = "[9.0, 9.0]" ] || fail "watch: gains not in force"
 sed -i -e 's/^    Ki: \[9.0, 9.0\]/    Ki: [9.0, -9.0]/' "$CFG"
 # The daemon reloads after 200 ms of quiet and logs the refusal: wait for that log line (the
 # reload has then been tried), then nothing may have changed.

@@ -23,7 +23,7 @@ DPID=$!
 wait_until 60 answering || fail "armctld did not answer on $SOCK"
 sleep 0.5
 [ "$(field '["state"]')" = Ready ] || fail "autostart false: state is not Ready"
-[ "$(field '["u"]')" = "[0, 0]" ] || fail "Ready but u = $(field '["u"]')"
+[ "$(field '["u"]')" = "[0.0, 0.0]" ] || fail "Ready but u = $(field '["u"]')"
 if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Ready was accepted"; fi
 "$BIN/armctl" start --socket "$SOCK" >/dev/null || fail "armctl start failed"
 # On a failure, which fault and what the daemon logged about it.

@@ -46,8 +46,12 @@ done
 [ "$(field '["state"]')" = Ready ] || fail "a refused start moved the arm: $(field '["state"]')"
 echo "ok: start --trajectory reads no file its client could not read"
 
-# The lemniscate: validated, put in force, approached, run.
-LEM=$(realpath "$SRC/config/trajectories/lemniscate.yaml")  # as the client sends it
+# The lemniscate: validated, put in force, approached, run. The shipped file's three laps (12 s)
+# can end, on a loaded machine, before the checks below that need it Running are done (seen under
+# stress-ng beside a full CI run), so the run is the same file with 100 laps.
+sed -e 's/^  laps: 3$/  laps: 100/' "$SRC/config/trajectories/lemniscate.yaml" >"$WORK/lemniscate.yaml"
+grep -q "^  laps: 100$" "$WORK/lemniscate.yaml" || fail "could not give the lemniscate 100 laps"
+LEM=$(realpath "$WORK/lemniscate.yaml")  # as the client sends it
 out=$(ctl start --trajectory "$LEM") || fail "start --trajectory lemniscate.yaml: $out"
 grep -q "^start: ok (trajectory lemniscate from $LEM, config [0-9a-f]\{16\})$" <<<"$out" ||
   fail "start reply: $out"
@@ -61,7 +65,7 @@ grep -q "cannot start in state Running" <<<"$out" || fail "start while Running: 
 sed -e 's/^    Ki: \[8.0, 8.0\].*/    Ki: [9.0, 9.0]/' "$WORK/rig.yaml" >"$WORK/gains.yaml"
 out=$(ctl reload "$WORK/gains.yaml") || fail "gain reload while running the lemniscate: $out"
 [ "$(field '["trajectory"]')" = lemniscate ] || fail "a reload replaced the started trajectory"
-[ "$(field '["gains"]["Ki"]')" = "[9, 9]" ] || fail "the reload's gains: $(field '["gains"]')"
+[ "$(field '["gains"]["Ki"]')" = "[9.0, 9.0]" ] || fail "the reload's gains: $(field '["gains"]')"
 echo "ok: the lemniscate from its own file runs, and stays across a gain reload"
 
 ctl stop >/dev/null || fail "armctl stop failed"

@@ -50,12 +50,22 @@ std::string socket_path_from(const ClientFlags& f) {
   return kDefaultSocket;
 }
 
-// A reply's value as text: a string as it is, anything else as JSON writes it ("-": absent).
-template <class Json>
+// A value as a person reads it: a string as is, a real number to 9 significant digits (the JSON
+// carries every digit of the double), anything else as its JSON text.
+std::string human_text(const Json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_float()) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.9g", v.get<double>());
+    return buf;
+  }
+  return v.dump();
+}
+
+// A reply's member as text ("-": absent).
 std::string text_of(const Json& s, const char* key) {
   const auto it = s.find(key);
-  if (it == s.end()) return "-";
-  return it->is_string() ? it->template get<std::string>() : it->dump();
+  return it == s.end() ? "-" : human_text(*it);
 }
 
 void print_human_status(const nlohmann::ordered_json& s) {
@@ -63,7 +73,7 @@ void print_human_status(const nlohmann::ordered_json& s) {
   const auto pair = [&](const char* k) {
     const auto it = s.find(k);
     if (it == s.end() || !it->is_array() || it->size() != 2) return std::string("-");
-    return "[" + (*it)[0].dump() + ", " + (*it)[1].dump() + "]";
+    return "[" + human_text((*it)[0]) + ", " + human_text((*it)[1]) + "]";
   };
   const auto timing = [&](const char* k) {
     const auto it = s.find(k);
@@ -94,7 +104,8 @@ void print_human_status(const nlohmann::ordered_json& s) {
     std::printf("gains       ");
     for (const auto& [key, value] : g->items()) {
       if (value.is_array() && value.size() == 2)
-        std::printf(" %s=[%s, %s]", key.c_str(), value[0].dump().c_str(), value[1].dump().c_str());
+        std::printf(" %s=[%s, %s]", key.c_str(), human_text(value[0]).c_str(),
+                    human_text(value[1]).c_str());
     }
     std::printf("\n");
   }
