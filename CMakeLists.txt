@@ -196,6 +196,7 @@ armctl_room(armctl_alloc_hook runtime/alloc/alloc_hook.h src/runtime/alloc/alloc
 add_library(armctl_daemon STATIC
   src/daemon/backends.cpp src/daemon/commands.cpp src/daemon/config_watch.cpp
   src/daemon/control_server.cpp src/daemon/daemon.cpp src/daemon/daemon_files.cpp
+  src/daemon/daemon_requests.cpp src/daemon/stream_server.cpp
   src/daemon/daemon_log.cpp src/daemon/loop_events.cpp src/daemon/loop_thread.cpp
   src/daemon/peer_access.cpp src/daemon/reload.cpp src/daemon/run_text.cpp
   src/daemon/signals.cpp src/daemon/status.cpp)

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "protocol/protocol.h"
 #include "runtime/control_core.h"
 
 namespace armctl {

@@ -273,7 +273,24 @@ void ControlServer::accept_clients(Clock::time_point now) {
   }
 }
 
-void ControlServer::answer(const Handler& handle) {
+bool ControlServer::try_hand_over(Client& c, const Request& r, const HandOver& hand_over) {
+  const std::string refusal = hand_over ? hand_over(c.fd, c.peer, r, c.out)
+                                        : std::string("subscribe is not served on this socket");
+  if (!refusal.empty()) {
+    c.out += error_response(refusal) + "\n";
+    spdlog::warn("control socket: subscribe refused: {} (PID {})", printable(refusal), c.peer.pid);
+    return false;
+  }
+  spdlog::info("control socket: a telemetry stream for PID {}", c.peer.pid);
+  // The descriptor is the stream's now: forgotten here, not closed; what the client pipelined
+  // after its subscribe is never answered (the connection carries the stream only).
+  c.fd = -1;
+  c.queued.clear();
+  ++handed_over_;
+  return true;
+}
+
+void ControlServer::answer(const Handler& handle, const HandOver& hand_over) {
   const Clock::time_point deadline = Clock::now() + limits_.work_budget;
   bool any = true;
   while (any) {
@@ -294,7 +311,11 @@ void ControlServer::answer(const Handler& handle) {
       } else {
         std::string err;
         const std::optional<Request> req = parse_request(item.line, err);
-        c.out += (req ? handle(*req, c.peer) : error_response(err)) + "\n";
+        if (req && req->command == RequestCommand::kSubscribe) {
+          (void)try_hand_over(c, *req, hand_over);
+        } else {
+          c.out += (req ? handle(*req, c.peer) : error_response(err)) + "\n";
+        }
         if (!req) spdlog::warn("control socket: bad request: {}", printable(err));
       }
       if (Clock::now() >= deadline) {
@@ -341,7 +362,7 @@ void ControlServer::expire(Client& c, Clock::time_point now) {
 }
 
 void ControlServer::service(const std::vector<pollfd>& fds, std::size_t first,
-                            const Handler& handle) {
+                            const Handler& handle, const HandOver& hand_over) {
   const Clock::time_point now = Clock::now();
   // The clients as they were when add_pollfds() ran: fds[first + 1 + i] is clients_[i].
   for (std::size_t i = 0; i < clients_.size() && first + 1 + i < fds.size(); ++i) {
@@ -352,7 +373,7 @@ void ControlServer::service(const std::vector<pollfd>& fds, std::size_t first,
     if (rev & POLLNVAL) drop(c, "");
   }
   if (first < fds.size() && (fds[first].revents & POLLIN)) accept_clients(now);
-  answer(handle);
+  answer(handle, hand_over);
   for (Client& c : clients_) {
     write_to(c, now);
     expire(c, now);

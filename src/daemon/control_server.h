@@ -50,6 +50,11 @@ struct PeerCredentials {
 class ControlServer {
  public:
   using Handler = std::function<std::string(const Request&, const PeerCredentials&)>;
+  // A subscribe request's connection (non-blocking), its unread replies so far in
+  // pending_output: "" once the connection is no longer this server's (pending_output taken),
+  // or the refusal, answered as an error reply (the connection stays a control connection).
+  using HandOver = std::function<std::string(int fd, const PeerCredentials& peer, const Request& r,
+                                             std::string& pending_output)>;
   using Clock = std::chrono::steady_clock;
 
   explicit ControlServer(const ControlServerLimits& limits = {}) : limits_(limits) {}
@@ -69,12 +74,16 @@ class ControlServer {
   // The descriptors to poll, appended to fds; service() takes the same vector back.
   void add_pollfds(std::vector<pollfd>& fds) const;
   // After poll(): reads, accepts, answers (within the budget), writes, expires clients.
-  // fds[first...] are the entries add_pollfds() appended.
-  void service(const std::vector<pollfd>& fds, std::size_t first, const Handler& handle);
+  // fds[first...] are the entries add_pollfds() appended. A subscribe request goes to
+  // hand_over (refused when there is none); every other request to handle.
+  void service(const std::vector<pollfd>& fds, std::size_t first, const Handler& handle,
+               const HandOver& hand_over = {});
   // Requests read but not yet answered: the caller polls with a zero timeout.
   [[nodiscard]] bool has_queued_work() const noexcept;
   [[nodiscard]] std::size_t clients() const noexcept { return clients_.size(); }
   [[nodiscard]] std::uint64_t dropped_clients() const noexcept { return dropped_; }
+  // Connections that became telemetry streams.
+  [[nodiscard]] std::uint64_t handed_over() const noexcept { return handed_over_; }
 
  private:
   struct Client {
@@ -92,7 +101,9 @@ class ControlServer {
   void accept_clients(Clock::time_point now);
   void drop(Client& c, const std::string& why);
   void read_from(Client& c, Clock::time_point now);
-  void answer(const Handler& handle);
+  void answer(const Handler& handle, const HandOver& hand_over);
+  // A subscribe request: true if the connection went to hand_over.
+  bool try_hand_over(Client& c, const Request& r, const HandOver& hand_over);
   void write_to(Client& c, Clock::time_point now);
   void expire(Client& c, Clock::time_point now);
   [[nodiscard]] bool wants_input(const Client& c) const noexcept;
@@ -106,6 +117,7 @@ class ControlServer {
   std::vector<Client> clients_;
   std::size_t next_turn_ = 0;  // round-robin: the client served first next time
   std::uint64_t dropped_ = 0;
+  std::uint64_t handed_over_ = 0;
 };
 
 }  // namespace armctl

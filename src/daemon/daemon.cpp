@@ -23,6 +23,7 @@
 #include "daemon/control_server.h"
 #include "daemon/daemon_files.h"
 #include "daemon/daemon_log.h"
+#include "daemon/daemon_process.h"
 #include "daemon/loop_events.h"
 #include "daemon/loop_thread.h"
 #include "daemon/peer_access.h"
@@ -43,201 +44,7 @@
 
 namespace armctl {
 
-namespace {
-
-constexpr std::size_t kTelemetryCapacity = 1u << 15;  // 32 s of ticks at 1 kHz
-constexpr std::size_t kEventCapacity = 256;
-constexpr std::size_t kHeapPrefault = 64u << 20;
-constexpr std::size_t kStackPrefault = 256u << 10;
-constexpr double kSettleS = 2.0;  // contouring statistics skip the first 2 s, as simulate does
-
-double elapsed_s(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-class Daemon {
- public:
-  Daemon(const DaemonOptions& opts, std::shared_ptr<const Config> cfg)
-      : opts_(opts), config_(std::move(cfg)) {}
-  int run();
-
- private:
-  // run() in four parts: before the loop (signals, CPUs, logging, the HAL, real-time set-up,
-  // telemetry, the socket, the core); the loop thread's start; the supervisor's event loop
-  // until exit; the orderly end (0 V, the summary). Each returns the exit status (0: go on).
-  int set_up();     // the process: signals, CPUs, logging, the HAL, real-time set-up
-  int set_up_io();  // telemetry, the black box, the control socket, the core
-  int start_loop();
-  int supervise();
-  int finish(int exit_code);
-  std::string handle(const Request& r, const PeerCredentials& peer);
-  std::string status_json();
-  // peer: the client asking (null for SIGHUP and inotify), whose reads are checked.
-  std::string reload(const std::string& file, const PeerCredentials* peer = nullptr);
-  // start --trajectory: the error reply, or nullopt once the loop runs the new trajectory.
-  std::optional<std::string> set_trajectory(const std::string& file, const PeerCredentials& peer);
-  ReloadHooks reload_hooks(const PeerCredentials* peer);
-  // The file a reload applied is the daemon's configuration file from now on.
-  void follow_config_file(const std::string& old_path);
-  // Waits until the loop has taken what was handed to it (taken() true); false after a bounded
-  // time.
-  bool wait_for_loop(const std::function<bool()>& taken) const;
-  void drain_events();
-  // A black box the writer has just written: its status and config beside it, and a log line.
-  void finish_black_box();
-  void live_line();
-  void shutdown_loop();
-  // Every wake-up: SIGTERM/SIGINT end the run; any number of SIGHUPs make one reload.
-  void handle_signals();
-  void watch_config();
-
-  DaemonOptions opts_;
-  std::shared_ptr<spdlog::logger> log_;  // see start_daemon_logging
-  ConfigSlot config_;                    // in force, and a reload's until the loop takes it
-  std::unique_ptr<Hal> hal_;
-  std::unique_ptr<ControlCore> core_;
-  MonotonicClock clock_;
-  std::unique_ptr<SpscRing<TickRecord>> telemetry_ring_;
-  std::unique_ptr<SpscRing<LoopEvent>> events_;
-  std::unique_ptr<PeriodicLoop> loop_;
-  std::unique_ptr<TelemetryWriter> writer_;
-  LoopThread loop_thread_;  // after loop_: joined before loop_ goes
-  CpuPlan cpus_;            // the loop's CPU and everyone else's
-  ControlServer server_;
-  UniqueFd signal_fd_;
-  ConfigWatch watch_;        // run.reload_on_change: the config file's directory
-  UniqueFd dma_latency_fd_;  // /dev/cpu_dma_latency, held open while the daemon runs
-  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
-  std::string telemetry_path_;
-  bool exiting_ = false;
-  bool telemetry_error_logged_ = false;
-  bool rt_ok_ = true;  // every real-time step so far succeeded
-  std::uint64_t black_boxes_seen_ = 0;
-  std::string black_box_file_;
-  LoopState last_logged_state_ = LoopState::kReady;
-};
-
-std::string Daemon::status_json() {
-  StatusView v;
-  read_loop_status(*core_, *loop_, *writer_, v);
-  v.uptime_s = elapsed_s(started_);
-  v.telemetry_file = telemetry_path_;
-  v.blackbox_file = black_box_file_;
-  v.blackboxes = black_boxes_seen_;
-  v.loop_allocations = loop_thread_.allocations();
-  v.loop_page_faults = loop_thread_.page_faults();
-  v.heap_in_use_bytes = mallinfo2().uordblks;  // glibc's, on this thread
-  v.cpus = cpus_;
-  v.hal = hal_->name();
-  v.config = &config_.active();
-  v.started_config_file = opts_.config_path;
-  v.settle_s = kSettleS;
-  return armctl::status_json(v);
-}
-
-ReloadHooks Daemon::reload_hooks(const PeerCredentials* peer) {
-  ReloadHooks hooks{[this] {
-                      TickRecord at_validation;
-                      return loop_->last_record(at_validation) ? at_validation.tick
-                                                               : std::uint64_t{0};
-                    },
-                    [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
-                    [this](const std::string& old_path) { follow_config_file(old_path); },
-                    {}};
-  if (peer != nullptr) {
-    // A trajectory file the configuration names is read only if the client could read it.
-    const PeerCredentials who = *peer;
-    hooks.read_options.referenced_file_refusal = [who](const std::string& path) {
-      return peer_read_refusal(who, path);
-    };
-  }
-  return hooks;
-}
-
-std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
-  return config_.reload(file, *core_, reload_hooks(peer));
-}
-
-std::optional<std::string> Daemon::set_trajectory(const std::string& file,
-                                                  const PeerCredentials& peer) {
-  if (file.empty()) return config_.set_trajectory(nullptr, *core_, reload_hooks(&peer));
-  // As a reload's FILE: read only if the client could read it itself (peer_access.h).
-  if (const std::string refusal = peer_read_refusal(peer, file); !refusal.empty()) {
-    spdlog::warn("start refused: {} (PID {})", refusal, peer.pid);
-    return error_response(refusal);
-  }
-  std::string error;
-  const std::optional<TrajectoryOverride> t = read_trajectory_override(file, error);
-  if (!t) return error_response(error);
-  return config_.set_trajectory(&*t, *core_, reload_hooks(&peer));
-}
-
-void Daemon::follow_config_file(const std::string& old_path) {
-  // Defined: SIGHUP, `armctl reload` without a file and run.reload_on_change all follow it.
-  const Config& cfg = config_.active();
-  spdlog::info("config file is now {} (was {}); SIGHUP and run.reload_on_change follow it",
-               printable(cfg.source_path), printable(old_path));
-  watch_.stop();
-  if (cfg.run.reload_on_change) watch_config();
-}
-
-bool Daemon::wait_for_loop(const std::function<bool()>& taken) const {
-  // A tick normally comes within a period; a loaded machine or a sanitizer build may take far
-  // longer. A stalled loop is a fault of its own (loop.stall_limit_ms), so the wait is bounded.
-  const double limit_s = std::max(1.0, 100.0 * config_.active().loop.period_s);
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::microseconds(static_cast<std::int64_t>(limit_s * 1e6));
-  while (!taken()) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::microseconds(100));
-  }
-  return true;
-}
-
-std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
-  if (r.cmd == "status") return status_json();
-  if (r.cmd == "reload") {
-    // The daemon may read what the client cannot, and a reload's errors quote the file: a
-    // client's FILE is read only if the client could read it itself (peer_access.h).
-    if (!r.file.empty()) {
-      if (const std::string refusal = peer_read_refusal(peer, r.file); !refusal.empty()) {
-        spdlog::warn("reload refused: {} (PID {})", refusal, peer.pid);
-        return error_response(refusal);
-      }
-    }
-    return reload(r.file, &peer);
-  }
-  const CommandCheck c = check_command(r.cmd, core_->state());
-  if (!c.refusal.empty()) return error_response(c.refusal);
-  if (r.trajectory) {
-    // The new trajectory is in force before the start that runs it (the loop takes both in
-    // order; a refused start leaves it in force, at 0 V or holding).
-    if (std::optional<std::string> refused = set_trajectory(*r.trajectory, peer)) return *refused;
-  }
-  const std::uint32_t refusals = core_->last_start_refusal().count;
-  if (c.command != Command::kNone) core_->command(c.command);
-  // The loop takes a command at its next tick. Wait for that, so that the next request,
-  // pipelined or not, sees the state this one left: `start` then `stop` in one write stops the
-  // arm it started.
-  (void)wait_for_loop([&] { return !core_->command_pending(); });
-  if (c.command == Command::kStart) {
-    // The loop checks the approach from the measured posture before it moves; a refusal left
-    // the arm where it was (0 V in Ready).
-    if (const StartRefusal refusal = core_->last_start_refusal(); refusal.count != refusals) {
-      spdlog::warn("{}", describe(refusal));
-      return error_response(describe(refusal));
-    }
-  }
-  spdlog::info("command {} accepted", r.cmd);
-  Json reply{{"ok", true}, {"command", r.cmd}};
-  if (c.command == Command::kStart) {
-    const Config& cfg = config_.active();
-    reply["trajectory"] = to_string(cfg.trajectory.kind);
-    reply["trajectory_file"] = cfg.trajectory_source;
-    reply["config_hash"] = cfg.hash;
-  }
-  return json_text(reply);
-}
+namespace daemon_detail {
 
 void Daemon::drain_events() {
   LoopEvent ev;
@@ -339,6 +146,7 @@ void Daemon::shutdown_loop() {
   loop_thread_.join();
   drain_events();
   writer_->stop();
+  stream_->stop("the daemon is stopping");
   finish_black_box();  // one the last drain wrote
 }
 
@@ -425,7 +233,13 @@ int Daemon::set_up_io() {
   loop_ = std::make_unique<PeriodicLoop>(
       *core_, clock_, period_ns, cfg.loop.overrun_limit, *telemetry_ring_, *events_,
       static_cast<std::int64_t>(std::llround(cfg.loop.stall_limit_ms * 1e6)));
+  // The live stream's feed holds 8 s of ticks at 1 kHz: the stream thread drains it every
+  // StreamLimits::poll_interval.
+  stream_feed_ = std::make_unique<SpscRing<TickRecord>>(kStreamFeedCapacity);
+  stream_ = std::make_unique<StreamServer>(*stream_feed_, cfg.loop.period_s);
+  writer_->set_tap(stream_feed_.get(), &stream_->wanted());
   writer_->start();
+  stream_->start();
   return 0;
 }
 
@@ -442,6 +256,7 @@ int Daemon::start_loop() {
     loop_thread_.join();
     disarm_last_resort();
     writer_->stop();
+    stream_->stop("the daemon is stopping");
     server_.close();
     spdlog::shutdown();
     return 2;
@@ -478,9 +293,11 @@ int Daemon::supervise() {
       spdlog::info("reload: {}", reload(""));
     }
     if (!exiting_) {
-      server_.service(fds, 2, [this](const Request& r, const PeerCredentials& peer) {
-        return handle(r, peer);
-      });
+      server_.service(
+          fds, 2, [this](const Request& r, const PeerCredentials& peer) { return handle(r, peer); },
+          [this](int fd, const PeerCredentials& peer, const Request& r, std::string& pending) {
+            return hand_over(fd, peer, r, pending);
+          });
     }
     config_.finish(*core_);
     drain_events();
@@ -550,7 +367,7 @@ int Daemon::finish(int exit_code) {
   return exit_code;
 }
 
-}  // namespace
+}  // namespace daemon_detail
 
 int run_daemon(const DaemonOptions& opts) {
   ConfigResult res = load_config(opts.config_path);
@@ -562,7 +379,7 @@ int run_daemon(const DaemonOptions& opts) {
     for (const auto& e : host) std::fprintf(stderr, "%s\n", e.c_str());
     return 2;
   }
-  Daemon d(opts, res.config);
+  daemon_detail::Daemon d(opts, res.config);
   return d.run();
 }
 

@@ -54,6 +54,26 @@ void read_loop_status(const ControlCore& core, const PeriodicLoop& loop,
 
 std::string gains_json(const ControllerConfig& c) { return json_text(gains_object(c)); }
 
+namespace {
+
+Json stream_json(const StatusView& v) {
+  Json subscribers = Json::array();
+  for (const SubscriberStats& s : v.stream.subscribers) {
+    subscribers.push_back({{"pid", s.pid},
+                           {"uid", s.uid},
+                           {"rate_hz", s.rate_hz},
+                           {"columns", s.columns},
+                           {"frames_sent", s.frames_sent},
+                           {"frames_dropped", s.frames_dropped}});
+  }
+  return Json{{"subscribers", subscribers},
+              {"subscriptions", v.stream.subscriptions},
+              {"closed_slow", v.stream.closed_slow},
+              {"feed_dropped", v.stream_feed_dropped}};
+}
+
+}  // namespace
+
 std::string status_json(const StatusView& v) {
   const TickRecord& r = v.record;
   const Config& c = *v.config;
@@ -109,6 +129,7 @@ std::string status_json(const StatusView& v) {
       {"track_max_m", v.track_max_m},
       {"track_rms_m", v.track_rms_m},
       {"settle_s", v.settle_s},
+      {"stream", stream_json(v)},
   };
   if (!v.have_record) o["note"] = "no tick has run yet";
   return json_text(o);

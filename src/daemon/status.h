@@ -8,6 +8,7 @@
 #include <string>
 
 #include "config/config.h"
+#include "daemon/stream_server.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
 #include "runtime/histogram.h"
@@ -47,6 +48,8 @@ struct StatusView {
   double contour_true_pp_m = 0.0;                  // of the true position (sim) [m]
   double track_max_m = 0.0, track_rms_m = 0.0;     // |y_d - y| after settle_s [m]
   double settle_s = 0.0;                           // contouring statistics skip this [s]
+  StreamStats stream;                              // the live telemetry stream's subscribers
+  std::uint64_t stream_feed_dropped = 0;           // records the stream's feed lost (all)
 };
 
 // The fields of v that the core, the loop and the telemetry writer hold, read now (the latest

@@ -1,13 +1,15 @@
 #include "protocol/protocol.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "protocol/json.h"
+#include "runtime/telemetry_columns.h"
 
 namespace armctl {
 
@@ -111,9 +113,9 @@ std::string library_reason(const nlohmann::detail::exception& ex) {
 }
 
 // Reads one request object (RFC 8259, strictly: nlohmann's SAX parser) and hands each
-// top-level member to `member(key, string value or nullopt)` once its value is complete, so
-// that a malformed value is reported before its field name is judged. Values below the top
-// level are checked by the parser and dropped.
+// top-level member to `member(key, RequestValue)` once its value is complete, so that a
+// malformed value is reported before its field name is judged. A string, a number or an array
+// of strings is passed on; anything else is checked by the parser and passed as kOther.
 template <typename Member>
 class RequestSax final : public nlohmann::json_sax<nlohmann::json> {
  public:
@@ -122,22 +124,32 @@ class RequestSax final : public nlohmann::json_sax<nlohmann::json> {
 
   bool null() override { return scalar(); }
   bool boolean(bool /*value*/) override { return scalar(); }
-  bool number_integer(number_integer_t /*value*/) override { return scalar(); }
-  bool number_unsigned(number_unsigned_t /*value*/) override { return scalar(); }
-  bool number_float(number_float_t /*value*/, const string_t& /*text*/) override {
-    return scalar();
+  bool number_integer(number_integer_t value) override {
+    return number(static_cast<double>(value));
+  }
+  bool number_unsigned(number_unsigned_t value) override {
+    return number(static_cast<double>(value));
+  }
+  bool number_float(number_float_t value, const string_t& /*text*/) override {
+    return number(value);
   }
   bool string(string_t& value) override {
     if (!room_for_a_value()) return false;
-    return level_ != 1 || member_(key_, std::optional<std::string>(std::move(value)));
+    if (level_ == 2 && in_array_) {
+      value_.strings.push_back(std::move(value));
+      return true;
+    }
+    if (level_ != 1) return true;
+    value_ = {RequestValue::Kind::kString, std::move(value), 0.0, {}};
+    return pass();
   }
   bool binary(binary_t& /*value*/) override { return scalar(); }  // never from JSON text
   bool key(string_t& value) override {
     if (level_ == 1) key_ = std::move(value);
     return true;
   }
-  bool start_object(std::size_t /*elements*/) override { return open(); }
-  bool start_array(std::size_t /*elements*/) override { return open(); }
+  bool start_object(std::size_t /*elements*/) override { return open(false); }
+  bool start_array(std::size_t /*elements*/) override { return open(true); }
   bool end_object() override { return close(); }
   bool end_array() override { return close(); }
   bool parse_error(std::size_t position, const std::string& /*last_token*/,
@@ -153,108 +165,228 @@ class RequestSax final : public nlohmann::json_sax<nlohmann::json> {
              ": nested too deeply";
     return false;
   }
+  // A value that is no string inside a member's array makes the member kOther.
+  bool not_a_string() {
+    if (level_ == 2) in_array_ = false;
+    return true;
+  }
   bool scalar() {
     if (!room_for_a_value()) return false;
-    return level_ != 1 || member_(key_, std::nullopt);
+    if (level_ != 1) return not_a_string();
+    value_ = {};
+    return pass();
   }
-  bool open() {
+  bool number(double v) {
+    if (!room_for_a_value()) return false;
+    if (level_ != 1) return not_a_string();
+    value_ = {RequestValue::Kind::kNumber, {}, v, {}};
+    return pass();
+  }
+  bool open(bool array) {
     if (level_ > 0 && !room_for_a_value()) return false;
+    if (level_ == 1) {
+      value_ = {};
+      in_array_ = array;
+    } else if (level_ == 2) {
+      in_array_ = false;
+    }
     ++level_;
     return true;
   }
   bool close() {
     --level_;
-    return level_ != 1 || member_(key_, std::nullopt);  // a member's object or array ended
+    if (level_ != 1) return true;
+    // A member's object or array ended.
+    if (in_array_) value_.kind = RequestValue::Kind::kStringArray;
+    in_array_ = false;
+    return pass();
   }
+  bool pass() { return member_(key_, std::move(value_)); }
 
   std::string_view text_;
   Member& member_;
   std::string& error_;
   std::size_t level_ = 0;  // containers open around the event
   std::string key_;        // the top-level member being read
+  RequestValue value_;     // its value, as far as read
+  bool in_array_ = false;  // the member is an array holding only strings so far
 };
+
+constexpr RequestCommand kRequestCommands[] = {
+    RequestCommand::kStatus,    RequestCommand::kStart,      RequestCommand::kStop,
+    RequestCommand::kRelease,   RequestCommand::kClearFault, RequestCommand::kReload,
+    RequestCommand::kSubscribe,
+};
+
+std::string known_commands() {
+  std::string out;
+  for (const RequestCommand c : kRequestCommands)
+    out += (out.empty() ? "" : ", ") + std::string(to_string(c));
+  return out;
+}
+
+// The request's fields, a bit each (RequestBuilder::seen_).
+constexpr const char* kFields[] = {"cmd", "file", "trajectory", "columns", "rate_hz"};
+
+std::string known_fields() {
+  std::string out;
+  for (const char* f : kFields) out += (out.empty() ? "" : ", ") + std::string(f);
+  return out;
+}
+
+// "" or why the column names cannot be a subscription's.
+std::string read_columns(const std::vector<std::string>& names, std::vector<std::size_t>& out) {
+  if (names.empty()) return "field 'columns' is empty (leave it out for every column)";
+  for (const std::string& name : names) {
+    std::size_t found = kTelemetryColumnCount;
+    for (std::size_t i = 0; i < kTelemetryColumnCount; ++i) {
+      if (kTelemetryColumns[i].name == name) found = i;
+    }
+    if (found == kTelemetryColumnCount) {
+      return "field 'columns': no telemetry column '" + name + "' (README, \"Telemetry columns\")";
+    }
+    if (std::find(out.begin(), out.end(), found) != out.end()) {
+      return "field 'columns' names '" + name + "' twice";
+    }
+    out.push_back(found);
+  }
+  return "";
+}
 
 }  // namespace
 
-std::optional<Request> parse_request(std::string_view line, std::string& error) {
-  error.clear();
-  if (line.size() > kMaxRequestBytes) {
-    error = "request longer than 4096 bytes";
-    return std::nullopt;
+const char* to_string(RequestCommand c) noexcept {
+  switch (c) {
+    case RequestCommand::kStatus:
+      return "status";
+    case RequestCommand::kStart:
+      return "start";
+    case RequestCommand::kStop:
+      return "stop";
+    case RequestCommand::kRelease:
+      return "release";
+    case RequestCommand::kClearFault:
+      return "clear-fault";
+    case RequestCommand::kReload:
+      return "reload";
+    case RequestCommand::kSubscribe:
+      return "subscribe";
   }
-  std::size_t first = line.find_first_not_of(" \t\r");
-  if (first == std::string_view::npos || line[first] != '{') {
-    error = "expected a JSON object like {\"cmd\":\"status\"}";
-    return std::nullopt;
+  return "?";
+}
+
+bool RequestBuilder::take(const std::string& key, RequestValue value, std::string& error) {
+  std::size_t field = std::size(kFields);
+  for (std::size_t i = 0; i < std::size(kFields); ++i) {
+    if (key == kFields[i]) field = i;
   }
-  for (const char c : line) {
-    if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r') {
-      error = "control characters in request";
-      return std::nullopt;
-    }
+  if (field == std::size(kFields)) {
+    error = "unknown field '" + key + "' (known: " + known_fields() + ")";
+    return false;
   }
-  if (!is_utf8(line)) {
-    error = "request is not valid UTF-8";
-    return std::nullopt;
+  const bool is_columns = key == "columns", is_rate = key == "rate_hz";
+  const RequestValue::Kind want = is_columns ? RequestValue::Kind::kStringArray
+                                  : is_rate  ? RequestValue::Kind::kNumber
+                                             : RequestValue::Kind::kString;
+  if (value.kind != want) {
+    error = "field '" + key + "' must be " +
+            (is_columns ? "an array of column names"
+             : is_rate  ? "a number"
+                        : "a string");
+    return false;
   }
-  Request req;
-  bool have_cmd = false, have_file = false, have_trajectory = false;
-  auto member = [&](const std::string& key, const std::optional<std::string>& value) {
-    if (key != "cmd" && key != "file" && key != "trajectory") {
-      error = "unknown field '" + key + "' (known: cmd, file, trajectory)";
-      return false;
-    }
-    if (!value) {
-      error = "field '" + key + "' must be a string";
-      return false;
-    }
-    bool& seen = key == "cmd" ? have_cmd : key == "file" ? have_file : have_trajectory;
-    if (seen) {
-      error = "field '" + key + "' given twice";
-      return false;
-    }
-    seen = true;
-    if (key == "cmd") {
-      req.cmd = *value;
-    } else if (key == "file") {
-      req.file = *value;
-    } else {
-      req.trajectory = *value;
-    }
-    return true;
-  };
-  RequestSax<decltype(member)> sax(line, member, error);
-  if (!nlohmann::json::sax_parse(line, &sax)) return std::nullopt;
-  static const std::set<std::string> kCommands{"status",  "start",       "stop",
-                                               "release", "clear-fault", "reload"};
-  if (req.cmd.empty()) {
+  if (seen_ & (1u << field)) {
+    error = "field '" + key + "' given twice";
+    return false;
+  }
+  seen_ |= 1u << field;
+  if (key == "cmd") {
+    cmd_ = std::move(value.text);
+  } else if (key == "file") {
+    req_.file = std::move(value.text);
+  } else if (key == "trajectory") {
+    req_.trajectory = std::move(value.text);
+  } else if (is_columns) {
+    error = read_columns(value.strings, req_.columns);
+    return error.empty();
+  } else {
+    req_.rate_hz = value.number;
+  }
+  return true;
+}
+
+std::optional<Request> RequestBuilder::finish(std::string& error) {
+  if (!(seen_ & 1u)) {
     error = "missing field 'cmd'";
     return std::nullopt;
   }
-  if (!kCommands.count(req.cmd)) {
-    error = "unknown command '" + req.cmd +
-            "' (known: status, start, stop, release, clear-fault, reload)";
+  bool known = false;
+  for (const RequestCommand c : kRequestCommands) {
+    if (cmd_ == to_string(c)) {
+      req_.command = c;
+      known = true;
+    }
+  }
+  if (!known) {
+    error = "unknown command '" + cmd_ + "' (known: " + known_commands() + ")";
     return std::nullopt;
   }
-  if (req.file.find('\0') != std::string::npos) {
+  if (req_.file.find('\0') != std::string::npos) {
     error = "field 'file' holds a NUL character";  // "\u0000": no path can
     return std::nullopt;
   }
-  if (!req.file.empty() && req.cmd != "reload") {
+  if (!req_.file.empty() && req_.command != RequestCommand::kReload) {
     error = "field 'file' is only for reload";
     return std::nullopt;
   }
-  if (req.trajectory) {
-    if (req.cmd != "start") {
+  if (req_.trajectory) {
+    if (req_.command != RequestCommand::kStart) {
       error = "field 'trajectory' is only for start";
       return std::nullopt;
     }
-    if (req.trajectory->find('\0') != std::string::npos) {
+    if (req_.trajectory->find('\0') != std::string::npos) {
       error = "field 'trajectory' holds a NUL character";
       return std::nullopt;
     }
   }
-  return req;
+  const bool stream_fields = (seen_ & (3u << 3)) != 0;
+  if (stream_fields && req_.command != RequestCommand::kSubscribe) {
+    error = std::string("field '") + ((seen_ & (1u << 3)) ? "columns" : "rate_hz") +
+            "' is only for subscribe";
+    return std::nullopt;
+  }
+  if (!(req_.rate_hz > 0.0) || !std::isfinite(req_.rate_hz)) {
+    error = "field 'rate_hz' must be a positive number of Hz";
+    return std::nullopt;
+  }
+  return std::move(req_);
+}
+
+std::string request_text_refusal(std::string_view line) {
+  if (line.size() > kMaxRequestBytes) return "request longer than 4096 bytes";
+  const std::size_t first = line.find_first_not_of(" \t\r");
+  if (first == std::string_view::npos || line[first] != '{') {
+    return "expected a JSON object like {\"cmd\":\"status\"}";
+  }
+  for (const char c : line) {
+    if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r') {
+      return "control characters in request";
+    }
+  }
+  if (!is_utf8(line)) return "request is not valid UTF-8";
+  return "";
+}
+
+std::optional<Request> parse_request(std::string_view line, std::string& error) {
+  error = request_text_refusal(line);
+  if (!error.empty()) return std::nullopt;
+  RequestBuilder builder;
+  auto member = [&](const std::string& key, RequestValue value) {
+    return builder.take(key, std::move(value), error);
+  };
+  RequestSax<decltype(member)> sax(line, member, error);
+  if (!nlohmann::json::sax_parse(line, &sax)) return std::nullopt;
+  return builder.finish(error);
 }
 
 std::string error_response(std::string_view message) {

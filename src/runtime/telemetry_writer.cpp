@@ -174,8 +174,10 @@ void TelemetryWriter::drain() {
     stream_header_pending_ = false;
   }
   TickRecord r;
+  const bool tap = tap_ != nullptr && tap_wanted_->load(std::memory_order_acquire);
   while (ring_.pop(r)) {
     stats_.add(r);
+    if (tap && !tap_->push(r)) tap_dropped_.fetch_add(1, std::memory_order_relaxed);
     // Every n-th tick, and always the ticks where something happened (a state change, a
     // configuration swap), so that decimation never hides an event.
     const bool event = r.config_applied || r.state != prev_state_;

@@ -47,6 +47,16 @@ class TelemetryWriter {
 
   // Before start(): allocates the black box's buffer.
   void set_black_box(const BlackBoxOptions& options);
+  // Before start(): every record drained is also pushed into tap while *wanted is true (the
+  // live stream's feed: the loop's ring has one consumer, this thread). A full tap drops the
+  // record, counted in tap_dropped().
+  void set_tap(SpscRing<TickRecord>* tap, const std::atomic<bool>* wanted) noexcept {
+    tap_ = tap;
+    tap_wanted_ = wanted;
+  }
+  [[nodiscard]] std::uint64_t tap_dropped() const noexcept {
+    return tap_dropped_.load(std::memory_order_relaxed);
+  }
   void start();
   // Drains what is left, flushes and closes the file, joins the thread.
   void stop();
@@ -134,6 +144,9 @@ class TelemetryWriter {
   std::atomic<double> pp_{0.0}, rms_{0.0}, umax_{0.0}, true_pp_{0.0};
   std::atomic<double> track_max_{0.0}, track_rms_{0.0};
   LoopState prev_state_ = LoopState::kReady;
+  SpscRing<TickRecord>* tap_ = nullptr;
+  const std::atomic<bool>* tap_wanted_ = nullptr;
+  std::atomic<std::uint64_t> tap_dropped_{0};
   BlackBoxOptions box_options_;
   std::vector<TickRecord> box_;  // a ring: box_next_ % size() is the oldest once full
   std::uint64_t box_next_ = 0;

@@ -1,6 +1,7 @@
 #include "fuzz/fuzz_targets.h"
 
 #include <algorithm>
+#include <cmath>
 #include <exception>
 #include <sstream>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "fuzz/request_oracle.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
+#include "runtime/telemetry_columns.h"
 
 // The unit suite builds this file beside its own (a unity build): helpers in the anonymous
 // namespace carry an fz_ prefix so that they cannot collide with a test file's.
@@ -141,7 +143,8 @@ std::string fz_check_error_response(const std::string& message) {
 }
 
 bool fz_known_command(const std::string& cmd) {
-  for (const char* c : {"status", "start", "stop", "release", "clear-fault", "reload"}) {
+  for (const char* c :
+       {"status", "start", "stop", "release", "clear-fault", "reload", "subscribe"}) {
     if (cmd == c) return true;
   }
   return false;
@@ -222,37 +225,54 @@ std::string fuzz_request(const std::uint8_t* data, std::size_t size) {
       oracle_error.rfind(malformed, 0) != 0) {
     return "parse_request says '" + error + "' where the oracle says '" + oracle_error + "'";
   }
-  if (req &&
-      (req->cmd != want->cmd || req->file != want->file || req->trajectory != want->trajectory)) {
-    return "parse_request and the oracle read different requests";
-  }
+  if (req && *req != *want) return "parse_request and the oracle read different requests";
   if (!req) {
     if (error.empty()) return "parse_request refused the request without an error";
     return fz_check_error_response(error);
   }
   if (!error.empty()) return "parse_request accepted the request and set an error: " + error;
   if (size > kMaxRequestBytes) return "accepted a request longer than kMaxRequestBytes";
-  if (!fz_known_command(req->cmd)) return "accepted an unknown command '" + req->cmd + "'";
-  if (!req->file.empty() && req->cmd != "reload") return "accepted a file for " + req->cmd;
+  const std::string cmd = to_string(req->command);
+  if (!fz_known_command(cmd)) return "accepted an unknown command '" + cmd + "'";
+  if (!req->file.empty() && req->command != RequestCommand::kReload) {
+    return "accepted a file for " + cmd;
+  }
   if (req->file.find('\0') != std::string::npos) return "accepted a file name with a NUL";
-  if (req->trajectory && req->cmd != "start") return "accepted a trajectory for " + req->cmd;
+  if (req->trajectory && req->command != RequestCommand::kStart) {
+    return "accepted a trajectory for " + cmd;
+  }
+  if (req->command != RequestCommand::kSubscribe &&
+      (!req->columns.empty() || req->rate_hz != kDefaultStreamRateHz)) {
+    return "accepted stream fields for " + cmd;
+  }
+  if (!(req->rate_hz > 0.0) || !std::isfinite(req->rate_hz))
+    return "accepted a rate that is no rate";
+  for (std::size_t i = 0; i < req->columns.size(); ++i) {
+    if (req->columns[i] >= kTelemetryColumnCount) return "accepted a column out of the table";
+    for (std::size_t j = 0; j < i; ++j) {
+      if (req->columns[j] == req->columns[i]) return "accepted a column twice";
+    }
+  }
   if (req->trajectory && req->trajectory->find('\0') != std::string::npos) {
     return "accepted a trajectory file name with a NUL";
   }
   // The client encodes a request with nlohmann (client_cmd.cpp): that text must mean the same
   // request to the daemon, or a file name would be reloaded as another one.
-  Json o{{"cmd", req->cmd}};
+  Json o{{"cmd", cmd}};
   if (!req->file.empty()) o["file"] = req->file;
   if (req->trajectory) o["trajectory"] = *req->trajectory;
+  if (req->command == RequestCommand::kSubscribe) {
+    Json names = Json::array();
+    for (const std::size_t c : req->columns) names.push_back(kTelemetryColumns[c].name);
+    if (!names.empty()) o["columns"] = names;
+    o["rate_hz"] = req->rate_hz;
+  }
   const std::string encoded = json_text(o);
   if (encoded.size() <= kMaxRequestBytes) {
     std::string error2;
     const std::optional<Request> again = parse_request(encoded, error2);
     if (!again) return "the client's encoding " + encoded + " of an accepted request: " + error2;
-    if (again->cmd != req->cmd || again->file != req->file ||
-        again->trajectory != req->trajectory) {
-      return "the client's encoding " + encoded + " parses to another request";
-    }
+    if (*again != *req) return "the client's encoding " + encoded + " parses to another request";
   }
   return "";
 }

@@ -5,10 +5,11 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdlib>
 #include <optional>
-#include <set>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "protocol/protocol.h"
 
@@ -56,9 +57,9 @@ class JsonObjectReader {
  public:
   explicit JsonObjectReader(std::string_view text) : s_(text) {}
 
-  // Calls member(key, string value or nullopt for a non-string value) for each member, in
-  // order. False with `error` set on malformed text, or as soon as member() refuses one (it
-  // sets `error` itself).
+  // Calls member(key, value) for each member, in order: a string, a number or an array of
+  // strings is read, any other value checked and passed as kOther. False with `error` set on
+  // malformed text, or as soon as member() refuses one (it sets `error` itself).
   template <typename Member>
   bool read(Member&& member, std::string& error) {
     skip_ws();
@@ -73,14 +74,16 @@ class JsonObjectReader {
       skip_ws();
       if (!eat(':')) return fail("expected ':' after the field name", error);
       skip_ws();
-      std::optional<std::string> value;
+      RequestValue value;
       if (peek() == '"') {
-        value.emplace();
-        if (!string(*value, error)) return false;
-      } else if (!skip_value(0, error)) {
-        return false;
+        value.kind = RequestValue::Kind::kString;
+        if (!string(value.text, error)) return false;
+      } else {
+        const std::size_t from = i_;
+        if (!skip_value(0, error)) return false;
+        classify(s_.substr(from, i_ - from), value);
       }
-      if (!member(key, value)) return false;
+      if (!member(key, std::move(value))) return false;
       skip_ws();
       if (eat('}')) return end(error);
       if (!eat(',')) return fail("expected ',' or '}'", error);
@@ -89,6 +92,33 @@ class JsonObjectReader {
 
  private:
   static constexpr int kMaxDepth = 32;
+
+  // A value read well by skip_value: a number, an array holding strings only, or other.
+  static void classify(std::string_view text, RequestValue& value) {
+    const char c = text.front();
+    if (c == '-' || (c >= '0' && c <= '9')) {
+      value.kind = RequestValue::Kind::kNumber;
+      value.number = std::strtod(std::string(text).c_str(), nullptr);
+    } else if (c == '[' && JsonObjectReader(text).string_array(value.strings)) {
+      value.kind = RequestValue::Kind::kStringArray;
+    }
+  }
+  // At a well-formed array: true if its elements are all strings (decoded into out).
+  bool string_array(std::vector<std::string>& out) {
+    std::string ignored;
+    ++i_;
+    skip_ws();
+    if (eat(']')) return true;
+    for (;;) {
+      skip_ws();
+      if (peek() != '"') return false;
+      out.emplace_back();
+      if (!string(out.back(), ignored)) return false;
+      skip_ws();
+      if (eat(']')) return true;
+      if (!eat(',')) return false;
+    }
+  }
 
   [[nodiscard]] char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
   bool eat(char c) {
@@ -290,65 +320,15 @@ inline std::optional<Request> parse_request(std::string_view line, std::string& 
     error = "request is not valid UTF-8";
     return std::nullopt;
   }
-  Request req;
-  bool have_cmd = false, have_file = false, have_trajectory = false;
+  // What the members mean is the protocol's own (RequestBuilder): the oracle is for the reading.
+  RequestBuilder builder;
   const bool taken = JsonObjectReader(line).read(
-      [&](const std::string& key, const std::optional<std::string>& value) {
-        if (key != "cmd" && key != "file" && key != "trajectory") {
-          error = "unknown field '" + key + "' (known: cmd, file, trajectory)";
-          return false;
-        }
-        if (!value) {
-          error = "field '" + key + "' must be a string";
-          return false;
-        }
-        bool& seen = key == "cmd" ? have_cmd : key == "file" ? have_file : have_trajectory;
-        if (seen) {
-          error = "field '" + key + "' given twice";
-          return false;
-        }
-        seen = true;
-        if (key == "cmd") {
-          req.cmd = *value;
-        } else if (key == "file") {
-          req.file = *value;
-        } else {
-          req.trajectory = *value;
-        }
-        return true;
+      [&](const std::string& key, RequestValue value) {
+        return builder.take(key, std::move(value), error);
       },
       error);
   if (!taken) return std::nullopt;
-  static const std::set<std::string> kCommands{"status",  "start",       "stop",
-                                               "release", "clear-fault", "reload"};
-  if (req.cmd.empty()) {
-    error = "missing field 'cmd'";
-    return std::nullopt;
-  }
-  if (!kCommands.count(req.cmd)) {
-    error = "unknown command '" + req.cmd +
-            "' (known: status, start, stop, release, clear-fault, reload)";
-    return std::nullopt;
-  }
-  if (req.file.find('\0') != std::string::npos) {
-    error = "field 'file' holds a NUL character";  // "\u0000": no path can
-    return std::nullopt;
-  }
-  if (!req.file.empty() && req.cmd != "reload") {
-    error = "field 'file' is only for reload";
-    return std::nullopt;
-  }
-  if (req.trajectory) {
-    if (req.cmd != "start") {
-      error = "field 'trajectory' is only for start";
-      return std::nullopt;
-    }
-    if (req.trajectory->find('\0') != std::string::npos) {
-      error = "field 'trajectory' holds a NUL character";
-      return std::nullopt;
-    }
-  }
-  return req;
+  return builder.finish(error);
 }
 
 }  // namespace armctl::fuzz::oracle

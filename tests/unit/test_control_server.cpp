@@ -59,8 +59,8 @@ class ControlServerTest : public ::testing::Test {
       server.add_pollfds(fds);
       (void)poll(fds.data(), fds.size(), server.has_queued_work() ? 0 : 5);
       server.service(fds, 0, [this](const Request& r, const PeerCredentials&) {
-        handled_.push_back(r.cmd);
-        return std::string("{\"ok\":true,\"cmd\":\"") + r.cmd + "\"}";
+        handled_.push_back(to_string(r.command));
+        return std::string("{\"ok\":true,\"cmd\":\"") + to_string(r.command) + "\"}";
       });
       if (done()) return true;
     } while (std::chrono::steady_clock::now() < until);

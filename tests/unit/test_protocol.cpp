@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "protocol/protocol.h"
+#include "runtime/telemetry_columns.h"
 
 namespace armctl {
 namespace {
@@ -66,11 +67,11 @@ TEST(ParseRequest, AcceptsJsonWithEscapesInAnyOrder) {
   std::string error;
   auto r = parse_request(R"({"cmd":"status"})", error);
   ASSERT_TRUE(r) << error;
-  EXPECT_EQ(r->cmd, "status");
+  EXPECT_EQ(r->command, RequestCommand::kStatus);
   r = parse_request(R"( { "file" : "/a b/\u00e9\ud83d\ude00\\\"\/.yaml" , "cmd" : "reload" } )",
                     error);
   ASSERT_TRUE(r) << error;
-  EXPECT_EQ(r->cmd, "reload");
+  EXPECT_EQ(r->command, RequestCommand::kReload);
   EXPECT_EQ(r->file, "/a b/\xc3\xa9\xf0\x9f\x98\x80\\\"/.yaml");
   EXPECT_EQ(error, "");
 }
@@ -108,7 +109,7 @@ TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
   EXPECT_EQ(refusal(R"({"cmd":5})"), "field 'cmd' must be a string");
   EXPECT_EQ(refusal(R"({"cmd":{"a":1}})"), "field 'cmd' must be a string");
   EXPECT_EQ(refusal(R"({"cmd":"status","x":[1,-2.5e3,true,null,{"a":[]}]})"),
-            "unknown field 'x' (known: cmd, file, trajectory)");
+            "unknown field 'x' (known: cmd, file, trajectory, columns, rate_hz)");
   // A malformed value is reported before its field name is judged.
   malformed_at(R"({"x":[1,})", 9, "parsing value");
   // Nesting is bounded: a deep value is refused, never recursed into without end. 34 levels
@@ -116,7 +117,7 @@ TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
   EXPECT_EQ(refusal(R"({"x":)" + std::string(100, '[') + std::string(100, ']') + "}"),
             "malformed JSON at column 39: nested too deeply");
   EXPECT_EQ(refusal(R"({"x":)" + std::string(33, '[') + std::string(33, ']') + "}"),
-            "unknown field 'x' (known: cmd, file, trajectory)");
+            "unknown field 'x' (known: cmd, file, trajectory, columns, rate_hz)");
   EXPECT_EQ(refusal(R"({"x":)" + std::string(33, '[') + "7" + std::string(33, ']') + "}"),
             "malformed JSON at column 39: nested too deeply");
   EXPECT_EQ(refusal(R"({"x":)" + std::string(32, '[') + R"({"k":1})" + std::string(32, ']') + "}"),
@@ -147,6 +148,55 @@ TEST(ParseRequest, StartTakesATrajectoryFieldThatNoOtherCommandTakes) {
   EXPECT_EQ(error, "field 'trajectory' given twice");
   EXPECT_FALSE(parse_request(R"({"cmd":"start","trajectory":1})", error));
   EXPECT_EQ(error, "field 'trajectory' must be a string");
+}
+
+// subscribe: columns by name (each once, all when absent) and a rate; neither for any other
+// command. Both are read once here, into column indices and a number.
+TEST(ParseRequest, SubscribeTakesColumnsByNameAndARate) {
+  const auto refusal = [](const std::string& line) {
+    std::string error;
+    EXPECT_FALSE(parse_request(line, error)) << line;
+    return error;
+  };
+  std::string error;
+  auto r = parse_request(R"({"cmd":"subscribe"})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->command, RequestCommand::kSubscribe);
+  EXPECT_TRUE(r->columns.empty());
+  EXPECT_EQ(r->rate_hz, kDefaultStreamRateHz);
+  r = parse_request(R"({"rate_hz":250,"cmd":"subscribe","columns":["ec","y1","state"]})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->rate_hz, 250.0);
+  ASSERT_EQ(r->columns.size(), 3u);
+  EXPECT_EQ(kTelemetryColumns[r->columns[0]].name, "ec");
+  EXPECT_EQ(kTelemetryColumns[r->columns[1]].name, "y1");
+  EXPECT_EQ(kTelemetryColumns[r->columns[2]].name, "state");
+  r = parse_request(R"({"cmd":"subscribe","rate_hz":0.5e1})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_EQ(r->rate_hz, 5.0);
+
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","columns":["y1","nope"]})"),
+            "field 'columns': no telemetry column 'nope' (README, \"Telemetry columns\")");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","columns":["y1","y1"]})"),
+            "field 'columns' names 'y1' twice");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","columns":[]})"),
+            "field 'columns' is empty (leave it out for every column)");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","columns":"y1"})"),
+            "field 'columns' must be an array of column names");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","columns":["y1",2]})"),
+            "field 'columns' must be an array of column names");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","columns":[["y1"]]})"),
+            "field 'columns' must be an array of column names");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","rate_hz":"100"})"), "field 'rate_hz' must be a number");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","rate_hz":0})"),
+            "field 'rate_hz' must be a positive number of Hz");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","rate_hz":-3})"),
+            "field 'rate_hz' must be a positive number of Hz");
+  EXPECT_EQ(refusal(R"({"cmd":"subscribe","rate_hz":1,"rate_hz":2})"),
+            "field 'rate_hz' given twice");
+  EXPECT_EQ(refusal(R"({"cmd":"status","rate_hz":10})"), "field 'rate_hz' is only for subscribe");
+  EXPECT_EQ(refusal(R"({"cmd":"start","columns":["y1"]})"),
+            "field 'columns' is only for subscribe");
 }
 
 }  // namespace
