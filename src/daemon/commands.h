@@ -16,7 +16,7 @@ struct CommandCheck {
 
 // start from Ready or Holding; stop from Approaching or Running (then Holding); release from
 // Holding (the ramp to 0 V), or from Approaching, Running or Stopping (the controlled stop
-// first); clear-fault from Fault; any other name is kNone.
-[[nodiscard]] CommandCheck check_command(const std::string& cmd, LoopState s);
+// first); clear-fault from Fault; any other request (status, reload, subscribe) is kNone.
+[[nodiscard]] CommandCheck check_command(RequestCommand cmd, LoopState s);
 
 }  // namespace armctl

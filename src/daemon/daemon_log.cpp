@@ -67,7 +67,7 @@ RtStep housekeeping_step(const CpuPlan& cpus, int error) {
             "CPUs " + cpu_list_text(cpus.housekeeping) + ": " + std::strerror(error)};
   }
   return {"housekeeping affinity", true,
-          "supervisor, telemetry, logger on CPUs " + cpu_list_text(cpus.housekeeping) +
+          "supervisor, telemetry, stream, logger on CPUs " + cpu_list_text(cpus.housekeeping) +
               (cpus.shared ? " (the loop's CPU is the only one: shared)" : "")};
 }
 

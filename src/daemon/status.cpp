@@ -69,6 +69,8 @@ Json stream_json(const StatusView& v) {
   return Json{{"subscribers", subscribers},
               {"subscriptions", v.stream.subscriptions},
               {"closed_slow", v.stream.closed_slow},
+              {"frames_sent", v.stream.frames_sent},
+              {"frames_dropped", v.stream.frames_dropped},
               {"feed_dropped", v.stream_feed_dropped}};
 }
 

@@ -116,8 +116,13 @@ void StreamServer::stop(const std::string& reason) {
     thread_.join();
   }
   take_new();
-  feed_records();  // what the writer's last drain left
-  for (Subscriber& s : subscribers_) close_subscriber(s, reason);
+  while (feed_records(limits_.batch_records)) {  // what the writer's last drain left
+  }
+  for (Subscriber& s : subscribers_) {
+    close_subscriber(s, reason);
+    gone_sent_ += s.sent;
+    gone_dropped_ += s.dropped;
+  }
   subscribers_.clear();
   wanted_.store(false, std::memory_order_release);
   {
@@ -158,8 +163,8 @@ StreamStats StreamServer::stats() const {
 void StreamServer::body() {
   while (!stop_.load(std::memory_order_acquire)) {
     take_new();
-    feed_records();
-    poll_subscribers();
+    const bool more = feed_records(limits_.batch_records);
+    poll_subscribers(more ? std::chrono::milliseconds(0) : limits_.poll_interval);
     publish_stats();
   }
 }
@@ -178,7 +183,7 @@ bool StreamServer::append(Subscriber& s, const std::string& line, std::size_t li
   return true;
 }
 
-void StreamServer::feed_records() {
+bool StreamServer::feed_records(std::size_t max) {
   const std::size_t event_limit = limits_.max_pending_output + limits_.event_reserve;
   struct SharedFrame {
     const std::vector<std::size_t>* columns;
@@ -189,7 +194,8 @@ void StreamServer::feed_records() {
   // watch the same columns and keep up cost one formatting.
   std::vector<SharedFrame> frames;
   TickRecord r;
-  while (feed_.pop(r)) {
+  for (std::size_t n = 0; n < max; ++n) {
+    if (!feed_.pop(r)) return false;
     const bool state_changed = have_state_ && r.state != last_state_;
     const LoopState previous = last_state_;
     last_state_ = r.state;
@@ -218,6 +224,7 @@ void StreamServer::feed_records() {
       }
     }
   }
+  return feed_.size() > 0;
 }
 
 void StreamServer::send_to(Subscriber& s, std::chrono::steady_clock::time_point now) {
@@ -241,13 +248,13 @@ void StreamServer::send_to(Subscriber& s, std::chrono::steady_clock::time_point 
   }
 }
 
-void StreamServer::poll_subscribers() {
+void StreamServer::poll_subscribers(std::chrono::milliseconds timeout) {
   std::vector<pollfd> fds;
   fds.reserve(subscribers_.size());
   for (const Subscriber& s : subscribers_) {
     fds.push_back({s.fd.get(), static_cast<short>(POLLIN | (s.out.empty() ? 0 : POLLOUT)), 0});
   }
-  (void)poll(fds.data(), fds.size(), static_cast<int>(limits_.poll_interval.count()));
+  (void)poll(fds.data(), fds.size(), static_cast<int>(timeout.count()));
   const auto now = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < subscribers_.size(); ++i) {
     Subscriber& s = subscribers_[i];
@@ -267,7 +274,12 @@ void StreamServer::poll_subscribers() {
     if (s.fd.valid()) send_to(s, now);
   }
   const std::size_t before = subscribers_.size();
-  std::erase_if(subscribers_, [](const Subscriber& s) { return !s.fd.valid(); });
+  std::erase_if(subscribers_, [this](const Subscriber& s) {
+    if (s.fd.valid()) return false;
+    gone_sent_ += s.sent;
+    gone_dropped_ += s.dropped;
+    return true;
+  });
   if (subscribers_.size() != before) {
     const std::lock_guard<std::mutex> lock(mutex_);
     count_ -= before - subscribers_.size();
@@ -290,7 +302,11 @@ void StreamServer::close_subscriber(Subscriber& s, const std::string& end_reason
 void StreamServer::publish_stats() {
   const std::lock_guard<std::mutex> lock(mutex_);
   stats_.subscribers.clear();
+  stats_.frames_sent = gone_sent_;
+  stats_.frames_dropped = gone_dropped_;
   for (const Subscriber& s : subscribers_) {
+    stats_.frames_sent += s.sent;
+    stats_.frames_dropped += s.dropped;
     if (!s.fd.valid()) continue;
     stats_.subscribers.push_back(
         {s.peer.pid, s.peer.uid, s.plan.rate_hz, s.plan.columns.size(), s.sent, s.dropped});

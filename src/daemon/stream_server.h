@@ -32,6 +32,9 @@ struct StreamLimits {
   std::size_t event_reserve = 16u << 10;        // room past that kept for state/reload events
   std::chrono::milliseconds stalled_timeout{10000};
   std::chrono::milliseconds poll_interval{10};  // how often the feed is looked at
+  // Records formatted between two sends: a burst (the writer after a stall) goes out in
+  // pieces, not all into the buffers first.
+  std::size_t batch_records = 64;
 };
 
 // One subscriber, as status shows it.
@@ -48,6 +51,8 @@ struct StreamStats {
   std::vector<SubscriberStats> subscribers;
   std::uint64_t subscriptions = 0;  // accepted since start
   std::uint64_t closed_slow = 0;    // closed for taking nothing for stalled_timeout
+  // Frames sent and dropped over every subscription since start, the gone ones included.
+  std::uint64_t frames_sent = 0, frames_dropped = 0;
 };
 
 // A subscription's answer and what it sends (pure, for the tests).
@@ -99,9 +104,10 @@ class StreamServer {
 
   void body();
   void take_new();
-  void feed_records();
+  // Up to max records from the feed into the subscribers' buffers; true if more are waiting.
+  bool feed_records(std::size_t max);
   void send_to(Subscriber& s, std::chrono::steady_clock::time_point now);
-  void poll_subscribers();
+  void poll_subscribers(std::chrono::milliseconds timeout);
   void close_subscriber(Subscriber& s, const std::string& end_reason);
   void publish_stats();
   // Appends line to s's output if it fits within limit; false if it did not.
@@ -115,7 +121,8 @@ class StreamServer {
   std::atomic<bool> wanted_{false};
   LoopState last_state_ = LoopState::kReady;
   bool have_state_ = false;
-  std::vector<Subscriber> subscribers_;  // the stream thread's own
+  std::vector<Subscriber> subscribers_;             // the stream thread's own
+  std::uint64_t gone_sent_ = 0, gone_dropped_ = 0;  // of the subscribers closed so far
 
   mutable std::mutex mutex_;  // guards the three below (supervisor and stream thread)
   std::vector<Subscriber> incoming_;

@@ -65,7 +65,7 @@ for path in glob.glob(f"/proc/{pid}/task/*/status"):
     fields = dict(line.split(":\t", 1) for line in open(path).read().splitlines() if ":\t" in line)
     threads.append((fields["Name"].strip(), cpus(fields["Cpus_allowed_list"].strip())))
 names = sorted(n for n, _ in threads)
-for need in ("armctld", "armctl-loop", "armctl-telem", "armctl-log"):
+for need in ("armctld", "armctl-loop", "armctl-telem", "armctl-stream", "armctl-log"):
     assert need in names, f"no thread named {need}: {names}"
 loop = [c for n, c in threads if n == "armctl-loop"]
 assert len(loop) == 1, names
@@ -112,7 +112,7 @@ if [ "$n" -ge 2 ]; then
   others=$(cpu_list "$last" $allowed)
   start "$WORK/auto.yaml"
   check "$last" "$others" || fail "loop.cpu auto on CPUs $allowed"
-  logged "real-time: housekeeping affinity: ok (supervisor, telemetry, logger on CPUs $others)" ||
+  logged "real-time: housekeeping affinity: ok (supervisor, telemetry, stream, logger on CPUs $others)" ||
     fail "the housekeeping CPUs are not logged"
   stop
   # An explicit CPU (the first allowed one) keeps working, and is taken out of housekeeping.

@@ -58,10 +58,13 @@ class ControlServerTest : public ::testing::Test {
       fds.clear();
       server.add_pollfds(fds);
       (void)poll(fds.data(), fds.size(), server.has_queued_work() ? 0 : 5);
-      server.service(fds, 0, [this](const Request& r, const PeerCredentials&) {
-        handled_.push_back(to_string(r.command));
-        return std::string("{\"ok\":true,\"cmd\":\"") + to_string(r.command) + "\"}";
-      });
+      server.service(
+          fds, 0,
+          [this](const Request& r, const PeerCredentials&) {
+            handled_.push_back(to_string(r.command));
+            return std::string("{\"ok\":true,\"cmd\":\"") + to_string(r.command) + "\"}";
+          },
+          hand_over_);
       if (done()) return true;
     } while (std::chrono::steady_clock::now() < until);
     return false;
@@ -96,6 +99,7 @@ class ControlServerTest : public ::testing::Test {
   std::vector<int> clients_;
   std::vector<std::string> handled_;
   std::map<int, std::string> inbox_;
+  ControlServer::HandOver hand_over_;  // none: subscribe is refused
 };
 
 TEST_F(ControlServerTest, TheSocketHasItsModeWhateverTheUmask) {
@@ -271,6 +275,50 @@ TEST_F(ControlServerTest, AHalfClosedClientIsStillAnswered) {
   EXPECT_TRUE(pump_until(server, [&] { return server.clients() == 0; }));
   EXPECT_TRUE(got(c, "stop"));
   EXPECT_EQ(inbox_[c], "{\"ok\":true,\"cmd\":\"stop\"}\n");
+}
+
+// A subscribe request hands its connection over with the replies not yet sent; what the
+// client pipelined after it is never answered. A refused hand-over is an error reply, and the
+// connection stays a control connection.
+TEST_F(ControlServerTest, SubscribeHandsTheConnectionOverWithItsPendingReplies) {
+  ControlServer server;
+  std::string error;
+  ASSERT_TRUE(server.open(cfg_, error)) << error;
+  int taken_fd = -1;
+  std::string taken_pending;
+  double taken_rate = 0.0;
+  hand_over_ = [&](int fd, const PeerCredentials&, const Request& r, std::string& pending) {
+    taken_fd = fd;
+    taken_rate = r.rate_hz;
+    taken_pending = std::move(pending);
+    return std::string();
+  };
+  const int c = connect_client();
+  send_all(c, "{\"cmd\":\"status\"}\n{\"cmd\":\"subscribe\",\"rate_hz\":50}\n{\"cmd\":\"stop\"}\n");
+  ASSERT_TRUE(pump_until(server, [&] { return taken_fd >= 0; }));
+  EXPECT_EQ(taken_rate, 50.0);
+  EXPECT_EQ(taken_pending, "{\"ok\":true,\"cmd\":\"status\"}\n");
+  pump_until(
+      server, [] { return false; }, 50ms);
+  EXPECT_EQ(handled_, std::vector<std::string>{"status"}) << "stop came after the subscribe";
+  EXPECT_EQ(server.clients(), 0u);
+  EXPECT_EQ(server.handed_over(), 1u);
+  EXPECT_EQ(server.dropped_clients(), 0u);
+  // The descriptor is the taker's: still open, the same connection.
+  ASSERT_EQ(send(taken_fd, "hello\n", 6, MSG_NOSIGNAL), 6);
+  EXPECT_TRUE(got(c, "hello\n"));
+  close(taken_fd);
+
+  hand_over_ = [](int, const PeerCredentials&, const Request&, std::string&) {
+    return std::string("too many subscribers (16)");
+  };
+  const int d = connect_client();
+  send_all(d, "{\"cmd\":\"subscribe\"}\n{\"cmd\":\"status\"}\n");
+  ASSERT_TRUE(pump_until(server, [&] { return got(d, "\"cmd\":\"status\""); }));
+  EXPECT_NE(inbox_[d].find("{\"ok\":false,\"error\":\"too many subscribers (16)\"}\n"),
+            std::string::npos)
+      << inbox_[d];
+  EXPECT_EQ(server.handed_over(), 1u);
 }
 
 }  // namespace control_server_test

@@ -52,7 +52,7 @@ TEST(DaemonLog, HousekeepingStepNamesTheCpusOrTheError) {
   const RtStep ok = housekeeping_step(plan, 0);
   EXPECT_TRUE(ok.ok);
   EXPECT_EQ(ok.name, "housekeeping affinity");
-  EXPECT_EQ(ok.detail, "supervisor, telemetry, logger on CPUs 0");
+  EXPECT_EQ(ok.detail, "supervisor, telemetry, stream, logger on CPUs 0");
   plan.shared = true;
   EXPECT_NE(housekeeping_step(plan, 0).detail.find("(the loop's CPU is the only one: shared)"),
             std::string::npos);
