@@ -120,6 +120,7 @@ target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yam
 # (ring, writer, black box), the offline simulation.
 add_library(armctl_runtime STATIC
   src/runtime/control_core.cpp src/runtime/cpu_sets.cpp src/runtime/last_resort.cpp
+  src/runtime/tick_record.cpp
   src/runtime/offline_sim.cpp src/runtime/periodic_loop.cpp src/runtime/rt_setup.cpp
   src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp src/runtime/motion.cpp)
 armctl_room(armctl_runtime runtime src/runtime)
