@@ -166,12 +166,14 @@ add_library(armctl_cli STATIC src/programs/cli.cpp)
 armctl_room(armctl_cli programs/cli.h src/programs/cli.h)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
-# armctl's commands (client, simulate, report, tune), a library so that the unit tests reach
+# armctl's commands (client, stream, simulate, report, tune), a library so that the unit tests reach
 # them; the program is its main().
 include(GNUInstallDirs)
 add_library(armctl_commands STATIC
-  src/programs/armctl/client_cmd.cpp src/programs/armctl/simulate_cmd.cpp
-  src/programs/armctl/report_cmd.cpp src/programs/armctl/tune_cmd.cpp)
+  src/programs/armctl/client_cmd.cpp src/programs/armctl/control_socket.cpp
+  src/programs/armctl/simulate_cmd.cpp src/programs/armctl/report_cmd.cpp
+  src/programs/armctl/stream_cmd.cpp src/programs/armctl/stream_datagram.cpp
+  src/programs/armctl/tune_cmd.cpp)
 armctl_room(armctl_commands programs/armctl src/programs/armctl)
 target_link_libraries(armctl_commands PUBLIC armctl_cli
   PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_runtime

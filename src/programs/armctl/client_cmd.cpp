@@ -1,27 +1,19 @@
 #include "programs/armctl/client_cmd.h"
 
-#include <poll.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <unistd.h>
-
 #include <cerrno>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include "config/config.h"
+#include "programs/armctl/control_socket.h"
 #include "programs/cli.h"
 #include "protocol/json.h"
 
 namespace armctl {
 
 namespace {
-constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
-
 struct ClientFlags {
   std::optional<std::string> socket, config, file;
   std::optional<std::string> trajectory;  // start --trajectory FILE
@@ -37,17 +29,6 @@ std::string absolute_path(const std::string& file) {
   std::string out(abs);
   std::free(abs);
   return out;
-}
-
-std::string socket_path_from(const ClientFlags& f) {
-  if (f.socket) return *f.socket;
-  if (const auto& c = f.config) {
-    const ConfigResult r = load_config(*c);
-    if (!r.config) throw UsageError(r.errors.front());
-    return r.config->socket.path;
-  }
-  if (const char* env = std::getenv("ARMCTL_SOCKET")) return env;
-  return kDefaultSocket;
 }
 
 // A value as a person reads it: a string as is, a real number to 9 significant digits (the JSON
@@ -126,60 +107,8 @@ void print_human_status(const nlohmann::ordered_json& s) {
               get("etrack_m").c_str(), get("track_max_m").c_str(), get("track_rms_m").c_str(),
               get("settle_s").c_str());
 }
-}  // namespace
-
-std::string control_request(const std::string& socket_path, const std::string& request_line,
-                            int timeout_ms) {
-  const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  if (socket_path.size() >= sizeof(addr.sun_path)) {
-    close(fd);
-    throw UsageError(socket_path + ": socket path too long");
-  }
-  std::strncpy(addr.sun_path, socket_path.c_str(), sizeof(addr.sun_path) - 1);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    const int e = errno;
-    close(fd);
-    throw std::runtime_error("cannot connect to " + socket_path + ": " + std::strerror(e) +
-                             (e == ENOENT || e == ECONNREFUSED ? " (is armctld running?)"
-                              : e == EACCES ? " (is this user in the daemon's group?)"
-                                            : ""));
-  }
-  const std::string line = request_line + "\n";
-  if (send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) {
-    const int e = errno;
-    close(fd);
-    throw std::runtime_error("send to " + socket_path + ": " + std::strerror(e));
-  }
-  std::string reply;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  char buf[4096];
-  while (reply.find('\n') == std::string::npos) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          deadline - std::chrono::steady_clock::now())
-                          .count();
-    pollfd p{fd, POLLIN, 0};
-    if (left <= 0 || poll(&p, 1, static_cast<int>(left)) <= 0) {
-      close(fd);
-      throw std::runtime_error(socket_path + ": no reply from armctld within " +
-                               std::to_string(timeout_ms) + " ms");
-    }
-    const ssize_t n = recv(fd, buf, sizeof buf, 0);
-    if (n <= 0) break;
-    reply.append(buf, static_cast<std::size_t>(n));
-  }
-  close(fd);
-  const auto nl = reply.find('\n');
-  if (nl == std::string::npos) throw std::runtime_error(socket_path + ": connection closed");
-  return reply.substr(0, nl);
-}
-
-namespace {
-
 int client_command(const std::string& cmd, const ClientFlags& f) {
-  const std::string path = socket_path_from(f);
+  const std::string path = control_socket_path(f.socket, f.config);
   // stop --release is the daemon's release, which from a moving state stops first.
   Json req{{"cmd", cmd == "stop" && f.release ? std::string("release") : cmd}};
   if (f.file) req["file"] = absolute_path(*f.file);

@@ -8,11 +8,6 @@
 
 namespace armctl {
 
-// Sends one request line and returns the daemon's one-line JSON reply (throws on I/O errors
-// with a message naming the socket).
-[[nodiscard]] std::string control_request(const std::string& socket_path,
-                                          const std::string& request_line, int timeout_ms = 5000);
-
 // Adds status, start, stop, release, clear-fault and reload to the CLI. Exit status: 0 ok, 1 the
 // daemon refused, 2 usage or connection errors.
 std::vector<cli::Command> add_client_commands(CLI::App& parent);
