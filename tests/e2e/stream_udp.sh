@@ -69,15 +69,19 @@ for f in frames:
         assert isinstance(f.get(column), (int, float)), (column, f)
     assert "type" not in f, f
 assert len(frames) == sent == received, (len(frames), sent, received)
-# 2 s at 200 Hz; a loaded machine may start or stop a frame or two late, and the daemon counts
-# what it dropped for a slow reader.
-assert 340 <= len(frames) + dropped <= 460, (len(frames), dropped)
 steps = [b["time_s"] - a["time_s"] for a, b in zip(frames, frames[1:])]
 assert all(s > 0 for s in steps), "time_s does not increase"
-# Steps of 1/200 s (= decimation 5 x 1 ms), or multiples of it where the daemon dropped frames.
+# Steps of 1/200 s (decimation 5 x 1 ms), or a multiple of it where a frame is missing: one the
+# daemon dropped for a slow reader (counted), or one whose tick the loop skipped on a loaded
+# machine (its tick numbers follow the wall clock, a skipped period has no record).
 assert all(abs(s / 0.005 - round(s / 0.005)) < 1e-6 for s in steps), sorted(set(steps))[:5]
-assert sum(1 for s in steps if abs(s - 0.005) < 1e-9) >= len(steps) - 2 * dropped - 2, steps
-print(f"{len(frames)} frames, time_s {frames[0]['time_s']:.3f} .. {frames[-1]['time_s']:.3f} s")
+assert sum(1 for s in steps if abs(s - 0.005) < 1e-9) >= 0.9 * len(steps), steps
+# 2 s at 200 Hz of loop time (the stream starts and stops by the wall clock, which the loop's
+# ticks follow), and most of its frames there.
+span = round((frames[-1]["time_s"] - frames[0]["time_s"]) / 0.005) + 1
+assert 360 <= span <= 440, span
+assert len(frames) + dropped >= 0.9 * span, (len(frames), dropped, span)
+print(f"{len(frames)} frames ({dropped} dropped by the daemon) over {span} periods of 5 ms, time_s {frames[0]['time_s']:.3f} .. {frames[-1]['time_s']:.3f} s")
 PY
 
 # Without --udp: the reply and then the stream's lines, as the daemon sent them.

@@ -104,14 +104,16 @@ TEST(StreamDatagram, ADatagramOverPlotJugglersBufferIsNotSent) {
 }
 
 TEST(StreamDatagram, StreamLinesAreTyped) {
-  EXPECT_EQ(parse_stream_line(R"({"type":"frame","time_s":1.0})").type, StreamLineType::kFrame);
-  EXPECT_EQ(parse_stream_line(R"({"type":"state"})").type, StreamLineType::kState);
-  EXPECT_EQ(parse_stream_line(R"({"type":"reload"})").type, StreamLineType::kReload);
-  const StreamLine end = parse_stream_line(R"({"type":"end","reason":"too slow"})");
-  EXPECT_EQ(end.type, StreamLineType::kEnd);
-  EXPECT_EQ(end.members.value("reason", ""), "too slow");
-  EXPECT_EQ(parse_stream_line(R"({"ok":false,"error":"x"})").type, StreamLineType::kUnknown);
-  EXPECT_EQ(parse_stream_line("not json").type, StreamLineType::kUnknown);
+  const auto type_of = [](const char* line) { return stream_line_type(parse_stream_line(line)); };
+  EXPECT_EQ(type_of(R"({"type":"frame","time_s":1.0})"), StreamLineType::kFrame);
+  EXPECT_EQ(type_of(R"({"type":"state"})"), StreamLineType::kState);
+  EXPECT_EQ(type_of(R"({"type":"reload"})"), StreamLineType::kReload);
+  EXPECT_EQ(type_of(R"({"type":"end","reason":"too slow"})"), StreamLineType::kEnd);
+  EXPECT_EQ(parse_stream_line(R"({"type":"end","reason":"too slow"})").value("reason", ""),
+            "too slow");
+  EXPECT_EQ(type_of(R"({"ok":false,"error":"x"})"), StreamLineType::kUnknown);
+  EXPECT_EQ(type_of("not json"), StreamLineType::kUnknown);
+  EXPECT_TRUE(parse_stream_line("[1]").is_null());
 }
 
 TEST(UdpTarget, HostAndPort) {

@@ -142,9 +142,11 @@ class StreamSession {
  private:
   enum class Step { kGoOn, kEnd, kRefused };
   Step wait_and_read(int socket_fd, const std::string& socket_path);
+  // What one recv brings, line by line; the end of the stream when the daemon closed it.
+  Step read_lines(int socket_fd, const std::string& socket_path);
   Step take_line(const std::string& line);
   Step take_reply(const std::string& line);
-  void forward(const std::string& line, const StreamLine& parsed);
+  void forward(const std::string& line, const Json& parsed, StreamLineType type);
   [[nodiscard]] int poll_timeout_ms() const;
   void print_summary() const;
 
@@ -178,26 +180,32 @@ int StreamSession::poll_timeout_ms() const {
 
 StreamSession::Step StreamSession::wait_and_read(int socket_fd, const std::string& socket_path) {
   pollfd fds[2] = {{socket_fd, POLLIN, 0}, {signals_.fd(), POLLIN, 0}};
-  const int ready = poll(fds, 2, poll_timeout_ms());
-  if (ready < 0 && errno != EINTR)
+  if (poll(fds, 2, poll_timeout_ms()) < 0 && errno != EINTR) {
     throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
+  }
   if (fds[1].revents & POLLIN) {
     if (auto name = signals_.take()) {
       end_reason_ = *name;
       return Step::kEnd;
     }
   }
-  if (ready <= 0 || !(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
-    if (!subscribed_ && Clock::now() >= reply_deadline_) {
+  // Before the socket: at a high rate it is always readable, and --duration must still end it.
+  const Clock::time_point now = Clock::now();
+  if (subscribed_ && now >= end_time_) {
+    end_reason_ = "--duration";
+    return Step::kEnd;
+  }
+  if (!(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
+    if (!subscribed_ && now >= reply_deadline_) {
       throw std::runtime_error(socket_path + ": no reply from armctld within " +
                                std::to_string(kReplyTimeoutMs) + " ms");
     }
-    if (subscribed_ && Clock::now() >= end_time_) {
-      end_reason_ = "--duration";
-      return Step::kEnd;
-    }
     return Step::kGoOn;
   }
+  return read_lines(socket_fd, socket_path);
+}
+
+StreamSession::Step StreamSession::read_lines(int socket_fd, const std::string& socket_path) {
   char chunk[16384];
   const ssize_t n = recv(socket_fd, chunk, sizeof chunk, 0);
   if (n < 0) {
@@ -255,12 +263,13 @@ StreamSession::Step StreamSession::take_reply(const std::string& line) {
 
 StreamSession::Step StreamSession::take_line(const std::string& line) {
   if (!subscribed_) return take_reply(line);
-  const StreamLine parsed = parse_stream_line(line);
-  switch (parsed.type) {
+  const Json parsed = parse_stream_line(line);
+  const StreamLineType type = stream_line_type(parsed);
+  switch (type) {
     case StreamLineType::kFrame: {
       ++counts_.frames;
-      const auto dropped = parsed.members.find("dropped");
-      if (dropped != parsed.members.end() && dropped->is_number_integer()) {
+      const auto dropped = parsed.find("dropped");
+      if (dropped != parsed.end() && dropped->is_number_integer()) {
         counts_.daemon_dropped = dropped->get<long long>();
       }
       break;
@@ -269,21 +278,25 @@ StreamSession::Step StreamSession::take_line(const std::string& line) {
     case StreamLineType::kReload:
       ++counts_.events;
       break;
-    case StreamLineType::kEnd:
-      end_reason_ = "the daemon's end (" +
-                    parsed.members.value("reason", std::string("no reason given")) + ")";
+    case StreamLineType::kEnd: {
+      const auto reason = parsed.find("reason");
+      end_reason_ =
+          "the daemon's end (" +
+          (reason != parsed.end() && reason->is_string() ? reason->get<std::string>()
+                                                         : std::string("no reason given")) +
+          ")";
       break;
+    }
     case StreamLineType::kUnknown:
       break;
   }
-  forward(line, parsed);
-  return parsed.type == StreamLineType::kEnd ? Step::kEnd : Step::kGoOn;
+  forward(line, parsed, type);
+  return type == StreamLineType::kEnd ? Step::kEnd : Step::kGoOn;
 }
 
-void StreamSession::forward(const std::string& line, const StreamLine& parsed) {
-  const bool frame = parsed.type == StreamLineType::kFrame;
-  const bool event =
-      parsed.type == StreamLineType::kState || parsed.type == StreamLineType::kReload;
+void StreamSession::forward(const std::string& line, const Json& parsed, StreamLineType type) {
+  const bool frame = type == StreamLineType::kFrame;
+  const bool event = type == StreamLineType::kState || type == StreamLineType::kReload;
   if (!udp_) {
     std::printf("%s\n", line.c_str());
     counts_.frames_sent += frame ? 1 : 0;
@@ -291,7 +304,7 @@ void StreamSession::forward(const std::string& line, const StreamLine& parsed) {
     return;
   }
   if (!frame && !event) return;
-  const std::optional<std::string> datagram = plotjuggler_datagram(parsed);
+  const std::optional<std::string> datagram = plotjuggler_datagram_from_json(parsed);
   if (!datagram) {
     ++counts_.unsendable;
   } else if (udp_->send(*datagram)) {

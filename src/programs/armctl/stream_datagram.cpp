@@ -8,20 +8,21 @@
 
 namespace armctl {
 
-StreamLine parse_stream_line(std::string_view line) {
-  StreamLine out;
+Json parse_stream_line(std::string_view line) {
   Json j = Json::parse(line, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.is_object()) return out;
-  const auto type = j.find("type");
-  if (type != j.end() && type->is_string()) {
-    const std::string& t = type->get_ref<const std::string&>();
-    if (t == "frame") out.type = StreamLineType::kFrame;
-    if (t == "state") out.type = StreamLineType::kState;
-    if (t == "reload") out.type = StreamLineType::kReload;
-    if (t == "end") out.type = StreamLineType::kEnd;
-  }
-  out.members = std::move(j);
-  return out;
+  if (j.is_discarded() || !j.is_object()) return Json();
+  return j;
+}
+
+StreamLineType stream_line_type(const Json& line) {
+  const auto type = line.is_object() ? line.find("type") : line.end();
+  if (type == line.end() || !type->is_string()) return StreamLineType::kUnknown;
+  const std::string& t = type->get_ref<const std::string&>();
+  if (t == "frame") return StreamLineType::kFrame;
+  if (t == "state") return StreamLineType::kState;
+  if (t == "reload") return StreamLineType::kReload;
+  if (t == "end") return StreamLineType::kEnd;
+  return StreamLineType::kUnknown;
 }
 
 std::optional<int> loop_state_index(std::string_view name) {
@@ -76,12 +77,13 @@ Json event_object(const Json& event) {
 
 }  // namespace
 
-std::optional<std::string> plotjuggler_datagram(const StreamLine& line) {
+std::optional<std::string> plotjuggler_datagram_from_json(const Json& line) {
+  const StreamLineType type = stream_line_type(line);
   Json out;
-  if (line.type == StreamLineType::kFrame) {
-    out = frame_object(line.members);
-  } else if (line.type == StreamLineType::kState || line.type == StreamLineType::kReload) {
-    out = event_object(line.members);
+  if (type == StreamLineType::kFrame) {
+    out = frame_object(line);
+  } else if (type == StreamLineType::kState || type == StreamLineType::kReload) {
+    out = event_object(line);
   } else {
     return std::nullopt;
   }
@@ -93,7 +95,7 @@ std::optional<std::string> plotjuggler_datagram(const StreamLine& line) {
 }
 
 std::optional<std::string> plotjuggler_datagram(std::string_view line) {
-  return plotjuggler_datagram(parse_stream_line(line));
+  return plotjuggler_datagram_from_json(parse_stream_line(line));
 }
 
 UdpTarget parse_udp_target(std::string_view text) {

@@ -24,14 +24,11 @@ inline constexpr const char* kTimestampField = "time_s";
 
 enum class StreamLineType : std::uint8_t { kFrame, kState, kReload, kEnd, kUnknown };
 
-struct StreamLine {
-  StreamLineType type = StreamLineType::kUnknown;
-  Json members;  // the whole object as sent; null when the line is not a JSON object
-};
-
-// One line of the stream (without its newline). Anything but a JSON object with a known string
-// `type` is kUnknown (the reply to the subscription is one: it has no `type`).
-[[nodiscard]] StreamLine parse_stream_line(std::string_view line);
+// One line of the stream (without its newline) as JSON: null when it is not a JSON object.
+[[nodiscard]] Json parse_stream_line(std::string_view line);
+// What a parsed line is: anything but an object with a known string `type` is kUnknown (the
+// reply to the subscription is one: it has no `type`).
+[[nodiscard]] StreamLineType stream_line_type(const Json& line);
 
 // The LoopState's number of a state's name as the stream and the CSV write it ("Ready" 0,
 // "Running" 1, ...: runtime/tick_record.h's order); nullopt for a name that is no state.
@@ -42,7 +39,7 @@ struct StreamLine {
 // as `event`, and adds `from_index` and `to_index` after the state names. Lines that carry no
 // data (the reply, `end`, unknown types), lines without a numeric time_s, and datagrams over
 // kPlotJugglerMaxDatagram give nullopt.
-[[nodiscard]] std::optional<std::string> plotjuggler_datagram(const StreamLine& line);
+[[nodiscard]] std::optional<std::string> plotjuggler_datagram_from_json(const Json& line);
 [[nodiscard]] std::optional<std::string> plotjuggler_datagram(std::string_view line);
 
 // --udp HOST:PORT: an IPv4 address or a host name (PlotJuggler's server listens on IPv4), a
