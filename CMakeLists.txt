@@ -19,6 +19,8 @@ find_package(PkgConfig)
 if(PkgConfig_FOUND)
   pkg_check_modules(COMEDI IMPORTED_TARGET comedilib)
   pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
+  # armctl scope's web server: Debian's cpp-httplib (a shared library, libcpp-httplib0.11).
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 endif()
 option(ARMCTL_WITH_COMEDI "Build the Sensoray 626 / Comedi backend" ${COMEDI_FOUND})
 option(ARMCTL_BUILD_TESTS "Build the tests" ON)
@@ -166,16 +168,24 @@ add_library(armctl_cli STATIC src/programs/cli.cpp)
 armctl_room(armctl_cli programs/cli.h src/programs/cli.h)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
-# armctl's commands (client, simulate, report, tune), a library so that the unit tests reach
-# them; the program is its main().
+# armctl's commands (client, simulate, report, tune, scope), a library so that the unit tests
+# reach them; the program is its main().
 include(GNUInstallDirs)
 add_library(armctl_commands STATIC
   src/programs/armctl/client_cmd.cpp src/programs/armctl/simulate_cmd.cpp
-  src/programs/armctl/report_cmd.cpp src/programs/armctl/tune_cmd.cpp)
+  src/programs/armctl/report_cmd.cpp src/programs/armctl/tune_cmd.cpp
+  src/programs/armctl/scope_cmd.cpp src/programs/armctl/scope_frames.cpp
+  src/programs/armctl/scope_gains.cpp src/programs/armctl/scope_link.cpp
+  src/programs/armctl/scope_security.cpp src/programs/armctl/scope_server.cpp)
 armctl_room(armctl_commands programs/armctl src/programs/armctl)
 target_link_libraries(armctl_commands PUBLIC armctl_cli
   PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_runtime
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+# Where `armctl scope` finds its page (share/scope: index.html, scope.js, scope.css): the
+# source tree's when run from a build, else the installed copy.
+target_compile_definitions(armctl_commands PRIVATE
+  ARMCTL_SCOPE_SOURCE_PAGE_DIR="${PROJECT_SOURCE_DIR}/share/scope"
+  ARMCTL_SCOPE_INSTALLED_PAGE_DIR="${CMAKE_INSTALL_FULL_DATADIR}/armctl/scope")
 # Where `armctl compare` finds the bench config when --config is not given: the source tree's
 # when run from a build, else the installed copy.
 target_compile_definitions(armctl_commands PRIVATE

@@ -138,6 +138,10 @@ install(FILES ${PROJECT_SOURCE_DIR}/systemd/armctl.tmpfiles
 install(FILES ${PROJECT_SOURCE_DIR}/config/rig.yaml ${_armctl_gen}/bench.yaml
   DESTINATION ${ARMCTL_CONFDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/config/sim.yaml DESTINATION ${ARMCTL_DATADIR})
+# armctl scope's page (its charting library is Debian's libjs-dygraphs, a dependency).
+install(FILES ${PROJECT_SOURCE_DIR}/share/scope/index.html
+  ${PROJECT_SOURCE_DIR}/share/scope/scope.js ${PROJECT_SOURCE_DIR}/share/scope/scope.css
+  DESTINATION ${ARMCTL_DATADIR}/scope)
 
 install(FILES ${PROJECT_SOURCE_DIR}/docs/service.md ${PROJECT_SOURCE_DIR}/README.md
   ${PROJECT_SOURCE_DIR}/cmake/debian/copyright ${_armctl_changelog}
@@ -168,10 +172,11 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "${ARMCTL_DEB_MAINTAINER}")
-# Libraries from dpkg-shlibdeps; systemd for sysusers/tmpfiles in postinst; procps for the
-# unit's /bin/kill (ExecReload).
+# Libraries from dpkg-shlibdeps (libcpp-httplib0.11 among them; named here too, as the scope
+# needs it); systemd for sysusers/tmpfiles in postinst; procps for the unit's /bin/kill
+# (ExecReload); libjs-dygraphs for armctl scope's charts (/usr/share/javascript/dygraphs).
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd, procps")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd, procps, libjs-dygraphs, libcpp-httplib0.11")
 if(NOT TARGET armctl_hal_comedi)
   # Built without the Comedi backend: the rig needs it, the bench does not.
   set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "libcomedi0")

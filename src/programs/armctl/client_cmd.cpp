@@ -20,7 +20,6 @@
 namespace armctl {
 
 namespace {
-constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 
 struct ClientFlags {
   std::optional<std::string> socket, config, file;
@@ -37,17 +36,6 @@ std::string absolute_path(const std::string& file) {
   std::string out(abs);
   std::free(abs);
   return out;
-}
-
-std::string socket_path_from(const ClientFlags& f) {
-  if (f.socket) return *f.socket;
-  if (const auto& c = f.config) {
-    const ConfigResult r = load_config(*c);
-    if (!r.config) throw UsageError(r.errors.front());
-    return r.config->socket.path;
-  }
-  if (const char* env = std::getenv("ARMCTL_SOCKET")) return env;
-  return kDefaultSocket;
 }
 
 // A value as a person reads it: a string as is, a real number to 9 significant digits (the JSON
@@ -128,8 +116,19 @@ void print_human_status(const nlohmann::ordered_json& s) {
 }
 }  // namespace
 
-std::string control_request(const std::string& socket_path, const std::string& request_line,
-                            int timeout_ms) {
+std::string control_socket_path(const std::optional<std::string>& socket,
+                                const std::optional<std::string>& config) {
+  if (socket) return *socket;
+  if (config) {
+    const ConfigResult r = load_config(*config);
+    if (!r.config) throw UsageError(r.errors.front());
+    return r.config->socket.path;
+  }
+  if (const char* env = std::getenv("ARMCTL_SOCKET")) return env;
+  return kDefaultControlSocket;
+}
+
+int connect_control_socket(const std::string& socket_path) {
   const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
   sockaddr_un addr{};
@@ -147,6 +146,12 @@ std::string control_request(const std::string& socket_path, const std::string& r
                               : e == EACCES ? " (is this user in the daemon's group?)"
                                             : ""));
   }
+  return fd;
+}
+
+std::string control_request(const std::string& socket_path, const std::string& request_line,
+                            int timeout_ms) {
+  const int fd = connect_control_socket(socket_path);
   const std::string line = request_line + "\n";
   if (send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) {
     const int e = errno;
@@ -179,7 +184,7 @@ std::string control_request(const std::string& socket_path, const std::string& r
 namespace {
 
 int client_command(const std::string& cmd, const ClientFlags& f) {
-  const std::string path = socket_path_from(f);
+  const std::string path = control_socket_path(f.socket, f.config);
   // stop --release is the daemon's release, which from a moving state stops first.
   Json req{{"cmd", cmd == "stop" && f.release ? std::string("release") : cmd}};
   if (f.file) req["file"] = absolute_path(*f.file);
@@ -270,7 +275,7 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
     }
     cli::text(*app, "--socket", f->socket,
               "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                  std::string(kDefaultSocket) + ")",
+                  std::string(kDefaultControlSocket) + ")",
               "PATH");
     cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
     cli::flag(*app, "--json", f->json, "print the daemon's reply as it came (one JSON object)");

@@ -1,6 +1,6 @@
-// armctl: the command-line tool. Offline studies (simulate, compare, tune, report) and the client
-// of the daemon's control socket (status, start, stop, clear-fault, reload). `armctl --help` and
-// `armctl COMMAND --help` list every flag.
+// armctl: the command-line tool. Offline studies (simulate, compare, tune, report), the client
+// of the daemon's control socket (status, start, stop, clear-fault, reload) and its live web
+// page (scope). `armctl --help` and `armctl COMMAND --help` list every flag.
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -9,6 +9,7 @@
 #include "config/schema.h"
 #include "programs/armctl/client_cmd.h"
 #include "programs/armctl/report_cmd.h"
+#include "programs/armctl/scope_cmd.h"
 #include "programs/armctl/simulate_cmd.h"
 #include "programs/armctl/tune_cmd.h"
 #include "programs/cli.h"
@@ -26,6 +27,7 @@ int program(int argc, char** argv) {
   std::vector<cli::Command> commands{add_simulate_command(app), add_compare_command(app),
                                      add_report_command(app), add_tune_command(app)};
   for (const cli::Command& c : add_client_commands(app)) commands.push_back(c);
+  commands.push_back(add_scope_command(app));
   CLI::App* reference = app.add_subcommand(
       "config-reference", "Every configuration key, as the README's Markdown table");
   commands.push_back({reference, [] {

@@ -1,0 +1,125 @@
+#include "programs/armctl/scope_gains.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include "config/config.h"
+#include "config/input_file.h"
+#include "tuning/gain_space.h"
+#include "tuning/tune_error.h"
+
+namespace armctl::scope {
+
+namespace {
+
+// The stem of a configuration file's name, without the suffix an earlier apply added.
+std::string config_stem(const std::string& config_file) {
+  std::string name = config_file.substr(config_file.rfind('/') + 1);
+  for (const char* ext : {".yaml", ".yml"}) {
+    const std::string e = ext;
+    if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) {
+      name.resize(name.size() - e.size());
+      break;
+    }
+  }
+  if (const auto earlier = name.find(".gains-"); earlier != std::string::npos && earlier > 0) {
+    name.resize(earlier);
+  }
+  return name;
+}
+
+// Creates path with text; false with errno set if it exists or cannot be written.
+bool create_new_file(const std::string& path, const std::string& text) {
+  // 0644 less the umask: the daemon, another user, reads it only if this user's files allow.
+  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) return false;
+  const bool written = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  const int error = errno;
+  if (close(fd) != 0 || !written) {
+    unlink(path.c_str());
+    errno = error;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<GainEntry> gains_from_json(const Json& gains, const std::string& controller) {
+  ControllerKind kind{};
+  if (!parse_controller_kind(controller.c_str(), kind)) {
+    throw GainsError("unknown controller '" + controller + "' in the daemon's status");
+  }
+  if (!gains.is_object() || gains.empty()) {
+    throw GainsError("expected the gains as an object {\"Kp\": [a, b], ...}");
+  }
+  const std::vector<std::string> keys = gain_keys(kind);
+  std::vector<GainEntry> out;
+  for (const auto& [key, value] : gains.items()) {
+    if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+      throw GainsError("'" + key + "' is not a gain of the " + controller + " controller");
+    }
+    if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
+      throw GainsError(key + ": expected two numbers, one per joint");
+    }
+    const Vec2 v(value[0].get<double>(), value[1].get<double>());
+    if (!std::isfinite(v(0)) || !std::isfinite(v(1))) {
+      throw GainsError(key + ": expected two finite numbers");
+    }
+    out.push_back(GainEntry{gain_section_name(kind), key, v});
+  }
+  return out;
+}
+
+std::string gains_file_name(const std::string& config_file, const std::string& dir,
+                            std::time_t now) {
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &utc);
+  return dir + "/" + config_stem(config_file) + ".gains-" + stamp + ".yaml";
+}
+
+std::string directory_of(const std::string& path) {
+  const auto slash = path.rfind('/');
+  if (slash == std::string::npos) return ".";
+  return slash == 0 ? "/" : path.substr(0, slash);
+}
+
+std::string write_merged_config(const std::string& config_file, const std::vector<GainEntry>& gains,
+                                const std::string& dir, std::time_t now) {
+  std::string error;
+  const std::optional<std::string> text =
+      read_input_file(config_file, kMaxConfigBytes, "config file", error);
+  if (!text) throw GainsError(error);
+  const std::string base = gains_file_name(config_file, dir, now);
+  std::string merged;
+  try {
+    // Named for the file it becomes: the validator's errors name that file's lines.
+    merged = merge_gains(*text, gains, base);
+  } catch (const TuneError& e) {
+    // merge_gains speaks for `armctl tune`; the flag it names means nothing on the page.
+    std::string why = e.what();
+    constexpr std::string_view kTunePrefix = "--merge-into: ";
+    if (why.rfind(kTunePrefix, 0) == 0) why.erase(0, kTunePrefix.size());
+    throw GainsError(why);
+  }
+  for (int attempt = 1; attempt < 100; ++attempt) {
+    const std::string path =
+        attempt == 1 ? base
+                     : base.substr(0, base.size() - 5) + "-" + std::to_string(attempt) + ".yaml";
+    if (create_new_file(path, merged)) return path;
+    if (errno != EEXIST) {
+      throw GainsError("cannot write the new configuration in " + dir + ": " +
+                       std::strerror(errno) + " (armctl scope --gains-dir DIR names another)");
+    }
+  }
+  throw GainsError("cannot write the new configuration in " + dir + ": 99 files of this second");
+}
+
+}  // namespace armctl::scope

@@ -1,0 +1,46 @@
+// The scope's "apply" of edited gains, the documented workflow `armctl tune --merge-into FILE
+// --out NEW.yaml; armctl reload NEW.yaml` done for the page: the gains merged into the text of
+// the configuration file in force (comments kept), written as a new file beside it; the reload
+// is the caller's.
+#pragma once
+
+#include <ctime>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "protocol/json.h"
+#include "tuning/gains_yaml.h"
+
+namespace armctl::scope {
+
+// Why an apply was refused before anything was written or sent (the text is for the page).
+class GainsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The page's gains, {"Kp": [a, b], ...}, as merge entries for the controller in force
+// (`controller` as status names it: synthetic-velocity | inverse-dynamics). Every member must
+// be a gain of that controller with two finite numbers. Throws GainsError naming the member.
+[[nodiscard]] std::vector<GainEntry> gains_from_json(const Json& gains,
+                                                     const std::string& controller);
+
+// "DIR/STEM.gains-YYYYMMDD-HHMMSS.yaml" for config_file (STEM: its name without .yaml/.yml and
+// without an earlier .gains-... suffix, so that applies in a row do not pile suffixes), at
+// `now` (UTC).
+[[nodiscard]] std::string gains_file_name(const std::string& config_file, const std::string& dir,
+                                          std::time_t now);
+
+// config_file's text with the gains merged (merge_gains: comments kept, the result validated),
+// written to a new file in dir (gains_file_name; "-2", "-3", ... if taken; never overwrites).
+// Returns its path. Throws GainsError: config_file unreadable, the merge refused (the
+// validator's errors, naming key, line and column), or dir not writable.
+[[nodiscard]] std::string write_merged_config(const std::string& config_file,
+                                              const std::vector<GainEntry>& gains,
+                                              const std::string& dir, std::time_t now);
+
+// The directory of a path ("." for a bare name).
+[[nodiscard]] std::string directory_of(const std::string& path);
+
+}  // namespace armctl::scope
