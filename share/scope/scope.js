@@ -60,7 +60,9 @@ function addEvent(ev) {
   if (!ev) return;
   const t = typeof ev.time_s === 'number' ? ev.time_s.toFixed(3) + ' s ' : '';
   const text = ev.type === 'state'
-    ? `${t}${ev.from ?? "start"} → ${ev.to}` + (ev.fault && ev.fault !== 'none' ? ` (fault: ${ev.fault})` : '')
+    // from is null in a subscription's first event: the state it found.
+    ? (ev.from === null ? `${t}state ${ev.to}` : `${t}${ev.from} → ${ev.to}`) +
+      (ev.fault && ev.fault !== 'none' ? ` (fault: ${ev.fault})` : '')
     : ev.type === 'reload' ? `${t}reload: config version ${ev.config_version}` : JSON.stringify(ev);
   scope.events.push(text);
   const li = document.createElement('li');

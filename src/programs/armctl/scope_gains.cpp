@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -62,7 +63,9 @@ std::vector<GainEntry> gains_from_json(const Json& gains, const std::string& con
   std::vector<GainEntry> out;
   for (const auto& [key, value] : gains.items()) {
     if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
-      throw GainsError("'" + key + "' is not a gain of the " + controller + " controller");
+      std::string why = "'" + key;
+      why += "' is not a gain of the " + controller + " controller";
+      throw GainsError(why);
     }
     if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
       throw GainsError(key + ": expected two numbers, one per joint");
@@ -110,7 +113,7 @@ std::string write_merged_config(const std::string& config_file, const std::vecto
     throw GainsError(why);
   }
   for (int attempt = 1; attempt < 100; ++attempt) {
-    const std::string path =
+    std::string path =
         attempt == 1 ? base
                      : base.substr(0, base.size() - 5) + "-" + std::to_string(attempt) + ".yaml";
     if (create_new_file(path, merged)) return path;

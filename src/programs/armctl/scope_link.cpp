@@ -20,7 +20,7 @@ namespace armctl::scope {
 namespace {
 
 // A frame line is a few hundred bytes; a longer one is not the protocol.
-constexpr std::size_t kMaxStreamLine = 64 * 1024;
+constexpr std::size_t kMaxStreamLine = std::size_t{64} * 1024;
 // How often a blocked read looks at stop() [ms].
 constexpr int kStreamPollMs = 200;
 
@@ -174,19 +174,18 @@ std::string DaemonLink::run_subscription() {
   for (;;) {
     if (lines.next(line, kStreamPollMs)) {
       const Json event = Json::parse(line, nullptr, false);
+      // A line that is not the protocol is skipped: the next one may be.
       if (event.is_object() && event.value("type", "") == "end") {
         return "the daemon ended the stream: " + event.value("reason", std::string("?"));
       }
-      handle_stream_line(line);
+      if (event.is_object()) handle_stream_event(event, line);
     }
     const std::lock_guard lock(mutex_);
     if (stopping_) return "stopped";
   }
 }
 
-void DaemonLink::handle_stream_line(const std::string& line) {
-  const Json event = Json::parse(line, nullptr, false);
-  if (!event.is_object()) return;  // not the protocol: skipped, the next line may be
+void DaemonLink::handle_stream_event(const Json& event, const std::string& line) {
   const std::string type = event.value("type", "");
   if (type == "frame") {
     std::vector<double> values;
@@ -225,23 +224,23 @@ void DaemonLink::poll_status_once() {
     snapshot_.status_error = e.what();
     return;
   }
-  Json status = Json::parse(line, nullptr, false);
-  if (status.is_discarded() || !status.is_object()) {
+  auto status = std::make_shared<Json>(Json::parse(line, nullptr, false));
+  if (status->is_discarded() || !status->is_object()) {
     const std::lock_guard lock(mutex_);
     snapshot_.status_connected = false;
     snapshot_.status_error = "unreadable status reply: " + line.substr(0, 200);
     return;
   }
-  const std::string hash = status.value("config_hash", "");
-  const std::string file = status.value("config_file", "");
+  const std::string hash = status->value("config_hash", "");
+  const std::string file = status->value("config_file", "");
   std::unique_lock lock(mutex_);
   const bool new_config = hash != limits_hash_;
   lock.unlock();
-  Json u_max = nullptr;
+  std::vector<double> u_max;
   if (new_config) {
     // Off the lock: reading and validating the file takes milliseconds.
     const ConfigResult r = load_config(file);
-    if (r.config) u_max = Json::array({r.config->limits.u_max_V(0), r.config->limits.u_max_V(1)});
+    if (r.config) u_max = {r.config->limits.u_max_V(0), r.config->limits.u_max_V(1)};
   }
   lock.lock();
   if (new_config) {

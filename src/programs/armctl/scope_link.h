@@ -4,8 +4,8 @@
 // away. snapshot() is safe from any thread.
 #pragma once
 
-#include <atomic>
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -19,10 +19,12 @@ namespace armctl::scope {
 struct LinkSnapshot {
   bool stream_connected = false, status_connected = false;
   std::string stream_error, status_error;  // why not connected ("" when connected)
-  Json status;                             // the last status reply (null before the first)
-  // limits.u_max_V of the configuration file in force [V] (null: not readable), read by the
+  // The last status reply (null before the first): shared, as every poll of the page copies
+  // the snapshot.
+  std::shared_ptr<const Json> status;
+  // limits.u_max_V of the configuration file in force [V] (empty: not readable), read by the
   // scope itself: the status does not carry it.
-  Json u_max_V;
+  std::vector<double> u_max_V;
 };
 
 class DaemonLink {
@@ -45,7 +47,8 @@ class DaemonLink {
   void status_thread();
   // One subscription, until the stream ends; returns why it ended.
   std::string run_subscription();
-  void handle_stream_line(const std::string& line);
+  // A frame into the buffer; a state or reload event (line: as it came) too, and a status poll.
+  void handle_stream_event(const Json& event, const std::string& line);
   void poll_status_once();
   // Waits up to seconds, or until stop() (or refresh_status() for the status thread).
   void pause(double seconds, bool wake_on_refresh);

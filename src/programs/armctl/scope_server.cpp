@@ -176,8 +176,8 @@ void ScopeServer::status(const httplib::Request& req, httplib::Response& res) co
                   {"control", token_matches(token, options_.token)},
                   {"socket", link_.socket_path()},
                   {"gains_dir", options_.gains_dir.value_or("")},
-                  {"u_max_V", link.u_max_V},
-                  {"status", link.status}});
+                  {"u_max_V", link.u_max_V.empty() ? Json(nullptr) : Json(link.u_max_V)},
+                  {"status", link.status ? *link.status : Json(nullptr)}});
 }
 
 void ScopeServer::command(const httplib::Request& req, httplib::Response& res) const {
@@ -201,11 +201,12 @@ void ScopeServer::command(const httplib::Request& req, httplib::Response& res) c
 void ScopeServer::apply_gains(const httplib::Request& req, httplib::Response& res) const {
   const std::optional<Json> body = body_object(req, res);
   if (!body) return;
-  const Json status = link_.snapshot().status;
-  if (!status.is_object()) {
+  const std::shared_ptr<const Json> status_reply = link_.snapshot().status;
+  if (!status_reply) {
     reply_json(res, 503, error_body("no status from the daemon yet (disconnected)"));
     return;
   }
+  const Json& status = *status_reply;
   const std::string config_file = status.value("config_file", "");
   std::string written;
   try {

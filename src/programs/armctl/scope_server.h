@@ -29,7 +29,7 @@ struct ServerOptions {
 };
 
 // At most this many bytes in a request body (a gains edit is a few hundred).
-inline constexpr std::size_t kMaxRequestBody = 64 * 1024;
+inline constexpr std::size_t kMaxRequestBody = std::size_t{64} * 1024;
 
 class ScopeServer {
  public:
