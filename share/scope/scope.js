@@ -210,25 +210,34 @@ function drawPathAxes(ctx, canvas, px, py, x0, x1, y0, y1) {
   ctx.fillText(`y ${y0.toFixed(3)} … ${y1.toFixed(3)} m`, 6, 14);
 }
 
-function drawLatency(timing) {
+// The wake-up latency histogram (status wake_latency_histogram: counts between edges, log
+// count axis: the tail is what matters and holds few samples), its percentiles under it.
+function drawLatency(timing, hist) {
   const canvas = $('latency'), ctx = canvas.getContext('2d');
   ctx.fillStyle = '#fff';
   ctx.fillRect(0, 0, canvas.width, canvas.height);
-  if (!timing) return;
-  const keys = [['min', 'min'], ['mean', 'mean'], ['p50', 'p50'], ['p99', 'p99'],
-                ['p999', 'p99.9'], ['max', 'max']];
-  const top = Math.max(1, ...keys.map(([k]) => Number(timing[k]) || 0));
-  const w = canvas.width / keys.length, base = canvas.height - 20;
   ctx.font = '11px sans-serif';
-  keys.forEach(([k, label], i) => {
-    const v = Number(timing[k]) || 0;
-    const h = (base - 20) * Math.log1p(v) / Math.log1p(top);  // log: max dwarfs p50
-    ctx.fillStyle = k === 'max' ? '#c62828' : '#546e7a';
-    ctx.fillRect(i * w + 8, base - h, w - 16, h);
+  if (hist && Array.isArray(hist.counts) && Array.isArray(hist.edges_us)) {
+    const counts = hist.counts.map(Number), n = counts.length;
+    const top = Math.max(1, ...counts);
+    const w = canvas.width / n, base = canvas.height - 34;
+    counts.forEach((c, i) => {
+      const h = c > 0 ? (base - 16) * Math.log1p(c) / Math.log1p(top) : 0;
+      const lo = i === 0 ? 0 : hist.edges_us[i - 1];
+      ctx.fillStyle = lo >= 100 ? '#c62828' : '#546e7a';
+      ctx.fillRect(i * w + 2, base - h, w - 4, h);
+      ctx.fillStyle = '#222';
+      if (c > 0) ctx.fillText(String(c), i * w + 2, base - h - 3);
+      ctx.fillText(i < n - 1 ? `<${hist.edges_us[i]}` : `≥${lo}`, i * w + 2, base + 12);
+    });
+    scope.latencyBins = counts;
+  }
+  if (timing) {
     ctx.fillStyle = '#222';
-    ctx.fillText(label, i * w + 10, canvas.height - 6);
-    ctx.fillText(v.toFixed(1), i * w + 10, base - h - 4);
-  });
+    ctx.fillText(`µs: p50 ${Number(timing.p50).toFixed(0)}  p99 ${Number(timing.p99).toFixed(0)}  ` +
+                 `p99.9 ${Number(timing.p999).toFixed(0)}  max ${Number(timing.max).toFixed(0)}`,
+                 4, canvas.height - 6);
+  }
 }
 
 // ---- status ---------------------------------------------------------------------------------
@@ -274,7 +283,7 @@ function showStatus(s) {
   if (s.fault && s.fault !== 'none') reason.push(`fault: ${s.fault}`);
   if (s.start_refusal) reason.push(`last start refused: ${s.start_refusal}`);
   $('reason').textContent = reason.join(' · ');
-  drawLatency(s.wake_latency_us);
+  drawLatency(s.wake_latency_us, s.wake_latency_histogram);
   showGains(s.controller, s.gains || {});
 }
 

@@ -44,6 +44,7 @@ void read_loop_status(const ControlCore& core, const PeriodicLoop& loop,
   v.config_version = core.config_version();
   v.config_applied_tick = core.applied_tick();
   v.wake_latency_us = loop.wake_latency().summary();
+  v.wake_latency_bins = loop.wake_latency().coarse();
   v.exec_us = loop.exec_time().summary();
   v.contour_pp_m = writer.contour_pp_m();
   v.contour_rms_m = writer.contour_rms_m();
@@ -72,6 +73,15 @@ Json stream_json(const StatusView& v) {
               {"frames_sent", v.stream.frames_sent},
               {"frames_dropped", v.stream.frames_dropped},
               {"feed_dropped", v.stream_feed_dropped}};
+}
+
+// {"edges_us": [2, 5, ...], "counts": [n0, ..., n_last]}: counts[k] below edges_us[k] and at or
+// above the edge before it; the last count at or beyond the last edge.
+Json latency_bins_json(const StatusView& v) {
+  Json edges = Json::array(), counts = Json::array();
+  for (const std::size_t e : TimingHistogram::kCoarseEdgesUs) edges.push_back(e);
+  for (const std::uint64_t n : v.wake_latency_bins) counts.push_back(n);
+  return Json{{"edges_us", edges}, {"counts", counts}};
 }
 
 }  // namespace
@@ -112,12 +122,14 @@ std::string status_json(const StatusView& v) {
       {"trajectory_file", c.trajectory_source},
       {"approach", c.run.approach == ApproachMode::kSmooth ? "smooth" : "none"},
       {"gains", gains_object(c.controller)},
+      {"u_max_V", json_pair(c.limits.u_max_V(0), c.limits.u_max_V(1))},
       {"config_file", c.source_path},
       {"started_config_file", v.started_config_file},
       {"config_hash", c.hash},
       {"config_version", v.config_version},
       {"config_applied_tick", v.config_applied_tick},
       {"wake_latency_us", timing_json(v.wake_latency_us)},
+      {"wake_latency_histogram", latency_bins_json(v)},
       {"exec_us", timing_json(v.exec_us)},
       {"q", json_pair(r.q[0], r.q[1])},
       {"y", json_pair(r.y[0], r.y[1])},

@@ -3,6 +3,7 @@
 // process, so that its fields can be checked without running a loop.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -38,12 +39,14 @@ struct StatusView {
   std::uint64_t heap_in_use_bytes = 0;            // the whole process's (mallinfo2) [bytes]
   CpuPlan cpus;
 
-  std::string hal;                                 // the backend's name
-  const Config* config = nullptr;                  // in force; must be set
-  std::string started_config_file;                 // the file the daemon started with
-  std::uint32_t config_version = 0;                // the core's
-  std::uint64_t config_applied_tick = 0;           // the tick the version took effect
-  TimingSummary wake_latency_us, exec_us;          // the loop's histograms [us]
+  std::string hal;                         // the backend's name
+  const Config* config = nullptr;          // in force; must be set
+  std::string started_config_file;         // the file the daemon started with
+  std::uint32_t config_version = 0;        // the core's
+  std::uint64_t config_applied_tick = 0;   // the tick the version took effect
+  TimingSummary wake_latency_us, exec_us;  // the loop's histograms [us]
+  // The wake-up latency in TimingHistogram::kCoarseEdgesUs bins (a scope's histogram).
+  std::array<std::uint64_t, TimingHistogram::kCoarseEdgesUs.size() + 1> wake_latency_bins{};
   double contour_pp_m = 0.0, contour_rms_m = 0.0;  // after settle_s (the writer's) [m]
   double contour_true_pp_m = 0.0;                  // of the true position (sim) [m]
   double track_max_m = 0.0, track_rms_m = 0.0;     // |y_d - y| after settle_s [m]

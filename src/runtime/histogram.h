@@ -71,6 +71,21 @@ class TimingHistogram {
     return s;
   }
 
+  // The samples in coarse bins for a display: bin k holds [edges[k-1], edges[k]) us (from 0 for
+  // k = 0); the last, the samples at or beyond the last edge, overflow included. Off the loop.
+  static constexpr std::array<std::size_t, 12> kCoarseEdgesUs{2,   5,   10,   20,   50,   100,
+                                                              200, 500, 1000, 2000, 5000, 10000};
+  [[nodiscard]] std::array<std::uint64_t, kCoarseEdgesUs.size() + 1> coarse() const noexcept {
+    std::array<std::uint64_t, kCoarseEdgesUs.size() + 1> out{};
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < kBins; ++i) {
+      while (k < kCoarseEdgesUs.size() && i >= kCoarseEdgesUs[k]) ++k;
+      out[k] += bins_[i].load(std::memory_order_relaxed);
+    }
+    out.back() += overflow_.load(std::memory_order_relaxed);
+    return out;
+  }
+
   [[nodiscard]] std::uint64_t bin(std::size_t i) const noexcept {
     return bins_[i].load(std::memory_order_relaxed);
   }

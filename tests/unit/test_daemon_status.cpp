@@ -70,9 +70,35 @@ TEST(DaemonStatus, ConstructedStateGivesItsFieldsAndValues) {
     EXPECT_NE(s.find(field), std::string::npos) << field << " in " << s;
   }
   EXPECT_EQ(s.find("\"note\""), std::string::npos) << "a tick has run";
-  // The order `armctl status` has always shown: ok first, settle_s last.
+  // The order `armctl status` has always shown: ok first, settle_s then the stream last.
   EXPECT_EQ(s.rfind("{\"ok\":true,\"state\":", 0), 0u) << s;
   EXPECT_NE(s.find("\"settle_s\":2"), std::string::npos) << s;
+}
+
+// What a scope draws: the voltage limits, the latency in coarse bins, and the stream's
+// subscribers with their counts.
+TEST(DaemonStatus, GivesTheLimitsTheLatencyBinsAndTheSubscribers) {
+  const auto cfg = test::shipped_sim_config();
+  ASSERT_TRUE(cfg);
+  StatusView v = running_status_view(*cfg);
+  v.wake_latency_bins[0] = 5;
+  v.wake_latency_bins.back() = 2;
+  v.stream.subscribers.push_back({4321, 1000, 250.0, 3, 90, 10});
+  v.stream.subscriptions = 4;
+  v.stream.closed_slow = 1;
+  v.stream.frames_sent = 900;
+  v.stream.frames_dropped = 11;
+  v.stream_feed_dropped = 6;
+  const std::string s = status_json(v);
+  for (const std::string& field : std::vector<std::string>{
+           "\"u_max_V\":[10.0,10.0]",
+           "\"wake_latency_histogram\":{\"edges_us\":[2,5,10,20,50,100,200,500,1000,2000,5000,"
+           "10000],\"counts\":[5,0,0,0,0,0,0,0,0,0,0,0,2]}",
+           "\"stream\":{\"subscribers\":[{\"pid\":4321,\"uid\":1000,\"rate_hz\":250.0,"
+           "\"columns\":3,\"frames_sent\":90,\"frames_dropped\":10}],\"subscriptions\":4,"
+           "\"closed_slow\":1,\"frames_sent\":900,\"frames_dropped\":11,\"feed_dropped\":6}"}) {
+    EXPECT_NE(s.find(field), std::string::npos) << field << " in " << s;
+  }
 }
 
 TEST(DaemonStatus, BeforeAnyTickAndWithoutCountersSaysSo) {

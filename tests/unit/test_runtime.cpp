@@ -104,6 +104,30 @@ TEST(TimingHistogram, PercentilesFromOneMicrosecondBins) {
   EXPECT_EQ(s.overflow, 1u);
 }
 
+// The coarse bins a scope draws: each sample in the bin its edges bound, the overflow in the
+// last, nothing lost.
+TEST(TimingHistogram, CoarseBinsHoldEverySampleBetweenTheirEdges) {
+  TimingHistogram h;
+  h.record(1'999);       // 1 us: below 2
+  h.record(2'000);       // 2 us: [2, 5)
+  h.record(4'999);       // 4 us: [2, 5)
+  h.record(99'000);      // 99 us: [50, 100)
+  h.record(100'000);     // 100 us: [100, 200)
+  h.record(9'999'000);   // 9999 us: [5000, 10000)
+  h.record(50'000'000);  // 50 ms: beyond the fine bins, in the last
+  const auto c = h.coarse();
+  ASSERT_EQ(c.size(), TimingHistogram::kCoarseEdgesUs.size() + 1);
+  EXPECT_EQ(c[0], 1u);
+  EXPECT_EQ(c[1], 2u);
+  EXPECT_EQ(c[5], 1u);
+  EXPECT_EQ(c[6], 1u);
+  EXPECT_EQ(c[11], 1u);
+  EXPECT_EQ(c[12], 1u);
+  std::uint64_t total = 0;
+  for (const std::uint64_t n : c) total += n;
+  EXPECT_EQ(total, 7u);
+}
+
 TEST(TimingHistogram, PercentileInTheOverflowReportsTheMaximum) {
   TimingHistogram h;
   for (int i = 0; i < 10; ++i) h.record(12'000'000);

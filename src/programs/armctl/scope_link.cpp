@@ -12,7 +12,6 @@
 #include <stdexcept>
 #include <utility>
 
-#include "config/config.h"
 #include "programs/armctl/control_socket.h"
 
 namespace armctl::scope {
@@ -231,22 +230,15 @@ void DaemonLink::poll_status_once() {
     snapshot_.status_error = "unreadable status reply: " + line.substr(0, 200);
     return;
   }
-  const std::string hash = status->value("config_hash", "");
-  const std::string file = status->value("config_file", "");
-  std::unique_lock lock(mutex_);
-  const bool new_config = hash != limits_hash_;
-  lock.unlock();
+  // The daemon's limits.u_max_V, from its status (every daemon of this version gives it).
   std::vector<double> u_max;
-  if (new_config) {
-    // Off the lock: reading and validating the file takes milliseconds.
-    const ConfigResult r = load_config(file);
-    if (r.config) u_max = {r.config->limits.u_max_V(0), r.config->limits.u_max_V(1)};
+  if (const auto it = status->find("u_max_V"); it != status->end() && it->is_array()) {
+    for (const auto& v : *it) {
+      if (v.is_number()) u_max.push_back(v.get<double>());
+    }
   }
-  lock.lock();
-  if (new_config) {
-    limits_hash_ = hash;
-    snapshot_.u_max_V = u_max;
-  }
+  const std::lock_guard lock(mutex_);
+  snapshot_.u_max_V = u_max;
   snapshot_.status = std::move(status);
   snapshot_.status_connected = true;
   snapshot_.status_error.clear();

@@ -63,7 +63,6 @@ class DaemonLink {
   std::condition_variable wake_;
   bool stopping_ = false, refresh_ = false;
   LinkSnapshot snapshot_;
-  std::string limits_hash_;  // the config_hash whose u_max_V is in snapshot_
 
   std::thread stream_, status_;
 };
