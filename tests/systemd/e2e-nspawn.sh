@@ -290,7 +290,7 @@ jget() { python3 -c "import json,sys; d=json.load(sys.stdin); print(json.dumps(d
 status() { as_op armctl status --json --config /etc/armctl/bench.yaml; }
 st=$(status) || fail "armctl status as operator (group armctl) failed"
 [ "$(jget '["state"]' <<<"$st")" = Ready ] || fail "state $(jget '["state"]' <<<"$st"), expected Ready (autostart false)"
-[ "$(jget '["u"]' <<<"$st")" = "[0, 0]" ] || fail "Ready but u = $(jget '["u"]' <<<"$st")"
+[ "$(jget '["u"]' <<<"$st")" = "[0.0, 0.0]" ] || fail "Ready but u = $(jget '["u"]' <<<"$st")"
 [ "$(jget '["hal"]' <<<"$st")" = sim ] || fail "hal is $(jget '["hal"]' <<<"$st")"
 [ "$(ct stat -c '%U:%G %a' /run/armctl/armctl.sock)" = "armctl:armctl 660" ] ||
   fail "socket is $(ct stat -c '%U:%G %a' /run/armctl/armctl.sock)"
@@ -322,7 +322,7 @@ as_op armctl start --config /etc/armctl/bench.yaml >/dev/null || fail "armctl st
 sleep 1  # tracking for a while: the watchdog kill must interrupt a run
 # The loop takes the start at its next tick, and publishes that tick's u just after its state.
 state_is_not() { st=$(status) && [ "$(jget '["state"]' <<<"$st")" != "$1" ]; }
-moving() { st=$(status) && [ "$(jget '["state"]' <<<"$st")" = Running ] && [ "$(jget '["u"]' <<<"$st")" != "[0, 0]" ]; }
+moving() { st=$(status) && [ "$(jget '["state"]' <<<"$st")" = Running ] && [ "$(jget '["u"]' <<<"$st")" != "[0.0, 0.0]" ]; }
 wait_until 30 state_is_not Ready || true
 [ "$(jget '["state"]' <<<"$st")" = Running ] || fail "after armctl start: $(jget '["state"]' <<<"$st")"
 wait_until 10 moving || fail "Running with u = $(jget '["u"]' <<<"$st")"
@@ -346,7 +346,7 @@ grep -q 'armctld --zero-outputs: sim backend: outputs at 0 V' "$WORK/journal-wd.
   fail "ExecStopPost --zero-outputs did not run after the watchdog kill"
 st=$(status)
 [ "$(jget '["state"]' <<<"$st")" = Ready ] || fail "after the watchdog restart: $(jget '["state"]' <<<"$st"), expected Ready"
-[ "$(jget '["u"]' <<<"$st")" = "[0, 0]" ] || fail "after the watchdog restart u = $(jget '["u"]' <<<"$st")"
+[ "$(jget '["u"]' <<<"$st")" = "[0.0, 0.0]" ] || fail "after the watchdog restart u = $(jget '["u"]' <<<"$st")"
 [ "$(jget '["gains"]["Ki"]' <<<"$st")" = "[9.5, 9.5]" ] || fail "restart did not read the edited file"
 ct test -s /var/lib/armctl/telemetry.csv.1 || fail "the killed run's telemetry was not kept as telemetry.csv.1"
 ct grep -q ',Running,' /var/lib/armctl/telemetry.csv.1 || fail "telemetry.csv.1 has no Running rows"

@@ -162,11 +162,11 @@ std::string write_report_files(std::vector<Run>& runs, const std::vector<Overlay
 
   Json list = Json::array();
   for (const Run& run : runs) list.push_back(run_json(run, o));
-  const std::string top = json_text(Json{{"settle_s", o.metrics.settle_s},
-                                         {"u_limit_V", o.metrics.u_limit_V},
-                                         {"runs", std::move(list)},
-                                         {"overlays", figures},
-                                         {"plots", o.plots}});
+  std::string top = json_text(Json{{"settle_s", o.metrics.settle_s},
+                                   {"u_limit_V", o.metrics.u_limit_V},
+                                   {"runs", std::move(list)},
+                                   {"overlays", figures},
+                                   {"plots", o.plots}});
   write_text(o.out / "report.json", top + "\n");
   write_text(o.out / "report.md", markdown(runs, figures, o));
   return top;
