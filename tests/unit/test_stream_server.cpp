@@ -24,7 +24,7 @@ using nlohmann::json;
 
 constexpr double kPeriod = 0.001;
 
-Request subscribe(std::vector<std::string> names = {}, double rate_hz = 100.0) {
+Request subscribe(const std::vector<std::string>& names = {}, double rate_hz = 100.0) {
   Request r;
   r.command = RequestCommand::kSubscribe;
   r.rate_hz = rate_hz;
@@ -135,7 +135,8 @@ TEST_F(StreamServerTest, FramesAtTheRateAndEventsAtTheirTick) {
   StreamServer server(feed_, kPeriod);
   server.start();
   EXPECT_FALSE(server.wanted().load());
-  const auto [client, end] = connection();
+  const std::pair<int, int> client_pair = connection();
+  const int client = client_pair.first, end = client_pair.second;
   ASSERT_EQ(server.add(end, {42, 1000, 1000}, subscribe({"y1", "state"}, 250.0), "earlier\n"), "");
   EXPECT_TRUE(server.wanted().load()) << "the writer feeds the tap once someone watches";
   for (std::uint64_t t = 1; t <= 40; ++t) {
@@ -185,8 +186,10 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
   limits.max_pending_output = 64u << 10;
   StreamServer server(feed_, kPeriod, limits);
   server.start();
-  const auto [slow, slow_end] = connection();
-  const auto [fast, fast_end] = connection();
+  const std::pair<int, int> slow_pair = connection();
+  const int slow = slow_pair.first, slow_end = slow_pair.second;
+  const std::pair<int, int> fast_pair = connection();
+  const int fast = fast_pair.first, fast_end = fast_pair.second;
   ASSERT_EQ(server.add(slow_end, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
   ASSERT_EQ(server.add(fast_end, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
   std::string partial;
@@ -232,7 +235,8 @@ TEST_F(StreamServerTest, ASubscriberThatTakesNothingForTheTimeoutIsClosed) {
   limits.stalled_timeout = 100ms;
   StreamServer server(feed_, kPeriod, limits);
   server.start();
-  const auto [slow, slow_end] = connection();
+  const std::pair<int, int> slow_pair = connection();
+  const int slow = slow_pair.first, slow_end = slow_pair.second;
   ASSERT_EQ(server.add(slow_end, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
   std::uint64_t t = 0;
   ASSERT_TRUE(wait_until([&] {
@@ -248,9 +252,12 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   limits.max_subscribers = 2;
   StreamServer server(feed_, kPeriod, limits);
   server.start();
-  auto [a, a_end] = connection();
-  const auto [b, b_end] = connection();
-  const auto [c, c_end] = connection();
+  const std::pair<int, int> a_pair = connection();
+  const int a = a_pair.first, a_end = a_pair.second;
+  const std::pair<int, int> b_pair = connection();
+  const int b = b_pair.first, b_end = b_pair.second;
+  const std::pair<int, int> c_pair = connection();
+  const int c = c_pair.first, c_end = c_pair.second;
   ASSERT_EQ(server.add(a_end, {}, subscribe(), ""), "");
   ASSERT_EQ(server.add(b_end, {}, subscribe(), ""), "");
   EXPECT_EQ(server.add(c_end, {}, subscribe(), ""),
@@ -262,7 +269,8 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
     (void)feed_.push(record(1));
     return server.stats().subscribers.size() == 1;
   }));
-  const auto [d, d_end] = connection();
+  const std::pair<int, int> d_pair = connection();
+  const int d = d_pair.first, d_end = d_pair.second;
   EXPECT_EQ(server.add(d_end, {}, subscribe(), ""), "") << "the hung-up one made room";
   server.stop("bye");
   EXPECT_FALSE(server.wanted().load());

@@ -30,14 +30,15 @@ def fail(message):
     sys.exit(1)
 
 
-def wait_for(what, predicate, seconds=60):
+def wait_for(what, predicate, seconds=60, why=None):
+    """predicate's value once true; fails after seconds, saying what why() reports then."""
     deadline = time.time() + seconds
     while time.time() < deadline:
         value = predicate()
         if value:
             return value
         time.sleep(0.1)
-    fail("timed out waiting for " + what)
+    fail("timed out waiting for " + what + (f" ({why()})" if why else ""))
 
 
 def status():
@@ -168,7 +169,8 @@ def check_start_stop(page):
     click(page, "btn-stop")
     wait_for("Holding after stop", lambda: status().get("state") == "Holding")
     click(page, "btn-start")
-    wait_for("Running after start", lambda: status().get("state") == "Running")
+    wait_for("Running after start", lambda: status().get("state") == "Running",
+             why=lambda: f"state {status().get('state')}, the page says: {reply_text(page)!r}")
     print("ok: stop and start from the page move the daemon")
 
 
