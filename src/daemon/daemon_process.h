@@ -91,9 +91,10 @@ class Daemon {
   std::unique_ptr<SpscRing<TickRecord>> telemetry_ring_;
   std::unique_ptr<SpscRing<LoopEvent>> events_;
   std::unique_ptr<PeriodicLoop> loop_;
-  std::unique_ptr<TelemetryWriter> writer_;
+  // Before writer_, which feeds them: destroyed after it.
   std::unique_ptr<SpscRing<TickRecord>> stream_feed_;  // writer -> stream
   std::unique_ptr<StreamServer> stream_;
+  std::unique_ptr<TelemetryWriter> writer_;
   LoopThread loop_thread_;  // after loop_: joined before loop_ goes
   CpuPlan cpus_;            // the loop's CPU and everyone else's
   ControlServer server_;

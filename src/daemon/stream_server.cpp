@@ -243,8 +243,7 @@ void StreamServer::send_to(Subscriber& s, std::chrono::steady_clock::time_point 
   if (!s.out.empty() && now - s.output_since > limits_.stalled_timeout) {
     close_subscriber(s, "this subscriber took nothing for " +
                             std::to_string(limits_.stalled_timeout.count()) + " ms");
-    const std::lock_guard<std::mutex> lock(mutex_);
-    ++stats_.closed_slow;
+    ++closed_slow_;
   }
 }
 
@@ -304,6 +303,8 @@ void StreamServer::publish_stats() {
   stats_.subscribers.clear();
   stats_.frames_sent = gone_sent_;
   stats_.frames_dropped = gone_dropped_;
+  // Published with the list it is gone from, so that a reader never sees it in both.
+  stats_.closed_slow = closed_slow_;
   for (const Subscriber& s : subscribers_) {
     stats_.frames_sent += s.sent;
     stats_.frames_dropped += s.dropped;

@@ -123,6 +123,7 @@ class StreamServer {
   bool have_state_ = false;
   std::vector<Subscriber> subscribers_;             // the stream thread's own
   std::uint64_t gone_sent_ = 0, gone_dropped_ = 0;  // of the subscribers closed so far
+  std::uint64_t closed_slow_ = 0;
 
   mutable std::mutex mutex_;  // guards the three below (supervisor and stream thread)
   std::vector<Subscriber> incoming_;

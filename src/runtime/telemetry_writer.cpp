@@ -281,6 +281,10 @@ void TelemetryWriter::stop() {
     ::close(stream_fd_);
     stream_fd_ = -1;
   }
+  // Drained for the last time: the tap (and its flag, another object's) is never touched
+  // again, not even by the destructor's stop().
+  tap_ = nullptr;
+  tap_wanted_ = nullptr;
 }
 
 std::string TelemetryWriter::error() const {

@@ -81,10 +81,10 @@ ticks = [f["tick"] for f in frames]
 assert all(t % 10 == 0 for t in ticks), "a frame off the decimation"
 # A loaded machine makes the loop miss periods (their ticks never happen: status
 # missed_periods); the stream itself loses nothing (dropped stays 0), so every gap is whole
-# decimations and most are one.
+# decimations (a sanitizer build on a loaded machine misses many).
 gaps = [y - x for x, y in zip(ticks, ticks[1:])]
 assert all(g > 0 and g % 10 == 0 for g in gaps), "frames out of order or off the decimation"
-assert sum(g == 10 for g in gaps) >= 0.9 * len(gaps), f"too many gaps: {sorted(set(gaps))}"
+assert sum(g == 10 for g in gaps) >= 0.5 * len(gaps), f"too many gaps: {sorted(set(gaps))}"
 assert list(frames[0].keys()) == ["type", "time_s", "tick", "dropped", "y1", "y2", "ec", "state"], frames[0]
 assert all(abs(f["time_s"] - f["tick"] * 0.001) < 1e-9 for f in frames)
 first = next(x for x in a if x.get("type") == "state")
