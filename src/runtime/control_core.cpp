@@ -349,8 +349,10 @@ LoopState ControlCore::begin_run(LoopState s, std::uint64_t k, const Vec2& from,
       }
     }
   }
+  // A run begins a new stillness stretch: a hold may have rested on one count for seconds at a
+  // low voltage, and the start drives harder before the first count can change.
+  still_ = {false, false};
   if (reset) {
-    still_ = {false, false};
     ControlInput in;
     in.ref = n_approach > 0 ? approach.at(0.0) : target;
     in.q = reading_.q;
