@@ -19,7 +19,6 @@
 namespace armctl {
 namespace stream_server_test {
 
-using namespace std::chrono_literals;
 using nlohmann::json;
 
 constexpr double kPeriod = 0.001;
@@ -118,11 +117,11 @@ class StreamServerTest : public ::testing::Test {
     }
   }
   template <typename Done>
-  static bool wait_until(Done done, std::chrono::milliseconds limit = 30s) {
+  static bool wait_until(Done done, std::chrono::milliseconds limit = std::chrono::seconds(30)) {
     const auto until = std::chrono::steady_clock::now() + limit;
     while (!done()) {
       if (std::chrono::steady_clock::now() > until) return false;
-      std::this_thread::sleep_for(1ms);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     return true;
   }
@@ -200,7 +199,8 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
     if (feed_.push(record(t + 1))) {
       ++t;
     } else {
-      std::this_thread::sleep_for(1ms);  // the stream thread is draining the feed
+      std::this_thread::sleep_for(
+          std::chrono::milliseconds(1));  // the stream thread is draining the feed
     }
     if (t % 32 == 0) read_lines(fast, partial, lines);
   }
@@ -232,7 +232,7 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
 TEST_F(StreamServerTest, ASubscriberThatTakesNothingForTheTimeoutIsClosed) {
   StreamLimits limits;
   limits.max_pending_output = 8u << 10;
-  limits.stalled_timeout = 100ms;
+  limits.stalled_timeout = std::chrono::milliseconds(100);
   StreamServer server(feed_, kPeriod, limits);
   server.start();
   const std::pair<int, int> slow_pair = connection();
