@@ -163,6 +163,17 @@ add_library(armctl_tuning STATIC
 armctl_room(armctl_tuning tuning src/tuning)
 target_link_libraries(armctl_tuning PUBLIC armctl_runtime PRIVATE yaml-cpp)
 
+# Identification of theta from telemetry: the regressor of (43)-(47), zero-phase filtering, the
+# weighted least squares with its standard errors, excitation design, validation against a run,
+# and the theta fragment (YAML) with its merge into a configuration.
+add_library(armctl_identification STATIC
+  src/identification/regressor.cpp src/identification/zero_phase.cpp
+  src/identification/dataset.cpp src/identification/fit.cpp
+  src/identification/excitation.cpp src/identification/validation.cpp
+  src/identification/theta_fragment.cpp)
+armctl_room(armctl_identification identification src/identification)
+target_link_libraries(armctl_identification PUBLIC armctl_runtime armctl_analysis PRIVATE yaml-cpp)
+
 # ---- the programs ----------------------------------------------------------------------------
 # Command-line parsing for every program, on CLI11 (UsageError, exit status 2).
 add_library(armctl_cli STATIC src/programs/cli.cpp)
@@ -176,13 +187,13 @@ add_library(armctl_commands STATIC
   src/programs/armctl/client_cmd.cpp src/programs/armctl/control_socket.cpp
   src/programs/armctl/simulate_cmd.cpp src/programs/armctl/report_cmd.cpp
   src/programs/armctl/stream_cmd.cpp src/programs/armctl/stream_datagram.cpp
-  src/programs/armctl/tune_cmd.cpp
+  src/programs/armctl/tune_cmd.cpp src/programs/armctl/identify_cmd.cpp
   src/programs/armctl/scope_cmd.cpp src/programs/armctl/scope_frames.cpp
   src/programs/armctl/scope_gains.cpp src/programs/armctl/scope_link.cpp
   src/programs/armctl/scope_security.cpp src/programs/armctl/scope_server.cpp)
 armctl_room(armctl_commands programs/armctl src/programs/armctl)
 target_link_libraries(armctl_commands PUBLIC armctl_cli
-  PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_runtime
+  PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_identification armctl_runtime
   nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
 # Where `armctl scope` finds its page (share/scope: index.html, scope.js, scope.css): the
 # source tree's when run from a build, else the installed copy.

@@ -8,7 +8,7 @@ file(GLOB ARMCTL_UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
 add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS} fuzz/fuzz_targets.cpp)
 target_include_directories(armctl_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_commands armctl_daemon
-  armctl_protocol armctl_analysis armctl_tuning
+  armctl_protocol armctl_analysis armctl_tuning armctl_identification
   GTest::gtest GTest::gtest_main yaml-cpp spdlog::spdlog)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

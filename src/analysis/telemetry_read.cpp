@@ -219,6 +219,8 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
   split(line, header);
   const ColumnPositions position = locate_columns(header, path, t.has_timing);
   t.has_tracking = std::find(header.begin(), header.end(), "etrack") != header.end();
+  t.has_joint_angles = std::find(header.begin(), header.end(), "q1") != header.end() &&
+                       std::find(header.begin(), header.end(), "q2") != header.end();
   RowReader rows(t, position, header.size());
   std::size_t lineno = 1;
   // The column indices are all known now; `header` may point into the next line.

@@ -15,6 +15,7 @@ struct Telemetry {
   std::string path;
   bool has_timing = false;    // the daemon's wake_latency_us and exec_us columns are present
   bool has_tracking = false;  // the etrack column is (files written before it was added lack it)
+  bool has_joint_angles = false;  // q1 and q2 are (identification needs them)
   std::vector<TickRecord> rows;
   // What was read but not used, for the caller to show: a last row cut short (a crash or a
   // full disk while writing it, no '\n' after it) is dropped with a warning.

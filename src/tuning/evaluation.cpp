@@ -47,15 +47,72 @@ std::vector<double> plant_scales(double mismatch) {
   return {1.0};
 }
 
+std::vector<PlantVariant> scaled_plants(const ThetaVector& theta, double mismatch) {
+  std::vector<PlantVariant> plants;
+  for (const double scale : plant_scales(mismatch)) {
+    PlantVariant v{plant_label(scale), theta};
+    for (double& th : v.theta) th *= scale;
+    plants.push_back(std::move(v));
+  }
+  return plants;
+}
+
 namespace {
 
-// Every (point, plant scale) unit evaluated on opt.jobs threads, in unit order (point-major);
-// the first exception of any unit rethrown once all are done.
+constexpr std::size_t kInertiaTerms = 6;  // theta_1..6 of M-bar (44); theta_7..12 are friction
+
+// theta + k (inertia_sign sigma on theta_1..6, friction_sign sigma on theta_7..12), each
+// parameter at least kPlantThetaFloor; the label gets "(theta_9, theta_11 clamped at 1e-06)".
+PlantVariant sigma_corner(const std::string& label, const ThetaVector& theta,
+                          const ThetaVector& sigma, double k, int inertia_sign, int friction_sign) {
+  PlantVariant v{label, theta};
+  std::string clamped;
+  for (std::size_t i = 0; i < v.theta.size(); ++i) {
+    const int sign = i < kInertiaTerms ? inertia_sign : friction_sign;
+    v.theta[i] = theta[i] + sign * k * sigma[i];
+    if (!(v.theta[i] >= kPlantThetaFloor)) {
+      v.theta[i] = kPlantThetaFloor;
+      clamped += (clamped.empty() ? "" : ", ") + std::string("theta_") + std::to_string(i + 1);
+    }
+  }
+  if (!clamped.empty()) {
+    char floor[32];
+    std::snprintf(floor, sizeof floor, "%g", kPlantThetaFloor);
+    v.label += " (" + clamped + " clamped at " + floor + ")";
+  }
+  return v;
+}
+
+}  // namespace
+
+std::vector<PlantVariant> identified_plants(const ThetaVector& theta, const ThetaVector& sigma,
+                                            double k) {
+  char ks[32];
+  std::snprintf(ks, sizeof ks, "%g", k);
+  const std::string up = std::string(" + ") + ks + " sigma",
+                    down = std::string(" - ") + ks + " sigma";
+  const std::string base = "identified theta";
+  return {sigma_corner(base, theta, sigma, 0.0, 0, 0),
+          sigma_corner(base + up, theta, sigma, k, 1, 1),
+          sigma_corner(base + down, theta, sigma, k, -1, -1),
+          sigma_corner(base + up + " inertia," + down + " friction", theta, sigma, k, 1, -1),
+          sigma_corner(base + down + " inertia," + up + " friction", theta, sigma, k, -1, 1)};
+}
+
+std::vector<PlantVariant> tune_plants(const Config& base, const TuneOptions& opt) {
+  if (!opt.plants.empty()) return opt.plants;
+  return scaled_plants(base.plant.theta, opt.mismatch);
+}
+
+namespace {
+
+// Every (point, plant) unit evaluated on opt.jobs threads, in unit order (point-major); the
+// first exception of any unit rethrown once all are done.
 std::vector<Evaluation> evaluate_units(
     const Config& base, const GainSpace& space, const std::vector<std::vector<double>>& points,
-    const std::vector<double>& scales, const TuneOptions& opt,
+    const std::vector<PlantVariant>& plants, const TuneOptions& opt,
     const std::function<void(std::size_t, std::size_t)>& progress) {
-  const std::size_t units = points.size() * scales.size();
+  const std::size_t units = points.size() * plants.size();
   std::vector<Evaluation> evals(units);
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex mu;
@@ -67,8 +124,8 @@ std::vector<Evaluation> evaluate_units(
       if (u >= units) return;
       try {
         Config cfg = base;
-        apply_gains(space, points[u / scales.size()], cfg.controller);
-        for (double& th : cfg.plant.theta) th *= scales[u % scales.size()];
+        apply_gains(space, points[u / plants.size()], cfg.controller);
+        cfg.plant.theta = plants[u % plants.size()].theta;
         evals[u] = evaluate_offline(cfg, opt.sim);
       } catch (...) {
         const std::lock_guard<std::mutex> lock(mu);
@@ -122,7 +179,8 @@ std::string saturation_text(const Evaluation& e, const Config& base) {
 
 // Adds one plant's evaluation to c: rejected if it faults, saturates the D/A or has no Running
 // samples after the settle time; else the worst figures so far. s: the plant's index.
-void add_plant(Candidate& c, const Evaluation& e, double scale, std::size_t s, const Config& base) {
+void add_plant(Candidate& c, const Evaluation& e, const PlantVariant& plant, std::size_t s,
+               const Config& base) {
   c.plants.push_back(e);
   const SimulationResult& r = e.sim;
   c.peak_abs_u_V = std::max({c.peak_abs_u_V, e.peak_abs_u_V[0], e.peak_abs_u_V[1]});
@@ -131,7 +189,7 @@ void add_plant(Candidate& c, const Evaluation& e, double scale, std::size_t s, c
   const std::string saturation = saturation_text(e, base);
   if (r.fault != FaultCode::kNone) {
     char buf[256];
-    std::snprintf(buf, sizeof buf, "faults on the %s: %s at t = %.3f s", plant_label(scale).c_str(),
+    std::snprintf(buf, sizeof buf, "faults on the %s: %s at t = %.3f s", plant.label.c_str(),
                   to_string(r.fault), r.fault_t_s);
     c.rejected = true, c.reason = buf;
     if (!saturation.empty()) c.reason += "; it also saturates the D/A: " + saturation;
@@ -139,12 +197,12 @@ void add_plant(Candidate& c, const Evaluation& e, double scale, std::size_t s, c
   }
   if (!saturation.empty()) {
     c.rejected = true;
-    c.reason = "saturates the D/A on the " + plant_label(scale) + ": " + saturation;
+    c.reason = "saturates the D/A on the " + plant.label + ": " + saturation;
     return;
   }
   if (!std::isfinite(r.contour_pp_m)) {
     c.rejected = true;
-    c.reason = "no Running samples after the settle time on the " + plant_label(scale);
+    c.reason = "no Running samples after the settle time on the " + plant.label;
     return;
   }
   c.worst_pp_m = std::max(c.worst_pp_m, r.contour_pp_m);
@@ -157,8 +215,8 @@ std::vector<Candidate> run_tune(const Config& base, const GainSpace& space,
                                 const std::vector<std::vector<double>>& points,
                                 const TuneOptions& opt,
                                 const std::function<void(std::size_t, std::size_t)>& progress) {
-  const std::vector<double> scales = plant_scales(opt.mismatch);
-  const std::vector<Evaluation> evals = evaluate_units(base, space, points, scales, opt, progress);
+  const std::vector<PlantVariant> plants = tune_plants(base, opt);
+  const std::vector<Evaluation> evals = evaluate_units(base, space, points, plants, opt, progress);
   std::vector<Candidate> out(points.size());
   for (std::size_t p = 0; p < points.size(); ++p) {
     Candidate& c = out[p];
@@ -166,8 +224,8 @@ std::vector<Candidate> run_tune(const Config& base, const GainSpace& space,
     c.point = points[p];
     c.worst_pp_m = -std::numeric_limits<double>::infinity();
     c.worst_rms_m = -std::numeric_limits<double>::infinity();
-    for (std::size_t s = 0; s < scales.size(); ++s) {
-      add_plant(c, evals[p * scales.size() + s], scales[s], s, base);
+    for (std::size_t s = 0; s < plants.size(); ++s) {
+      add_plant(c, evals[p * plants.size() + s], plants[s], s, base);
     }
     if (c.rejected) c.worst_pp_m = c.worst_rms_m = NAN;
   }

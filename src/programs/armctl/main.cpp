@@ -8,6 +8,7 @@
 
 #include "config/schema.h"
 #include "programs/armctl/client_cmd.h"
+#include "programs/armctl/identify_cmd.h"
 #include "programs/armctl/report_cmd.h"
 #include "programs/armctl/scope_cmd.h"
 #include "programs/armctl/simulate_cmd.h"
@@ -26,7 +27,8 @@ int program(int argc, char** argv) {
       "armctl");
   app.require_subcommand(1);
   std::vector<cli::Command> commands{add_simulate_command(app), add_compare_command(app),
-                                     add_report_command(app), add_tune_command(app)};
+                                     add_report_command(app), add_tune_command(app),
+                                     add_identify_command(app)};
   for (const cli::Command& c : add_client_commands(app)) commands.push_back(c);
   commands.push_back(add_stream_command(app));
   commands.push_back(add_scope_command(app));

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "config/input_file.h"
+#include "identification/theta_fragment.h"
 #include "programs/cli.h"
 #include "protocol/json.h"
 #include "tuning/evaluation.h"
@@ -86,9 +87,9 @@ Json gains_json(const GainSpace& space, const Config& base, const std::vector<do
 }
 
 struct TuneFlags {
-  std::optional<std::string> config, controller, grid, out, merge_into, fragment;
+  std::optional<std::string> config, controller, grid, out, merge_into, fragment, mismatch_from;
   std::optional<long long> samples, seed, jobs, top;
-  std::optional<double> mismatch, duration_s, settle_s;
+  std::optional<double> mismatch, sigmas, duration_s, settle_s;
   bool json = false, quiet = false;
 };
 
@@ -114,7 +115,29 @@ struct TunePlan {
   std::vector<std::vector<double>> points;
   TuneOptions opt;
   std::size_t top = 10;
+  std::string mismatch_from;  // the theta fragment the plants come from ("": --mismatch's)
+  double sigmas = 0.0;        // their distance from the identified theta [standard errors]
 };
+
+// --mismatch-from FILE [--sigmas K]: the plants of an identified theta and its standard errors.
+void plan_identified_plants(const TuneFlags& f, TunePlan& p) {
+  if (f.sigmas && !f.mismatch_from) throw UsageError("--sigmas: only with --mismatch-from FILE");
+  if (!f.mismatch_from) return;
+  if (f.mismatch) {
+    throw UsageError(
+        "--mismatch-from: leave out --mismatch (the plants come from the fragment's theta and "
+        "its standard errors)");
+  }
+  IdentifiedTheta id;
+  try {
+    id = parse_theta_fragment(read_file(*f.mismatch_from, "--mismatch-from"), *f.mismatch_from);
+  } catch (const IdentifyError& e) {
+    throw UsageError(std::string("--mismatch-from: ") + e.what());
+  }
+  p.mismatch_from = *f.mismatch_from;
+  p.sigmas = f.sigmas.value_or(2.0);
+  p.opt.plants = identified_plants(id.theta, id.std_error, p.sigmas);
+}
 
 TunePlan plan_search(const TuneFlags& f) {
   if (!f.config) throw UsageError("--config: expected a configuration file (--config FILE)");
@@ -141,6 +164,7 @@ TunePlan plan_search(const TuneFlags& f) {
     throw UsageError("--settle: expected less than --duration");
   }
   p.opt.mismatch = f.mismatch.value_or(0.0);
+  plan_identified_plants(f, p);
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   p.opt.jobs = static_cast<unsigned>(f.jobs.value_or(hw));
   p.top = static_cast<std::size_t>(f.top.value_or(10));
@@ -150,29 +174,45 @@ TunePlan plan_search(const TuneFlags& f) {
 // What a search found.
 struct TuneOutcome {
   std::vector<Candidate> cands;
-  std::vector<std::size_t> order;  // best first, the rejected last
-  std::vector<double> scales;      // the plants' theta scales
+  std::vector<std::size_t> order;    // best first, the rejected last
+  std::vector<PlantVariant> plants;  // what each set ran on, the nominal plant first
   std::size_t accepted = 0;
   std::size_t runs = 0;
   double wall = 0.0;     // [s]
   std::string fragment;  // the best gains as YAML; empty if all were rejected
 };
 
+// Which plants the fragment's worst case is over: "theta x {1, 0.9, 1.1}" for --mismatch, else
+// the fragment's name and -+ K sigma (the labels follow on lines of their own).
+std::string plants_summary(const TunePlan& p) {
+  if (p.mismatch_from.empty()) {
+    std::string scale_list;
+    for (const double sc : plant_scales(p.opt.mismatch))
+      scale_list += (scale_list.empty() ? "" : ", ") + tuning_text::num(sc);
+    return "theta x {" + scale_list + "}";
+  }
+  return "identified theta of " + p.mismatch_from + " -+ " + tuning_text::num(p.sigmas) + " sigma";
+}
+
 std::string best_fragment(const TunePlan& p, const TuneOutcome& r, const std::string& cfg_path) {
   const Candidate& best = r.cands[r.order[0]];
   ControllerConfig c = p.base.controller;
   apply_gains(p.space, best.point, c);
-  std::string scale_list;
-  for (const double sc : r.scales)
-    scale_list += (scale_list.empty() ? "" : ", ") + tuning_text::num(sc);
-  char comment[512];
-  std::snprintf(comment, sizeof comment,
-                "armctl tune: best of %zu gain sets (%zu accepted) for %s on %s\n"
-                "worst-case contour p-p %.6g m over %zu plant(s) (theta x {%s}), %g s runs, "
-                "settle %g s",
-                r.cands.size(), r.accepted, to_string(p.kind), cfg_path.c_str(), best.worst_pp_m,
-                r.scales.size(), scale_list.c_str(), p.opt.sim.duration_s, p.opt.sim.settle_s);
-  return gains_fragment(p.kind, c, comment);
+  const std::string summary = plants_summary(p);
+  // Room for the two paths (the config's, the fragment's in the summary) and the numbers.
+  std::string comment(512 + cfg_path.size() + summary.size(), '\0');
+  comment.resize(static_cast<std::size_t>(std::snprintf(
+      comment.data(), comment.size(),
+      "armctl tune: best of %zu gain sets (%zu accepted) for %s on %s\n"
+      "worst-case contour p-p %.6g m over %zu plant(s) (%s), %g s runs, settle %g s",
+      r.cands.size(), r.accepted, to_string(p.kind), cfg_path.c_str(), best.worst_pp_m,
+      r.plants.size(), summary.c_str(), p.opt.sim.duration_s, p.opt.sim.settle_s)));
+  std::string text = comment;
+  if (!p.mismatch_from.empty()) {
+    text += "\nplants:";
+    for (const PlantVariant& plant : r.plants) text += "\n  " + plant.label;
+  }
+  return gains_fragment(p.kind, c, text);
 }
 
 TuneOutcome run_search(const TunePlan& p, bool quiet, const std::string& cfg_path) {
@@ -182,10 +222,10 @@ TuneOutcome run_search(const TunePlan& p, bool quiet, const std::string& cfg_pat
                      [&](std::size_t d, std::size_t t) { progress(d, t); });
   r.wall = progress.elapsed();
   r.order = rank_candidates(r.cands);
-  r.scales = plant_scales(p.opt.mismatch);
+  r.plants = tune_plants(p.base, p.opt);
   r.accepted = static_cast<std::size_t>(std::count_if(
       r.cands.begin(), r.cands.end(), [](const Candidate& c) { return !c.rejected; }));
-  r.runs = r.cands.size() * r.scales.size();
+  r.runs = r.cands.size() * r.plants.size();
   if (r.accepted > 0) r.fragment = best_fragment(p, r, cfg_path);
   return r;
 }
@@ -207,6 +247,13 @@ void print_json(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_
          {"settle_s", p.opt.sim.settle_s},
          {"mismatch", p.opt.mismatch}};
   if (p.lhs) o["seed"] = p.seed;
+  Json plants = Json::array();
+  for (const PlantVariant& plant : t.plants) plants.push_back(plant.label);
+  o["plants"] = std::move(plants);
+  if (!p.mismatch_from.empty()) {
+    o["mismatch_from"] = p.mismatch_from;
+    o["sigmas"] = p.sigmas;
+  }
   Json ranking = Json::array(), rejected = Json::array();
   std::size_t rank = 0;
   for (const std::size_t i : t.order) {
@@ -240,8 +287,15 @@ void print_text(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_
   std::printf(
       "%s, %s: %zu gain sets x %zu plant(s) = %zu runs of %g s on %u thread(s) in "
       "%.2f s\n",
-      cfg_path.c_str(), to_string(p.kind), cands.size(), t.scales.size(), t.runs,
+      cfg_path.c_str(), to_string(p.kind), cands.size(), t.plants.size(), t.runs,
       p.opt.sim.duration_s, p.opt.jobs, t.wall);
+  if (!p.mismatch_from.empty()) {
+    std::printf("plants from %s:", p.mismatch_from.c_str());
+    for (std::size_t i = 0; i < t.plants.size(); ++i) {
+      std::printf("%s %s", i ? ";" : "", t.plants[i].label.c_str());
+    }
+    std::printf("\n");
+  }
   std::printf(
       "accepted %zu, rejected %zu (saturate the D/A at limits.u_max_V = [%g, %g] V or "
       "fault)\n\n",
@@ -347,6 +401,13 @@ cli::Command add_tune_command(CLI::App& parent) {
           },
           "", ""))
       ->type_name("M");
+  cli::text(*app, "--mismatch-from", f->mismatch_from,
+            "rate each set on the identified theta of this fragment (armctl identify fit) and "
+            "on its corners at -+ K standard errors, instead of --mismatch",
+            "theta.yaml");
+  cli::number(*app, "--sigmas", f->sigmas,
+              "the corners' distance from the identified theta (default 2)",
+              cli::Unit{"standard errors", "K"});
   cli::number(*app, "--duration", f->duration_s, "each run's length (default 10 s)", cli::kSeconds);
   cli::number(*app, "--settle", f->settle_s, "time left out at the start (default 2 s)",
               cli::kSeconds, true);

@@ -1,0 +1,295 @@
+#include "identification/dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "identification/regressor.h"
+#include "identification/theta_fragment.h"
+#include "identification/zero_phase.h"
+
+namespace armctl {
+
+namespace {
+
+constexpr double kDefaultPeriod_s = 1e-3;
+
+// The loop's period from the trajectory clock: t advances by T per Running tick.
+double period_of(const Telemetry& run, std::vector<std::string>& notes) {
+  std::vector<double> steps;
+  for (std::size_t i = 1; i < run.rows.size(); ++i) {
+    const TickRecord& a = run.rows[i - 1];
+    const TickRecord& b = run.rows[i];
+    if (a.state == LoopState::kRunning && b.state == LoopState::kRunning && b.tick == a.tick + 1) {
+      steps.push_back(b.t_s - a.t_s);
+    }
+  }
+  if (steps.empty()) {
+    notes.push_back(run.path + ": no Running ticks to read the period from; 1 ms assumed");
+    return kDefaultPeriod_s;
+  }
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                   steps.end());
+  return steps[steps.size() / 2];
+}
+
+// [first, last) row ranges of driven ticks, one tick apart.
+std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetry& run,
+                                                                  bool& gaps) {
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  std::size_t i = 0;
+  while (i < run.rows.size()) {
+    if (!driven(run.rows[i].state)) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < run.rows.size() && driven(run.rows[j].state) &&
+           run.rows[j].tick == run.rows[j - 1].tick + 1) {
+      ++j;
+    }
+    if (j < run.rows.size() && driven(run.rows[j].state)) gaps = true;
+    out.emplace_back(i, j);
+    i = j;
+  }
+  return out;
+}
+
+// Velocity reversals with hysteresis: from below -v to above +v or back.
+int reversals(const std::vector<double>& v, double threshold) {
+  int sign = 0, count = 0;
+  for (const double x : v) {
+    const int s = x > threshold ? 1 : (x < -threshold ? -1 : 0);
+    if (s != 0 && sign != 0 && s != sign) ++count;
+    if (s != 0) sign = s;
+  }
+  return count;
+}
+
+// Per sample: is |v| below `speed` anywhere within `reach` samples of it?
+std::vector<bool> near_slow(const std::vector<double>& v, double speed, std::size_t reach) {
+  const std::size_t n = v.size();
+  std::vector<bool> out(n, false);
+  std::ptrdiff_t last = -1 - static_cast<std::ptrdiff_t>(reach);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (std::abs(v[k]) < speed) last = static_cast<std::ptrdiff_t>(k);
+    out[k] = static_cast<std::ptrdiff_t>(k) - last <= static_cast<std::ptrdiff_t>(reach);
+  }
+  std::ptrdiff_t next = static_cast<std::ptrdiff_t>(n + reach) + 1;
+  for (std::size_t k = n; k-- > 0;) {
+    if (std::abs(v[k]) < speed) next = static_cast<std::ptrdiff_t>(k);
+    if (next - static_cast<std::ptrdiff_t>(k) <= static_cast<std::ptrdiff_t>(reach)) out[k] = true;
+  }
+  return out;
+}
+
+using Columns = std::array<std::array<std::vector<double>, 6>, 2>;
+
+// One segment's filtered signals: per joint, the six columns on the measurement and on the
+// reference, and the voltage.
+struct SegmentSignals {
+  Columns column, instrument;
+  std::array<std::vector<double>, 2> fu;
+  // Whether a row lies within the filter's reach of a speed below min_speed_rad_s.
+  std::array<std::vector<bool>, 2> slow;
+};
+
+// The filtered columns d/dt F Ya + F Yb on the joint angles q (per joint, a segment long).
+Columns filtered_columns(const std::array<std::vector<double>, 2>& q, const Biquad& f,
+                         const Biquad& fq, double dt, std::array<std::vector<double>, 2>* qf_out,
+                         std::array<std::vector<double>, 2>* v_out) {
+  const std::size_t n = q[0].size();
+  std::array<std::vector<double>, 2> qf, v;
+  for (int j = 0; j < 2; ++j) {
+    qf[j] = filtfilt(fq, q[j]);
+    v[j] = derivative(qf[j], dt);
+  }
+  Columns ya, yb;
+  for (int j = 0; j < 2; ++j) {
+    for (int c = 0; c < 6; ++c) {
+      ya[j][c].resize(n);
+      yb[j][c].resize(n);
+    }
+  }
+  RegressorRows a, b;
+  for (std::size_t k = 0; k < n; ++k) {
+    regressor_split(Vec2(qf[0][k], qf[1][k]), Vec2(v[0][k], v[1][k]), a, b);
+    for (int j = 0; j < 2; ++j) {
+      for (int c = 0; c < 6; ++c) {
+        ya[j][c][k] = a(j, kJointParameters[j][c]);
+        yb[j][c][k] = b(j, kJointParameters[j][c]);
+      }
+    }
+  }
+  Columns out;
+  for (int j = 0; j < 2; ++j) {
+    for (int c = 0; c < 6; ++c) {
+      const std::vector<double> dya = derivative(filtfilt(f, ya[j][c]), dt);
+      std::vector<double> col = filtfilt(f, yb[j][c]);
+      for (std::size_t k = 0; k < n; ++k) col[k] += dya[k];
+      out[j][c] = std::move(col);
+    }
+  }
+  if (qf_out) *qf_out = std::move(qf);
+  if (v_out) *v_out = std::move(v);
+  return out;
+}
+
+// The reference in joint space: q_r = h^-1(y_d), unwrapped, each joint shifted by whole turns
+// to lie nearest the measured angle at the segment's start. False if y_d leaves the reach.
+bool reference_angles(const Telemetry& run, std::size_t first, std::size_t last,
+                      const Kinematics& kin, std::array<std::vector<double>, 2>& qr) {
+  for (auto& x : qr) x.resize(last - first);
+  Vec2 prev = Vec2::Zero();
+  for (std::size_t k = 0; k < last - first; ++k) {
+    const TickRecord& r = run.rows[first + k];
+    Vec2 q;
+    if (!kin.inverse(Vec2(r.yd[0], r.yd[1]), q)) return false;
+    for (int j = 0; j < 2; ++j) {
+      double x = q(j);
+      const double anchor = k == 0 ? r.q[static_cast<std::size_t>(j)] : prev(j);
+      x += 2.0 * M_PI * std::round((anchor - x) / (2.0 * M_PI));
+      qr[j][k] = x;
+      prev(j) = x;
+    }
+  }
+  return true;
+}
+
+SegmentSignals filter_segment(const Telemetry& run, std::size_t first, std::size_t last,
+                              const Biquad& f, const Biquad& fq, double dt, const Kinematics& kin,
+                              ExcitationStats& stats, const IdentificationOptions& opt,
+                              const Dither* dither) {
+  const std::size_t n = last - first;
+  std::uniform_real_distribution<double> unit(-0.5, 0.5);
+  std::array<std::vector<double>, 2> q, u, qr;
+  for (int j = 0; j < 2; ++j) {
+    q[j].resize(n);
+    u[j].resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const TickRecord& r = run.rows[first + k];
+      q[j][k] = r.q[static_cast<std::size_t>(j)];
+      if (dither) q[j][k] += dither->quantum_rad[static_cast<std::size_t>(j)] * unit(*dither->rng);
+      // u_k is held from tick k to k + 1: centred on sample k it is the mean of u_{k-1}, u_k.
+      const double prev = k > 0 ? run.rows[first + k - 1].u[static_cast<std::size_t>(j)]
+                                : r.u[static_cast<std::size_t>(j)];
+      u[j][k] = 0.5 * (prev + r.u[static_cast<std::size_t>(j)]);
+    }
+  }
+  SegmentSignals s;
+  std::array<std::vector<double>, 2> qf, v;
+  s.column = filtered_columns(q, f, fq, dt, &qf, &v);
+  // Without a reachable reference the measurement is its own instrument (plain least squares).
+  s.instrument = reference_angles(run, first, last, kin, qr)
+                     ? filtered_columns(qr, f, fq, dt, nullptr, nullptr)
+                     : s.column;
+  for (int j = 0; j < 2; ++j) {
+    s.fu[j] = filtfilt(f, u[j]);
+    const auto [lo, hi] = std::minmax_element(qf[j].begin(), qf[j].end());
+    stats.range_deg[j] = std::max(stats.range_deg[j], (*hi - *lo) * 180.0 / M_PI);
+    stats.reversals[j] += reversals(v[j], opt.reversal_speed_rad_s);
+    s.slow[j] = near_slow(v[j], opt.min_speed_rad_s,
+                          static_cast<std::size_t>(std::lround(opt.slow_window_s / dt)));
+    for (const double x : v[j]) {
+      stats.max_speed_rad_s[j] = std::max(stats.max_speed_rad_s[j], std::abs(x));
+    }
+  }
+  return s;
+}
+
+void append_rows(const SegmentSignals& s, std::size_t margin, std::size_t step, int segment,
+                 std::array<JointEquations, 2>& eq) {
+  const std::size_t n = s.fu[0].size();
+  for (int j = 0; j < 2; ++j) {
+    std::vector<std::size_t> keep;
+    for (std::size_t k = margin; k + margin < n; k += step) {
+      if (!s.slow[j][k]) keep.push_back(k);
+    }
+    JointEquations& e = eq[j];
+    const Eigen::Index old = e.phi.rows();
+    const auto added = static_cast<Eigen::Index>(keep.size());
+    e.phi.conservativeResize(old + added, 6);
+    e.instrument.conservativeResize(old + added, 6);
+    e.fu.conservativeResize(old + added);
+    for (Eigen::Index r = 0; r < added; ++r) {
+      const std::size_t k = keep[static_cast<std::size_t>(r)];
+      for (int c = 0; c < 6; ++c) {
+        e.phi(old + r, c) = s.column[j][c][k];
+        e.instrument(old + r, c) = s.instrument[j][c][k];
+      }
+      e.fu(old + r) = s.fu[j][k];
+      e.segment.push_back(segment);
+    }
+  }
+}
+
+}  // namespace
+
+Pair encoder_quantum(const std::vector<Telemetry>& runs) {
+  Pair quantum{0.0, 0.0};
+  for (const Telemetry& run : runs) {
+    for (std::size_t i = 1; i < run.rows.size(); ++i) {
+      for (std::size_t j = 0; j < 2; ++j) {
+        const double step = std::abs(run.rows[i].q[j] - run.rows[i - 1].q[j]);
+        if (step > 1e-12 && (quantum[j] == 0.0 || step < quantum[j])) quantum[j] = step;
+      }
+    }
+  }
+  return quantum;
+}
+
+IdentificationData build_equations(const std::vector<Telemetry>& runs,
+                                   const IdentificationOptions& opt, const Kinematics& kin,
+                                   const Dither* dither) {
+  IdentificationData d;
+  for (auto& e : d.joint) {
+    e.phi.resize(0, 6);
+    e.instrument.resize(0, 6);
+  }
+  int segment = 0;
+  for (const Telemetry& run : runs) {
+    if (!run.has_joint_angles) {
+      throw IdentifyError(run.path +
+                          ": no q1, q2 columns: identification needs the measured "
+                          "joint angles (telemetry of armctld or armctl simulate)");
+    }
+    const double dt = period_of(run, d.notes);
+    if (d.period_s > 0.0 && std::abs(dt - d.period_s) > 1e-9) {
+      throw IdentifyError(run.path + ": sampled at a period of " + std::to_string(dt) +
+                          " s, the other runs at " + std::to_string(d.period_s) + " s");
+    }
+    d.period_s = dt;
+    const Biquad f = butterworth_lowpass(opt.cutoff_hz, 1.0 / dt);
+    const Biquad fq = butterworth_lowpass(opt.velocity_cutoff_hz, 1.0 / dt);
+    const auto margin = static_cast<std::size_t>(std::ceil(opt.edge_margin_s / dt));
+    const auto step = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::lround(1.0 / (opt.row_rate_hz * dt))));
+    bool gaps = false;
+    for (const auto& [first, last] : driven_stretches(run, gaps)) {
+      const double length_s = static_cast<double>(last - first) * dt;
+      if (length_s < opt.min_segment_s) continue;
+      const SegmentSignals s =
+          filter_segment(run, first, last, f, fq, dt, kin, d.stats, opt, dither);
+      append_rows(s, margin, step, segment++, d.joint);
+      d.stats.used_s += length_s - 2.0 * static_cast<double>(margin) * dt;
+      ++d.stats.segments;
+    }
+    if (gaps) {
+      d.notes.push_back(run.path +
+                        ": ticks are missing between driven rows (telemetry.decimation "
+                        "above 1, or dropped rows): only unbroken stretches are used");
+    }
+  }
+  if (d.stats.segments == 0) {
+    char why[256];
+    std::snprintf(why, sizeof why,
+                  "the runs hold no driven stretch of every tick at least %g s long (the arm must "
+                  "be driven: Running, Approaching, Stopping or Holding; telemetry.decimation: 1)",
+                  opt.min_segment_s);
+    throw IdentifyError(why);
+  }
+  return d;
+}
+
+}  // namespace armctl

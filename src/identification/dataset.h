@@ -1,0 +1,92 @@
+// From telemetry to the identification's linear equations, joint by joint: F u_j = phi_j theta_j
+// (theta_j: the six parameters of joint j's equation, identification/regressor.h).
+//
+// The formulation (docs/identification.md): the measured q, quantised by the encoders, is
+// filtered with a zero-phase low-pass (identification/zero_phase.h) and differentiated once for
+// qdot; the regressor's acceleration-free split Y = d/dt Ya + Yb is built on (q, qdot), and the
+// same zero-phase filter F is applied to u and to every column (parallel filtering), the
+// derivative taken of F Ya. No second difference of raw positions is ever formed. u is the ZOH
+// output written at each tick, centred on the sample: (u_{k-1} + u_k) / 2.
+//
+// Only driven ticks (Approaching, Running, Stopping, Holding, Releasing) at every tick count:
+// a run is cut into segments where the arm is not driven or ticks are missing, and each
+// segment's ends (edge_margin_s) are left out, where the filter has no data on one side.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "analysis/telemetry_read.h"
+#include "model/kinematics.h"
+
+namespace armctl {
+
+struct IdentificationOptions {
+  double cutoff_hz = 8.0;              // the parallel filter's cut-off (u and the columns) [Hz]
+  double velocity_cutoff_hz = 10.0;    // the filter on q before its derivative [Hz]
+  double edge_margin_s = 0.5;          // left out at each end of a segment [s]
+  double min_segment_s = 2.0;          // shorter driven stretches are not used [s]
+  double row_rate_hz = 50.0;           // the filtered equations are kept at this rate [Hz]
+  double min_range_deg = 5.0;          // a joint that moves less does not excite the model [deg]
+  int min_reversals = 4;               // velocity sign changes per joint (Coulomb terms)
+  double reversal_speed_rad_s = 0.05;  // a reversal goes from below -this to above +this
+  double max_condition = 200.0;        // of the column-normalised regressor, per joint
+  // Joint j's equations are not used where its speed is below this: the quantisation's error
+  // gathers at the reversals (few counts per filter window), where the smooth sign of the
+  // Coulomb model (47) is also least certain (and a real arm's Stribeck friction lies) [rad/s].
+  double min_speed_rad_s = 0.3;
+  double slow_window_s = 0.15;  // ... or within this of such a speed (the filters' reach) [s]
+  int resolution_draws = 16;    // dithered refits sizing the encoders' share of the errors
+  std::uint64_t seed = 1;       // of the dither
+  bool instrumental = true;     // the reference's regressor as instrument; false: plain WLS
+};
+
+// How much a set of runs moved each joint.
+struct ExcitationStats {
+  std::array<double, 2> range_deg{};  // max - min of the filtered q over the segments
+  std::array<int, 2> reversals{};     // velocity sign changes (with the hysteresis above)
+  std::array<double, 2> max_speed_rad_s{};
+  double used_s = 0.0;  // length of the segments used, margins excluded [s]
+  std::size_t segments = 0;
+};
+
+struct JointEquations {
+  Eigen::MatrixXd phi;  // rows x 6: the filtered regressor of this joint's six parameters
+  // The same regressor built on the reference instead of the measurement (q_r = h^-1(y_d),
+  // filtered and differentiated alike): free of the encoders' quantisation, and of the
+  // feedback's answer to it, it is the instrument of the fit (identification/fit.h).
+  Eigen::MatrixXd instrument;
+  Eigen::VectorXd fu;        // rows: the filtered voltage [V]
+  std::vector<int> segment;  // each row's segment (no correlation is assumed across them)
+};
+
+struct IdentificationData {
+  std::array<JointEquations, 2> joint;
+  ExcitationStats stats;
+  double period_s = 0.0;           // the loop's period the runs were sampled at [s]
+  std::vector<std::string> notes;  // what was left out and why
+};
+
+// Throws IdentifyError (identification/theta_fragment.h) naming the file and what is missing:
+// no q columns, ticks not all written (telemetry.decimation > 1), no driven stretch long enough.
+// A further error added to every measured angle: uniform over one quantum, centred (how the
+// fit sizes the encoders' share of its standard errors, identification/fit.h).
+struct Dither {
+  std::mt19937_64* rng = nullptr;
+  Pair quantum_rad{};
+};
+
+// `kin`: the arm's link lengths, for the reference's inverse kinematics.
+[[nodiscard]] IdentificationData build_equations(const std::vector<Telemetry>& runs,
+                                                 const IdentificationOptions& opt,
+                                                 const Kinematics& kin,
+                                                 const Dither* dither = nullptr);
+
+// The encoders' resolution as the runs show it: per joint, the smallest non-zero change of the
+// measured angle between two rows [rad] (0 if it never changes).
+[[nodiscard]] Pair encoder_quantum(const std::vector<Telemetry>& runs);
+
+}  // namespace armctl
