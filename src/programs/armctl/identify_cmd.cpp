@@ -307,11 +307,23 @@ struct MergeFlags {
 int merge_command(const MergeFlags& f) {
   const IdentifiedTheta id = read_fragment(*f.fragment, "THETA");
   const bool plant = f.plant || id.for_plant;
-  const std::string merged =
-      merge_theta(read_text(*f.merge_into, "--merge-into"), id.theta, plant, *f.out);
+  std::string text = read_text(*f.merge_into, "--merge-into");
+  const ConfigResult before = parse_config(text, *f.merge_into);
+  if (!before.config) throw UsageError("--merge-into: " + before.errors.front());
+  // plant.theta defaults to model.theta: left to default, the simulated arm would change with
+  // the model (and plant.theta needs a restart, so the reload would be refused). It is pinned
+  // to the arm's theta in force first, unless the fragment is for the plant too.
+  const bool pin = !plant && before.config->plant.theta != id.theta;
+  if (pin) text = merge_theta(text, before.config->plant.theta, true, *f.out);
+  const std::string merged = merge_theta(text, id.theta, plant, *f.out);
   write_text(*f.out, merged, "--out");
   std::printf("wrote %s: %s with model.theta%s of %s\n", f.out->c_str(), f.merge_into->c_str(),
               plant ? " and plant.theta" : "", f.fragment->c_str());
+  if (pin) {
+    std::printf(
+        "plant.theta (the simulated arm) is kept as it was, now written out: it "
+        "defaulted to model.theta\n");
+  }
   if (!id.consistent) {
     std::printf("warning: %s flags the theta as physically inconsistent:\n", f.fragment->c_str());
     for (const std::string& w : id.warnings) std::printf("  %s\n", w.c_str());
