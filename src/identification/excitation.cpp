@@ -50,11 +50,10 @@ struct Series {
 // The run then begins where the arm rests, with no approach to plan, and ends there.
 std::vector<double> at_rest(std::vector<double> x, int n, const Vec2& start) {
   for (int j = 0; j < 2; ++j) {
-    const auto sin_at = [&](int k) -> double& {
-      return x[static_cast<std::size_t>(2 + j * 2 * n + k)];
-    };
+    const std::size_t first = 2 + static_cast<std::size_t>(j) * 2 * static_cast<std::size_t>(n);
+    const auto sin_at = [&](int k) -> double& { return x[first + static_cast<std::size_t>(k)]; };
     const auto cos_at = [&](int k) -> double& {
-      return x[static_cast<std::size_t>(2 + j * 2 * n + n + k)];
+      return x[first + static_cast<std::size_t>(n) + static_cast<std::size_t>(k)];
     };
     double sa = 0.0, sb = 0.0;
     for (int k = 1; k < n; ++k) {
@@ -209,7 +208,7 @@ class DesignProblem {
 // Nelder-Mead (reflection 1, expansion 2, contraction 0.5, shrink 0.5) from x0 with initial
 // steps `step`, at most max_evals evaluations.
 std::vector<double> nelder_mead(const std::function<double(const std::vector<double>&)>& f,
-                                std::vector<double> x0, const std::vector<double>& step,
+                                const std::vector<double>& x0, const std::vector<double>& step,
                                 int max_evals) {
   const std::size_t n = x0.size();
   std::vector<std::vector<double>> p(n + 1, x0);
@@ -268,7 +267,7 @@ std::vector<double> nelder_mead(const std::function<double(const std::vector<dou
 // small and random, smaller for higher harmonics.
 std::vector<double> random_start(const Config& c, const ExcitationOptions& o,
                                  std::mt19937_64& rng) {
-  std::vector<double> x(static_cast<std::size_t>(2 + 4 * o.harmonics), 0.0);
+  std::vector<double> x(2 + 4 * static_cast<std::size_t>(o.harmonics), 0.0);
   for (int j = 0; j < 2; ++j) {
     const double lo = c.limits.q_min_deg(j) + o.joint_margin_deg;
     const double hi = c.limits.q_max_deg(j) - o.joint_margin_deg;
@@ -304,7 +303,7 @@ double sinusoid_log_condition(const DesignProblem& prob, const std::vector<doubl
   x[1] = effective[1];
   const auto set = [&](double a) {
     x[2] = a;                                    // joint 1, sin, harmonic 1
-    x[static_cast<std::size_t>(2 + 3 * n)] = a;  // joint 2, cos, harmonic 1
+    x[2 + 3 * static_cast<std::size_t>(n)] = a;  // joint 2, cos, harmonic 1
   };
   double lo = 0.0, hi = M_PI;
   for (int i = 0; i < 40; ++i) {
@@ -420,7 +419,7 @@ double excitation_condition(const Config& c, const JointFourierParams& p,
       static_cast<int>(std::max({p.sin_rad[0].size(), p.sin_rad[1].size(), p.cos_rad[0].size(),
                                  p.cos_rad[1].size(), std::size_t{1}}));
   const int n = own.harmonics;
-  std::vector<double> x(static_cast<std::size_t>(2 + 4 * n), 0.0);
+  std::vector<double> x(2 + 4 * static_cast<std::size_t>(n), 0.0);
   x[0] = p.offset_rad(0);
   x[1] = p.offset_rad(1);
   for (std::size_t j = 0; j < 2; ++j) {

@@ -95,7 +95,7 @@ JointFit fit_joint(const JointEquations& e, int joint, const IdentificationOptio
   }
   const Eigen::MatrixXd x = e.phi * scale.cwiseInverse().asDiagonal();
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(x, Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const Eigen::VectorXd& sv = svd.singularValues();
   JointFit f;
   f.rows = static_cast<std::size_t>(n);
   f.condition_number = sv(0) / sv(5);

@@ -15,12 +15,14 @@
 #include <vector>
 
 #include "config/config.h"
+#include "config/yaml_lines.h"
 
 namespace armctl {
 
 // The file's helpers in a namespace of their own: the room builds as one unity translation unit,
 // where another file's anonymous-namespace trim() or indent_of() would collide with these.
 namespace theta_yaml {
+using namespace yaml_lines;  // the line reader the merges share (src/config/yaml_lines.h)
 namespace {
 
 constexpr std::size_t kThetaCount = std::tuple_size_v<ThetaVector>;
@@ -127,7 +129,10 @@ class FragmentReader {
     for (const auto& kv : map) {
       const std::string key = kv.first.Scalar();
       if (allowed.count(key) == 0) {
-        throw error(path.empty() ? key : path + "." + key, "not a key of a theta fragment");
+        std::string dotted = path;
+        if (!dotted.empty()) dotted += '.';
+        dotted += key;
+        throw error(dotted, "not a key of a theta fragment");
       }
     }
   }
@@ -225,50 +230,6 @@ void FragmentReader::identification(const YAML::Node& id, IdentifiedTheta& out) 
 }
 
 // ---- the line merge: layout --------------------------------------------------------------------
-
-int indent_of(const std::string& l) {
-  const auto p = l.find_first_not_of(' ');
-  return static_cast<int>(p == std::string::npos ? l.size() : p);
-}
-
-bool blank_or_comment(const std::string& l) {
-  const auto p = l.find_first_not_of(" \t\r");
-  return p == std::string::npos || l[p] == '#';
-}
-
-// "  key: rest" -> key, rest; false if the line is not a plain block-mapping key.
-bool split_key(const std::string& l, std::string& key, std::string& rest) {
-  std::size_t i = static_cast<std::size_t>(indent_of(l));
-  const std::size_t start = i;
-  while (i < l.size() &&
-         (std::isalnum(static_cast<unsigned char>(l[i])) || l[i] == '_' || l[i] == '-')) {
-    ++i;
-  }
-  if (i == start || l[start] == '-') return false;
-  key = l.substr(start, i - start);
-  while (i < l.size() && l[i] == ' ') ++i;
-  if (i >= l.size() || l[i] != ':') return false;
-  if (i + 1 < l.size() && l[i + 1] != ' ' && l[i + 1] != '\r') return false;
-  rest = l.substr(i + 1);
-  return true;
-}
-
-// Where a comment starts in s from column `from` (npos if none): a '#' at the start or after a
-// space, outside quotes.
-std::size_t comment_start(const std::string& s, std::size_t from = 0) {
-  char quote = 0;
-  for (std::size_t i = from; i < s.size(); ++i) {
-    const char c = s[i];
-    if (quote) {
-      if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '#' && (i == 0 || s[i - 1] == ' ' || s[i - 1] == '\t')) {
-      return i;
-    }
-  }
-  return std::string::npos;
-}
 
 // A flow collection ([...] or {...}) that opens at lines[first][column], possibly over several
 // lines: where it closes, and the comments met on the way.
@@ -687,7 +648,7 @@ IdentifiedTheta parse_theta_fragment(const std::string& text, const std::string&
 
 std::string merge_theta(const std::string& config_text, const ThetaVector& theta, bool plant,
                         const std::string& name) {
-  const std::string merged = theta_yaml::merge_lines(config_text, theta, plant);
+  std::string merged = theta_yaml::merge_lines(config_text, theta, plant);
   const std::string why = theta_yaml::merge_problem(merged, theta, plant, name);
   if (why.empty()) return merged;
   std::string fallback;

@@ -1,6 +1,7 @@
 #include "identification/validation.h"
 
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "identification/regressor.h"
@@ -68,7 +69,8 @@ Validation validate_run(const Config& cfg, const ThetaVector& twin_theta, const 
   so.duration_s =
       static_cast<double>(recorded.rbegin()->first) * period + cfg.approach.max_duration_s;
   double ss_rec = 0.0, ss_sim = 0.0, ss_diff = 0.0;
-  double rec_lo = INFINITY, rec_hi = -INFINITY, sim_lo = INFINITY, sim_hi = -INFINITY;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double rec_lo = kInf, rec_hi = -kInf, sim_lo = kInf, sim_hi = -kInf;
   const long long last = recorded.rbegin()->first;
   bool past_end = false;
   const SimulationResult r = run_offline(twin, so, [&](const TickRecord& rec) {

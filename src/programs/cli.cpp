@@ -2,12 +2,28 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <optional>
 
 #include "config/config.h"
+#include "config/input_file.h"
 
 namespace armctl {
+
+std::string read_named_file(const std::string& path, const char* flag) {
+  std::string error;
+  std::optional<std::string> text = read_input_file(path, kMaxConfigBytes, "file", error);
+  if (!text) throw UsageError(std::string(flag) + ": " + error);
+  return std::move(*text);
+}
+
+void write_named_file(const std::string& path, const std::string& text, const char* flag) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+  f.close();
+  if (!f) throw UsageError(std::string(flag) + ": cannot write '" + path + "'");
+}
 
 std::shared_ptr<const Config> load_config_or_throw(const std::string& path,
                                                    const std::string& trajectory_file) {

@@ -27,6 +27,12 @@ struct Config;
 [[nodiscard]] std::shared_ptr<const Config> load_config_or_throw(
     const std::string& path, const std::string& trajectory_file = "");
 
+// A file named on the command line, read whole (a regular file of at most kMaxConfigBytes,
+// config/input_file.h), or a UsageError naming `flag` and why not.
+[[nodiscard]] std::string read_named_file(const std::string& path, const char* flag);
+// text written to path, or a UsageError naming `flag`.
+void write_named_file(const std::string& path, const std::string& text, const char* flag);
+
 namespace cli {
 
 // What a number measures, for its help ("--duration S") and its error ("a positive number of

@@ -8,6 +8,7 @@
 #include <set>
 #include <string>
 
+#include "config/yaml_lines.h"
 #include "tuning/gain_space.h"
 #include "tuning/text.h"
 #include "tuning/tune_error.h"
@@ -15,55 +16,11 @@
 namespace armctl {
 
 using namespace tuning_text;  // the room's own text helpers (src/tuning/text.h)
+using namespace yaml_lines;   // the line reader the merges share (src/config/yaml_lines.h)
 
 namespace {
 
 // ---- the line-preserving merge ---------------------------------------------------------------
-
-int indent_of(const std::string& l) {
-  int n = 0;
-  while (static_cast<std::size_t>(n) < l.size() && l[static_cast<std::size_t>(n)] == ' ') ++n;
-  return n;
-}
-
-bool blank_or_comment(const std::string& l) {
-  const auto p = l.find_first_not_of(" \t\r");
-  return p == std::string::npos || l[p] == '#';
-}
-
-// "  key: rest" -> key, rest; false if the line is not a plain block-mapping key.
-bool split_key(const std::string& l, std::string& key, std::string& rest) {
-  std::size_t i = static_cast<std::size_t>(indent_of(l));
-  const std::size_t start = i;
-  while (i < l.size() &&
-         (std::isalnum(static_cast<unsigned char>(l[i])) || l[i] == '_' || l[i] == '-')) {
-    ++i;
-  }
-  if (i == start || l[start] == '-') return false;
-  key = l.substr(start, i - start);
-  while (i < l.size() && l[i] == ' ') ++i;
-  if (i >= l.size() || l[i] != ':') return false;
-  if (i + 1 < l.size() && l[i + 1] != ' ' && l[i + 1] != '\r') return false;
-  rest = l.substr(i + 1);
-  return true;
-}
-
-// Where a trailing comment starts in a value text (npos if none): a '#' after a space, outside
-// quotes.
-std::size_t comment_start(const std::string& rest) {
-  char quote = 0;
-  for (std::size_t i = 0; i < rest.size(); ++i) {
-    const char c = rest[i];
-    if (quote) {
-      if (c == quote) quote = 0;
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '#' && (i == 0 || rest[i - 1] == ' ' || rest[i - 1] == '\t')) {
-      return i;
-    }
-  }
-  return std::string::npos;
-}
 
 // Where a mapping key is in the merged output: its line (-1 if absent), its indent and its
 // children's (-1 until one is seen).

@@ -21,24 +21,10 @@ namespace {
 
 constexpr std::size_t kMaxFitRuns = 16;
 
-std::string read_text(const std::string& path, const char* flag) {
-  std::string error;
-  std::optional<std::string> text = read_input_file(path, kMaxConfigBytes, "file", error);
-  if (!text) throw UsageError(std::string(flag) + ": " + error);
-  return std::move(*text);
-}
-
-void write_text(const std::string& path, const std::string& text, const char* flag) {
-  std::ofstream f(path, std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw UsageError(std::string(flag) + ": cannot write '" + path + "'");
-}
-
 // A fragment given on the command line: its mistakes are bad input (exit status 2).
 IdentifiedTheta read_fragment(const std::string& path, const char* what) {
   try {
-    return parse_theta_fragment(read_text(path, what), path);
+    return parse_theta_fragment(read_named_file(path, what), path);
   } catch (const IdentifyError& e) {
     throw UsageError(e.what());
   }
@@ -99,7 +85,7 @@ int design_command(const DesignFlags& f) {
                 d.fourier.base_hz, d.duration_s, d.condition_number,
                 condition_text(d.sinusoid_condition_number).c_str(), d.max_speed_rad_s,
                 d.max_accel_rad_s2, d.max_model_voltage_V);
-  write_text(*f.out, excitation_yaml(d, comment), "--out");
+  write_named_file(*f.out, excitation_yaml(d, comment), "--out");
   const std::string sinusoid = condition_text(d.sinusoid_condition_number);
   if (f.json) {
     const auto finite = [](double v) {
@@ -201,7 +187,7 @@ int fit_command(const FitFlags& f) {
                   "number %.4g\nmerge it: armctl identify merge THIS_FILE --merge-into CONFIG "
                   "--out NEW.yaml",
                   runs.size(), r.id.rows, r.id.condition_number);
-    write_text(*f.out, theta_fragment(r.id, comment), "--out");
+    write_named_file(*f.out, theta_fragment(r.id, comment), "--out");
   }
   if (f.json) {
     Json joints = Json::array();
@@ -307,7 +293,7 @@ struct MergeFlags {
 int merge_command(const MergeFlags& f) {
   const IdentifiedTheta id = read_fragment(*f.fragment, "THETA");
   const bool plant = f.plant || id.for_plant;
-  std::string text = read_text(*f.merge_into, "--merge-into");
+  std::string text = read_named_file(*f.merge_into, "--merge-into");
   const ConfigResult before = parse_config(text, *f.merge_into);
   if (!before.config) throw UsageError("--merge-into: " + before.errors.front());
   // plant.theta defaults to model.theta: left to default, the simulated arm would change with
@@ -316,7 +302,7 @@ int merge_command(const MergeFlags& f) {
   const bool pin = !plant && before.config->plant.theta != id.theta;
   if (pin) text = merge_theta(text, before.config->plant.theta, true, *f.out);
   const std::string merged = merge_theta(text, id.theta, plant, *f.out);
-  write_text(*f.out, merged, "--out");
+  write_named_file(*f.out, merged, "--out");
   std::printf("wrote %s: %s with model.theta%s of %s\n", f.out->c_str(), f.merge_into->c_str(),
               plant ? " and plant.theta" : "", f.fragment->c_str());
   if (pin) {

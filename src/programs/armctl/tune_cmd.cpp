@@ -23,20 +23,6 @@ namespace armctl {
 
 namespace {
 
-std::string read_file(const std::string& path, const char* flag) {
-  std::string error;
-  std::optional<std::string> text = read_input_file(path, kMaxConfigBytes, "file", error);
-  if (!text) throw UsageError(std::string(flag) + ": " + error);
-  return std::move(*text);
-}
-
-void write_file(const std::string& path, const std::string& text, const char* flag) {
-  std::ofstream f(path, std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw UsageError(std::string(flag) + ": cannot write '" + path + "'");
-}
-
 class Progress {
  public:
   explicit Progress(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
@@ -97,9 +83,10 @@ struct TuneFlags {
 int merge_fragment(const TuneFlags& f) {
   if (!f.merge_into) throw UsageError("--fragment: expected --merge-into FILE --out NEW.yaml");
   if (f.grid) throw UsageError("--fragment: merges a fragment; leave out --grid");
-  const auto gains = parse_fragment(read_file(*f.fragment, "--fragment"), *f.fragment);
-  const std::string merged = merge_gains(read_file(*f.merge_into, "--merge-into"), gains, *f.out);
-  write_file(*f.out, merged, "--out");
+  const auto gains = parse_fragment(read_named_file(*f.fragment, "--fragment"), *f.fragment);
+  const std::string merged =
+      merge_gains(read_named_file(*f.merge_into, "--merge-into"), gains, *f.out);
+  write_named_file(*f.out, merged, "--out");
   std::printf("wrote %s: %s with the gains of %s\n", f.out->c_str(), f.merge_into->c_str(),
               f.fragment->c_str());
   return 0;
@@ -130,7 +117,8 @@ void plan_identified_plants(const TuneFlags& f, TunePlan& p) {
   }
   IdentifiedTheta id;
   try {
-    id = parse_theta_fragment(read_file(*f.mismatch_from, "--mismatch-from"), *f.mismatch_from);
+    id = parse_theta_fragment(read_named_file(*f.mismatch_from, "--mismatch-from"),
+                              *f.mismatch_from);
   } catch (const IdentifyError& e) {
     throw UsageError(std::string("--mismatch-from: ") + e.what());
   }
@@ -333,9 +321,9 @@ void print_text(const TunePlan& p, const TuneOutcome& t, const std::string& cfg_
 void write_outputs(const TuneFlags& f, const TunePlan& p, const TuneOutcome& t) {
   if (f.merge_into) {
     const auto gains = parse_fragment(t.fragment, "the best gains");
-    const std::string target = read_file(*f.merge_into, "--merge-into");
+    const std::string target = read_named_file(*f.merge_into, "--merge-into");
     const std::string merged = merge_gains(target, gains, *f.out);
-    write_file(*f.out, merged, "--out");
+    write_named_file(*f.out, merged, "--out");
     if (!f.json)
       std::printf("\nwrote %s: %s with the best gains\n", f.out->c_str(), f.merge_into->c_str());
     const ConfigResult mc = parse_config(merged, *f.out);
@@ -344,7 +332,7 @@ void write_outputs(const TuneFlags& f, const TunePlan& p, const TuneOutcome& t) 
                   to_string(mc.config->controller.type), to_string(p.kind));
     }
   } else if (f.out) {
-    write_file(*f.out, t.fragment, "--out");
+    write_named_file(*f.out, t.fragment, "--out");
     if (!f.json) std::printf("\nwrote %s\n", f.out->c_str());
   }
   if (!f.json && !f.merge_into) std::printf("\n%s", t.fragment.c_str());
