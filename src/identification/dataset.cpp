@@ -14,6 +14,8 @@ namespace armctl {
 namespace {
 
 constexpr double kDefaultPeriod_s = 1e-3;
+// Up to this many ticks missing between two rows are filled; a longer gap cuts the run.
+constexpr std::uint64_t kMaxFilledTicks = 10;
 
 // The loop's period from the trajectory clock: t advances by T per Running tick.
 double period_of(const Telemetry& run, std::vector<std::string>& notes) {
@@ -34,9 +36,11 @@ double period_of(const Telemetry& run, std::vector<std::string>& notes) {
   return steps[steps.size() / 2];
 }
 
-// [first, last) row ranges of driven ticks, one tick apart.
+// [first, last) row ranges of driven ticks, at most kMaxFilledTicks missing between two rows;
+// `filled` counts the missing ticks inside the ranges, `breaks` the gaps that end one.
 std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetry& run,
-                                                                  bool& gaps) {
+                                                                  std::size_t& filled,
+                                                                  std::size_t& breaks) {
   std::vector<std::pair<std::size_t, std::size_t>> out;
   std::size_t i = 0;
   while (i < run.rows.size()) {
@@ -46,14 +50,52 @@ std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetr
     }
     std::size_t j = i + 1;
     while (j < run.rows.size() && driven(run.rows[j].state) &&
-           run.rows[j].tick == run.rows[j - 1].tick + 1) {
+           run.rows[j].tick > run.rows[j - 1].tick &&
+           run.rows[j].tick - run.rows[j - 1].tick <= kMaxFilledTicks + 1) {
+      filled += run.rows[j].tick - run.rows[j - 1].tick - 1;
       ++j;
     }
-    if (j < run.rows.size() && driven(run.rows[j].state)) gaps = true;
+    if (j < run.rows.size() && driven(run.rows[j].state)) ++breaks;
     out.emplace_back(i, j);
     i = j;
   }
   return out;
+}
+
+// A stretch on the loop's tick grid: rows the telemetry lacks (the loop skipped periods, or the
+// writer dropped rows) are filled, q and y_d linearly between their neighbours and u held, as
+// the D/A held it.
+struct TickGrid {
+  std::array<std::vector<double>, 2> q, u, yd;
+  Vec2 q_first = Vec2::Zero();
+};
+
+TickGrid tick_grid(const Telemetry& run, std::size_t first, std::size_t last) {
+  const std::uint64_t t0 = run.rows[first].tick;
+  const auto n = static_cast<std::size_t>(run.rows[last - 1].tick - t0 + 1);
+  TickGrid g;
+  for (std::size_t j = 0; j < 2; ++j) {
+    g.q[j].resize(n);
+    g.u[j].resize(n);
+    g.yd[j].resize(n);
+    g.q_first(static_cast<Eigen::Index>(j)) = run.rows[first].q[j];
+  }
+  for (std::size_t r = first; r < last; ++r) {
+    const TickRecord& a = run.rows[r];
+    const auto k = static_cast<std::size_t>(a.tick - t0);
+    const std::size_t span =
+        r + 1 < last ? static_cast<std::size_t>(run.rows[r + 1].tick - a.tick) : 1;
+    const TickRecord& b = r + 1 < last ? run.rows[r + 1] : a;
+    for (std::size_t m = 0; m < span; ++m) {
+      const double w = static_cast<double>(m) / static_cast<double>(span);
+      for (std::size_t j = 0; j < 2; ++j) {
+        g.q[j][k + m] = (1.0 - w) * a.q[j] + w * b.q[j];
+        g.yd[j][k + m] = (1.0 - w) * a.yd[j] + w * b.yd[j];
+        g.u[j][k + m] = a.u[j];
+      }
+    }
+  }
+  return g;
 }
 
 // Velocity reversals with hysteresis: from below -v to above +v or back.
@@ -138,19 +180,18 @@ Columns filtered_columns(const std::array<std::vector<double>, 2>& q, const Biqu
 
 // The reference in joint space: q_r = h^-1(y_d), unwrapped, each joint shifted by whole turns
 // to lie nearest the measured angle at the segment's start. False if y_d leaves the reach.
-bool reference_angles(const Telemetry& run, std::size_t first, std::size_t last,
-                      const Kinematics& kin, std::array<std::vector<double>, 2>& qr) {
-  for (auto& x : qr) x.resize(last - first);
-  Vec2 prev = Vec2::Zero();
-  for (std::size_t k = 0; k < last - first; ++k) {
-    const TickRecord& r = run.rows[first + k];
+bool reference_angles(const TickGrid& g, const Kinematics& kin,
+                      std::array<std::vector<double>, 2>& qr) {
+  const std::size_t n = g.q[0].size();
+  for (auto& x : qr) x.resize(n);
+  Vec2 prev = g.q_first;
+  for (std::size_t k = 0; k < n; ++k) {
     Vec2 q;
-    if (!kin.inverse(Vec2(r.yd[0], r.yd[1]), q)) return false;
+    if (!kin.inverse(Vec2(g.yd[0][k], g.yd[1][k]), q)) return false;
     for (int j = 0; j < 2; ++j) {
       double x = q(j);
-      const double anchor = k == 0 ? r.q[static_cast<std::size_t>(j)] : prev(j);
-      x += 2.0 * M_PI * std::round((anchor - x) / (2.0 * M_PI));
-      qr[j][k] = x;
+      x += 2.0 * M_PI * std::round((prev(j) - x) / (2.0 * M_PI));
+      qr[static_cast<std::size_t>(j)][k] = x;
       prev(j) = x;
     }
   }
@@ -161,29 +202,24 @@ SegmentSignals filter_segment(const Telemetry& run, std::size_t first, std::size
                               const Biquad& f, const Biquad& fq, double dt, const Kinematics& kin,
                               ExcitationStats& stats, const IdentificationOptions& opt,
                               const Dither* dither) {
-  const std::size_t n = last - first;
+  const TickGrid g = tick_grid(run, first, last);
+  const std::size_t n = g.q[0].size();
   std::uniform_real_distribution<double> unit(-0.5, 0.5);
-  std::array<std::vector<double>, 2> q, u, qr;
-  for (int j = 0; j < 2; ++j) {
-    q[j].resize(n);
+  std::array<std::vector<double>, 2> q = g.q, u, qr;
+  for (std::size_t j = 0; j < 2; ++j) {
     u[j].resize(n);
     for (std::size_t k = 0; k < n; ++k) {
-      const TickRecord& r = run.rows[first + k];
-      q[j][k] = r.q[static_cast<std::size_t>(j)];
-      if (dither) q[j][k] += dither->quantum_rad[static_cast<std::size_t>(j)] * unit(*dither->rng);
+      if (dither) q[j][k] += dither->quantum_rad[j] * unit(*dither->rng);
       // u_k is held from tick k to k + 1: centred on sample k it is the mean of u_{k-1}, u_k.
-      const double prev = k > 0 ? run.rows[first + k - 1].u[static_cast<std::size_t>(j)]
-                                : r.u[static_cast<std::size_t>(j)];
-      u[j][k] = 0.5 * (prev + r.u[static_cast<std::size_t>(j)]);
+      u[j][k] = 0.5 * ((k > 0 ? g.u[j][k - 1] : g.u[j][k]) + g.u[j][k]);
     }
   }
   SegmentSignals s;
   std::array<std::vector<double>, 2> qf, v;
   s.column = filtered_columns(q, f, fq, dt, &qf, &v);
   // Without a reachable reference the measurement is its own instrument (plain least squares).
-  s.instrument = reference_angles(run, first, last, kin, qr)
-                     ? filtered_columns(qr, f, fq, dt, nullptr, nullptr)
-                     : s.column;
+  s.instrument =
+      reference_angles(g, kin, qr) ? filtered_columns(qr, f, fq, dt, nullptr, nullptr) : s.column;
   for (int j = 0; j < 2; ++j) {
     s.fu[j] = filtfilt(f, u[j]);
     const auto [lo, hi] = std::minmax_element(qf[j].begin(), qf[j].end());
@@ -265,9 +301,10 @@ IdentificationData build_equations(const std::vector<Telemetry>& runs,
     const auto margin = static_cast<std::size_t>(std::ceil(opt.edge_margin_s / dt));
     const auto step = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::lround(1.0 / (opt.row_rate_hz * dt))));
-    bool gaps = false;
-    for (const auto& [first, last] : driven_stretches(run, gaps)) {
-      const double length_s = static_cast<double>(last - first) * dt;
+    std::size_t filled = 0, breaks = 0;
+    for (const auto& [first, last] : driven_stretches(run, filled, breaks)) {
+      const double length_s =
+          static_cast<double>(run.rows[last - 1].tick - run.rows[first].tick + 1) * dt;
       if (length_s < opt.min_segment_s) continue;
       const SegmentSignals s =
           filter_segment(run, first, last, f, fq, dt, kin, d.stats, opt, dither);
@@ -275,10 +312,14 @@ IdentificationData build_equations(const std::vector<Telemetry>& runs,
       d.stats.used_s += length_s - 2.0 * static_cast<double>(margin) * dt;
       ++d.stats.segments;
     }
-    if (gaps) {
-      d.notes.push_back(run.path +
-                        ": ticks are missing between driven rows (telemetry.decimation "
-                        "above 1, or dropped rows): only unbroken stretches are used");
+    if (filled > 0) {
+      d.notes.push_back(run.path + ": " + std::to_string(filled) +
+                        " missing tick(s) filled (q interpolated, u held as the D/A held it)");
+    }
+    if (breaks > 0) {
+      d.notes.push_back(run.path + ": " + std::to_string(breaks) + " gap(s) of more than " +
+                        std::to_string(kMaxFilledTicks) +
+                        " ticks (telemetry.decimation above 1, or dropped rows) cut the run");
     }
   }
   if (d.stats.segments == 0) {

@@ -45,7 +45,7 @@ echo "ok: the excitation ran on the daemon and ended at rest"
 
 # Fit from the daemon's own telemetry. The bounds here are twice the issue's (a loaded machine
 # may drop a tick and split the run); the unit test holds the issue's bounds on 60 s.
-out=$("$A" identify fit "$WORK/excite.csv" --out "$WORK/theta.yaml" --json) || fail "identify fit: $out"
+out=$("$A" identify fit "$WORK/excite.csv" --out "$WORK/theta.yaml" --json 2>&1) || fail "identify fit: $out"
 python3 - "$out" <<'EOF' || fail "the fit is off the plant's theta: $out"
 import json, sys
 d = json.loads(sys.argv[1])

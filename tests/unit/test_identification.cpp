@@ -12,12 +12,15 @@
 #include <string>
 
 #include "config/config.h"
+#include "hal/sim/sim_config.h"
+#include "hal/sim/sim_plant.h"
 #include "identification/excitation.h"
 #include "identification/fit.h"
 #include "identification/regressor.h"
 #include "identification/validation.h"
 #include "identification/zero_phase.h"
 #include "model/dynamics.h"
+#include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
 #include "support/test_support.h"
 
@@ -204,6 +207,41 @@ TEST(IdentificationFit, RecoversThePlantsThetaFromADesignedRun) {
   expect_recovered(f, c.plant.theta, "plant = model (Table 1)", true);
 }
 
+// The run of `c` as a loaded daemon's loop runs it: from tick 1000 on, 1 to 4 periods skipped
+// every 400 (no tick, no record; the D/A holds u and the plant moves on, as SimHal::on_tick
+// integrates over the skipped periods).
+Telemetry skipping_run(const Config& c, double duration_s) {
+  Telemetry t;
+  t.path = "skipping.csv";
+  t.has_joint_angles = true;
+  SimHal hal(sim_plant_params(c.plant, c.loop.period_s));
+  ControlCore core(c, hal);
+  core.prime();
+  core.command(Command::kStart);
+  const auto n = static_cast<std::uint64_t>(std::llround(duration_s / c.loop.period_s));
+  TickRecord rec;
+  for (std::uint64_t k = 0; k <= n; ++k) {
+    if (k > 1000 && k % 400 < 1 + (k / 400) % 4) continue;
+    core.tick(k, rec);
+    EXPECT_NE(rec.state, LoopState::kFault) << "at tick " << k;
+    t.rows.push_back(rec);
+  }
+  return t;
+}
+
+TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
+  // A sanitizer build's daemon skipped 81 periods in a 33 s run: without filling, no stretch
+  // of every tick is 2 s long. Filled (u held, q interpolated), the bounds hold.
+  const Config c = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
+  const Telemetry run = skipping_run(c, 62.0);
+  ASSERT_LT(run.rows.size(), 62000u - 300u);
+  const FitResult f = identify({run}, IdentificationOptions{}, Kinematics(c.model));
+  ASSERT_FALSE(f.notes.empty());
+  EXPECT_NE(f.notes[0].find("missing tick(s) filled"), std::string::npos) << f.notes[0];
+  EXPECT_EQ(f.stats.segments, 1u);
+  expect_recovered(f, c.plant.theta, "1-4 periods skipped every 400", false);
+}
+
 TEST(IdentificationFit, RecoversThePlantNotTheModelWhenTheyDiffer) {
   Config c = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
   const double off[12] = {1.2, 0.8, 1.3, 0.9, 1.1, 0.75, 1.25, 0.85, 1.15, 0.7, 1.3, 0.8};
@@ -269,7 +307,7 @@ TEST(IdentificationFit, RefusesDataThatCannotIdentifyTheModel) {
   blind.has_joint_angles = false;
   EXPECT_NE(refusal_of({blind}).find("no q1, q2 columns"), std::string::npos);
   Telemetry sparse = fourier_run({30.0}, {20.0}, 0.4, 6.0);
-  for (std::size_t i = 0; i < sparse.rows.size(); ++i) sparse.rows[i].tick = 2 * i;
+  for (std::size_t i = 0; i < sparse.rows.size(); ++i) sparse.rows[i].tick = 20 * i;
   EXPECT_NE(refusal_of({sparse}).find("no driven stretch of every tick"), std::string::npos);
 }
 
