@@ -249,7 +249,7 @@ TEST(IdentificationFit, RecoversThePlantNotTheModelWhenTheyDiffer) {
   const FitResult f =
       identify({simulated_run(c, 62.0)}, IdentificationOptions{}, Kinematics(c.model));
   // The bounds of the second case are the percentages; the standard errors' coverage
-  // is printed (theta_11 lies 3.2 of them off here: docs/identification.md).
+  // is printed (theta_11 lies 3.4 of them off here: docs/identification.md).
   expect_recovered(f, c.plant.theta, "plant = model x (1.2, 0.8, 1.3, ...)", false);
   for (std::size_t k = 0; k < 12; ++k) {
     EXPECT_LT(std::abs(f.id.theta[k] - c.plant.theta[k]),
