@@ -73,15 +73,7 @@ struct Evaluation {
   double log_condition = kMaxLogCondition;
   double penalty = 0.0;
   double max_speed = 0.0, max_accel = 0.0, max_voltage = 0.0;
-  double rms_speed_share = 0.0;  // the slower joint's RMS speed over the speed limit
-  double speed_weight = 0.0;
-  // log10 cond, less speed_weight log10 of the RMS speed share: among shapes of one condition
-  // number the faster is better (the condition number is blind to the excitation's size, the
-  // encoders' error is not).
-  [[nodiscard]] double cost() const {
-    return log_condition + kPenaltyWeight * penalty -
-           speed_weight * std::log10(std::max(rms_speed_share, 1e-6));
-  }
+  [[nodiscard]] double cost() const { return log_condition + kPenaltyWeight * penalty; }
 };
 
 class DesignProblem {
@@ -97,7 +89,6 @@ class DesignProblem {
   }
 
   [[nodiscard]] int dimension() const { return 2 + 4 * o_.harmonics; }
-  [[nodiscard]] double base_w() const { return w_; }
   [[nodiscard]] const Vec2& start() const { return start_; }
 
   // x's first-harmonic coefficients are replaced (at_rest) unless `free_start`.
@@ -106,7 +97,6 @@ class DesignProblem {
     const std::vector<double> x = free_start ? x_in : at_rest(x_in, o_.harmonics, start_);
     const Series s{w_, o_.harmonics, x.data()};
     Evaluation e;
-    e.speed_weight = o_.speed_weight;
     std::array<Eigen::Matrix<double, 6, 6>, 2> gram{};
     for (int j = 0; j < 2; ++j) {
       gram[j].setZero();
@@ -123,12 +113,6 @@ class DesignProblem {
           rows[i] * Eigen::Map<const Eigen::Matrix<double, 12, 1>>(model_.theta().data());
       constraints(q, qd, qdd, u, worst, e);
       for (int j = 0; j < 2; ++j) speed[j][i] = std::abs(qd(j));
-    }
-    e.rms_speed_share = 1.0;
-    for (int j = 0; j < 2; ++j) {
-      double ms = 0.0;
-      for (const double v : speed[j]) ms += v * v / static_cast<double>(m);
-      e.rms_speed_share = std::min(e.rms_speed_share, std::sqrt(ms) / vmax_);
     }
     for (std::size_t i = 0; i < m; ++i) {
       for (int j = 0; j < 2; ++j) {

@@ -30,9 +30,6 @@ struct ExcitationOptions {
   int harmonics = 5;               // per joint
   double max_speed_rad_s = 6.0;    // also limits.max_joint_speed_rad_s [rad/s]
   double max_accel_rad_s2 = 60.0;  // also limits.max_joint_accel_rad_s2 [rad/s^2]
-  // The cost's second term: minus this times log10 of the slower joint's RMS speed over the
-  // speed limit (0: the condition number alone).
-  double speed_weight = 0.0;
   double voltage_share = 0.5;      // of limits.u_max_V, by the configuration's model
   double joint_margin_deg = 10.0;  // inside limits.q_min_deg .. q_max_deg [deg]
   double workspace_margin_m = 0.01;
