@@ -6,7 +6,7 @@
 #include <chrono>
 #include <string>
 
-#include "daemon/unique_fd.h"
+#include "protocol/unique_fd.h"
 
 namespace armctl {
 

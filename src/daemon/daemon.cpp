@@ -31,7 +31,7 @@
 #include "daemon/run_text.h"
 #include "daemon/signals.h"
 #include "daemon/status.h"
-#include "daemon/unique_fd.h"
+#include "protocol/unique_fd.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
 #include "runtime/control_core.h"

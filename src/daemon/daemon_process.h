@@ -19,7 +19,7 @@
 #include "daemon/loop_thread.h"
 #include "daemon/reload.h"
 #include "daemon/stream_server.h"
-#include "daemon/unique_fd.h"
+#include "protocol/unique_fd.h"
 #include "hal/hal.h"
 #include "protocol/protocol.h"
 #include "runtime/control_core.h"

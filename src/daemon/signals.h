@@ -2,7 +2,7 @@
 // wake-ups, never in a handler.
 #pragma once
 
-#include "daemon/unique_fd.h"
+#include "protocol/unique_fd.h"
 
 namespace armctl {
 

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "daemon/control_server.h"
-#include "daemon/unique_fd.h"
+#include "protocol/unique_fd.h"
 #include "protocol/protocol.h"
 #include "runtime/spsc_ring.h"
 #include "runtime/tick_record.h"

@@ -28,18 +28,6 @@ std::string control_socket_path(const std::optional<std::string>& socket,
   return kDefaultSocket;
 }
 
-UniqueFd& UniqueFd::operator=(UniqueFd&& other) noexcept {
-  if (this != &other) {
-    if (fd_ >= 0) close(fd_);
-    fd_ = other.release();
-  }
-  return *this;
-}
-
-UniqueFd::~UniqueFd() {
-  if (fd_ >= 0) close(fd_);
-}
-
 UniqueFd connect_control_socket(const std::string& socket_path) {
   UniqueFd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   if (fd.get() < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));

@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 
+#include "protocol/unique_fd.h"
+
 namespace armctl {
 
 inline constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
@@ -13,26 +15,6 @@ inline constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 // (a file that does not load is a UsageError), else $ARMCTL_SOCKET, else kDefaultSocket.
 [[nodiscard]] std::string control_socket_path(const std::optional<std::string>& socket,
                                               const std::optional<std::string>& config);
-
-// A file descriptor closed when it goes out of scope.
-class UniqueFd {
- public:
-  explicit UniqueFd(int fd = -1) noexcept : fd_(fd) {}
-  UniqueFd(const UniqueFd&) = delete;
-  UniqueFd& operator=(const UniqueFd&) = delete;
-  UniqueFd(UniqueFd&& other) noexcept : fd_(other.release()) {}
-  UniqueFd& operator=(UniqueFd&& other) noexcept;
-  ~UniqueFd();
-  [[nodiscard]] int get() const noexcept { return fd_; }
-  int release() noexcept {
-    const int fd = fd_;
-    fd_ = -1;
-    return fd;
-  }
-
- private:
-  int fd_;
-};
 
 // A connected stream socket to the daemon; throws std::runtime_error naming the socket and the
 // likely cause (no daemon, not in its group), or UsageError for a path too long for sun_path.

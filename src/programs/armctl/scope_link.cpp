@@ -2,7 +2,6 @@
 
 #include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
@@ -26,14 +25,11 @@ constexpr int kStreamPollMs = 200;
 // Lines from a connected socket; closes it when done.
 class SocketLines {
  public:
-  explicit SocketLines(int fd) : fd_(fd) {}
-  ~SocketLines() { close(fd_); }
-  SocketLines(const SocketLines&) = delete;
-  SocketLines& operator=(const SocketLines&) = delete;
+  explicit SocketLines(UniqueFd fd) : fd_(std::move(fd)) {}
 
   void send_line(const std::string& line) {
     const std::string out = line + "\n";
-    if (send(fd_, out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
+    if (send(fd_.get(), out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
       throw std::runtime_error(std::string("send: ") + std::strerror(errno));
     }
   }
@@ -47,12 +43,12 @@ class SocketLines {
         return true;
       }
       if (pending_.size() > kMaxStreamLine) throw std::runtime_error("stream line too long");
-      pollfd p{fd_, POLLIN, 0};
+      pollfd p{fd_.get(), POLLIN, 0};
       const int ready = poll(&p, 1, timeout_ms);
       if (ready == 0) return false;
       if (ready < 0 && errno == EINTR) continue;
       char buf[8192];
-      const ssize_t n = ready < 0 ? -1 : recv(fd_, buf, sizeof buf, 0);
+      const ssize_t n = ready < 0 ? -1 : recv(fd_.get(), buf, sizeof buf, 0);
       if (n == 0) throw std::runtime_error("the daemon closed the stream");
       if (n < 0) throw std::runtime_error(std::string("recv: ") + std::strerror(errno));
       pending_.append(buf, static_cast<std::size_t>(n));
@@ -60,7 +56,7 @@ class SocketLines {
   }
 
  private:
-  int fd_;
+  UniqueFd fd_;
   std::string pending_;
 };
 
@@ -150,7 +146,7 @@ void DaemonLink::stream_thread() {
 }
 
 std::string DaemonLink::run_subscription() {
-  SocketLines lines(connect_control_socket(socket_path_).release());
+  SocketLines lines(connect_control_socket(socket_path_));
   lines.send_line(
       json_text(Json{{"cmd", "subscribe"}, {"columns", columns_}, {"rate_hz", rate_hz_}}));
   std::string line;

@@ -1,6 +1,6 @@
-// A file descriptor that closes itself: the daemon's signalfd, inotify and DMA-latency
-// descriptors, so that no return path (an early exit at set-up, a reload that re-watches) can
-// leak one or close one twice.
+// A file descriptor that closes itself: the daemon's signalfd, inotify, DMA-latency and client
+// sockets, and the client's side of the control socket, so that no return path (an early exit
+// at set-up, a reload that re-watches, a refused request) can leak one or close one twice.
 #pragma once
 
 #include <unistd.h>
@@ -25,6 +25,8 @@ class UniqueFd {
   // -1 when empty; poll() ignores a negative descriptor.
   [[nodiscard]] int get() const noexcept { return fd_; }
   [[nodiscard]] bool valid() const noexcept { return fd_ >= 0; }
+  // Gives up the descriptor without closing it (-1 when empty).
+  [[nodiscard]] int release() noexcept { return std::exchange(fd_, -1); }
   // Closes the one held (if any) and holds fd.
   void reset(int fd = -1) noexcept {
     if (fd_ >= 0) ::close(fd_);
