@@ -18,7 +18,13 @@ if(TARGET armctl_hal_comedi)
   target_link_libraries(armctl_unit_tests PRIVATE armctl_hal_comedi)
   target_compile_definitions(armctl_unit_tests PRIVATE ARMCTL_HAVE_COMEDI=1)
 endif()
-gtest_discover_tests(armctl_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# One CTest entry per test, but the Identification* tests run as one: they share one designed
+# excitation and its simulated 62 s fit (test_identification.cpp), which would otherwise be
+# made again in each test's process (4x the time, 10x under the sanitizers).
+gtest_discover_tests(armctl_unit_tests TEST_FILTER "-Identification*"
+  PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+add_test(NAME unit_identification COMMAND armctl_unit_tests "--gtest_filter=Identification*")
+set_tests_properties(unit_identification PROPERTIES LABELS unit TIMEOUT 900)
 
 # End-to-end tests drive the built programs as a user would. Header lines of a script:
 #   "# ctest-timeout: SECONDS"   a longer timeout than 300 s;

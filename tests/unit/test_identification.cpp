@@ -62,10 +62,23 @@ Config with_trajectory(const Config& c, const std::string& trajectory_text) {
   return out;
 }
 
-// The design (default options, seed 1) of the bench configuration, made once.
+// The design (default options, seed 1) of the bench configuration, made once: CTest runs
+// the Identification* tests in one process (tests/CMakeLists.txt), so they share it.
 const ExcitationDesign& bench_design() {
   static const ExcitationDesign d = design_excitation(bench_config(), ExcitationOptions{});
   return d;
+}
+
+// The bench with the design as its trajectory, and the fit of its 62 s run on the plant of
+// Table 1 (plant = model), made once for the tests that read the same fit.
+const Config& designed_config() {
+  static const Config c = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
+  return c;
+}
+const FitResult& designed_fit() {
+  static const FitResult f = identify({simulated_run(designed_config(), 62.0)},
+                                      IdentificationOptions{}, Kinematics(designed_config().model));
+  return f;
 }
 
 // The bounds on a fit of a plant with theta `truth` (and, with `within_3_se`, its
@@ -196,11 +209,10 @@ TEST(IdentificationDesign, BeatsAPlainSinusoidAndPassesTheConfigurationsChecks) 
 }
 
 TEST(IdentificationFit, RecoversThePlantsThetaFromADesignedRun) {
-  const Config c = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
+  const Config& c = designed_config();
   ASSERT_EQ(c.plant.counts_per_rev, 2000);
   ASSERT_EQ(c.plant.noise_std_rad, 0.0);
-  const Telemetry run = simulated_run(c, 62.0);
-  const FitResult f = identify({run}, IdentificationOptions{}, Kinematics(c.model));
+  const FitResult& f = designed_fit();
   std::printf("[ figures  ] condition numbers %.4g, %.4g; rows %zu, %zu\n",
               f.joint[0].condition_number, f.joint[1].condition_number, f.joint[0].rows,
               f.joint[1].rows);
@@ -232,7 +244,7 @@ Telemetry skipping_run(const Config& c, double duration_s) {
 TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
   // A sanitizer build's daemon skipped 81 periods in a 33 s run: without filling, no stretch
   // of every tick is 2 s long. Filled (u held, q interpolated), the bounds hold.
-  const Config c = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
+  const Config& c = designed_config();
   const Telemetry run = skipping_run(c, 62.0);
   ASSERT_LT(run.rows.size(), 62000u - 300u);
   const FitResult f = identify({run}, IdentificationOptions{}, Kinematics(c.model));
@@ -243,7 +255,7 @@ TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
 }
 
 TEST(IdentificationFit, RecoversThePlantNotTheModelWhenTheyDiffer) {
-  Config c = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
+  Config c = designed_config();
   const double off[12] = {1.2, 0.8, 1.3, 0.9, 1.1, 0.75, 1.25, 0.85, 1.15, 0.7, 1.3, 0.8};
   for (std::size_t k = 0; k < 12; ++k) c.plant.theta[k] = c.model.theta[k] * off[k];
   const FitResult f =
@@ -326,9 +338,7 @@ TEST(IdentificationFit, FlagsPhysicallyInconsistentTheta) {
 }
 
 TEST(IdentificationValidate, TheIdentifiedTwinPredictsTheCircleItWasNotFittedOn) {
-  const Config excite = with_trajectory(bench_config(), excitation_yaml(bench_design(), ""));
-  const FitResult f =
-      identify({simulated_run(excite, 62.0)}, IdentificationOptions{}, Kinematics(excite.model));
+  const FitResult& f = designed_fit();
   // The circle with the identified model merged in, recorded on the (true) plant.
   Config circle = bench_config();
   circle.run.approach = ApproachMode::kNone;
