@@ -31,9 +31,9 @@
 #include "daemon/run_text.h"
 #include "daemon/signals.h"
 #include "daemon/status.h"
-#include "protocol/unique_fd.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
+#include "protocol/unique_fd.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
 #include "runtime/last_resort.h"
@@ -166,6 +166,7 @@ int Daemon::set_up() {
   const Config& cfg = config_.active();
   cpus_ = plan_cpus(cfg.loop.cpu, allowed_cpus());
   const int housekeeping_err = set_thread_cpus(cpus_.housekeeping);
+  intrusions_ = find_cpu_intrusions(cpus_.shared ? -1 : cpus_.loop_cpu);
   log_ = start_daemon_logging();
   spdlog::info("armctld: config {} (hash {}), backend {}, controller {}", cfg.source_path, cfg.hash,
                to_string(cfg.hal.backend), to_string(cfg.controller.type));
@@ -188,6 +189,7 @@ int Daemon::set_up() {
   prt.steps.push_back(housekeeping_step(cpus_, housekeeping_err));
   dma_latency_fd_.reset(prt.dma_latency_fd);
   rt_ok_ = log_rt_steps(prt.steps, enforce);
+  log_cpu_intrusions(cpus_, intrusions_);
   if (!rt_ok_ && enforce) {
     spdlog::error("loop.realtime is enforce: refusing to run without real-time set-up");
     spdlog::shutdown();

@@ -71,6 +71,40 @@ RtStep housekeeping_step(const CpuPlan& cpus, int error) {
               (cpus.shared ? " (the loop's CPU is the only one: shared)" : "")};
 }
 
+std::string cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& found) {
+  if (cpus.loop_cpu < 0 || cpus.shared) return "";
+  std::string what;
+  if (!found.interrupts.empty()) {
+    what = "interrupt" + std::string(found.interrupts.size() > 1 ? "s " : " ");
+    // A machine can have hundreds: the first few name the kind, the count the extent.
+    constexpr std::size_t kNamed = 6;
+    for (std::size_t i = 0; i < found.interrupts.size() && i < kNamed; ++i) {
+      what += (i ? ", " : "") + found.interrupts[i];
+    }
+    if (found.interrupts.size() > kNamed) {
+      what += " and " + std::to_string(found.interrupts.size() - kNamed) + " more";
+    }
+  }
+  if (found.unbound_workqueues) {
+    what += std::string(what.empty() ? "" : "; ") + "the kernel's unbound work queues";
+  }
+  if (what.empty()) return "";
+  return "CPU " + std::to_string(cpus.loop_cpu) + " (the loop's) also runs " + what +
+         ": their handlers delay the loop's wake-ups; docs/service.md (CPU isolation) moves them "
+         "to CPUs " +
+         cpu_list_text(cpus.housekeeping);
+}
+
+void log_cpu_intrusions(const CpuPlan& cpus, const CpuIntrusions& found) {
+  if (cpus.loop_cpu < 0 || cpus.shared) return;
+  if (const std::string w = cpu_intrusions_warning(cpus, found); !w.empty()) {
+    spdlog::warn("real-time: {}", w);
+  } else if (found.readable) {
+    spdlog::info("real-time: loop CPU {}: no interrupt, no unbound work queue{}", cpus.loop_cpu,
+                 found.isolated ? ", isolated (isolcpus)" : "");
+  }
+}
+
 std::uint64_t Watchdog::systemd_interval_us() {
   std::uint64_t usec = 0;
 #ifdef ARMCTL_HAVE_SYSTEMD

@@ -46,6 +46,12 @@ bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce);
 // The step "housekeeping affinity": the supervisor, telemetry and logger threads moved to the
 // housekeeping CPUs, or why not (error: set_thread_cpus()'s errno, 0 if it succeeded).
 [[nodiscard]] RtStep housekeeping_step(const CpuPlan& cpus, int error);
+// What of the kernel's own may still run on the loop's CPU (the interrupts, the unbound work
+// queues): one info line when nothing, else a warning naming them and where the fix is. Never
+// fatal, whatever loop.realtime says: the daemon cannot (and should not) rewire the machine.
+void log_cpu_intrusions(const CpuPlan& cpus, const CpuIntrusions& found);
+// The warning's text, "" when there is nothing to warn of (for the tests).
+[[nodiscard]] std::string cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& found);
 
 // systemd's watchdog (WatchdogSec=): a ping due at half its interval, and only while the loop
 // makes progress, so that a stalled loop gets the service restarted.

@@ -19,9 +19,9 @@
 #include "daemon/loop_thread.h"
 #include "daemon/reload.h"
 #include "daemon/stream_server.h"
-#include "protocol/unique_fd.h"
 #include "hal/hal.h"
 #include "protocol/protocol.h"
+#include "protocol/unique_fd.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
 #include "runtime/loop_clock.h"
@@ -95,8 +95,9 @@ class Daemon {
   std::unique_ptr<SpscRing<TickRecord>> stream_feed_;  // writer -> stream
   std::unique_ptr<StreamServer> stream_;
   std::unique_ptr<TelemetryWriter> writer_;
-  LoopThread loop_thread_;  // after loop_: joined before loop_ goes
-  CpuPlan cpus_;            // the loop's CPU and everyone else's
+  LoopThread loop_thread_;    // after loop_: joined before loop_ goes
+  CpuPlan cpus_;              // the loop's CPU and everyone else's
+  CpuIntrusions intrusions_;  // the kernel's work that may still run on the loop's CPU
   ControlServer server_;
   UniqueFd signal_fd_;
   ConfigWatch watch_;        // run.reload_on_change: the config file's directory

@@ -27,6 +27,7 @@ std::string Daemon::status_json() {
   v.loop_page_faults = loop_thread_.page_faults();
   v.heap_in_use_bytes = mallinfo2().uordblks;  // glibc's, on this thread
   v.cpus = cpus_;
+  v.loop_cpu_intrusions = intrusions_;
   v.hal = hal_->name();
   v.config = &config_.active();
   v.started_config_file = opts_.config_path;

@@ -38,6 +38,7 @@ struct StatusView {
   std::optional<PageFaults> loop_page_faults;     // since the loop began; none: unreadable
   std::uint64_t heap_in_use_bytes = 0;            // the whole process's (mallinfo2) [bytes]
   CpuPlan cpus;
+  CpuIntrusions loop_cpu_intrusions;  // read at start-up (cpu_sets.h)
 
   std::string hal;                         // the backend's name
   const Config* config = nullptr;          // in force; must be set

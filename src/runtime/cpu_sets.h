@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace armctl {
@@ -30,5 +31,26 @@ struct CpuPlan {
 
 // "0-2,5": the kernel's cpu-list notation (as /proc/PID/status Cpus_allowed_list).
 [[nodiscard]] std::string cpu_list_text(const std::vector<int>& cpus);
+// The reverse: "0-2,5" -> {0, 1, 2, 5}, ascending; nullopt-like empty on text that is not a
+// cpu list (an empty list is empty too).
+[[nodiscard]] std::vector<int> parse_cpu_list(std::string_view text);
+// Whether cpu is set in a kernel cpumask in hex ("3", "ff,ffffffff": 32-bit words, the last
+// word the lowest CPUs), as /sys/devices/virtual/workqueue/cpumask holds it.
+[[nodiscard]] bool cpu_in_hex_mask(std::string_view mask, int cpu);
+
+// What of the kernel's own work may still run on the loop's CPU after the daemon has moved its
+// own threads off it: the interrupts whose (effective) affinity includes the CPU, and the
+// unbound work queues (writeback, ...). Their handlers run before the loop's wake-up, on a
+// kernel that is not PREEMPT_RT unpreempted, so they lengthen its tail. Read once at start-up
+// by the supervisor from proc_root/irq/*/ and sys_root/devices/; the roots are parameters for
+// the tests. Advice for the operator (docs/service.md, CPU isolation), not a fault.
+struct CpuIntrusions {
+  std::vector<std::string> interrupts;  // "36 virtio1-req.0", ascending by number
+  bool unbound_workqueues = false;      // the workqueue cpumask includes the CPU
+  bool isolated = false;                // the CPU is in isolcpus= (devices/system/cpu/isolated)
+  bool readable = false;                // proc_root/irq could be listed
+};
+[[nodiscard]] CpuIntrusions find_cpu_intrusions(int cpu, const std::string& proc_root = "/proc",
+                                                const std::string& sys_root = "/sys");
 
 }  // namespace armctl

@@ -83,6 +83,16 @@ else:
 for name, c in others:
     assert c == cpus(want_others), f"thread {name} on {sorted(c)}, expected {want_others}"
 assert status["housekeeping_cpus"] == want_others, status["housekeeping_cpus"]
+# The kernel's work still on the loop's CPU: each interrupt named is one /proc says is allowed
+# and delivered there (none when the loop is not pinned).
+irqs = status["loop_cpu_interrupts"]
+assert isinstance(irqs, list) and isinstance(status["loop_cpu_unbound_workqueues"], bool), status
+if want_loop == "none":
+    assert irqs == [], irqs
+for entry in irqs:
+    number = entry.split(" ", 1)[0]
+    allowed_irq = cpus(open(f"/proc/irq/{number}/smp_affinity_list").read().strip())
+    assert int(want_loop) in allowed_irq, f"{entry}: allowed on {sorted(allowed_irq)}"
 print(f"ok: loop {want_loop}, others {want_others}: " +
       ", ".join(f"{n}={sorted(c)}" for n, c in sorted(threads)))
 PY
