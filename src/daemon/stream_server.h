@@ -19,8 +19,8 @@
 #include <vector>
 
 #include "daemon/control_server.h"
-#include "protocol/unique_fd.h"
 #include "protocol/protocol.h"
+#include "protocol/unique_fd.h"
 #include "runtime/spsc_ring.h"
 #include "runtime/tick_record.h"
 
