@@ -12,6 +12,7 @@
 #include "analysis/telemetry_read.h"
 #include "config/config.h"
 #include "fuzz/request_oracle.h"
+#include "identification/theta_fragment.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
 #include "runtime/telemetry_columns.h"
@@ -182,6 +183,40 @@ std::string fz_check_telemetry_error(const std::string& what, const std::string&
   return "";
 }
 
+namespace {
+
+// The same text as an identified-theta fragment (`armctl identify merge` reads one a user may
+// have edited) and as the configuration a theta is merged into: IdentifyError or a result, and
+// a merge's result is a configuration carrying exactly the merged theta.
+std::string fuzz_theta_text(const std::string& text) {
+  try {
+    const IdentifiedTheta id = parse_theta_fragment(text, "fuzz.yaml");
+    for (std::size_t k = 0; k < id.theta.size(); ++k) {
+      if (!(std::isfinite(id.theta[k]) && id.theta[k] > 0.0)) {
+        return "parse_theta_fragment took theta_" + std::to_string(k + 1) + " not positive";
+      }
+    }
+  } catch (const IdentifyError& e) {
+    if (std::string(e.what()).find("fuzz.yaml") == std::string::npos) {
+      return std::string("a fragment error does not name the file: ") + e.what();
+    }
+  } catch (const std::exception& e) {
+    return std::string("parse_theta_fragment threw other than IdentifyError: ") + e.what();
+  }
+  try {
+    const std::string merged = merge_theta(text, kPaperTheta, false, "fuzz.yaml");
+    const ConfigResult m = parse_config(merged, "merged.yaml");
+    if (!m.config) return "merge_theta returned a configuration that does not load";
+    if (m.config->model.theta != kPaperTheta) return "merge_theta returned another theta";
+  } catch (const IdentifyError&) {
+  } catch (const std::exception& e) {
+    return std::string("merge_theta threw other than IdentifyError: ") + e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
 std::string fuzz_config(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   ConfigResult r;
@@ -198,7 +233,7 @@ std::string fuzz_config(const std::uint8_t* data, std::size_t size) {
   for (const std::string& e : r.errors) {
     if (e.rfind("fuzz.yaml:", 0) != 0) return "config error does not name the file: " + e;
   }
-  return "";
+  return fuzz_theta_text(text);
 }
 
 std::string fuzz_request(const std::uint8_t* data, std::size_t size) {

@@ -15,7 +15,10 @@ namespace armctl::fuzz {
 
 // Each returns "" when the contract held for this input, else what was broken.
 
-// parse_config: exactly one of a Config and a list of errors; every error names the file.
+// parse_config: exactly one of a Config and a list of errors; every error names the file. The
+// same text read as an identified-theta fragment (parse_theta_fragment) and merged into
+// (merge_theta): IdentifyError naming the file, or a result that holds (positive theta; a
+// merged file that loads with exactly the merged theta).
 [[nodiscard]] std::string fuzz_config(const std::uint8_t* data, std::size_t size);
 
 // parse_request on one line as the daemon receives it: either a Request with a known command
