@@ -157,7 +157,12 @@ std::vector<FieldChange> config_changes(const Config& a, const Config& b) {
 }
 
 std::string reload_refusal(const Config& running, const Config& next, ArmMotion motion) {
-  const std::vector<FieldChange> changes = config_changes(running, next);
+  std::vector<FieldChange> changes = config_changes(running, next);
+  // plant.* is the simulated arm: on the rig's backend nothing reads it, so no change of it
+  // needs a restart (a change of backend is hal.backend's, restart-only itself).
+  if (running.hal.backend != HalBackend::kSim && next.hal.backend == running.hal.backend) {
+    std::erase_if(changes, [](const FieldChange& c) { return c.key.rfind("plant.", 0) == 0; });
+  }
   for (const FieldChange& c : changes) {
     if (c.reload == Reload::kRestart)
       return c.key + " differs and needs a restart; nothing was applied";

@@ -65,6 +65,14 @@ echo "ok: identify fit recovers theta from the daemon's telemetry"
   fail "identify merge"
 grep -q "^  # theta_1..theta_6 \[kg m V/N\]" "$WORK/merged.yaml" || fail "the merge lost the comments"
 "$BIN/armctld" --check-config "$WORK/merged.yaml" >/dev/null || fail "the merged file does not check"
+# The bench file's plant.theta defaulted to model.theta: pinned, so that the simulated arm
+# stays. The rig's (Comedi) file has no simulated arm to keep: model.theta alone changes.
+grep -q "^  theta: \[0.048, 0.0037, 0.0033," "$WORK/merged.yaml" || fail "plant.theta was not pinned"
+"$A" identify merge "$WORK/theta.yaml" --merge-into "$SRC/config/rig.yaml" --out "$WORK/rig-merged.yaml" \
+  >"$WORK/rig-merge.out" || fail "identify merge into config/rig.yaml"
+! grep -q "plant.theta" "$WORK/rig-merge.out" || fail "a Comedi file's plant.theta was pinned: $(cat "$WORK/rig-merge.out")"
+changed=$(diff "$SRC/config/rig.yaml" "$WORK/rig-merged.yaml" | grep -c '^>' || true)
+[ "$changed" = 2 ] || fail "merging into config/rig.yaml changed $changed lines, not model.theta's 2"
 first=$(sed -n 's/^  theta: \[\([^,]*\),.*/\1/p' "$WORK/theta.yaml")
 grep -q "^  theta: \[$first," "$WORK/merged.yaml" || fail "the merged file lacks the fit's theta_1 $first"
 "$BIN/armctld" --config "$WORK/rig.yaml" >"$WORK/out" 2>"$WORK/err" &

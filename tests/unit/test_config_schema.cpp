@@ -173,6 +173,18 @@ TEST(ConfigSchema, AReloadIsRefusedByTheChangedKeysClass) {
   plant.plant.noise_seed = 7;
   EXPECT_EQ(reload_refusal(default_config(), plant, ArmMotion::kStill),
             "plant.noise_seed differs and needs a restart; nothing was applied");
+  // On the rig's backend the simulated arm is read by nothing: its keys reload in any state.
+  Config rig = default_config();
+  rig.hal.backend = HalBackend::kComedi;
+  Config rig_plant = rig;
+  rig_plant.plant.noise_seed = 7;
+  rig_plant.plant.theta[0] *= 1.1;
+  rig_plant.plant.faults.push_back(InjectedFault{});
+  EXPECT_EQ(reload_refusal(rig, rig_plant, ArmMotion::kMoving), "");
+  Config back_to_sim = rig_plant;
+  back_to_sim.hal.backend = HalBackend::kSim;
+  EXPECT_EQ(reload_refusal(rig, back_to_sim, ArmMotion::kStill),
+            "hal.backend differs and needs a restart; nothing was applied");
 }
 
 TEST(ConfigSchema, TheTunersGainNamesAreTheSchemas) {

@@ -299,7 +299,9 @@ int merge_command(const MergeFlags& f) {
   // plant.theta defaults to model.theta: left to default, the simulated arm would change with
   // the model (and plant.theta needs a restart, so the reload would be refused). It is pinned
   // to the arm's theta in force first, unless the fragment is for the plant too.
-  const bool pin = !plant && before.config->plant.theta != id.theta;
+  // On the rig's backend the simulated arm is not there (and its keys reload freely): no pin.
+  const bool pin = !plant && before.config->hal.backend == HalBackend::kSim &&
+                   before.config->plant.theta != id.theta;
   if (pin) text = merge_theta(text, before.config->plant.theta, true, *f.out);
   const std::string merged = merge_theta(text, id.theta, plant, *f.out);
   write_named_file(*f.out, merged, "--out");
