@@ -23,8 +23,10 @@ endif()
 # made again in each test's process (4x the time, 10x under the sanitizers).
 gtest_discover_tests(armctl_unit_tests TEST_FILTER "-Identification*"
   PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# no-tsan: they start no thread (design, simulation and fit run on the caller's), so
+# ThreadSanitizer has nothing to look at, and took 173 s of its gate on them.
 add_test(NAME unit_identification COMMAND armctl_unit_tests "--gtest_filter=Identification*")
-set_tests_properties(unit_identification PROPERTIES LABELS unit TIMEOUT 900)
+set_tests_properties(unit_identification PROPERTIES LABELS "unit;no-tsan" TIMEOUT 900)
 
 # End-to-end tests drive the built programs as a user would. Header lines of a script:
 #   "# ctest-timeout: SECONDS"   a longer timeout than 300 s;
