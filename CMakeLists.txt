@@ -252,7 +252,8 @@ if(ARMCTL_FUZZ_OBJECTS)
   target_include_directories(armctl_fuzz_lint PRIVATE tests)
   # Each target defines libFuzzer's entry point: one translation unit each.
   set_target_properties(armctl_fuzz_lint PROPERTIES UNITY_BUILD OFF)
-  target_link_libraries(armctl_fuzz_lint PRIVATE armctl_protocol armctl_analysis yaml-cpp)
+  target_link_libraries(armctl_fuzz_lint PRIVATE armctl_protocol armctl_analysis
+    armctl_identification yaml-cpp)
 endif()
 
 if(ARMCTL_BUILD_TESTS)
