@@ -183,6 +183,8 @@ TEST_F(StreamServerTest, FramesAtTheRateAndEventsAtTheirTick) {
 TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing) {
   StreamLimits limits;
   limits.max_pending_output = 64u << 10;
+  // A loaded machine can make this test slow; the slow subscriber must not be closed meanwhile.
+  limits.stalled_timeout = std::chrono::milliseconds(120000);
   StreamServer server(feed_, kPeriod, limits);
   server.start();
   const std::pair<int, int> slow_pair = connection();
@@ -193,10 +195,16 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
   ASSERT_EQ(server.add(fast_end, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
   std::string partial;
   std::vector<json> lines;
-  // 20000 ticks of every column (some 14 MB) that the slow one never reads.
+  // 20000 ticks of every column (some 14 MB) that the slow one never reads. The feed is kept
+  // at most kAhead records ahead of the stream thread, and the fast one is read every 32: its
+  // unread output stays under (kAhead + 32) short frames, a few KB against its 64 KB allowance,
+  // however the machine schedules the two threads. (Filled to capacity, a stream thread that
+  // was descheduled under load caught up in one burst of thousands of frames and the fast one
+  // lost 922 of them: CI run 45.)
+  constexpr std::size_t kAhead = 256;
   std::uint64_t t = 0;
   while (t < 20000) {
-    if (feed_.push(record(t + 1))) {
+    if (feed_.size() < kAhead && feed_.push(record(t + 1))) {
       ++t;
     } else {
       std::this_thread::sleep_for(
