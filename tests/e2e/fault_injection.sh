@@ -96,10 +96,11 @@ if stall:
     # The stop: a wake-up (or a tick's end) more than stall_limit_ms after its deadline, so one
     # gap of more than that many periods. The tick that woke late keeps its index and faults,
     # then the skip follows; if the stop landed inside a tick, the tick after the skip faults.
-    # A busy machine may add long gaps of its own after the fault (the loop runs on, at 0 V);
-    # the first long one is the stop's.
-    stop = [(a, b) for a, b in gaps if b - a >= int(stall_limit_ms)]
-    assert stop and ticks[fault] in stop[0], (gaps, ticks[fault])
+    # A busy machine may add long gaps of its own, before the fault (a wake-up just under the
+    # limit late: CI run 45 skipped exactly 100 periods at 100 ms and rightly did not fault)
+    # or after it (the loop runs on, at 0 V): the stop's is the long gap at the fault tick.
+    stop = [(a, b) for a, b in gaps if b - a >= int(stall_limit_ms) and ticks[fault] in (a, b)]
+    assert len(stop) == 1, (gaps, ticks[fault])
 # The black box: one file, the last 5 s of ticks ending with the fault tick at 0 V, with the
 # status and the config in force beside it, readable as telemetry.
 boxes = glob.glob(os.path.join(bb_dir, "blackbox-*-tick*.csv"))
