@@ -266,16 +266,19 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   const int b = b_pair.first, b_end = b_pair.second;
   const std::pair<int, int> c_pair = connection();
   const int c = c_pair.first, c_end = c_pair.second;
-  ASSERT_EQ(server.add(a_end, {}, subscribe(), ""), "");
-  ASSERT_EQ(server.add(b_end, {}, subscribe(), ""), "");
-  EXPECT_EQ(server.add(c_end, {}, subscribe(), ""),
+  ASSERT_EQ(server.add(a_end, {1, 0, 0}, subscribe(), ""), "");
+  ASSERT_EQ(server.add(b_end, {2, 0, 0}, subscribe(), ""), "");
+  EXPECT_EQ(server.add(c_end, {3, 0, 0}, subscribe(), ""),
             "too many subscribers (2); try again when one has gone");
   close(c_end);  // refused: still the caller's
   close(a);
   clients_.erase(clients_.begin());
+  // b alone in the stats, not merely one subscriber: a snapshot published after a was taken
+  // in and before b was shows one too, with a's hang-up not yet seen (CI run 46, ASan build).
   ASSERT_TRUE(wait_until([&] {
     (void)feed_.push(record(1));
-    return server.stats().subscribers.size() == 1;
+    const StreamStats st = server.stats();
+    return st.subscribers.size() == 1 && st.subscribers[0].pid == 2;
   }));
   const std::pair<int, int> d_pair = connection();
   const int d = d_pair.first, d_end = d_pair.second;
