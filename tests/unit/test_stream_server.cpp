@@ -217,7 +217,15 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
     return !lines.empty() && lines.back().value("tick", 0) == 20000;
   })) << "the fast subscriber gets its frames while the slow one is stuck";
   ASSERT_TRUE(wait_until([&] { return feed_.size() == 0; })) << "the feed is drained";
-  const StreamStats stats = server.stats();
+  // The stats are published after each batch is sent: the snapshot that counts all 20000
+  // records for both may come a moment after the fast one has read its last frame.
+  StreamStats stats;
+  ASSERT_TRUE(wait_until([&] {
+    stats = server.stats();
+    return stats.subscribers.size() == 2 &&
+           stats.subscribers[0].frames_sent + stats.subscribers[0].frames_dropped == 20000u &&
+           stats.subscribers[1].frames_sent + stats.subscribers[1].frames_dropped == 20000u;
+  })) << "every record counted for both";
   ASSERT_EQ(stats.subscribers.size(), 2u);
   EXPECT_GT(stats.subscribers[0].frames_dropped, 0u) << "the slow one lost frames";
   EXPECT_EQ(stats.subscribers[0].frames_sent + stats.subscribers[0].frames_dropped, 20000u);
