@@ -7,6 +7,8 @@
 #include <cerrno>
 #include <cstring>
 
+#include "config/read_as.h"
+
 namespace armctl {
 
 const char* file_kind(unsigned mode) {
@@ -36,6 +38,31 @@ InputFile::InputFile(const std::string& path, const char* what) {
     error_ = name + ": " + what + ": the path holds a NUL byte";
     return;
   }
+  if (const ReaderIdentity* reader = reading_on_behalf_of(); reader && path != reader->own_file) {
+    open_on_behalf(path, what, *reader);
+  } else {
+    open_as_this_process(path, what);
+  }
+}
+
+void InputFile::open_on_behalf(const std::string& path, const char* what,
+                               const ReaderIdentity& reader) {
+  const std::string name = printable(path);
+  const OpenedAs o = open_as(path, reader);
+  if (o.fd >= 0) {
+    fd_ = o.fd;
+    size_ = static_cast<std::uint64_t>(o.st.st_size);
+  } else if (o.error == EACCES) {
+    error_ = name + ": " + reader.who + " may not read this file; nothing was read";
+  } else if (o.error != 0) {
+    error_ = name + ": cannot open " + what + ": " + std::strerror(o.error);
+  } else {
+    error_ = name + ": " + what + " is " + file_kind(o.st.st_mode) + ", not a regular file";
+  }
+}
+
+void InputFile::open_as_this_process(const std::string& path, const char* what) {
+  const std::string name = printable(path);
   // stat first, so that a device is refused without even opening it; then open without
   // blocking (a FIFO swapped in meanwhile opens at once instead of waiting for a writer) and
   // check that what was opened is that same regular file.

@@ -2,7 +2,9 @@
 // telemetry CSV. The name may be careless or hostile (a FIFO that blocks open(2) forever,
 // /dev/zero that never ends, a directory), so a file is read only if it is a regular file
 // (symlinks followed), opened without blocking, and never past a hard byte limit counted
-// while reading (st_size is checked too, but not trusted alone).
+// while reading (st_size is checked too, but not trusted alone). Within a ReadOnBehalfOf scope
+// (config/read_as.h: the daemon reading for a control-socket client) a file is opened only as
+// that reader could open it, decided on the file actually opened.
 #pragma once
 
 #include <cstddef>
@@ -11,6 +13,8 @@
 #include <string>
 
 namespace armctl {
+
+struct ReaderIdentity;
 
 // "a FIFO", "a directory", "a character device", ...: what a mode that is not a regular file
 // is, for messages.
@@ -34,6 +38,9 @@ class InputFile {
   int release() noexcept;
 
  private:
+  void open_on_behalf(const std::string& path, const char* what, const ReaderIdentity& reader);
+  void open_as_this_process(const std::string& path, const char* what);
+
   int fd_ = -1;
   std::uint64_t size_ = 0;
   std::string error_;

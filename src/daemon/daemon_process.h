@@ -63,11 +63,11 @@ class Daemon {
   std::string hand_over(int fd, const PeerCredentials& peer, const Request& r,
                         std::string& pending_output);
   std::string status_json();
-  // peer: the client asking (null for SIGHUP and inotify), whose reads are checked.
-  std::string reload(const std::string& file, const PeerCredentials* peer = nullptr);
+  // A client's reload reads as the client (handle's ReadOnBehalfOf scope, peer_access.h).
+  std::string reload(const std::string& file);
   // start --trajectory: the error reply, or nullopt once the loop runs the new trajectory.
-  std::optional<std::string> set_trajectory(const std::string& file, const PeerCredentials& peer);
-  ReloadHooks reload_hooks(const PeerCredentials* peer);
+  std::optional<std::string> set_trajectory(const std::string& file);
+  ReloadHooks reload_hooks();
   // The file a reload applied is the daemon's configuration file from now on.
   void follow_config_file(const std::string& old_path);
   // Waits until the loop has taken what was handed to it (taken() true); false after a bounded

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <thread>
 
 #include "config/input_file.h"
@@ -37,41 +38,26 @@ std::string Daemon::status_json() {
   return armctl::status_json(v);
 }
 
-ReloadHooks Daemon::reload_hooks(const PeerCredentials* peer) {
-  ReloadHooks hooks{[this] {
-                      TickRecord at_validation;
-                      return loop_->last_record(at_validation) ? at_validation.tick
-                                                               : std::uint64_t{0};
-                    },
-                    [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
-                    [this](const std::string& old_path) { follow_config_file(old_path); },
-                    {}};
-  if (peer != nullptr) {
-    // A trajectory file the configuration names is read only if the client could read it.
-    const PeerCredentials who = *peer;
-    hooks.read_options.referenced_file_refusal = [who](const std::string& path) {
-      return peer_read_refusal(who, path);
-    };
-  }
-  return hooks;
+ReloadHooks Daemon::reload_hooks() {
+  return {[this] {
+            TickRecord at_validation;
+            return loop_->last_record(at_validation) ? at_validation.tick : std::uint64_t{0};
+          },
+          [this](const std::function<bool()>& taken) { return wait_for_loop(taken); },
+          [this](const std::string& old_path) { follow_config_file(old_path); },
+          {}};
 }
 
-std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
-  return config_.reload(file, *core_, reload_hooks(peer));
+std::string Daemon::reload(const std::string& file) {
+  return config_.reload(file, *core_, reload_hooks());
 }
 
-std::optional<std::string> Daemon::set_trajectory(const std::string& file,
-                                                  const PeerCredentials& peer) {
-  if (file.empty()) return config_.set_trajectory(nullptr, *core_, reload_hooks(&peer));
-  // As a reload's FILE: read only if the client could read it itself (peer_access.h).
-  if (const std::string refusal = peer_read_refusal(peer, file); !refusal.empty()) {
-    spdlog::warn("start refused: {} (PID {})", refusal, peer.pid);
-    return error_response(refusal);
-  }
+std::optional<std::string> Daemon::set_trajectory(const std::string& file) {
+  if (file.empty()) return config_.set_trajectory(nullptr, *core_, reload_hooks());
   std::string error;
   const std::optional<TrajectoryOverride> t = read_trajectory_override(file, error);
   if (!t) return error_response(error);
-  return config_.set_trajectory(&*t, *core_, reload_hooks(&peer));
+  return config_.set_trajectory(&*t, *core_, reload_hooks());
 }
 
 void Daemon::follow_config_file(const std::string& old_path) {
@@ -101,23 +87,25 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
   if (r.command == RequestCommand::kSubscribe) {
     return error_response("subscribe is served by the stream, not here");  // hand_over's
   }
-  if (r.command == RequestCommand::kReload) {
-    // The daemon may read what the client cannot, and a reload's errors quote the file: a
-    // client's FILE is read only if the client could read it itself (peer_access.h).
-    if (!r.file.empty()) {
-      if (const std::string refusal = peer_read_refusal(peer, r.file); !refusal.empty()) {
-        spdlog::warn("reload refused: {} (PID {})", refusal, peer.pid);
-        return error_response(refusal);
-      }
+  // The daemon may read what the client cannot, and a reload's errors quote the file: what a
+  // reload or a start reads for the client (FILE, the trajectory CSV it names) is read as the
+  // client could read it (peer_access.h); a reload without FILE re-reads the daemon's own
+  // config file as SIGHUP does.
+  const bool reload_request = r.command == RequestCommand::kReload;
+  std::optional<ReadOnBehalfOf> as_client;
+  if (reload_request || r.trajectory) {
+    const std::string own = reload_request && r.file.empty() ? config_.active().source_path : "";
+    if (std::optional<ReaderIdentity> reader = peer_reader(peer, own)) {
+      as_client.emplace(std::move(*reader));
     }
-    return reload(r.file, &peer);
   }
+  if (reload_request) return reload(r.file);
   const CommandCheck c = check_command(r.command, core_->state());
   if (!c.refusal.empty()) return error_response(c.refusal);
   if (r.trajectory) {
     // The new trajectory is in force before the start that runs it (the loop takes both in
     // order; a refused start leaves it in force, at 0 V or holding).
-    if (std::optional<std::string> refused = set_trajectory(*r.trajectory, peer)) return *refused;
+    if (std::optional<std::string> refused = set_trajectory(*r.trajectory)) return *refused;
   }
   const std::uint32_t refusals = core_->last_start_refusal().count;
   if (c.command != Command::kNone) core_->command(c.command);
