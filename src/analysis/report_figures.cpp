@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "config/output_file.h"
 #include "runtime/telemetry_columns.h"
 
 namespace armctl {
@@ -80,8 +81,9 @@ const char* run_colour(std::size_t i) { return kColours[i % std::size(kColours)]
 // The columns copied from the telemetry take their labels from its table
 // (runtime/telemetry_columns.h); the errors and ec, in mm, are the file's own.
 void write_run_data(const fs::path& file, const Run& r) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(file.c_str(), "w"), &std::fclose);
-  if (!f) throw std::runtime_error(file.string() + ": cannot write");
+  OutputFile out(file.string());
+  if (!out.ok()) throw std::runtime_error(out.error());
+  std::FILE* f = out.stream();
   // "y1[m]": a column copied as it is, named as in the telemetry, with its unit.
   const auto label = [](std::size_t column) {
     const TelemetryColumn& c = kTelemetryColumns[column];
@@ -94,41 +96,41 @@ void write_run_data(const fs::path& file, const Run& r) {
   const std::string columns = label(kT) + " " + label(kY1) + " " + label(kY2) + " " + label(kYd1) +
                               " " + label(kYd2) + " e1=yd1-y1[mm] e2=yd2-y2[mm] " + label(kU1) +
                               " " + label(kU2) + " ec[mm]";
-  std::fprintf(f.get(), "# %s: Running rows. %s\n", r.path.c_str(), columns.c_str());
+  std::fprintf(f, "# %s: Running rows. %s\n", r.path.c_str(), columns.c_str());
   for (const TickRecord& t : r.tel.rows) {
     if (t.state != LoopState::kRunning) continue;
-    std::fprintf(f.get(), "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.6g %.6g %.9g\n", t.t_s, t.y[0],
-                 t.y[1], t.yd[0], t.yd[1], (t.yd[0] - t.y[0]) * 1e3, (t.yd[1] - t.y[1]) * 1e3,
-                 t.u[0], t.u[1], t.ec_m * 1e3);
+    std::fprintf(f, "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.6g %.6g %.9g\n", t.t_s, t.y[0], t.y[1],
+                 t.yd[0], t.yd[1], (t.yd[0] - t.y[0]) * 1e3, (t.yd[1] - t.y[1]) * 1e3, t.u[0],
+                 t.u[1], t.ec_m * 1e3);
   }
+  if (!out.commit()) throw std::runtime_error(out.error());
 }
 
 // DIR/LABEL-timing.dat (time since the first row, latency, execution) and the latency
 // histogram DIR/LABEL-latency-hist.dat.
 void write_timing_data(const fs::path& dir, const Run& r) {
   const std::string base = r.label;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(
-      std::fopen((dir / (base + "-timing.dat")).c_str(), "w"), &std::fclose);
-  if (!f) throw std::runtime_error((dir / (base + "-timing.dat")).string() + ": cannot write");
-  std::fprintf(f.get(), "# %s: time since the first row [s], wake latency [us], exec [us]\n",
+  OutputFile timing((dir / (base + "-timing.dat")).string());
+  if (!timing.ok()) throw std::runtime_error(timing.error());
+  std::FILE* f = timing.stream();
+  std::fprintf(f, "# %s: time since the first row [s], wake latency [us], exec [us]\n",
                r.path.c_str());
   std::map<long, std::uint64_t> lat;
   const double t_per_tick = r.m.period_s;
   for (const TickRecord& t : r.tel.rows) {
-    std::fprintf(f.get(), "%.6f %.3f %.3f\n",
-                 static_cast<double>(t.tick - r.m.first_tick) * t_per_tick,
+    std::fprintf(f, "%.6f %.3f %.3f\n", static_cast<double>(t.tick - r.m.first_tick) * t_per_tick,
                  static_cast<double>(t.wake_latency_us), static_cast<double>(t.exec_us));
     ++lat[static_cast<long>(std::floor(std::max(0.0f, t.wake_latency_us)))];
   }
-  const fs::path hist_file = dir / (base + "-latency-hist.dat");
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> h(std::fopen(hist_file.c_str(), "w"),
-                                                    &std::fclose);
-  if (!h) throw std::runtime_error(hist_file.string() + ": cannot write");
-  std::fprintf(h.get(), "# wake-up latency: bin centre [us] (1 us bins), rows\n");
+  if (!timing.commit()) throw std::runtime_error(timing.error());
+  OutputFile hist((dir / (base + "-latency-hist.dat")).string());
+  if (!hist.ok()) throw std::runtime_error(hist.error());
+  std::fprintf(hist.stream(), "# wake-up latency: bin centre [us] (1 us bins), rows\n");
   for (const auto& [bin, n] : lat) {
-    std::fprintf(h.get(), "%.1f %llu\n", static_cast<double>(bin) + 0.5,
+    std::fprintf(hist.stream(), "%.1f %llu\n", static_cast<double>(bin) + 0.5,
                  static_cast<unsigned long long>(n));
   }
+  if (!hist.commit()) throw std::runtime_error(hist.error());
 }
 
 namespace {
@@ -310,7 +312,7 @@ std::string run_gnuplot(const fs::path& dir) {
   if (pid < 0) return std::string("fork: ") + std::strerror(errno);
   if (pid == 0) {
     if (chdir(dir.c_str()) != 0) _exit(126);
-    const int fd = open("gnuplot.log", O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = open("gnuplot.log", O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);

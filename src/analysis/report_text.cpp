@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "config/output_file.h"
 #include "protocol/json.h"
 
 namespace armctl {
@@ -308,9 +309,9 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
 }
 
 void write_text(const fs::path& file, const std::string& text) {
-  std::ofstream f(file);
-  f << text;
-  if (!f) throw std::runtime_error(file.string() + ": cannot write");
+  if (const std::string e = write_file(file.string(), text); !e.empty()) {
+    throw std::runtime_error(e);
+  }
 }
 
 bool parse_size(const std::string& text, int& width, int& height) {

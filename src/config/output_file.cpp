@@ -51,9 +51,8 @@ int move_into_place(const std::string& temporary, const std::string& path, Exist
 
 OutputFile::OutputFile(std::string path, Existing existing, mode_t mode)
     : path_(std::move(path)), existing_(existing) {
-  const std::string name = printable(path_);
   if (path_.empty() || path_.back() == '/' || path_.find('\0') != std::string::npos) {
-    error_ = name + ": cannot write: not a file name";
+    refuse("not a file name");
     return;
   }
   struct stat st {};
@@ -64,11 +63,11 @@ OutputFile::OutputFile(std::string path, Existing existing, mode_t mode)
       fail(errno);
     }
   } else if (S_ISLNK(st.st_mode)) {
-    error_ = name + ": is a symbolic link; not followed (name the file itself)";
+    refuse("is a symbolic link; not followed (name the file itself)");
   } else if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
     open_in_place();
   } else if (!S_ISREG(st.st_mode)) {
-    error_ = name + ": is " + file_kind(st.st_mode) + ", not a regular file; not written";
+    refuse(std::string("is ") + file_kind(st.st_mode) + ", not a regular file");
   } else if (existing_ == Existing::kKeep) {
     fail(EEXIST);
   } else {
@@ -80,8 +79,8 @@ void OutputFile::open_temporary(mode_t mode) {
   int fd = -1;
   for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
     temporary_ = temporary_beside(path_);
-    fd = ::open(temporary_.c_str(),
-                O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC | O_NOCTTY, mode);
+    fd = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC | O_NOCTTY,
+                mode);
     if (fd < 0 && errno != EEXIST) break;
   }
   const int err = errno;
@@ -108,7 +107,7 @@ void OutputFile::open_in_place() {
   }
   if (!S_ISCHR(st.st_mode) && !S_ISFIFO(st.st_mode)) {  // swapped since the lstat
     ::close(fd);
-    error_ = printable(path_) + ": changed while it was opened; not written";
+    refuse("changed while it was opened");
     return;
   }
   (void)::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
@@ -126,10 +125,14 @@ OutputFile::~OutputFile() {
 
 void OutputFile::fail(int err) {
   if (err == 0) err = EIO;
-  error_ = printable(path_) + ": cannot write: " + std::strerror(err);
-  if (err == EEXIST) error_ = printable(path_) + ": exists; not replaced";
+  refuse(err == EEXIST ? "exists; not replaced" : std::strerror(err));
   if (!temporary_.empty()) ::unlink(temporary_.c_str());
   temporary_.clear();
+}
+
+void OutputFile::refuse(const std::string& why) {
+  why_ = why;
+  error_ = printable(path_) + ": cannot write: " + why;
 }
 
 bool OutputFile::commit() {

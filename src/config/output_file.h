@@ -29,8 +29,7 @@ enum class Existing { kReplace, kKeep };
 class OutputFile {
  public:
   // mode: the file's mode, less the umask (as open(2) gives it).
-  explicit OutputFile(std::string path, Existing existing = Existing::kReplace,
-                      mode_t mode = 0644);
+  explicit OutputFile(std::string path, Existing existing = Existing::kReplace, mode_t mode = 0644);
   ~OutputFile();  // not committed: the temporary is removed
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
@@ -42,19 +41,23 @@ class OutputFile {
   // there) and renames into place. False: nothing is at the path that was not there before,
   // and error says why.
   [[nodiscard]] bool commit();
-  // "PATH: cannot write: No space left on device", "PATH: exists; not replaced", ...
+  // "PATH: cannot write: WHY", WHY as why() says; "" while nothing failed.
   [[nodiscard]] const std::string& error() const noexcept { return error_; }
+  // "No space left on device", "exists; not replaced", "is a symbolic link; not followed ..."
+  [[nodiscard]] const std::string& why() const noexcept { return why_; }
 
  private:
   void open_temporary(mode_t mode);
   void open_in_place();
   void fail(int err);
+  void refuse(const std::string& why);
 
   std::string path_;
   std::string temporary_;
   Existing existing_;
   std::FILE* stream_ = nullptr;
   std::string error_;
+  std::string why_;
 };
 
 // text to path through an OutputFile: "" or its error.

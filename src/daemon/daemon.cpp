@@ -17,6 +17,7 @@
 
 #include "config/config.h"
 #include "config/input_file.h"
+#include "config/output_file.h"
 #include "daemon/backends.h"
 #include "daemon/commands.h"
 #include "daemon/config_watch.h"
@@ -80,8 +81,8 @@ void Daemon::finish_black_box() {
   black_box_file_ = path;
   // The status now (a few ms after the fault: state, fault, counters) and the config in force.
   const auto write_beside = [&](const std::string& file, const std::string& text) {
-    if (const std::string e = write_whole_file(file, text, true); !e.empty()) {
-      spdlog::error("black box: cannot write {}: {}", printable(file), e);
+    if (const std::string e = write_file(file, text, Existing::kKeep); !e.empty()) {
+      spdlog::error("black box: {}", e);
     }
   };
   write_beside(path + ".status.json", status_json() + "\n");
@@ -342,9 +343,8 @@ int Daemon::finish(int exit_code) {
   // from here on still writes 0 V (harmless twice).
   const std::string summary = status_json();
   if (!opts_.summary_path.empty()) {
-    if (const std::string e = write_whole_file(opts_.summary_path, summary + "\n", false);
-        !e.empty()) {
-      spdlog::error("--summary {}: cannot write: {}", printable(opts_.summary_path), e);
+    if (const std::string e = write_file(opts_.summary_path, summary + "\n"); !e.empty()) {
+      spdlog::error("--summary {}", e);
       exit_code = 1;
     }
   }

@@ -1,15 +1,10 @@
-// The files armctld writes besides telemetry: the summary (--summary) and what goes beside a
-// black box (its status and config), and where the black boxes go.
+// Where armctld's black boxes go. (The summary and the files beside a black box are written
+// with config/output_file.h.)
 #pragma once
 
 #include <string>
 
 namespace armctl {
-
-// Writes text to path (create_new: never over an existing file), every step checked, the
-// close too: a full disk shows at the flush, not at the write. "" or what failed (strerror).
-[[nodiscard]] std::string write_whole_file(const std::string& path, const std::string& text,
-                                           bool create_new);
 
 // The black boxes' directory: blackbox.dir if set, else the first of systemd's
 // StateDirectory= (state_directory, "A:B" lists several; /var/lib/armctl), else /tmp.

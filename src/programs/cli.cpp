@@ -8,6 +8,7 @@
 
 #include "config/config.h"
 #include "config/input_file.h"
+#include "config/output_file.h"
 
 namespace armctl {
 
@@ -19,10 +20,10 @@ std::string read_named_file(const std::string& path, const char* flag) {
 }
 
 void write_named_file(const std::string& path, const std::string& text, const char* flag) {
-  std::ofstream f(path, std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw UsageError(std::string(flag) + ": cannot write '" + path + "'");
+  // Whole or not at all, never through a symlink (config/output_file.h).
+  if (const std::string e = write_file(path, text); !e.empty()) {
+    throw UsageError(std::string(flag) + ": " + e);
+  }
 }
 
 std::shared_ptr<const Config> load_config_or_throw(const std::string& path,

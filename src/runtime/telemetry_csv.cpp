@@ -98,7 +98,7 @@ void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing) {
 }
 
 bool is_telemetry_or_empty(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY | O_NOFOLLOW);
   if (fd < 0) return false;
   char head[16] = {};
   const ssize_t n = ::read(fd, head, sizeof head - 1);
@@ -111,9 +111,15 @@ bool is_telemetry_or_empty(const std::string& path) {
 TelemetrySink open_telemetry_sink(const std::string& path) {
   TelemetrySink sink;
   struct stat st {};
-  const bool exists = ::stat(path.c_str(), &st) == 0;
+  const bool exists = ::lstat(path.c_str(), &st) == 0;
   if (exists && S_ISDIR(st.st_mode)) {
     sink.error = path + ": telemetry path is a directory";
+    return sink;
+  }
+  if (exists && S_ISLNK(st.st_mode)) {
+    // Followed, a link planted in a directory others can write (/tmp) would have the daemon,
+    // maybe root, create or fill the file it names.
+    sink.error = path + ": telemetry path is a symbolic link; not followed (name the file itself)";
     return sink;
   }
   if (exists && S_ISREG(st.st_mode) && st.st_size > 0 && !is_telemetry_or_empty(path)) {
@@ -123,8 +129,16 @@ TelemetrySink open_telemetry_sink(const std::string& path) {
     return sink;
   }
   const bool stream = exists && !S_ISREG(st.st_mode);
+  // A previous run's telemetry is replaced by a new file, never truncated in place: a hard link
+  // planted at the name keeps its other names' content. O_EXCL | O_NOFOLLOW: a link or a file
+  // put there since the checks above is refused (EEXIST), not followed.
+  if (exists && !stream && ::unlink(path.c_str()) != 0 && errno != ENOENT) {
+    sink.error = path + ": cannot replace the previous telemetry: " + std::strerror(errno);
+    return sink;
+  }
   // O_NONBLOCK always: a FIFO without a reader fails at once (ENXIO) instead of waiting.
-  const int flags = O_WRONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY | (stream ? 0 : O_CREAT | O_TRUNC);
+  const int flags =
+      O_WRONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY | O_NOFOLLOW | (stream ? 0 : O_CREAT | O_EXCL);
   sink.fd = ::open(path.c_str(), flags, 0644);
   if (sink.fd < 0) {
     sink.error = errno == ENXIO ? path +

@@ -23,10 +23,12 @@ void write_csv_header(std::FILE* f, bool with_timing);
 std::size_t format_csv_row(char* buf, const TickRecord& r, bool with_timing) noexcept;
 void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing);
 
-// Where telemetry goes, opened without ever blocking: a regular file (created or truncated), or
-// a FIFO or a device as it is (non-blocking; a FIFO needs its reader already there). A regular
-// file that is there and holds anything but armctl telemetry (its first line is not our
-// header: a config file given by mistake) is refused, never overwritten.
+// Where telemetry goes, opened without ever blocking: a new regular file (a previous run's
+// telemetry at the name is removed first, never truncated through a hard link), or a FIFO or a
+// device as it is (non-blocking; a FIFO needs its reader already there). A symlink at the name
+// is refused, never followed. A regular file that is there and holds anything but armctl
+// telemetry (its first line is not our header: a config file given by mistake) is refused,
+// never overwritten.
 struct TelemetrySink {
   int fd = -1;           // -1: see error
   bool regular = false;  // a regular file (rotated, cut back on failure); else a stream

@@ -12,6 +12,7 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "config/output_file.h"
 #include "runtime/telemetry_csv.h"
 
 namespace armctl {
@@ -26,7 +27,7 @@ TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& 
   if (files_.keep < 1) files_.keep = 1;
   if (path_.empty()) return;
   struct stat st {};
-  const bool exists = ::stat(path_.c_str(), &st) == 0;
+  const bool exists = ::lstat(path_.c_str(), &st) == 0;  // a symlink is refused at the open
   // Only a regular file is rotated: a FIFO or a device (/dev/null) is written as it is. What
   // is moved aside must be telemetry: a config file named by mistake is refused, not renamed.
   regular_ = !exists || S_ISREG(st.st_mode);
@@ -230,21 +231,19 @@ void TelemetryWriter::write_black_box(std::uint64_t fault_tick) {
   const std::string path =
       box_options_.dir + "/blackbox-" + stamp + "-tick" + std::to_string(fault_tick) + ".csv";
   std::string outcome = path;
-  // "x": never over an existing file (a link planted at that name is not followed either).
-  std::FILE* f = std::fopen(path.c_str(), "wx");
-  if (f == nullptr) {
-    outcome = "cannot write " + path + ": " + std::strerror(errno);
-  } else {
-    write_csv_header(f, true);
+  // Never over an existing file nor through a link planted at that name; a failed write (a
+  // full disk) leaves no file (config/output_file.h).
+  OutputFile f(path, Existing::kKeep);
+  if (f.ok()) {
+    write_csv_header(f.stream(), true);
     const std::uint64_t n = std::min<std::uint64_t>(box_next_, box_.size());
     char row[kCsvRowMaxBytes];
     for (std::uint64_t i = box_next_ - n; i < box_next_; ++i) {
       const std::size_t len = format_csv_row(row, box_[i % box_.size()], true);
-      std::fwrite(row, 1, len, f);
+      std::fwrite(row, 1, len, f.stream());
     }
-    const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) outcome = "cannot write " + path + ": " + std::strerror(errno);
   }
+  if (!f.commit()) outcome = "cannot write " + path + ": " + f.why();
   {
     const std::lock_guard<std::mutex> lock(box_mutex_);
     box_path_ = outcome;

@@ -1,31 +1,13 @@
-// The daemon's own files (daemon/daemon_files.h): whole-file writes that report their failure,
-// never over a black box's existing file, and where black boxes go.
+// Where the daemon's black boxes go (daemon/daemon_files.h). (How its files are written:
+// test_output_file.cpp.)
 #include <gtest/gtest.h>
-#include <unistd.h>
 
-#include <filesystem>
 #include <string>
 
 #include "daemon/daemon_files.h"
-#include "support/test_support.h"
 
 namespace armctl {
 namespace daemon_files_test {
-
-TEST(DaemonFiles, WritesTheWholeTextAndRefusesToReplaceWhenCreatingNew) {
-  char tmpl[] = "/tmp/armctl-files-XXXXXX";
-  ASSERT_NE(mkdtemp(tmpl), nullptr);
-  const std::string dir = tmpl;
-  const std::string path = dir + "/summary.json";
-  EXPECT_EQ(write_whole_file(path, "{\"ok\":true}\n", true), "");
-  EXPECT_EQ(test::file_text(path), "{\"ok\":true}\n");
-  EXPECT_EQ(write_whole_file(path, "other\n", true), "File exists");
-  EXPECT_EQ(test::file_text(path), "{\"ok\":true}\n") << "an existing file is left alone";
-  EXPECT_EQ(write_whole_file(path, "replaced\n", false), "");
-  EXPECT_EQ(test::file_text(path), "replaced\n");
-  EXPECT_EQ(write_whole_file(dir + "/no/such/dir/x", "x", false), "No such file or directory");
-  std::filesystem::remove_all(dir);
-}
 
 TEST(DaemonFiles, BlackBoxDirIsConfiguredElseSystemdsStateDirectoryElseTmp) {
   EXPECT_EQ(black_box_dir("/srv/boxes", "/var/lib/armctl"), "/srv/boxes");

@@ -11,6 +11,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "config/output_file.h"
+
 namespace armctl::scope {
 
 namespace {
@@ -67,16 +69,14 @@ std::string request_token(std::string_view x_armctl_token, std::string_view auth
 }
 
 void write_token_file(const std::string& path, const std::string& token) {
-  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0640);
-  if (fd < 0) throw std::runtime_error(path + ": cannot write the token: " + std::strerror(errno));
-  // An existing file keeps its mode through O_CREAT: set it, before the token is in it.
-  const std::string line = token + "\n";
-  const bool ok = fchmod(fd, 0640) == 0 &&
-                  write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
-  const int error = errno;
-  if (close(fd) != 0 || !ok) {
-    throw std::runtime_error(path + ": cannot write the token: " + std::strerror(error));
+  // A new file renamed into place (config/output_file.h); 0640 whatever the umask, set before
+  // the token is in it.
+  OutputFile f(path, Existing::kReplace, 0600);
+  if (f.ok() && fchmod(fileno(f.stream()), 0640) != 0) {
+    throw std::runtime_error(path + ": cannot write the token: " + std::strerror(errno));
   }
+  if (f.ok()) std::fputs((token + "\n").c_str(), f.stream());
+  if (!f.commit()) throw std::runtime_error(path + ": cannot write the token: " + f.why());
 }
 
 std::optional<ListenAddress> parse_listen(const std::string& text, std::string& error) {

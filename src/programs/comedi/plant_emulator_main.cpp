@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "config/config.h"
+#include "config/output_file.h"
 #include "hal/comedi/comedi_codec.h"
 #include "hal/comedi/comedi_device.h"
 #include "hal/comedi/comedi_hal.h"
@@ -244,7 +245,9 @@ int run(const EmulatorFlags& f) {
     return 1;
   }
   if (f.ready_file) {
-    if (std::FILE* fp = std::fopen(f.ready_file->c_str(), "w")) std::fclose(fp);
+    if (const std::string e = write_file(*f.ready_file, ""); !e.empty()) {
+      std::fprintf(stderr, "armctl-plant-emulator: --ready-file %s\n", e.c_str());
+    }
   }
   emulator.print_start(device);
   std::signal(SIGTERM, on_signal);
