@@ -92,7 +92,7 @@ endfunction()
 add_library(armctl_model STATIC
   src/model/kinematics.cpp src/model/dynamics.cpp src/model/trajectory.cpp
   src/model/trajectory_kinds.cpp src/model/piecewise.cpp src/model/polyline.cpp
-  src/model/min_jerk.cpp)
+  src/model/min_jerk.cpp src/model/physical_theta.cpp)
 armctl_room(armctl_model model src/model)
 target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
 
@@ -114,7 +114,7 @@ target_link_libraries(armctl_hal PUBLIC armctl_model)
 add_library(armctl_config STATIC
   src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
   src/config/config_reference.cpp src/config/input_file.cpp
-  src/config/feasibility.cpp src/config/trajectory_file.cpp)
+  src/config/feasibility.cpp src/config/theta_checks.cpp src/config/trajectory_file.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 

@@ -166,6 +166,7 @@ class RowReader {
       if (i == kTickColumn) check_tick_order(r.tick, bad);
     }
     t_.rows.push_back(r);
+    t_.row_lines.push_back(lineno);
   }
 
  private:

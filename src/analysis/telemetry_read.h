@@ -17,6 +17,9 @@ struct Telemetry {
   bool has_tracking = false;  // the etrack column is (files written before it was added lack it)
   bool has_joint_angles = false;  // q1 and q2 are (identification needs them)
   std::vector<TickRecord> rows;
+  // Each row's line in the file (the header is line 1), for errors about a row found later;
+  // empty for rows that did not come from a file.
+  std::vector<std::size_t> row_lines;
   // What was read but not used, for the caller to show: a last row cut short (a crash or a
   // full disk while writing it, no '\n' after it) is dropped with a warning.
   std::vector<std::string> warnings;

@@ -14,6 +14,7 @@
 #include "config/config_custom.h"
 #include "config/input_file.h"
 #include "config/schema.h"
+#include "config/theta_checks.h"
 #include "config/trajectory_file.h"
 #include "config/yaml_reader.h"
 
@@ -32,6 +33,7 @@ std::string fnv1a_hex(const std::string& bytes) {
 
 namespace {
 
+using config_yaml::check_physical_theta;
 using config_yaml::check_socket_path;
 using config_yaml::Reader;
 using config_yaml::render;
@@ -308,6 +310,7 @@ ConfigResult parse_config(const std::string& text, const std::string& name,
         cfg->hal.comedi.encoder_q0_deg[static_cast<std::size_t>(i)] = cfg->plant.q0_deg(i);
     }
     check_socket_path(r, *root, *cfg);
+    check_physical_theta(r, *root, *cfg);
     if (trajectory != nullptr && result.errors.empty()) {
       troot = load_document(trajectory->text, tr);
       if (!troot || !read_trajectory_section(tr, *troot, *cfg, options, trajectory->path))

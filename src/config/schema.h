@@ -195,6 +195,9 @@ struct Schema<HalConfig> {
   }
 };
 
+inline constexpr const char* kThetaAccepts =
+    "positive numbers (Table 1, theta_1..12), M-bar (44) positive definite at every q2";
+
 template <>
 struct Schema<RigParams> {
   template <class V>
@@ -204,10 +207,10 @@ struct Schema<RigParams> {
            schema_rules::positive);
     v.real(&S::l2_m, {"l2_m", "a positive length [m]", "m", Reload::kReady},
            schema_rules::positive);
-    v.real(&S::theta,
-           {"theta", "positive numbers (Table 1, theta_1..12)", "Table 1 units", Reload::kReady, "",
-            "Table 1"},
-           schema_rules::positive);
+    // Positive, and M-bar (44) positive definite: checked whole, each parameter named
+    // (config/theta_checks.h), so the rule here takes any finite number.
+    v.real(&S::theta, {"theta", kThetaAccepts, "Table 1 units", Reload::kReady, "", "Table 1"},
+           schema_rules::any);
   }
 };
 
@@ -217,9 +220,8 @@ struct Schema<PlantConfig> {
   static constexpr void visit(V& v) {
     using S = PlantConfig;
     v.real(&S::theta,
-           {"theta", "positive numbers (Table 1, theta_1..12)", "Table 1 units", Reload::kRestart,
-            "", "model.theta"},
-           schema_rules::positive);
+           {"theta", kThetaAccepts, "Table 1 units", Reload::kRestart, "", "model.theta"},
+           schema_rules::any);  // checked whole, as model.theta is
     v.real(&S::q0_deg, {"q0_deg", "numbers [deg]", "deg", Reload::kRestart}, schema_rules::any);
     v.integer(&S::substeps, {"substeps", "an integer 1..1000", "RK4 steps", Reload::kRestart},
               [](long long x) { return x >= 1 && x <= 1000; });

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
+#include <string>
 
 #include "identification/regressor.h"
 #include "identification/theta_fragment.h"
@@ -260,6 +262,62 @@ void append_rows(const SegmentSignals& s, std::size_t margin, std::size_t step, 
   }
 }
 
+// ---- the samples' bounds (dataset.h) ---------------------------------------------------------
+
+// The file's line of row i: as the reader saw it, else as if one row per line after the header.
+std::size_t line_of(const Telemetry& run, std::size_t i) {
+  return run.row_lines.size() == run.rows.size() ? run.row_lines[i] : i + 2;
+}
+
+IdentifyError bad_sample(const Telemetry& run, std::size_t i, const char* column, double v,
+                         const std::string& why) {
+  char value[64];
+  std::snprintf(value, sizeof value, "%.6g", v);
+  return IdentifyError(run.path + ":" + std::to_string(line_of(run, i)) + ": " + column + " = " +
+                       value + " " + why + ": not a sample of the rig");
+}
+
+void check_bounded(const Telemetry& run, std::size_t i, const char* column, double v, double bound,
+                   const char* unit) {
+  if (!std::isfinite(v)) throw bad_sample(run, i, column, v, "is not a finite number");
+  if (std::abs(v) > bound) {
+    char why[96];
+    std::snprintf(why, sizeof why, "is beyond +-%g %s", bound, unit);
+    throw bad_sample(run, i, column, v, why);
+  }
+}
+
+// Every driven row, the columns the fit reads: finite and within the bounds of dataset.h.
+void refuse_bad_samples(const Telemetry& run, const IdentificationOptions& opt) {
+  static constexpr const char* kQ[2] = {"q1", "q2"};
+  static constexpr const char* kU[2] = {"u1", "u2"};
+  static constexpr const char* kYd[2] = {"yd1", "yd2"};
+  constexpr double kWrittenRounding = 1.0 + 1e-6;  // u is written to 6 significant digits
+  for (std::size_t i = 0; i < run.rows.size(); ++i) {
+    const TickRecord& r = run.rows[i];
+    if (!driven(r.state)) continue;
+    check_bounded(run, i, "t", r.t_s, kMaxSampleTime_s, "s");
+    for (std::size_t j = 0; j < 2; ++j) {
+      check_bounded(run, i, kQ[j], r.q[j], kMaxSampleAngle_rad, "rad");
+      check_bounded(run, i, kYd[j], r.yd[j], std::numeric_limits<double>::max(), "m");
+      if (std::isfinite(r.u[j]) && std::abs(r.u[j]) > opt.u_max_V[j] * kWrittenRounding) {
+        char why[160];
+        std::snprintf(why, sizeof why,
+                      "is beyond +-%g V (the D/A's range, or limits.u_max_V of --config)",
+                      opt.u_max_V[j]);
+        throw bad_sample(run, i, kU[j], r.u[j], why);
+      }
+      check_bounded(run, i, kU[j], r.u[j], std::numeric_limits<double>::max(), "V");
+    }
+    if (i > 0 && r.state == LoopState::kRunning && run.rows[i - 1].state == LoopState::kRunning &&
+        r.t_s < run.rows[i - 1].t_s) {
+      throw bad_sample(run, i, "t", r.t_s,
+                       "goes back from the previous Running row's " +
+                           std::to_string(run.rows[i - 1].t_s) + " s");
+    }
+  }
+}
+
 }  // namespace
 
 Pair encoder_quantum(const std::vector<Telemetry>& runs) {
@@ -290,7 +348,16 @@ IdentificationData build_equations(const std::vector<Telemetry>& runs,
                           ": no q1, q2 columns: identification needs the measured "
                           "joint angles (telemetry of armctld or armctl simulate)");
     }
+    refuse_bad_samples(run, opt);
     const double dt = period_of(run, d.notes);
+    if (!(dt >= 1e-5 && dt <= 0.1)) {  // loop.period_s's range
+      char why[160];
+      std::snprintf(why, sizeof why,
+                    ": the trajectory clock t gives a period of %g s between Running rows, no "
+                    "loop's (1e-5..0.1 s)",
+                    dt);
+      throw IdentifyError(run.path + why);
+    }
     if (d.period_s > 0.0 && std::abs(dt - d.period_s) > 1e-9) {
       throw IdentifyError(run.path + ": sampled at a period of " + std::to_string(dt) +
                           " s, the other runs at " + std::to_string(d.period_s) + " s");

@@ -42,6 +42,9 @@ struct IdentificationOptions {
   int resolution_draws = 16;    // dithered refits sizing the encoders' share of the errors
   std::uint64_t seed = 1;       // of the dither
   bool instrumental = true;     // the reference's regressor as instrument; false: plain WLS
+  // |u_j| of a driven row beyond this is no voltage the D/A wrote: its +-10 V range, or the
+  // configuration's limits.u_max_V (armctl identify fit --config) [V].
+  std::array<double, 2> u_max_V{10.0, 10.0};
 };
 
 // How much a set of runs moved each joint.
@@ -70,8 +73,6 @@ struct IdentificationData {
   std::vector<std::string> notes;  // what was left out and why
 };
 
-// Throws IdentifyError (identification/theta_fragment.h) naming the file and what is missing:
-// no q columns, ticks not all written (telemetry.decimation > 1), no driven stretch long enough.
 // A further error added to every measured angle: uniform over one quantum, centred (how the
 // fit sizes the encoders' share of its standard errors, identification/fit.h).
 struct Dither {
@@ -79,6 +80,19 @@ struct Dither {
   Pair quantum_rad{};
 };
 
+// The bounds of a sample: no arm's joint turns 160 times (and far beyond, a double's step would
+// spoil the derivative) [rad]; about 32 years of trajectory time is no run [s].
+inline constexpr double kMaxSampleAngle_rad = 1e3;
+inline constexpr double kMaxSampleTime_s = 1e9;
+
+// Throws IdentifyError (identification/theta_fragment.h) naming the file and what is missing:
+// no q columns, ticks not all written (telemetry.decimation > 1), no driven stretch long enough.
+// A driven row that is no sample of the rig is refused naming the file, the line and the
+// column (one such row would spread through the filters into every equation): q1, q2, u1, u2,
+// yd1, yd2 or t not finite; |q| over kMaxSampleAngle_rad; |u_j| over opt.u_max_V (with the
+// written 6 digits' rounding); |t| over kMaxSampleTime_s, or t going back between two
+// Running rows (the trajectory clock only runs forward). The period read from t must be a
+// loop's period, in [1e-5, 0.1] s (loop.period_s).
 // `kin`: the arm's link lengths, for the reference's inverse kinematics.
 [[nodiscard]] IdentificationData build_equations(const std::vector<Telemetry>& runs,
                                                  const IdentificationOptions& opt,

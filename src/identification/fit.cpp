@@ -8,6 +8,7 @@
 #include <random>
 
 #include "identification/regressor.h"
+#include "model/physical_theta.h"
 
 namespace armctl {
 
@@ -135,34 +136,7 @@ JointFit fit_joint(const JointEquations& e, int joint, const IdentificationOptio
 }  // namespace
 
 std::vector<std::string> consistency_warnings(const ThetaVector& th) {
-  std::vector<std::string> w;
-  for (int k = 0; k < 12; ++k) {
-    if (!(th[static_cast<std::size_t>(k)] > 0.0)) {
-      w.push_back(std::string(theta_name(k)) +
-                  format(" = %.4g is not positive (every Table 1 parameter is a mass moment, a "
-                         "friction or a motor constant's share of one)",
-                         th[static_cast<std::size_t>(k)]));
-    }
-  }
-  if (!(th[0] > 2.0 * std::abs(th[1]))) {
-    w.push_back(
-        format("M-bar_11 = theta_1 + 2 theta_2 cos q2 is not positive at every q2 "
-               "(theta_1 = %.4g, 2 |theta_2| = %.4g)",
-               th[0], 2.0 * std::abs(th[1])));
-  }
-  for (int i = 0; i <= 200; ++i) {
-    const double c = -1.0 + 0.01 * i;
-    const double det =
-        (th[0] + 2.0 * th[1] * c) * th[5] - (th[2] + th[1] * c) * (th[3] + th[4] * c);
-    if (!(det > 0.0)) {
-      w.push_back(
-          format("det M-bar is not positive at cos q2 = %.2f (%.4g): the model has no "
-                 "forward dynamics there",
-                 c, det));
-      break;
-    }
-  }
-  return w;
+  return physical_theta_problems(th);
 }
 
 FitResult fit_theta(const IdentificationData& data, const IdentificationOptions& opt) {

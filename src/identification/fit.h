@@ -52,8 +52,8 @@ struct FitResult {
 [[nodiscard]] FitResult identify(const std::vector<Telemetry>& runs,
                                  const IdentificationOptions& opt, const Kinematics& kin);
 
-// The physical-consistency checks of a theta: every parameter positive, M-bar's diagonal
-// positive and its determinant positive at every q2. What fails, one sentence each.
+// The physical-consistency checks of a theta (model/physical_theta.h): every parameter positive,
+// M-bar (44) positive definite at every q2. What fails, one sentence each.
 [[nodiscard]] std::vector<std::string> consistency_warnings(const ThetaVector& theta);
 
 }  // namespace armctl

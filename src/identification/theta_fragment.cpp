@@ -16,6 +16,7 @@
 
 #include "config/config.h"
 #include "config/yaml_lines.h"
+#include "model/physical_theta.h"
 
 namespace armctl {
 
@@ -643,6 +644,15 @@ IdentifiedTheta parse_theta_fragment(const std::string& text, const std::string&
     id.for_plant = true;
   }
   reader.identification(reader.section(root, "identification"), id);
+  // identification.consistent is the writer's claim, not a check: the checks are made again
+  // here, and a theta that is no arm (the plant would blow up, inverse dynamics fault) refused.
+  const std::vector<std::string> problems = physical_theta_problems(id.theta);
+  if (!problems.empty()) {
+    std::string all;
+    for (const std::string& p : problems) all += (all.empty() ? "" : "; ") + p;
+    if (id.consistent) all += " (identification.consistent: true says otherwise)";
+    throw reader.error("model.theta", "not a physical arm: " + all);
+  }
   return id;
 }
 

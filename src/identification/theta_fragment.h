@@ -47,7 +47,8 @@ struct IdentifiedTheta {
 // Reads a fragment back; `name` names it in the errors. Requires model.theta (12 positive
 // finite numbers) and identification.theta_std_error (12 non-negative finite numbers);
 // plant.theta, if there, must equal model.theta or be 12 positive numbers (for_plant is then
-// true). Throws IdentifyError naming the key and what was wrong.
+// true). The theta must be an arm (model/physical_theta.h), checked here whatever
+// identification.consistent says. Throws IdentifyError naming the key and what was wrong.
 [[nodiscard]] IdentifiedTheta parse_theta_fragment(const std::string& text,
                                                    const std::string& name);
 

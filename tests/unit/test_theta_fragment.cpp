@@ -34,9 +34,19 @@ std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
-// Digits beyond %.6g and beyond any short decimal, so that only an exact writer round-trips.
-const ThetaVector kTheta = {0.0481234567891, 0.00371, 0.1 + 0.2, 0.0161, 0.022,  0.0162,
-                            0.00700000001,   0.0071,  0.0571,    0.0067, 0.0554, 0.0105};
+// Digits beyond %.6g and beyond any short decimal, so that only an exact writer round-trips;
+// near Table 1, so that it is an arm (model/physical_theta.h).
+const ThetaVector kTheta = {0.0481234567891, 0.00371, (0.1 + 0.2) / 100,
+                            0.0161,          0.022,   0.0162,
+                            0.00700000001,   0.0071,  0.0571,
+                            0.0067,          0.0554,  0.0105};
+
+// Every entry positive, but det M-bar < 0 at q2 = 0: no arm.
+ThetaVector no_arm() {
+  ThetaVector t = kTheta;
+  t[4] = 0.2;
+  return t;
+}
 
 IdentifiedTheta identified() {
   IdentifiedTheta id;
@@ -144,7 +154,33 @@ TEST(ThetaFragment, RefusesWhatIsNotAFragmentNamingTheKey) {
             "model.theta: expected a list of 12 positive numbers");
 }
 
+// identification.consistent: true is what the writer claims; the reader checks the theta again.
+TEST(ThetaFragment, ConsistentTrueIsCheckedNotTrusted) {
+  IdentifiedTheta lie = identified();
+  lie.theta = no_arm();
+  lie.consistent = true;
+  lie.warnings.clear();
+  const std::string text = theta_fragment(lie, "");
+  ASSERT_NE(text.find("  consistent: true"), std::string::npos) << text;
+  const std::string e = identify_error([&] { (void)parse_theta_fragment(text, "fit.yaml"); });
+  EXPECT_EQ(e.rfind("fit.yaml: model.theta: not a physical arm: det M-bar = ", 0), 0u) << e;
+  EXPECT_NE(e.find("at q2 = 0.0 deg"), std::string::npos) << e;
+  EXPECT_NE(e.find("(identification.consistent: true says otherwise)"), std::string::npos) << e;
+  // A fragment that says consistent: false of an arm is read (its own flag kept).
+  EXPECT_FALSE(parse_theta_fragment(theta_fragment(identified(), ""), "fit.yaml").consistent);
+}
+
 // ---- the merge -------------------------------------------------------------------------------
+
+TEST(ThetaMerge, RefusesAThetaThatIsNoArm) {
+  for (const bool plant : {false, true}) {
+    const std::string e =
+        identify_error([&] { (void)merge_theta(sim_yaml(), no_arm(), plant, "merged.yaml"); });
+    EXPECT_EQ(e.rfind("merged.yaml: the merged configuration is not valid: merged.yaml:", 0), 0u)
+        << e;
+    EXPECT_NE(e.find(": model.theta: det M-bar = "), std::string::npos) << e;
+  }
+}
 
 TEST(ThetaMerge, ReplacesSimYamlsTwoLineListKeepingEverythingElse) {
   const std::string text = sim_yaml();
@@ -168,7 +204,7 @@ TEST(ThetaMerge, ReplacesSimYamlsTwoLineListKeepingEverythingElse) {
     if (a[i] != b[i]) differ.push_back(i);
   }
   ASSERT_EQ(differ.size(), 2u);
-  EXPECT_EQ(b[differ[0]].rfind("  theta: [0.0481234567891, 0.00371, 0.30000000000000004,", 0), 0u)
+  EXPECT_EQ(b[differ[0]].rfind("  theta: [0.0481234567891, 0.00371, 0.0030000000000000005,", 0), 0u)
       << b[differ[0]];
   EXPECT_EQ(b[differ[1]], "          0.00700000001, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]");
 }

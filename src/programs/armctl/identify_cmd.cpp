@@ -176,8 +176,13 @@ int fit_command(const FitFlags& f) {
   if (f.runs.size() > kMaxFitRuns) throw UsageError("at most 16 runs");
   const std::vector<Telemetry> runs = read_runs(f.runs);
   RigParams arm;
-  if (f.config) arm = load_config_or_throw(*f.config)->model;
-  FitResult r = identify(runs, fit_options(f), Kinematics(arm));
+  IdentificationOptions opt = fit_options(f);
+  if (f.config) {
+    const auto cfg = load_config_or_throw(*f.config);
+    arm = cfg->model;
+    opt.u_max_V = {cfg->limits.u_max_V(0), cfg->limits.u_max_V(1)};  // the run's voltage bound
+  }
+  FitResult r = identify(runs, opt, Kinematics(arm));
   r.id.runs = f.runs;
   r.id.for_plant = f.plant;
   if (f.out) {
@@ -223,7 +228,8 @@ CLI::App* add_fit(CLI::App& parent, const std::shared_ptr<FitFlags>& f) {
       ->required()
       ->expected(1, static_cast<int>(kMaxFitRuns))
       ->type_name("RUN.csv");
-  cli::text(*app, "--config", f->config, "the arm's link lengths (default the paper's)", "FILE");
+  cli::text(*app, "--config", f->config,
+            "the arm's link lengths and limits.u_max_V (default the paper's, 10 V)", "FILE");
   cli::text(*app, "--out", f->out, "write the theta fragment here", "theta.yaml");
   cli::flag(*app, "--plant", f->plant, "the fragment also sets plant.theta (the bench's arm)");
   cli::number(*app, "--cutoff", f->cutoff_hz, "the filter's cut-off (default 8 Hz)", cli::kHertz);
