@@ -245,7 +245,7 @@ int run(const EmulatorFlags& f) {
     return 1;
   }
   if (f.ready_file) {
-    if (const std::string e = write_file(*f.ready_file, ""); !e.empty()) {
+    if (const std::string e = armctl::write_file(*f.ready_file, ""); !e.empty()) {
       std::fprintf(stderr, "armctl-plant-emulator: --ready-file %s\n", e.c_str());
     }
   }
