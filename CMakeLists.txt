@@ -189,6 +189,7 @@ add_library(armctl_commands STATIC
   src/programs/armctl/stream_cmd.cpp src/programs/armctl/stream_datagram.cpp
   src/programs/armctl/tune_cmd.cpp src/programs/armctl/identify_cmd.cpp
   src/programs/armctl/scope_cmd.cpp src/programs/armctl/scope_frames.cpp
+  src/programs/armctl/scope_front.cpp
   src/programs/armctl/scope_gains.cpp src/programs/armctl/scope_link.cpp
   src/programs/armctl/scope_security.cpp src/programs/armctl/scope_server.cpp)
 armctl_room(armctl_commands programs/armctl src/programs/armctl)

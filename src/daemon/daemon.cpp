@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -371,7 +372,15 @@ int Daemon::finish(int exit_code) {
 
 }  // namespace daemon_detail
 
-int run_daemon(const DaemonOptions& opts) {
+int run_daemon(const DaemonOptions& options) {
+  // Absolute once, here: status's config_file is read by clients in other directories.
+  DaemonOptions opts = options;
+  opts.config_path = absolute_path(options.config_path);
+  if (opts.config_path.empty()) {
+    std::fprintf(stderr, "--config %s: cannot resolve it (no working directory: %s)\n",
+                 options.config_path.c_str(), std::strerror(errno));
+    return 2;
+  }
   ConfigResult res = load_config(opts.config_path);
   if (!res.config) {
     for (const auto& e : res.errors) std::fprintf(stderr, "%s\n", e.c_str());

@@ -1,8 +1,13 @@
 #include "daemon/daemon_files.h"
 
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <string_view>
 
 namespace armctl {
 
@@ -15,6 +20,24 @@ std::string write_whole_file(const std::string& path, const std::string& text, b
   const bool closed = f != nullptr && std::fclose(f) == 0;
   if (written && closed) return "";
   return std::strerror(write_errno != 0 ? write_errno : (errno != 0 ? errno : EIO));
+}
+
+std::string absolute_path(const std::string& path, const std::string& cwd) {
+  if (path.empty() || path.front() == '/') return path;
+  std::string_view rest(path);
+  while (rest.substr(0, 2) == "./") {
+    rest.remove_prefix(2);
+    while (!rest.empty() && rest.front() == '/') rest.remove_prefix(1);
+  }
+  std::string out = cwd;
+  if (out.empty() || out.back() != '/') out += '/';
+  return out += rest;
+}
+
+std::string absolute_path(const std::string& path) {
+  if (!path.empty() && path.front() == '/') return path;
+  std::unique_ptr<char, decltype(&std::free)> cwd(getcwd(nullptr, 0), &std::free);
+  return cwd ? absolute_path(path, cwd.get()) : std::string();
 }
 
 std::string black_box_dir(const std::string& configured, const char* state_directory) {

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "config/schema.h"
+#include "daemon/daemon_files.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
 
@@ -73,7 +74,8 @@ ReloadCandidate validate_reload(const std::string& path, const Config& running,
 
 std::string ConfigSlot::reload(const std::string& file, ControlCore& core,
                                const ReloadHooks& hooks) {
-  const std::string path = file.empty() ? active_->source_path : file;
+  // Absolute, as the configuration's source_path is kept (daemon_files.h, absolute_path).
+  const std::string path = absolute_path(file.empty() ? active_->source_path : file);
   const std::string old_path = active_->source_path;
   if (pending_) return error_response("a reload is still being applied; try again");
   ReloadCandidate next = validate_reload(path, *active_, core, hooks.read_options);

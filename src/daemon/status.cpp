@@ -67,11 +67,9 @@ Json stream_json(const StatusView& v) {
                            {"frames_sent", s.frames_sent},
                            {"frames_dropped", s.frames_dropped}});
   }
-  return Json{{"subscribers", subscribers},
-              {"subscriptions", v.stream.subscriptions},
-              {"closed_slow", v.stream.closed_slow},
-              {"frames_sent", v.stream.frames_sent},
-              {"frames_dropped", v.stream.frames_dropped},
+  return Json{{"subscribers", subscribers},           {"subscriptions", v.stream.subscriptions},
+              {"closed_slow", v.stream.closed_slow},  {"evicted", v.stream.evicted},
+              {"frames_sent", v.stream.frames_sent},  {"frames_dropped", v.stream.frames_dropped},
               {"feed_dropped", v.stream_feed_dropped}};
 }
 

@@ -139,10 +139,15 @@ std::string StreamServer::add(int fd, const PeerCredentials& peer, const Request
     return refusal;
   }
   const std::lock_guard<std::mutex> lock(mutex_);
-  if (count_ >= limits_.max_subscribers) {
-    return "too many subscribers (" + std::to_string(limits_.max_subscribers) +
-           "); try again when one has gone";
+  if (count_ - evict_.size() >= limits_.max_subscribers) {
+    if (behind_ == 0) {
+      return "too many subscribers (" + std::to_string(limits_.max_subscribers) +
+             "); try again when one has gone";
+    }
+    evict_.push_back(behind_);  // counted until the stream thread has closed it
+    behind_ = 0;
   }
+  s.id = next_id_++;
   s.peer = peer;
   s.out = std::move(pending_output);
   s.out += subscribe_reply(s.plan, period_s_) + "\n";
@@ -171,8 +176,36 @@ void StreamServer::body() {
 
 void StreamServer::take_new() {
   const std::lock_guard<std::mutex> lock(mutex_);
+  evict_chosen();
   for (Subscriber& s : incoming_) subscribers_.push_back(std::move(s));
   incoming_.clear();
+}
+
+void StreamServer::evict_chosen() {
+  if (evict_.empty()) return;
+  const std::size_t before = subscribers_.size();
+  std::erase_if(subscribers_, [this](Subscriber& s) {
+    if (std::find(evict_.begin(), evict_.end(), s.id) == evict_.end()) return false;
+    close_subscriber(s, "the stream is full (" + std::to_string(limits_.max_subscribers) +
+                            " subscribers) and this one was the furthest behind: closed to "
+                            "make room for a new one");
+    gone_sent_ += s.sent;
+    gone_dropped_ += s.dropped;
+    ++evicted_;
+    return true;
+  });
+  // One already gone by itself was counted out when it was erased.
+  count_ -= before - subscribers_.size();
+  evict_.clear();
+}
+
+std::uint64_t StreamServer::furthest_behind() const {
+  const Subscriber* worst = nullptr;
+  for (const Subscriber& s : subscribers_) {
+    if (!s.fd.valid() || s.out.empty() || s.dropped == 0) continue;
+    if (worst == nullptr || s.dropped > worst->dropped) worst = &s;
+  }
+  return worst != nullptr ? worst->id : 0;
 }
 
 bool StreamServer::append(Subscriber& s, const std::string& line, std::size_t limit) {
@@ -305,6 +338,8 @@ void StreamServer::publish_stats() {
   stats_.frames_dropped = gone_dropped_;
   // Published with the list it is gone from, so that a reader never sees it in both.
   stats_.closed_slow = closed_slow_;
+  stats_.evicted = evicted_;
+  behind_ = furthest_behind();
   for (const Subscriber& s : subscribers_) {
     stats_.frames_sent += s.sent;
     stats_.frames_dropped += s.dropped;

@@ -51,6 +51,7 @@ struct StreamStats {
   std::vector<SubscriberStats> subscribers;
   std::uint64_t subscriptions = 0;  // accepted since start
   std::uint64_t closed_slow = 0;    // closed for taking nothing for stalled_timeout
+  std::uint64_t evicted = 0;        // closed, the furthest behind, to make room for a new one
   // Frames sent and dropped over every subscription since start, the gone ones included.
   std::uint64_t frames_sent = 0, frames_dropped = 0;
 };
@@ -84,7 +85,10 @@ class StreamServer {
 
   // From the supervisor, for a subscribe request on connection fd (non-blocking), whose
   // unread replies so far are pending_output: "" and the connection is the stream's from now
-  // on, or the refusal (the caller keeps fd).
+  // on, or the refusal (the caller keeps fd). When every slot is taken, the subscriber furthest
+  // behind (frames dropped, output waiting) is closed to make room, as the control socket drops
+  // the client quiet the longest: slow subscribers cannot keep a scope out. Only when every
+  // subscriber keeps up is the new one refused.
   [[nodiscard]] std::string add(int fd, const PeerCredentials& peer, const Request& r,
                                 std::string pending_output);
   // True while anyone is subscribed: the telemetry writer feeds the tap only then.
@@ -93,6 +97,7 @@ class StreamServer {
 
  private:
   struct Subscriber {
+    std::uint64_t id = 0;
     UniqueFd fd;
     PeerCredentials peer;
     Subscription plan;
@@ -110,6 +115,11 @@ class StreamServer {
   void poll_subscribers(std::chrono::milliseconds timeout);
   void close_subscriber(Subscriber& s, const std::string& end_reason);
   void publish_stats();
+  // The subscriber to close for a new one: the most frames dropped of those with output
+  // waiting (0: none is behind). Under mutex_.
+  [[nodiscard]] std::uint64_t furthest_behind() const;
+  // Closes the subscribers add() chose to make room; under mutex_.
+  void evict_chosen();
   // Appends line to s's output if it fits within limit; false if it did not.
   static bool append(Subscriber& s, const std::string& line, std::size_t limit);
 
@@ -125,10 +135,15 @@ class StreamServer {
   std::uint64_t gone_sent_ = 0, gone_dropped_ = 0;  // of the subscribers closed so far
   std::uint64_t closed_slow_ = 0;
 
-  mutable std::mutex mutex_;  // guards the three below (supervisor and stream thread)
+  std::uint64_t evicted_ = 0;
+
+  mutable std::mutex mutex_;  // guards the members below (supervisor and stream thread)
   std::vector<Subscriber> incoming_;
   StreamStats stats_;
   std::size_t count_ = 0;  // subscribers, incoming included
+  std::uint64_t next_id_ = 1;
+  std::uint64_t behind_ = 0;          // furthest_behind() as last published
+  std::vector<std::uint64_t> evict_;  // chosen by add(), closed by the stream thread
 };
 
 }  // namespace armctl

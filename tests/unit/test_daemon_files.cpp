@@ -35,5 +35,13 @@ TEST(DaemonFiles, BlackBoxDirIsConfiguredElseSystemdsStateDirectoryElseTmp) {
   EXPECT_EQ(black_box_dir("", nullptr), "/tmp");
 }
 
+TEST(DaemonFiles, AConfigurationPathIsMadeAbsoluteAgainstTheWorkingDirectory) {
+  EXPECT_EQ(absolute_path("base.yaml", "/srv/rig"), "/srv/rig/base.yaml");
+  EXPECT_EQ(absolute_path("./etc/base.yaml", "/srv/rig/"), "/srv/rig/etc/base.yaml");
+  EXPECT_EQ(absolute_path("/etc/armctl/rig.yaml", "/srv/rig"), "/etc/armctl/rig.yaml");
+  EXPECT_EQ(absolute_path("", "/srv/rig"), "");
+  EXPECT_EQ(absolute_path("base.yaml"), std::filesystem::current_path().string() + "/base.yaml");
+}
+
 }  // namespace daemon_files_test
 }  // namespace armctl

@@ -81,6 +81,18 @@ class DaemonReloadTest : public ::testing::Test {
   std::vector<std::string> file_changes_;
 };
 
+TEST_F(DaemonReloadTest, ARelativeFileIsInForceUnderItsAbsolutePath) {
+  // Status's config_file is read by clients in other directories: never a relative name.
+  ConfigSlot slot(running_);
+  (void)write("gains.yaml", with_line(shipped_sim_text(), "    Ki:", "    Ki: [12.0, 4.0]"));
+  const std::filesystem::path before = std::filesystem::current_path();
+  std::filesystem::current_path(dir_);
+  const std::string reply = slot.reload("./gains.yaml", *core_, ticking_hooks());
+  std::filesystem::current_path(before);
+  EXPECT_EQ(reply.rfind("{\"ok\":true", 0), 0u) << reply;
+  EXPECT_EQ(slot.active().source_path, dir_ + "/gains.yaml");
+}
+
 TEST_F(DaemonReloadTest, InvalidFileKeepsTheRunningConfigAndReturnsTheError) {
   ConfigSlot slot(running_);
   const std::string bad =

@@ -96,7 +96,8 @@ TEST(DaemonStatus, GivesTheLimitsTheLatencyBinsAndTheSubscribers) {
            "10000],\"counts\":[5,0,0,0,0,0,0,0,0,0,0,0,2]}",
            "\"stream\":{\"subscribers\":[{\"pid\":4321,\"uid\":1000,\"rate_hz\":250.0,"
            "\"columns\":3,\"frames_sent\":90,\"frames_dropped\":10}],\"subscriptions\":4,"
-           "\"closed_slow\":1,\"frames_sent\":900,\"frames_dropped\":11,\"feed_dropped\":6}"}) {
+           "\"closed_slow\":1,\"evicted\":0,\"frames_sent\":900,\"frames_dropped\":11,\"feed_"
+           "dropped\":6}"}) {
     EXPECT_NE(s.find(field), std::string::npos) << field << " in " << s;
   }
 }

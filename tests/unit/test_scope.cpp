@@ -262,5 +262,66 @@ TEST_F(ScopeGains, AnUnwritableDirectoryIsRefusedClearly) {
   }
 }
 
+TEST_F(ScopeGains, ARelativeConfigFileIsRefusedNotReadFromHere) {
+  // The daemon's relative name means its own working directory; here, another directory's
+  // file of that name would be merged and applied.
+  const auto gains = scope::gains_from_json(Json{{"Ko", {9.0, 6.0}}}, "synthetic-velocity");
+  const std::filesystem::path before = std::filesystem::current_path();
+  std::filesystem::current_path(dir_);
+  try {
+    (void)scope::write_merged_config("sim.yaml", gains, dir_, kNoon);
+    std::filesystem::current_path(before);
+    FAIL() << "merged into this directory's sim.yaml";
+  } catch (const scope::GainsError& e) {
+    std::filesystem::current_path(before);
+    EXPECT_NE(std::string(e.what()).find("not an absolute path"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir_), {}), 1) << "nothing written";
+}
+
+TEST(ScopeGuard, AGuardHeaderGivenTwiceIsRefused) {
+  const auto allowed = scope::allowed_hosts({"127.0.0.1", 8080});
+  const std::string token = scope::new_token();
+  scope::RequestFacts facts{"GET", "127.0.0.1:8080", {}, token, {"Host"}};
+  EXPECT_EQ(scope::request_refusal(facts, allowed, token), "more than one Host header");
+  facts.method = "POST";
+  facts.repeated = {"X-Armctl-Token"};
+  EXPECT_NE(scope::request_refusal(facts, allowed, token), "");
+}
+
+TEST(ScopeApply, ALostReloadReplyIsSettledByTheStatusNeverGuessed) {
+  const std::string file = "/etc/armctl/rig.gains-20231114-221320.yaml";
+  const Json shows_it{{"config_file", file}, {"config_hash", "abc"}, {"config_version", 2}};
+  const scope::ApplyOutcome applied = scope::outcome_without_reply(file, "timed out", &shows_it);
+  EXPECT_TRUE(applied.reply.value("ok", false));
+  EXPECT_NE(applied.reply.value("message", "").find("applied config abc"), std::string::npos);
+  EXPECT_TRUE(applied.keep_file) << "the file in force is never removed";
+  const Json shows_other{{"config_file", "/etc/armctl/rig.yaml"}};
+  const scope::ApplyOutcome refused = scope::outcome_without_reply(file, "closed", &shows_other);
+  EXPECT_FALSE(refused.reply.value("ok", true));
+  EXPECT_FALSE(refused.keep_file);
+  const scope::ApplyOutcome unknown = scope::outcome_without_reply(file, "closed", nullptr);
+  EXPECT_FALSE(unknown.reply.value("ok", true));
+  EXPECT_NE(unknown.reply.value("error", "").find("not known"), std::string::npos);
+  EXPECT_TRUE(unknown.keep_file) << "it may be the one in force";
+}
+
+TEST(ScopeRequest, ABodyWithAKeyTwiceOrASinceThatIsNoNumberIsRefused) {
+  std::string why;
+  EXPECT_TRUE(scope::request_object(R"({"gains": {"Ko": [1, 2], "Kp": [1, 2]}})", why)) << why;
+  EXPECT_FALSE(scope::request_object(R"({"gains": {"Ko": [1, 2], "Ko": [3, 4]}})", why));
+  EXPECT_NE(why.find("'Ko'"), std::string::npos) << why;
+  EXPECT_FALSE(scope::request_object(R"({"cmd": "stop", "cmd": "start"})", why));
+  EXPECT_TRUE(scope::request_object(R"({"a": {"k": 1}, "b": {"k": 2}})", why))
+      << "the same key in two objects is two keys";
+  EXPECT_FALSE(scope::request_object("[1]", why));
+  std::uint64_t seq = 7;
+  EXPECT_TRUE(scope::parse_sequence("18446744073709551615", seq));
+  EXPECT_EQ(seq, UINT64_MAX);
+  for (const char* bad : {"-1", "+1", " 1", "", "18446744073709551616", "1x"}) {
+    EXPECT_FALSE(scope::parse_sequence(bad, seq)) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace armctl

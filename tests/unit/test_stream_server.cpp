@@ -295,5 +295,48 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   EXPECT_FALSE(server.wanted().load());
 }
 
+TEST_F(StreamServerTest, WhenFullTheSubscriberFurthestBehindMakesRoom) {
+  StreamLimits limits;
+  limits.max_subscribers = 2;
+  limits.max_pending_output = 4096;
+  limits.event_reserve = 1024;
+  limits.stalled_timeout = std::chrono::hours(1);  // only the eviction can make room here
+  StreamServer server(feed_, kPeriod, limits);
+  server.start();
+  const std::pair<int, int> slow_pair = connection();
+  const std::pair<int, int> fast_pair = connection();
+  const std::pair<int, int> new_pair = connection();
+  ASSERT_EQ(server.add(slow_pair.second, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
+  ASSERT_EQ(server.add(fast_pair.second, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
+  std::string partial;
+  std::vector<json> lines;
+  std::uint64_t tick = 1;
+  // The slow one never reads: its socket fills and it loses frames; the fast one reads all.
+  ASSERT_TRUE(wait_until([&] {
+    for (int i = 0; i < 50; ++i) (void)feed_.push(record(tick++));
+    read_lines(fast_pair.first, partial, lines);
+    for (const SubscriberStats& s : server.stats().subscribers) {
+      if (s.pid == 1 && s.frames_dropped > 0) return true;
+    }
+    return false;
+  }));
+  EXPECT_EQ(server.add(new_pair.second, {3, 0, 0}, subscribe({"y1"}, 100.0), ""), "")
+      << "a slow subscriber kept a new one out";
+  ASSERT_TRUE(wait_until([&] {
+    (void)feed_.push(record(tick++));
+    read_lines(fast_pair.first, partial, lines);
+    const StreamStats st = server.stats();
+    return st.subscribers.size() == 2 && st.subscribers[0].pid == 2 && st.subscribers[1].pid == 3;
+  })) << "the slow one was not the one closed";
+  // The slow one's connection is closed: its reads come to the end.
+  char buf[65536];
+  ssize_t n = 0;
+  ASSERT_TRUE(wait_until([&] {
+    n = recv(slow_pair.first, buf, sizeof buf, MSG_DONTWAIT);
+    return n == 0;
+  }));
+  server.stop("bye");
+}
+
 }  // namespace stream_server_test
 }  // namespace armctl

@@ -125,8 +125,8 @@ void announce(const scope::ScopeServer& server, const ScopeFlags& f, const std::
 int run_scope(const ScopeFlags& f) {
   const scope::ListenAddress listen = listen_address(f);
   const std::string socket = control_socket_path(f.socket, f.config);
-  scope::ServerOptions options{listen, scope::new_token(), page_dir(f), dygraphs_dir(f),
-                               gains_dir(f)};
+  scope::ServerOptions options{listen,          scope::new_token(), page_dir(f),
+                               dygraphs_dir(f), gains_dir(f),       scope::FrontLimits{}};
   if (f.token_file) scope::write_token_file(*f.token_file, options.token);
   // A little over the minute at 100 Hz, the time bound being the one that counts.
   scope::FrameBuffer frames(static_cast<std::size_t>(kKeptSeconds * kScopeRateHz * 1.1),

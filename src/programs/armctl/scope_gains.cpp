@@ -4,10 +4,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <optional>
+#include <set>
 
 #include "config/config.h"
 #include "config/input_file.h"
@@ -88,6 +91,65 @@ std::string gains_file_name(const std::string& config_file, const std::string& d
   return dir + "/" + config_stem(config_file) + ".gains-" + stamp + ".yaml";
 }
 
+ApplyOutcome outcome_without_reply(const std::string& written, const std::string& why,
+                                   const Json* status) {
+  if (status == nullptr || !status->is_object()) {
+    return {Json{{"ok", false},
+                 {"error", "no reply from the daemon (" + why +
+                               ") and no status after it: whether it applied " + written +
+                               " is not known; armctl status tells"}},
+            true};
+  }
+  const std::string in_force = status->value("config_file", "");
+  if (in_force == written) {
+    const std::string hash = status->value("config_hash", "");
+    return {Json{{"ok", true},
+                 {"message", "applied config " + hash + " (the daemon's reply was lost: " + why +
+                                 "; its status shows this file in force)"},
+                 {"config_hash", hash},
+                 {"config_version", status->value("config_version", Json())}},
+            true};
+  }
+  return {Json{{"ok", false},
+               {"error", "not applied: the daemon's reply was lost (" + why +
+                             ") and its status shows " + in_force + " in force"}},
+          false};
+}
+
+std::optional<Json> request_object(const std::string& body, std::string& why) {
+  // The keys seen in each object being read, innermost last.
+  std::vector<std::set<std::string>> open;
+  std::string repeated;
+  const Json::parser_callback_t watch = [&](int, Json::parse_event_t event, Json& parsed) {
+    if (event == Json::parse_event_t::object_start) open.emplace_back();
+    if (event == Json::parse_event_t::object_end && !open.empty()) open.pop_back();
+    if (event == Json::parse_event_t::key && !open.empty()) {
+      std::string key = parsed.get<std::string>();
+      if (!open.back().insert(key).second && repeated.empty()) repeated = std::move(key);
+    }
+    return true;
+  };
+  Json parsed = Json::parse(body, watch, false);
+  if (parsed.is_discarded() || !parsed.is_object()) {
+    why = "expected a JSON object";
+    return std::nullopt;
+  }
+  if (!repeated.empty()) {
+    why = "the key '" + repeated + "' is given twice in one object";
+    return std::nullopt;
+  }
+  return parsed;
+}
+
+bool parse_sequence(std::string_view text, std::uint64_t& out) {
+  if (text.empty() || !std::all_of(text.begin(), text.end(),
+                                   [](unsigned char c) { return std::isdigit(c) != 0; })) {
+    return false;
+  }
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), out);
+  return error == std::errc() && end == text.data() + text.size();
+}
+
 std::string directory_of(const std::string& path) {
   const auto slash = path.rfind('/');
   if (slash == std::string::npos) return ".";
@@ -96,6 +158,13 @@ std::string directory_of(const std::string& path) {
 
 std::string write_merged_config(const std::string& config_file, const std::vector<GainEntry>& gains,
                                 const std::string& dir, std::time_t now) {
+  // A relative name means the daemon's working directory, which is not this one: the file
+  // read here would be another than the one in force.
+  if (config_file.empty() || config_file.front() != '/') {
+    throw GainsError("the daemon's config_file '" + config_file +
+                     "' is not an absolute path: which file it is cannot be told from here "
+                     "(an armctld older than this armctl?); nothing was written");
+  }
   std::string error;
   const std::optional<std::string> text =
       read_input_file(config_file, kMaxConfigBytes, "config file", error);

@@ -4,9 +4,12 @@
 // is the caller's.
 #pragma once
 
+#include <cstdint>
 #include <ctime>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "protocol/json.h"
@@ -34,11 +37,31 @@ class GainsError : public std::runtime_error {
 
 // config_file's text with the gains merged (merge_gains: comments kept, the result validated),
 // written to a new file in dir (gains_file_name; "-2", "-3", ... if taken; never overwrites).
-// Returns its path. Throws GainsError: config_file unreadable, the merge refused (the
+// Returns its path. Throws GainsError: config_file not absolute (the daemon's relative name
+// would be read against this process's directory) or unreadable, the merge refused (the
 // validator's errors, naming key, line and column), or dir not writable.
 [[nodiscard]] std::string write_merged_config(const std::string& config_file,
                                               const std::vector<GainEntry>& gains,
                                               const std::string& dir, std::time_t now);
+
+// An apply whose reload reply was lost (why: the timeout or the broken connection): the
+// daemon answers a client's requests in order and one at a time, so a status asked for after
+// the reload was sent is answered after the reload is done and settles what it did. status:
+// that status (null: none came). The reply for the page (ok when the status shows `written`
+// in force), and whether the file stays (it does unless the daemon shows it did not take it).
+struct ApplyOutcome {
+  Json reply;
+  bool keep_file = true;
+};
+[[nodiscard]] ApplyOutcome outcome_without_reply(const std::string& written, const std::string& why,
+                                                 const Json* status);
+
+// A request's body as a JSON object; nullopt and why if it is not one, or if any object in it
+// has a key twice (which one counts would be the parser's choice, not the sender's).
+[[nodiscard]] std::optional<Json> request_object(const std::string& body, std::string& why);
+
+// A sequence number (since=): decimal digits only, in range; false for "-1", "+1", " 1", "".
+[[nodiscard]] bool parse_sequence(std::string_view text, std::uint64_t& out);
 
 // The directory of a path ("." for a bare name).
 [[nodiscard]] std::string directory_of(const std::string& path);

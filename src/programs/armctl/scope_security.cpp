@@ -148,6 +148,7 @@ bool origin_allowed(std::optional<std::string_view> origin_header,
 
 std::string request_refusal(const RequestFacts& request, const std::vector<std::string>& allowed,
                             std::string_view token) {
+  if (!request.repeated.empty()) return "more than one " + request.repeated.front() + " header";
   if (!host_allowed(request.host, allowed)) {
     return "Host '" + request.host + "' is not this scope's address (" + allowed.front() + ")";
   }

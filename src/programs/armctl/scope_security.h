@@ -53,9 +53,13 @@ struct RequestFacts {
   std::string host;                   // the Host header ("" absent)
   std::optional<std::string> origin;  // the Origin header, if present
   std::string token;                  // request_token(...)
+  // The guard's headers (Host, Origin, X-Armctl-Token, Authorization) that came more than
+  // once: which one counts would be the parser's choice, so none does.
+  std::vector<std::string> repeated;
 };
 // Why the request is refused (answered 403), "" if it may go on: every request needs an
-// allowed Host; a request that is not GET or HEAD (a control) an allowed Origin and the token.
+// allowed Host, and each guard header at most once; a request that is not GET or HEAD (a
+// control) an allowed Origin and the token.
 [[nodiscard]] std::string request_refusal(const RequestFacts& request,
                                           const std::vector<std::string>& allowed,
                                           std::string_view token);

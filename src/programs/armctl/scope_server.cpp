@@ -7,7 +7,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <set>
@@ -39,11 +42,9 @@ std::string read_asset(const std::string& path) {
 
 // A request body as a JSON object, or nullopt after answering 400.
 std::optional<Json> body_object(const httplib::Request& req, httplib::Response& res) {
-  Json body = Json::parse(req.body, nullptr, false);
-  if (body.is_discarded() || !body.is_object()) {
-    reply_json(res, 400, error_body("expected a JSON object"));
-    return std::nullopt;
-  }
+  std::string why;
+  std::optional<Json> body = request_object(req.body, why);
+  if (!body) reply_json(res, 400, error_body(why));
   return body;
 }
 
@@ -54,15 +55,69 @@ Json daemon_reply(const std::string& line) {
   return reply;
 }
 
+// A request the Front has read whole, as cpp-httplib's stream: reads come from it, writes go
+// to the reply; no socket is touched.
+class MemoryStream final : public httplib::Stream {
+ public:
+  MemoryStream(const std::string& request, std::string ip, int port)
+      : request_(request), ip_(std::move(ip)), port_(port) {}
+  bool is_readable() const override { return true; }
+  bool is_writable() const override { return true; }
+  ssize_t read(char* ptr, size_t size) override {
+    const std::size_t n = std::min(size, request_.size() - read_);
+    std::memcpy(ptr, request_.data() + read_, n);
+    read_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, size_t size) override {
+    reply_.append(ptr, size);
+    return static_cast<ssize_t>(size);
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    ip = ip_;
+    port = port_;
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    ip.clear();
+    port = 0;
+  }
+  socket_t socket() const override { return INVALID_SOCKET; }
+  std::string take_reply() { return std::move(reply_); }
+
+ private:
+  const std::string& request_;
+  std::size_t read_ = 0;
+  std::string ip_;
+  int port_;
+  std::string reply_;
+};
+
 }  // namespace
+
+// cpp-httplib's server for its routing only: its own sockets and thread pool are never used.
+class HttpRouter : public httplib::Server {
+ public:
+  // One request's whole reply (the connection is closed after it).
+  std::string answer(const std::string& request, const std::string& ip, int port) {
+    MemoryStream stream(request, ip, port);
+    bool closed = true;
+    (void)process_request(stream, true, closed, nullptr);
+    return stream.take_reply();
+  }
+};
 
 ScopeServer::ScopeServer(ServerOptions options, DaemonLink& link, FrameBuffer& frames)
     : options_(std::move(options)),
       link_(link),
       frames_(frames),
-      server_(std::make_unique<httplib::Server>()) {
+      router_(std::make_unique<HttpRouter>()) {
   load_assets();
   add_routes();
+  options_.limits.max_body_bytes = kMaxRequestBody;
+  front_ = std::make_unique<Front>(
+      options_.limits, [this](const std::string& request, const std::string& ip, int port) {
+        return router_->answer(request, ip, port);
+      });
 }
 
 ScopeServer::~ScopeServer() = default;
@@ -86,6 +141,9 @@ bool ScopeServer::refused(const httplib::Request& req, httplib::Response& res) c
   if (req.has_header("Origin")) facts.origin = req.get_header_value("Origin");
   facts.token =
       request_token(req.get_header_value("X-Armctl-Token"), req.get_header_value("Authorization"));
+  for (const char* name : {"Host", "Origin", "X-Armctl-Token", "Authorization"}) {
+    if (req.get_header_value_count(name) > 1) facts.repeated.emplace_back(name);
+  }
   const std::string why = request_refusal(facts, allowed_hosts_, options_.token);
   if (why.empty()) return false;
   std::fprintf(stderr, "armctl scope: refused %s %s from %s: %s\n", req.method.c_str(),
@@ -95,7 +153,7 @@ bool ScopeServer::refused(const httplib::Request& req, httplib::Response& res) c
 }
 
 void ScopeServer::add_routes() {
-  httplib::Server& s = *server_;
+  httplib::Server& s = *router_;
   s.set_payload_max_length(kMaxRequestBody);
   // The page comes only from here, runs only its own scripts, and is never framed by another
   // site (a framed page's buttons could be clicked for the user); the token in the URL never
@@ -134,10 +192,8 @@ void ScopeServer::add_routes() {
 // a millisecond and carries ~10 frames, and a page that was away catches up in one answer.
 void ScopeServer::frames(const httplib::Request& req, httplib::Response& res) const {
   std::uint64_t since = 0;
-  try {
-    if (req.has_param("since")) since = std::stoull(req.get_param_value("since"));
-  } catch (const std::exception&) {
-    reply_json(res, 400, error_body("since: expected a sequence number"));
+  if (req.has_param("since") && !parse_sequence(req.get_param_value("since"), since)) {
+    reply_json(res, 400, error_body("since: expected a sequence number (decimal digits)"));
     return;
   }
   // A minute at 100 Hz: a fresh page gets the whole buffer in one answer.
@@ -218,37 +274,49 @@ void ScopeServer::apply_gains(const httplib::Request& req, httplib::Response& re
     reply_json(res, 422, error_body(e.what()));
     return;
   }
+  ApplyOutcome outcome;
   try {
-    const std::string line = control_request(
-        link_.socket_path(), json_text(Json{{"cmd", "reload"}, {"file", written}}), 10000);
-    Json reply = daemon_reply(line);
+    outcome.reply = daemon_reply(
+        control_request(link_.socket_path(), json_text(Json{{"cmd", "reload"}, {"file", written}}),
+                        kReloadReplyMs));
     // A refused file is no configuration of this rig: it goes, and nothing has changed.
-    if (!reply.value("ok", false)) unlink(written.c_str());
-    reply["file"] = reply.value("ok", false) ? written : std::string();
-    link_.refresh_status();
-    reply_json(res, 200, reply);
+    outcome.keep_file = outcome.reply.value("ok", false);
   } catch (const std::exception& e) {
-    unlink(written.c_str());
-    reply_json(res, 502, error_body(e.what()));
+    // The reply is lost, not the reload, which may well have been applied: never guess.
+    outcome = outcome_without_reply(written, e.what(), status_after_reload().get());
   }
+  if (!outcome.keep_file) unlink(written.c_str());
+  outcome.reply["file"] = outcome.reply.value("ok", false) ? written : std::string();
+  link_.refresh_status();
+  reply_json(res, 200, outcome.reply);
+}
+
+std::shared_ptr<const Json> ScopeServer::status_after_reload() const {
+  try {
+    auto status = std::make_shared<Json>(
+        Json::parse(control_request(link_.socket_path(), R"({"cmd":"status"})", kReloadReplyMs),
+                    nullptr, false));
+    if (status->is_object()) return status;
+  } catch (const std::exception&) {
+  }
+  return nullptr;
 }
 
 int ScopeServer::bind() {
   ListenAddress& a = options_.listen;
-  if (a.port == 0) {
-    a.port = server_->bind_to_any_port(a.host);
-    if (a.port <= 0) throw std::runtime_error("cannot listen on " + a.host + " (any port)");
-  } else if (!server_->bind_to_port(a.host, a.port)) {
-    throw std::runtime_error("cannot listen on " + allowed_hosts(a).front() +
-                             " (in use, or not an address of this machine)");
+  const int port = front_->bind(a.host, a.port);
+  if (port <= 0) {
+    throw std::runtime_error("cannot listen on " + allowed_hosts(a).front() + ": " +
+                             std::strerror(errno) + " (in use, or not an address of this machine)");
   }
+  a.port = port;
   allowed_hosts_ = allowed_hosts(a);
   return a.port;
 }
 
-void ScopeServer::serve() { server_->listen_after_bind(); }
+void ScopeServer::serve() { front_->serve(); }
 
-void ScopeServer::stop() { server_->stop(); }
+void ScopeServer::stop() { front_->stop(); }
 
 std::string ScopeServer::url(bool with_token) const {
   return "http://" + allowed_hosts_.front() + "/" + (with_token ? "?token=" + options_.token : "");
