@@ -341,15 +341,22 @@ function showReply(reply) {
   $('reply').className = reply.ok ? '' : 'refused';
 }
 
+// Replies come back in any order (each request is its own connection, and an apply waits for
+// the daemon's reload): the page shows the reply to the latest request only, so that a late
+// reply to an earlier one (a start) never overwrites what the latest (an apply) said.
+let postsSent = 0;
+
 async function post(path, body) {
+  const mine = ++postsSent;
+  const show = (reply) => { if (mine === postsSent) showReply(reply); };
   try {
     const r = await fetch(path, {method: 'POST', headers: controlHeaders(),
       body: JSON.stringify(body)});
     const reply = await r.json();
-    showReply(reply);
+    show(reply);
     return reply;
   } catch (e) {
-    showReply({ok: false, error: 'the scope does not answer: ' + e});
+    show({ok: false, error: 'the scope does not answer: ' + e});
     return null;
   } finally {
     pollStatus();

@@ -306,22 +306,21 @@ TEST_F(StreamServerTest, WhenFullTheSubscriberFurthestBehindMakesRoom) {
   const std::pair<int, int> slow_pair = connection();
   const std::pair<int, int> fast_pair = connection();
   const std::pair<int, int> new_pair = connection();
+  // A small socket buffer: the slow one is behind after a few frames, not a few hundred.
+  const int small = 4096;
+  ASSERT_EQ(setsockopt(slow_pair.second, SOL_SOCKET, SO_SNDBUF, &small, sizeof small), 0);
   ASSERT_EQ(server.add(slow_pair.second, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
   ASSERT_EQ(server.add(fast_pair.second, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
   std::string partial;
   std::vector<json> lines;
   std::uint64_t tick = 1;
   // The slow one never reads: its socket fills and it loses frames; the fast one reads all.
+  // While it is not yet behind, the new one is refused (the caller keeps its descriptor).
   ASSERT_TRUE(wait_until([&] {
-    for (int i = 0; i < 50; ++i) (void)feed_.push(record(tick++));
+    for (int i = 0; i < 10; ++i) (void)feed_.push(record(tick++));
     read_lines(fast_pair.first, partial, lines);
-    for (const SubscriberStats& s : server.stats().subscribers) {
-      if (s.pid == 1 && s.frames_dropped > 0) return true;
-    }
-    return false;
-  }));
-  EXPECT_EQ(server.add(new_pair.second, {3, 0, 0}, subscribe({"y1"}, 100.0), ""), "")
-      << "a slow subscriber kept a new one out";
+    return server.add(new_pair.second, {3, 0, 0}, subscribe({"y1"}, 100.0), "").empty();
+  })) << "a slow subscriber kept a new one out";
   ASSERT_TRUE(wait_until([&] {
     (void)feed_.push(record(tick++));
     read_lines(fast_pair.first, partial, lines);
@@ -330,11 +329,8 @@ TEST_F(StreamServerTest, WhenFullTheSubscriberFurthestBehindMakesRoom) {
   })) << "the slow one was not the one closed";
   // The slow one's connection is closed: its reads come to the end.
   char buf[65536];
-  ssize_t n = 0;
-  ASSERT_TRUE(wait_until([&] {
-    n = recv(slow_pair.first, buf, sizeof buf, MSG_DONTWAIT);
-    return n == 0;
-  }));
+  ASSERT_TRUE(
+      wait_until([&] { return recv(slow_pair.first, buf, sizeof buf, MSG_DONTWAIT) == 0; }));
   server.stop("bye");
 }
 

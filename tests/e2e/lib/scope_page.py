@@ -189,8 +189,10 @@ def check_gains(page):
     page.evaluate("document.getElementById('reply').textContent = ''")
     set_gain(page, "Ko", 0, 11)
     click(page, "gains-apply")
-    wait_for("the new gains in force", lambda: status().get("gains", {}).get("Ko") == [11.0, 6.0])
-    wait_for("the page's reply", lambda: "applied" in reply_text(page))
+    said = lambda: f"the page says: {reply_text(page)!r}"  # noqa: E731
+    wait_for("the new gains in force", lambda: status().get("gains", {}).get("Ko") == [11.0, 6.0],
+             why=said)
+    wait_for("the page's reply", lambda: "applied" in reply_text(page), why=said)
     written = glob.glob(os.path.join(os.path.dirname(CONFIG), "*.gains-*.yaml"))
     if len(written) != 1 or status().get("config_file") != written[0]:
         fail(f"the gains file: {written}, config_file {status().get('config_file')}")
@@ -201,7 +203,7 @@ def check_gains(page):
     set_gain(page, "Ko", 1, -2)
     click(page, "gains-apply")
     wait_for("the refusal on the page", lambda: page.evaluate(
-        "document.getElementById('reply').className") == "refused")
+        "document.getElementById('reply').className") == "refused", why=said)
     why = reply_text(page)
     if "Ko" not in why or not re.search(r"line \d+|:\d+:\d+", why):
         fail(f"the refusal does not name the key and line: {why!r}")
