@@ -295,5 +295,44 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   EXPECT_FALSE(server.wanted().load());
 }
 
+TEST_F(StreamServerTest, WhenFullTheSubscriberFurthestBehindMakesRoom) {
+  StreamLimits limits;
+  limits.max_subscribers = 2;
+  limits.max_pending_output = 4096;
+  limits.event_reserve = 1024;
+  limits.stalled_timeout = std::chrono::hours(1);  // only the eviction can make room here
+  StreamServer server(feed_, kPeriod, limits);
+  server.start();
+  const std::pair<int, int> slow_pair = connection();
+  const std::pair<int, int> fast_pair = connection();
+  const std::pair<int, int> new_pair = connection();
+  // A small socket buffer: the slow one is behind after a few frames, not a few hundred.
+  const int small = 4096;
+  ASSERT_EQ(setsockopt(slow_pair.second, SOL_SOCKET, SO_SNDBUF, &small, sizeof small), 0);
+  ASSERT_EQ(server.add(slow_pair.second, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
+  ASSERT_EQ(server.add(fast_pair.second, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
+  std::string partial;
+  std::vector<json> lines;
+  std::uint64_t tick = 1;
+  // The slow one never reads: its socket fills and it loses frames; the fast one reads all.
+  // While it is not yet behind, the new one is refused (the caller keeps its descriptor).
+  ASSERT_TRUE(wait_until([&] {
+    for (int i = 0; i < 10; ++i) (void)feed_.push(record(tick++));
+    read_lines(fast_pair.first, partial, lines);
+    return server.add(new_pair.second, {3, 0, 0}, subscribe({"y1"}, 100.0), "").empty();
+  })) << "a slow subscriber kept a new one out";
+  ASSERT_TRUE(wait_until([&] {
+    (void)feed_.push(record(tick++));
+    read_lines(fast_pair.first, partial, lines);
+    const StreamStats st = server.stats();
+    return st.subscribers.size() == 2 && st.subscribers[0].pid == 2 && st.subscribers[1].pid == 3;
+  })) << "the slow one was not the one closed";
+  // The slow one's connection is closed: its reads come to the end.
+  char buf[65536];
+  ASSERT_TRUE(
+      wait_until([&] { return recv(slow_pair.first, buf, sizeof buf, MSG_DONTWAIT) == 0; }));
+  server.stop("bye");
+}
+
 }  // namespace stream_server_test
 }  // namespace armctl
