@@ -112,7 +112,8 @@ TEST(PhysicalTheta, ClosedFormAgreesWithADenseSamplingOfQ2) {
     if (std::abs(det_min) < 1e-6 * scale || std::abs(m11_min) < 1e-6 * t[0]) continue;
     const std::vector<std::string> w = physical_theta_problems(t);
     EXPECT_EQ(has(w, "det M-bar"), det_min <= 0.0) << "trial " << trial << ": " << joined(w);
-    EXPECT_EQ(has(w, "M-bar_11"), m11_min <= 0.0) << "trial " << trial << ": " << joined(w);
+    EXPECT_EQ(has(w, "M-bar_11 = theta_1"), m11_min <= 0.0)
+        << "trial " << trial << ": " << joined(w);
     (det_min <= 0.0 ? refused : passed)++;
   }
   EXPECT_GT(refused, 100);  // both outcomes well represented

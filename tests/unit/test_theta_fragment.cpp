@@ -235,10 +235,13 @@ TEST(ThetaMerge, BlockListsKeepTheirLayoutAndItemComments) {
   std::string block = "  theta:   # Table 1\n";
   for (int i = 1; i <= 12; ++i) {
     if (i == 7) block += "    # friction\n";
-    block += "    - 0.05   # theta_" + std::to_string(i) + "\n";
+    // 0.15 first: an arm (with 0.05 throughout, det M-bar < 0 at q2 = 0).
+    block += std::string("    - ") + (i == 1 ? "0.15" : "0.05") + "   # theta_" +
+             std::to_string(i) + "\n";
   }
   text.replace(text.find(flow), flow.size(), block);
-  ASSERT_TRUE(parse_config(text, "block.yaml").config);
+  ASSERT_TRUE(parse_config(text, "block.yaml").config)
+      << config_error(parse_config(text, "block.yaml"));
   const std::string merged = merge_theta(text, kTheta, false, "m.yaml");
   const ConfigResult r = parse_config(merged, "m.yaml");
   ASSERT_TRUE(r.config) << config_error(r);

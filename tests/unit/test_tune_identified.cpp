@@ -55,13 +55,14 @@ TuneRun run_tune_command(const std::vector<std::string>& args) {
   return r;
 }
 
-// Dyadic numbers, so that theta -+ 2 sigma is exact and the expected plants can be written out.
+// Dyadic numbers, so that theta -+ 2 sigma is exact and the expected plants can be written out;
+// an arm (M-bar positive definite at every q2), or the fragment would be refused.
 const char* const kDyadicFragment =
     "# armctl identify fit: a hand-made fragment\n"
     "model:\n"
-    "  theta: [0.5, 0.25, 0.125, 1, 2, 0.75, 0.0625, 0.375, 1.5, 0.03125, 3, 0.25]\n"
+    "  theta: [2, 0.25, 0.125, 1, 0.125, 0.75, 0.0625, 0.375, 1.5, 0.03125, 3, 0.25]\n"
     "identification:\n"
-    "  theta_std_error: [0.0625, 0, 0.03125, 0.125, 0.25, 0.5, 0.015625, 0.0625, 0.25, 0.03125, "
+    "  theta_std_error: [0.0625, 0, 0.03125, 0.125, 0.03125, 0.5, 0.015625, 0.0625, 0.25, 0.03125, "
     "0.5, 0.125]\n";
 
 TEST(TuneIdentified, FivePlantsFromAFragmentClampedAtTheFloor) {
@@ -70,16 +71,16 @@ TEST(TuneIdentified, FivePlantsFromAFragmentClampedAtTheFloor) {
   ASSERT_EQ(plants.size(), 5u);
   const double f = kPlantThetaFloor;
   const std::vector<std::pair<std::string, ThetaVector>> expected{
-      {"identified theta", {0.5, 0.25, 0.125, 1, 2, 0.75, 0.0625, 0.375, 1.5, 0.03125, 3, 0.25}},
+      {"identified theta", {2, 0.25, 0.125, 1, 0.125, 0.75, 0.0625, 0.375, 1.5, 0.03125, 3, 0.25}},
       {"identified theta + 2 sigma",
-       {0.625, 0.25, 0.1875, 1.25, 2.5, 1.75, 0.09375, 0.5, 2, 0.09375, 4, 0.5}},
+       {2.125, 0.25, 0.1875, 1.25, 0.1875, 1.75, 0.09375, 0.5, 2, 0.09375, 4, 0.5}},
       {"identified theta - 2 sigma (theta_6, theta_10, theta_12 clamped at 1e-06)",
-       {0.375, 0.25, 0.0625, 0.75, 1.5, f, 0.03125, 0.25, 1, f, 2, f}},
+       {1.875, 0.25, 0.0625, 0.75, 0.0625, f, 0.03125, 0.25, 1, f, 2, f}},
       {"identified theta + 2 sigma inertia, - 2 sigma friction (theta_10, theta_12 clamped at "
        "1e-06)",
-       {0.625, 0.25, 0.1875, 1.25, 2.5, 1.75, 0.03125, 0.25, 1, f, 2, f}},
+       {2.125, 0.25, 0.1875, 1.25, 0.1875, 1.75, 0.03125, 0.25, 1, f, 2, f}},
       {"identified theta - 2 sigma inertia, + 2 sigma friction (theta_6 clamped at 1e-06)",
-       {0.375, 0.25, 0.0625, 0.75, 1.5, f, 0.09375, 0.5, 2, 0.09375, 4, 0.5}}};
+       {1.875, 0.25, 0.0625, 0.75, 0.0625, f, 0.09375, 0.5, 2, 0.09375, 4, 0.5}}};
   for (std::size_t i = 0; i < plants.size(); ++i) {
     EXPECT_EQ(plants[i].label, expected[i].first) << i;
     EXPECT_EQ(plants[i].theta, expected[i].second) << plants[i].label;
