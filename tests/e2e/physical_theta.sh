@@ -24,12 +24,12 @@ NEG_FRICTION="[0.048, 0.0037, 0.0033, 0.0161, 0.022, 0.0162, -0.007, 0.0071, 0.0
 
 # expect_refused NAME FILE NEEDLE: --check-config exits non-zero naming NEEDLE.
 expect_refused() {
-  local out rc
+  local out rc before=$FAILURES
   out=$("$BIN/armctld" --check-config "$2" 2>&1)
   rc=$?
   [ "$rc" -ne 0 ] || fail "$1: --check-config accepted it: $out"
   grep -qF -- "$3" <<<"$out" || fail "$1: does not name '$3': $out"
-  echo "ok: $1 -> $(grep -F -- "$3" <<<"$out" | head -n 1)"
+  [ "$FAILURES" -ne "$before" ] || echo "ok: $1 -> $(grep -F -- "$3" <<<"$out" | head -n 1)"
 }
 
 # The bench file with model.theta's list (two lines) replaced by one line.
@@ -65,6 +65,7 @@ identification:
   consistent: true
   warnings: []
 YAML
+before=$FAILURES
 out=$("$BIN/armctl" identify merge "$WORK/lie.yaml" --merge-into "$SRC/config/sim.yaml" \
   --out "$WORK/merged.yaml" 2>&1)
 rc=$?
@@ -74,7 +75,7 @@ grep -qF "$WORK/lie.yaml: model.theta: not a physical arm: det M-bar" <<<"$out" 
   fail "identify merge does not name the problem: $out"
 grep -qF "(identification.consistent: true says otherwise)" <<<"$out" ||
   fail "identify merge does not say the fragment's claim is wrong: $out"
-echo "ok: identify merge of a lying fragment -> exit $rc: $out"
+[ "$FAILURES" -ne "$before" ] || echo "ok: identify merge of a lying fragment -> exit $rc: $out"
 
 # identify fit: a NaN and a voltage of 1e300 in a driven row, named by file and line.
 python3 - "$WORK" <<'PY'
@@ -98,12 +99,13 @@ PY
 for case in "nan:u1 = nan is not a finite number" "huge:u1 = 1e+300 is beyond +-10 V"; do
   name=${case%%:*}
   needle="$WORK/$name.csv:3002: ${case#*:}"
+  before=$FAILURES
   out=$("$BIN/armctl" identify fit "$WORK/$name.csv" --out "$WORK/$name-theta.yaml" 2>&1)
   rc=$?
   [ "$rc" -ne 0 ] || fail "identify fit of $name.csv exited 0: $out"
   [ ! -e "$WORK/$name-theta.yaml" ] || fail "identify fit of $name.csv wrote a fragment"
   grep -qF -- "$needle" <<<"$out" || fail "identify fit of $name.csv does not name '$needle': $out"
-  echo "ok: identify fit $name.csv -> exit $rc: $out"
+  [ "$FAILURES" -ne "$before" ] || echo "ok: identify fit $name.csv -> exit $rc: $out"
 done
 
 [ "$FAILURES" -eq 0 ] || { echo "$FAILURES failure(s)" >&2; exit 1; }
