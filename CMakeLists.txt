@@ -114,7 +114,7 @@ target_link_libraries(armctl_hal PUBLIC armctl_model)
 add_library(armctl_config STATIC
   src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
   src/config/config_reference.cpp src/config/input_file.cpp
-  src/config/feasibility.cpp src/config/trajectory_file.cpp)
+  src/config/feasibility.cpp src/config/gain_stability.cpp src/config/trajectory_file.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 

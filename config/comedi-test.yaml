@@ -18,6 +18,9 @@ run:
                          # smooth: a minimum-jerk move onto its start (approach:)
   stop_time_s: 0.5       # stop: slow to rest along the path within this time, then hold [s]
   stop_ramp_s: 0.05      # release: ramp the output to 0 V over this time [s]
+  max_start_offset_m: 0.17  # approach none: refuse a start with the tip farther than this from
+                         # the trajectory's start [m]; the paper's q(0) is 160 mm from the
+                         # circle's, closed by the bounded secondary loop tanh (17)
 
 hal:
   backend: comedi

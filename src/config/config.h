@@ -53,6 +53,9 @@ struct RunConfig {
   double stop_time_s = 0.5;
   double stop_ramp_s = 0.05;      // release: the output's ramp to 0 V [s]
   bool reload_on_change = false;  // reload when the config file is written (inotify)
+  // approach none: a start whose tip [m] is farther than this from the trajectory's start is
+  // refused (the reference would step by that distance at full gain).
+  double max_start_offset_m = 0.005;
 };
 
 // The approach's limits: the move's peak tip speed and acceleration (raised to the
@@ -101,6 +104,11 @@ struct LimitsConfig {
   // 34 ms, with or without |u_j| >= 0.5 V: the default time leaves a margin of 4.4.
   double encoder_frozen_s = 0.15;   // [s]
   double encoder_frozen_u_V = 0.5;  // [V]
+  // While the arm is driven, a reload may change a gain of the running controller by at most
+  // this factor either way (armctl reload --force may exceed it; Ready may change gains
+  // freely). 4 lets a gain double or halve twice in one step and refuses a slipped decimal
+  // point (x10), the usual typo.
+  double max_gain_step_factor = 4.0;
 };
 
 struct TelemetryConfig {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "config/feasibility.h"
+#include "config/gain_stability.h"
 #include "config/trajectory_file.h"
 #include "model/dynamics.h"
 #include "model/kinematics.h"
@@ -232,6 +233,28 @@ void check_sampled(Reader& r, const YAML::Node& root, const Config& c) {
   }
 }
 
+// Gains the loop cannot run stably at loop.period_s (gain_stability.h), the key's node marked. A
+// file is judged from the paper's gains: the first gain that, changed from them, breaks
+// stability is named with its bound.
+void check_gain_stability(Reader& r, const YAML::Node& root, const Config& c) {
+  const GainRefusal g = unstable_gains(c, ControllerConfig{});
+  if (!g) return;
+  // g.key is controller.SECTION[.GAIN]: the deepest of those nodes the file has.
+  const std::string rest = g.key.substr(std::string("controller.").size());
+  const std::size_t dot = rest.find('.');
+  const YAML::Node ctl = root["controller"];
+  YAML::Mark mark = ctl.IsDefined() ? ctl.Mark() : root.Mark();
+  if (ctl.IsMap()) {
+    const YAML::Node sec = ctl[rest.substr(0, dot)];
+    if (sec.IsDefined()) mark = sec.Mark();
+    if (sec.IsMap() && dot != std::string::npos) {
+      const YAML::Node gain = sec[rest.substr(dot + 1)];
+      if (gain.IsDefined()) mark = gain.Mark();
+    }
+  }
+  r.error(mark, g.key, g.what);
+}
+
 }  // namespace
 
 void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
@@ -242,6 +265,7 @@ void validate_whole(Reader& r, const YAML::Node& root, Reader& tr, const YAML::N
                     const Config& c) {
   const Kinematics kin(c.model);
   check_limits_ordered(r, root, c.limits);
+  check_gain_stability(r, root, c);
   if (!check_kind_keys(tr, troot, c.trajectory)) return;
   if (c.trajectory.kind == TrajectoryKind::kCircle) {
     // The whole circle must be reachable, inside the workspace limits and away from singular

@@ -161,6 +161,12 @@ struct Schema<RunConfig> {
     v.boolean(&S::reload_on_change,
               {"reload_on_change", "true or false (reload when the file is written, inotify)", "",
                Reload::kRestart});
+    v.real(&S::max_start_offset_m,
+           {"max_start_offset_m",
+            "a distance in [0, 1] m (approach none: a start farther from the trajectory's start "
+            "is refused)",
+            "m", Reload::kLive},
+           [](double x) { return x >= 0.0 && x <= 1.0; });
   }
 };
 
@@ -248,13 +254,18 @@ struct Schema<SyntheticVelocityGains> {
   template <class V>
   static constexpr void visit(V& v) {
     using S = SyntheticVelocityGains;
-    v.real(&S::kp, {"Kp", "positive numbers [V s/rad]", "V s/rad", Reload::kLive},
-           schema_rules::positive);
-    v.real(&S::ki, {"Ki", "positive numbers [V/rad]", "V/rad", Reload::kLive, "xi rescaled"},
-           schema_rules::positive);
+    // The ranges are the arm's (the D/A's 10 V on 0.1 rad/s of velocity error, 1 mrad of its
+    // integral, 1 mm of tip error at 1 m/s); stability at T is checked across keys
+    // (gain_stability.h).
+    v.real(&S::kp, {"Kp", "positive numbers up to 100 [V s/rad]", "V s/rad", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 100.0; });
+    v.real(&S::ki,
+           {"Ki", "positive numbers up to 10000 [V/rad]", "V/rad", Reload::kLive, "xi rescaled"},
+           [](double x) { return x > 0.0 && x <= 1e4; });
     v.custom(&S::a, {"A", "numbers a with 0 < a T < 2", "1/s", Reload::kLive, "x rescaled"},
              Custom::kFilterPole);
-    v.real(&S::ko, {"Ko", "positive numbers [1/s]", "1/s", Reload::kLive}, schema_rules::positive);
+    v.real(&S::ko, {"Ko", "positive numbers up to 1000 [1/s]", "1/s", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 1e3; });
   }
 };
 
@@ -263,9 +274,11 @@ struct Schema<InverseDynamicsGains> {
   template <class V>
   static constexpr void visit(V& v) {
     using S = InverseDynamicsGains;
-    v.real(&S::kp, {"Kp", "positive numbers [1/s^2]", "1/s^2", Reload::kLive},
-           schema_rules::positive);
-    v.real(&S::kv, {"Kv", "positive numbers [1/s]", "1/s", Reload::kLive}, schema_rules::positive);
+    // A closed-loop bandwidth up to 1000 rad/s; stability at T: gain_stability.h.
+    v.real(&S::kp, {"Kp", "positive numbers up to 1e6 [1/s^2]", "1/s^2", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 1e6; });
+    v.real(&S::kv, {"Kv", "positive numbers up to 2000 [1/s]", "1/s", Reload::kLive},
+           [](double x) { return x > 0.0 && x <= 2000.0; });
   }
 };
 
@@ -393,6 +406,11 @@ struct Schema<LimitsConfig> {
     v.real(&S::encoder_frozen_u_V,
            {"encoder_frozen_u_V", "a voltage in (0, 10] V", "V", Reload::kLive},
            [](double x) { return x > 0.0 && x <= 10.0; });
+    v.real(&S::max_gain_step_factor,
+           {"max_gain_step_factor",
+            "a factor in [1, 1e6] (a live gain change while the arm is driven, either way)", "",
+            Reload::kLive, "the running one applies"},
+           [](double x) { return x >= 1.0 && x <= 1e6; });
   }
 };
 

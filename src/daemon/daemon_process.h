@@ -64,7 +64,8 @@ class Daemon {
                         std::string& pending_output);
   std::string status_json();
   // peer: the client asking (null for SIGHUP and inotify), whose reads are checked.
-  std::string reload(const std::string& file, const PeerCredentials* peer = nullptr);
+  std::string reload(const std::string& file, const PeerCredentials* peer = nullptr,
+                     bool force = false);
   // start --trajectory: the error reply, or nullopt once the loop runs the new trajectory.
   std::optional<std::string> set_trajectory(const std::string& file, const PeerCredentials& peer);
   ReloadHooks reload_hooks(const PeerCredentials* peer);

@@ -56,8 +56,8 @@ ReloadHooks Daemon::reload_hooks(const PeerCredentials* peer) {
   return hooks;
 }
 
-std::string Daemon::reload(const std::string& file, const PeerCredentials* peer) {
-  return config_.reload(file, *core_, reload_hooks(peer));
+std::string Daemon::reload(const std::string& file, const PeerCredentials* peer, bool force) {
+  return config_.reload(file, *core_, reload_hooks(peer), force);
 }
 
 std::optional<std::string> Daemon::set_trajectory(const std::string& file,
@@ -110,7 +110,7 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
         return error_response(refusal);
       }
     }
-    return reload(r.file, &peer);
+    return reload(r.file, &peer, r.force);
   }
   const CommandCheck c = check_command(r.command, core_->state());
   if (!c.refusal.empty()) return error_response(c.refusal);

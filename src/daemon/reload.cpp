@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "config/gain_stability.h"
 #include "config/schema.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
@@ -41,18 +42,28 @@ ArmMotion arm_motion(LoopState s) noexcept {
 
 namespace {
 
+// Why next may not replace running now, or "": the keys' reload classes, then, while the arm
+// is driven (Approaching, Running, Stopping, Holding, Releasing) and not forced, the step of
+// each running gain (limits.max_gain_step_factor). Stability is the file's own check.
+std::string refusal_now(const Config& running, const Config& next, ArmMotion motion, bool force) {
+  std::string why = reload_refusal(running, next, motion);
+  if (why.empty() && motion != ArmMotion::kStill && !force) why = gain_step_refusal(running, next);
+  return why;
+}
+
 // A new configuration read from `what` (what: "reload" or "trajectory"): the one to install,
 // or the refusal to reply with, logged, when it does not read or may not replace the running
 // one now.
 ReloadCandidate judge_candidate(const char* what, const std::string& path, ConfigResult res,
-                                const Config& running, const ControlCore& core) {
+                                const Config& running, const ControlCore& core,
+                                bool force = false) {
   if (!res.config) {
     spdlog::warn("{} of {} rejected, {} error(s); running configuration kept", what, path,
                  res.errors.size());
     for (const auto& e : res.errors) spdlog::warn("  {}", e);
     return {nullptr, errors_reply(res.errors)};
   }
-  if (std::string why = reload_refusal(running, *res.config, arm_motion(core.state()));
+  if (std::string why = refusal_now(running, *res.config, arm_motion(core.state()), force);
       !why.empty()) {
     spdlog::warn("{} of {} rejected: {}; running configuration kept", what, path, why);
     return {nullptr, error_response(path + ": " + why)};
@@ -63,20 +74,21 @@ ReloadCandidate judge_candidate(const char* what, const std::string& path, Confi
 }  // namespace
 
 ReloadCandidate validate_reload(const std::string& path, const Config& running,
-                                const ControlCore& core, const ConfigReadOptions& options) {
+                                const ControlCore& core, const ConfigReadOptions& options,
+                                bool force) {
   const TrajectoryOverride kept{running.trajectory_source, running.trajectory_text};
   return judge_candidate(
       "reload", path,
       load_config(path, options, running.trajectory_source.empty() ? nullptr : &kept), running,
-      core);
+      core, force);
 }
 
-std::string ConfigSlot::reload(const std::string& file, ControlCore& core,
-                               const ReloadHooks& hooks) {
+std::string ConfigSlot::reload(const std::string& file, ControlCore& core, const ReloadHooks& hooks,
+                               bool force) {
   const std::string path = file.empty() ? active_->source_path : file;
   const std::string old_path = active_->source_path;
   if (pending_) return error_response("a reload is still being applied; try again");
-  ReloadCandidate next = validate_reload(path, *active_, core, hooks.read_options);
+  ReloadCandidate next = validate_reload(path, *active_, core, hooks.read_options, force);
   if (!next.config) return next.refusal;
   std::string reply;
   if (install(std::move(next.config), path, core, hooks, reply) &&

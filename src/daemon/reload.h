@@ -37,8 +37,10 @@ class ConfigSlot {
 
   // Reloads file ("" : the file in force) into core. The reply's JSON: {"ok": true, "message":
   // "applied config HASH at tick N", ...}, or an error, the running configuration kept.
+  // force: a gain may step by more than limits.max_gain_step_factor while the arm is driven
+  // (never to an unstable or out-of-range value: those are the file's own errors).
   [[nodiscard]] std::string reload(const std::string& file, ControlCore& core,
-                                   const ReloadHooks& hooks);
+                                   const ReloadHooks& hooks, bool force = false);
   // `start --trajectory`: the configuration in force (its bytes, not its file anew) with
   // trajectory's section in place of its own (null: its own again), validated and handed to
   // the loop like a reload. nullopt once the loop runs it; else the error reply, the
@@ -61,15 +63,18 @@ class ConfigSlot {
 
 // The file at path, validated and checked against running: the new configuration, or null and
 // the error reply (the errors logged). What may change depends on the core's state then
-// (arm_motion: still in Ready, held in Holding, else moving). A trajectory that `start
-// --trajectory` put in force stays: the file's own trajectory section is then not run.
+// (arm_motion: still in Ready, held in Holding, else moving); while the arm is driven a gain of
+// the running controller may step by at most limits.max_gain_step_factor, unless forced. A
+// trajectory that `start --trajectory` put in force stays: the file's own trajectory section is
+// then not run.
 struct ReloadCandidate {
   std::shared_ptr<const Config> config;
   std::string refusal;
 };
 [[nodiscard]] ReloadCandidate validate_reload(const std::string& path, const Config& running,
                                               const ControlCore& core,
-                                              const ConfigReadOptions& options = {});
+                                              const ConfigReadOptions& options = {},
+                                              bool force = false);
 [[nodiscard]] ArmMotion arm_motion(LoopState s) noexcept;
 
 }  // namespace armctl

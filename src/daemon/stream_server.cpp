@@ -47,6 +47,12 @@ std::string plan_subscription(const Request& r, double period_s, Subscription& o
     return std::string("field 'rate_hz': at most ") + rate +
            " Hz (the loop's rate, 1/loop.period_s)";
   }
+  if (!(r.rate_hz >= kMinStreamRateHz)) {
+    char msg[96];
+    std::snprintf(msg, sizeof msg, "field 'rate_hz': at least %g Hz (a frame every %g s), got %g",
+                  kMinStreamRateHz, 1.0 / kMinStreamRateHz, r.rate_hz);
+    return msg;
+  }
   out = {};
   if (r.columns.empty()) {
     for (std::size_t i = 0; i < kTelemetryColumnCount; ++i) out.columns.push_back(i);

@@ -55,6 +55,10 @@ struct StreamStats {
   std::uint64_t frames_sent = 0, frames_dropped = 0;
 };
 
+// The slowest subscription [Hz]: a frame every 100 s. Below it the decimation, loop rate /
+// rate_hz, would leave any integer (1e-17 Hz at 1 kHz is 1e20 ticks between frames).
+inline constexpr double kMinStreamRateHz = 0.01;
+
 // A subscription's answer and what it sends (pure, for the tests).
 struct Subscription {
   std::vector<std::size_t> columns;  // kTelemetryColumns indices; never empty

@@ -114,8 +114,8 @@ std::string library_reason(const nlohmann::detail::exception& ex) {
 
 // Reads one request object (RFC 8259, strictly: nlohmann's SAX parser) and hands each
 // top-level member to `member(key, RequestValue)` once its value is complete, so that a
-// malformed value is reported before its field name is judged. A string, a number or an array
-// of strings is passed on; anything else is checked by the parser and passed as kOther.
+// malformed value is reported before its field name is judged. A string, a number, a boolean or
+// an array of strings is passed on; anything else is checked by the parser and passed as kOther.
 template <typename Member>
 class RequestSax final : public nlohmann::json_sax<nlohmann::json> {
  public:
@@ -123,7 +123,12 @@ class RequestSax final : public nlohmann::json_sax<nlohmann::json> {
       : text_(text), member_(member), error_(error) {}
 
   bool null() override { return scalar(); }
-  bool boolean(bool /*value*/) override { return scalar(); }
+  bool boolean(bool value) override {
+    if (!room_for_a_value()) return false;
+    if (level_ != 1) return not_a_string();
+    value_ = {RequestValue::Kind::kBool, {}, 0.0, {}, value};
+    return pass();
+  }
   bool number_integer(number_integer_t value) override {
     return number(static_cast<double>(value));
   }
@@ -226,7 +231,7 @@ std::string known_commands() {
 }
 
 // The request's fields, a bit each (RequestBuilder::seen_).
-constexpr const char* kFields[] = {"cmd", "file", "trajectory", "columns", "rate_hz"};
+constexpr const char* kFields[] = {"cmd", "file", "trajectory", "columns", "rate_hz", "force"};
 
 std::string known_fields() {
   std::string out;
@@ -284,14 +289,16 @@ bool RequestBuilder::take(const std::string& key, RequestValue value, std::strin
     error = "unknown field '" + key + "' (known: " + known_fields() + ")";
     return false;
   }
-  const bool is_columns = key == "columns", is_rate = key == "rate_hz";
+  const bool is_columns = key == "columns", is_rate = key == "rate_hz", is_force = key == "force";
   const RequestValue::Kind want = is_columns ? RequestValue::Kind::kStringArray
                                   : is_rate  ? RequestValue::Kind::kNumber
+                                  : is_force ? RequestValue::Kind::kBool
                                              : RequestValue::Kind::kString;
   if (value.kind != want) {
     error = "field '" + key + "' must be " +
             (is_columns ? "an array of column names"
              : is_rate  ? "a number"
+             : is_force ? "true or false"
                         : "a string");
     return false;
   }
@@ -309,6 +316,8 @@ bool RequestBuilder::take(const std::string& key, RequestValue value, std::strin
   } else if (is_columns) {
     error = read_columns(value.strings, req_.columns);
     return error.empty();
+  } else if (is_force) {
+    req_.force = value.flag;
   } else {
     req_.rate_hz = value.number;
   }
@@ -337,6 +346,10 @@ std::optional<Request> RequestBuilder::finish(std::string& error) {
   }
   if (!req_.file.empty() && req_.command != RequestCommand::kReload) {
     error = "field 'file' is only for reload";
+    return std::nullopt;
+  }
+  if ((seen_ & (1u << 5)) && req_.command != RequestCommand::kReload) {
+    error = "field 'force' is only for reload";
     return std::nullopt;
   }
   if (req_.trajectory) {

@@ -1,7 +1,7 @@
 // The control socket's protocol: one JSON object per line each way.
 //   request:  {"cmd": "status" | "start" | "stop" | "release" | "clear-fault" | "reload" |
 //              "subscribe" [, "file": PATH] [, "trajectory": PATH] [, "columns": [NAME, ...]]
-//              [, "rate_hz": N]}
+//              [, "rate_hz": N] [, "force": true]}
 //   response: {"ok": true, ...} or {"ok": false, "error": "what was wrong"}
 // A subscription turns its connection into a stream of telemetry frames (docs/live-scope.md).
 // Requests longer than kMaxRequestBytes, or not UTF-8 (JSON text is; the error reply quotes the
@@ -43,7 +43,10 @@ struct Request {
   // subscribe only: indices into kTelemetryColumns (runtime/telemetry_columns.h), in the
   // request's order, each once; empty: every column.
   std::vector<std::size_t> columns;
-  double rate_hz = kDefaultStreamRateHz;  // subscribe only: > 0 (the daemon bounds it above)
+  double rate_hz = kDefaultStreamRateHz;  // subscribe only: > 0 (the daemon bounds it)
+  // reload only: while the arm is driven, a gain may step by more than
+  // limits.max_gain_step_factor (never to an unstable or out-of-range value).
+  bool force = false;
 
   bool operator==(const Request&) const = default;
 };
@@ -53,11 +56,12 @@ struct Request {
 
 // A top-level member's value, as far as the protocol reads it.
 struct RequestValue {
-  enum class Kind : std::uint8_t { kString, kNumber, kStringArray, kOther };
+  enum class Kind : std::uint8_t { kString, kNumber, kStringArray, kBool, kOther };
   Kind kind = Kind::kOther;
   std::string text;                  // kString
   double number = 0.0;               // kNumber
   std::vector<std::string> strings;  // kStringArray: an array of strings only
+  bool flag = false;                 // kBool
 };
 
 // What the request's members mean: each one is judged as soon as its value is complete (so a

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -36,6 +37,15 @@ std::string describe(const StartRefusal& r) {
              "and approach.max_accel_mps2";
     case StartRefusal::Why::kApproachLimit:
       return "start refused: approach: " + describe(r.approach);
+    case StartRefusal::Why::kStartOffset: {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "start refused: the tip is %.1f mm from the trajectory's start, over "
+                    "run.max_start_offset_m = %.1f mm with run.approach: none (the reference "
+                    "would step there at once); use run.approach: smooth to move there first",
+                    r.offset_m * 1e3, r.max_offset_m * 1e3);
+      return buf;
+    }
   }
   return "";
 }
@@ -306,12 +316,14 @@ LoopState ControlCore::transition(LoopState s, Command cmd, std::uint64_t k,
   return s;
 }
 
-void ControlCore::refuse_start(StartRefusal::Why why, FaultCode posture,
-                               const Violation& v) noexcept {
+void ControlCore::refuse_start(StartRefusal::Why why, FaultCode posture, const Violation& v,
+                               double offset_m) noexcept {
   StartRefusal r;
   r.why = why;
   r.posture = posture;
   r.approach = v;
+  r.offset_m = offset_m;
+  r.max_offset_m = cfg_->run.max_start_offset_m;
   r.count = ++refusal_count_;
   refusal_.store(r);
 }
@@ -326,7 +338,14 @@ LoopState ControlCore::begin_run(LoopState s, std::uint64_t k, const Vec2& from,
   const CartesianReference target = traj_->at(0.0);
   MinJerkMove approach;
   std::uint64_t n_approach = 0;
-  if (cfg_->run.approach == ApproachMode::kSmooth) {
+  if (cfg_->run.approach == ApproachMode::kNone) {
+    // The reference starts where the trajectory does: a tip far from there is a step.
+    const double offset = (target.y - from).norm();
+    if (!(offset <= cfg_->run.max_start_offset_m)) {
+      refuse_start(StartRefusal::Why::kStartOffset, FaultCode::kNone, Violation{}, offset);
+      return s;
+    }
+  } else {
     CartesianReference rest;
     rest.y = from;
     const ApproachConfig& a = cfg_->approach;

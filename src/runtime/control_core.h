@@ -27,11 +27,14 @@ enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault, kRelease,
 
 // Why the last `start` did not move the arm (the loop stays where it was, at 0 V in Ready).
 struct StartRefusal {
-  enum class Why : std::uint8_t { kNone, kPosture, kApproachPlan, kApproachLimit };
+  enum class Why : std::uint8_t { kNone, kPosture, kApproachPlan, kApproachLimit, kStartOffset };
   Why why = Why::kNone;
   FaultCode posture = FaultCode::kNone;  // kPosture: the limit the measured posture breaks
   Violation approach;                    // kApproachLimit: what the approach would break
-  std::uint32_t count = 0;               // refusals so far
+  // kStartOffset (run.approach none): the tip's distance from the trajectory's start, and
+  // run.max_start_offset_m [m].
+  double offset_m = 0.0, max_offset_m = 0.0;
+  std::uint32_t count = 0;  // refusals so far
 };
 // "start refused: ..." for a reply or the log.
 [[nodiscard]] std::string describe(const StartRefusal& r);
@@ -119,7 +122,9 @@ class ControlCore {
   // Approaching or Running, or s itself if refused.
   [[nodiscard]] LoopState begin_run(LoopState s, std::uint64_t k, const Vec2& from,
                                     bool reset) noexcept;
-  void refuse_start(StartRefusal::Why why, FaultCode posture, const Violation& v) noexcept;
+  // offset_m: kStartOffset's distance [m].
+  void refuse_start(StartRefusal::Why why, FaultCode posture, const Violation& v,
+                    double offset_m = 0.0) noexcept;
   // The ramp to 0 V from the output as it is, from tick k.
   [[nodiscard]] LoopState begin_release(std::uint64_t k) noexcept;
   // The contouring error (true one too, where the backend knows it) and det J.

@@ -57,9 +57,9 @@ class JsonObjectReader {
  public:
   explicit JsonObjectReader(std::string_view text) : s_(text) {}
 
-  // Calls member(key, value) for each member, in order: a string, a number or an array of
-  // strings is read, any other value checked and passed as kOther. False with `error` set on
-  // malformed text, or as soon as member() refuses one (it sets `error` itself).
+  // Calls member(key, value) for each member, in order: a string, a number, a boolean or an
+  // array of strings is read, any other value checked and passed as kOther. False with `error` set
+  // on malformed text, or as soon as member() refuses one (it sets `error` itself).
   template <typename Member>
   bool read(Member&& member, std::string& error) {
     skip_ws();
@@ -93,7 +93,8 @@ class JsonObjectReader {
  private:
   static constexpr int kMaxDepth = 32;
 
-  // A value read well by skip_value: a number, an array holding strings only, or other.
+  // A value read well by skip_value: a number, an array holding strings only, a boolean, or
+  // other.
   static void classify(std::string_view text, RequestValue& value) {
     const char c = text.front();
     if (c == '-' || (c >= '0' && c <= '9')) {
@@ -101,6 +102,9 @@ class JsonObjectReader {
       value.number = std::strtod(std::string(text).c_str(), nullptr);
     } else if (c == '[' && JsonObjectReader(text).string_array(value.strings)) {
       value.kind = RequestValue::Kind::kStringArray;
+    } else if (text == "true" || text == "false") {
+      value.kind = RequestValue::Kind::kBool;
+      value.flag = text == "true";
     }
   }
   // At a well-formed array: true if its elements are all strings (decoded into out).

@@ -305,6 +305,7 @@ TEST(ComediRealtime, HeartbeatTogglesOnlyWhileTheOutputsAreLive) {
   cfg.hal.comedi.heartbeat = ComediChannel{2, 0, 0, 1.0};
   cfg.limits.encoder_frozen_s = 60.0;      // the fake's encoders never move
   cfg.run.approach = ApproachMode::kNone;  // Running from the first tick
+  cfg.run.max_start_offset_m = 0.17;       // from q(0), 160 mm off the circle's start
   FakeComediDevice f(s626_device_info());
   auto hal = make(cfg.hal.comedi, f);
   EXPECT_EQ(f.value(2, 0), 0u) << "driven low at set-up";

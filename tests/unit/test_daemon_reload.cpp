@@ -318,5 +318,69 @@ TEST_F(DaemonReloadTest, ANewTrajectoryWhileTheArmMovesIsRefused) {
   EXPECT_EQ(&slot.active(), running_.get());
 }
 
+// A gain step beyond limits.max_gain_step_factor while the arm moves is refused naming the
+// gain, both values and the factor, and the gains in force are kept; --force applies it.
+TEST_F(DaemonReloadTest, AGainStepOverTheFactorWhileRunningIsRefusedUnlessForced) {
+  core_->command(Command::kStart);
+  run_ticks(5);
+  ASSERT_EQ(core_->state(), LoopState::kRunning);
+  ConfigSlot slot(running_);
+  const std::string tenfold =
+      write("tenfold.yaml", with_line(shipped_sim_text(), "    Kp:", "    Kp: [8.0, 0.8]"));
+  const std::string reply = slot.reload(tenfold, *core_, ticking_hooks());
+  EXPECT_EQ(reply.rfind("{\"ok\":false", 0), 0u) << reply;
+  EXPECT_NE(reply.find("controller.synthetic_velocity.Kp joint 1: 0.8 -> 8 V s/rad is a step of "
+                       "10x, over limits.max_gain_step_factor = 4 while the arm moves"),
+            std::string::npos)
+      << reply;
+  EXPECT_NE(reply.find("--force"), std::string::npos) << reply;
+  EXPECT_EQ(&slot.active(), running_.get()) << "the running configuration is kept";
+  EXPECT_EQ(core_->config_version(), 1u);
+  const std::string forced = slot.reload(tenfold, *core_, ticking_hooks(), true);
+  EXPECT_EQ(forced.rfind("{\"ok\":true", 0), 0u) << forced;
+  EXPECT_DOUBLE_EQ(slot.active().controller.synthetic_velocity.kp(0), 8.0);
+}
+
+TEST_F(DaemonReloadTest, InReadyAGainMayStepFreelyWithinItsRange) {
+  ASSERT_EQ(core_->state(), LoopState::kReady);
+  ConfigSlot slot(running_);
+  const std::string tenfold =
+      write("tenfold.yaml", with_line(shipped_sim_text(), "    Kp:", "    Kp: [8.0, 0.8]"));
+  const std::string reply = slot.reload(tenfold, *core_, ticking_hooks());
+  EXPECT_EQ(reply.rfind("{\"ok\":true", 0), 0u) << reply;
+}
+
+// The attack: Kp = Ki = 1e6 live while Running. Refused even forced, the gains in force kept
+// (and so is an in-range gain the loop cannot run stably).
+TEST_F(DaemonReloadTest, AnOutOfRangeOrUnstableGainIsRefusedWhileRunningEvenForced) {
+  core_->command(Command::kStart);
+  run_ticks(5);
+  ASSERT_EQ(core_->state(), LoopState::kRunning);
+  ConfigSlot slot(running_);
+  const std::string million = write(
+      "million.yaml", with_line(with_line(shipped_sim_text(), "    Kp:", "    Kp: [1e6, 1e6]"),
+                                "    Ki:", "    Ki: [1e6, 1e6]"));
+  const std::string reply = slot.reload(million, *core_, ticking_hooks(), true);
+  EXPECT_EQ(reply.rfind("{\"ok\":false", 0), 0u) << reply;
+  EXPECT_NE(reply.find("controller.synthetic_velocity.Kp: expected 2 positive numbers up to 100"),
+            std::string::npos)
+      << reply;
+  EXPECT_NE(reply.find("controller.synthetic_velocity.Ki: expected 2 positive numbers up to "
+                       "10000"),
+            std::string::npos)
+      << reply;
+  const std::string unstable =
+      write("unstable.yaml", with_line(shipped_sim_text(), "    Kp:", "    Kp: [0.8, 80]"));
+  const std::string r2 = slot.reload(unstable, *core_, ticking_hooks(), true);
+  EXPECT_NE(r2.find("controller.synthetic_velocity.Kp: joint 2: 80 V s/rad makes the loop "
+                    "unstable"),
+            std::string::npos)
+      << r2;
+  EXPECT_EQ(&slot.active(), running_.get());
+  EXPECT_EQ(core_->config_version(), 1u);
+  run_ticks(5);
+  EXPECT_EQ(core_->state(), LoopState::kRunning);
+}
+
 }  // namespace daemon_reload_test
 }  // namespace armctl

@@ -234,6 +234,7 @@ TEST(LastResort, OnTheComediBackendTheDeviceIsLeftAtZeroVolts) {
     Mirrored hal(comedi_hal);
     Config running = cfg;
     running.run.approach = ApproachMode::kNone;  // Running from the first tick
+    running.run.max_start_offset_m = 0.17;       // from q(0), 160 mm off the circle's start
     ControlCore core(running, hal);
     core.prime();
     arm_last_resort(&hal, &core, nullptr, 1'000'000);

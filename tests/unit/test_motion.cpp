@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
@@ -414,6 +415,37 @@ TEST(ApproachOnTheRig, AnApproachThatWouldSaturateIsRefusedBeforeAnythingMoves) 
   ASSERT_EQ(r.why, StartRefusal::Why::kApproachLimit) << describe(r);
   EXPECT_NE(describe(r).find("approach: at t = "), std::string::npos) << describe(r);
   EXPECT_EQ(b.hal.plant().applied_u(), Vec2::Zero());
+}
+
+// approach none from a rest posture off the trajectory's start would step the reference: refused
+// over run.max_start_offset_m, naming the distance and run.approach: smooth; within it, Running.
+TEST(ApproachOnTheRig, AStartWithoutApproachFarFromTheTrajectoryIsRefused) {
+  Config c = smooth_config();
+  c.run.approach = ApproachMode::kNone;
+  c.run.max_start_offset_m = 0.005;  // the schema's default
+  Bench b(c);
+  TickRecord rec;
+  b.tick(rec);
+  const double offset = (b.tip() - b.core.trajectory().at(0.0).y).norm();
+  ASSERT_GT(offset, 0.15) << "q(0) is 160 mm from the circle's start";
+  b.core.command(Command::kStart);
+  b.tick(rec);
+  EXPECT_EQ(rec.state, LoopState::kReady);
+  const StartRefusal r = b.core.last_start_refusal();
+  ASSERT_EQ(r.why, StartRefusal::Why::kStartOffset) << describe(r);
+  char want[96];
+  std::snprintf(want, sizeof want, "the tip is %.1f mm from the trajectory's start", offset * 1e3);
+  EXPECT_NE(describe(r).find(want), std::string::npos) << describe(r);
+  EXPECT_NE(describe(r).find("run.max_start_offset_m = 5.0 mm"), std::string::npos) << describe(r);
+  EXPECT_NE(describe(r).find("run.approach: smooth"), std::string::npos) << describe(r);
+  EXPECT_EQ(b.hal.plant().applied_u(), Vec2::Zero());
+  // Allowed that far, it runs from the first tick.
+  c.run.max_start_offset_m = offset + 1e-3;
+  Bench far(c);
+  far.tick(rec);
+  far.core.command(Command::kStart);
+  far.tick(rec);
+  EXPECT_EQ(rec.state, LoopState::kRunning);
 }
 
 }  // namespace

@@ -109,7 +109,7 @@ TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
   EXPECT_EQ(refusal(R"({"cmd":5})"), "field 'cmd' must be a string");
   EXPECT_EQ(refusal(R"({"cmd":{"a":1}})"), "field 'cmd' must be a string");
   EXPECT_EQ(refusal(R"({"cmd":"status","x":[1,-2.5e3,true,null,{"a":[]}]})"),
-            "unknown field 'x' (known: cmd, file, trajectory, columns, rate_hz)");
+            "unknown field 'x' (known: cmd, file, trajectory, columns, rate_hz, force)");
   // A malformed value is reported before its field name is judged.
   malformed_at(R"({"x":[1,})", 9, "parsing value");
   // Nesting is bounded: a deep value is refused, never recursed into without end. 34 levels
@@ -117,7 +117,7 @@ TEST(ParseRequest, RefusesWhatIsNotStrictJsonNamingTheColumn) {
   EXPECT_EQ(refusal(R"({"x":)" + std::string(100, '[') + std::string(100, ']') + "}"),
             "malformed JSON at column 39: nested too deeply");
   EXPECT_EQ(refusal(R"({"x":)" + std::string(33, '[') + std::string(33, ']') + "}"),
-            "unknown field 'x' (known: cmd, file, trajectory, columns, rate_hz)");
+            "unknown field 'x' (known: cmd, file, trajectory, columns, rate_hz, force)");
   EXPECT_EQ(refusal(R"({"x":)" + std::string(33, '[') + "7" + std::string(33, ']') + "}"),
             "malformed JSON at column 39: nested too deeply");
   EXPECT_EQ(refusal(R"({"x":)" + std::string(32, '[') + R"({"k":1})" + std::string(32, ']') + "}"),
@@ -148,6 +148,30 @@ TEST(ParseRequest, StartTakesATrajectoryFieldThatNoOtherCommandTakes) {
   EXPECT_EQ(error, "field 'trajectory' given twice");
   EXPECT_FALSE(parse_request(R"({"cmd":"start","trajectory":1})", error));
   EXPECT_EQ(error, "field 'trajectory' must be a string");
+}
+
+// reload: "force": true lets a gain step past limits.max_gain_step_factor; a boolean, and for
+// reload only.
+TEST(ParseRequest, ReloadTakesAForceFlagThatNoOtherCommandTakes) {
+  std::string error;
+  auto r = parse_request(R"({"cmd":"reload"})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_FALSE(r->force);
+  r = parse_request(R"({"force":true,"cmd":"reload","file":"/a.yaml"})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_TRUE(r->force);
+  EXPECT_EQ(r->file, "/a.yaml");
+  r = parse_request(R"({"cmd":"reload","force":false})", error);
+  ASSERT_TRUE(r) << error;
+  EXPECT_FALSE(r->force);
+  EXPECT_FALSE(parse_request(R"({"cmd":"start","force":true})", error));
+  EXPECT_EQ(error, "field 'force' is only for reload");
+  EXPECT_FALSE(parse_request(R"({"cmd":"reload","force":"yes"})", error));
+  EXPECT_EQ(error, "field 'force' must be true or false");
+  EXPECT_FALSE(parse_request(R"({"cmd":"reload","force":1})", error));
+  EXPECT_EQ(error, "field 'force' must be true or false");
+  EXPECT_FALSE(parse_request(R"({"cmd":"reload","force":true,"force":true})", error));
+  EXPECT_EQ(error, "field 'force' given twice");
 }
 
 // subscribe: columns by name (each once, all when absent) and a rate; neither for any other

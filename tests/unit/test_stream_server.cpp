@@ -63,6 +63,18 @@ TEST(StreamPlan, TheRateBecomesADecimationOfTheLoopsRate) {
   EXPECT_EQ(reply["columns"].size(), kTelemetryColumnCount);
 }
 
+TEST(StreamPlan, ARateBelowOneFramePer100SecondsIsRefusedNotOverflowed) {
+  Subscription s;
+  // 1e-17 Hz at 1 kHz would be a decimation of 1e20 ticks, past any 64-bit integer.
+  EXPECT_EQ(plan_subscription(subscribe({}, 1e-17), kPeriod, s),
+            "field 'rate_hz': at least 0.01 Hz (a frame every 100 s), got 1e-17");
+  EXPECT_EQ(plan_subscription(subscribe({}, 0.0099), kPeriod, s),
+            "field 'rate_hz': at least 0.01 Hz (a frame every 100 s), got 0.0099");
+  ASSERT_EQ(plan_subscription(subscribe({}, 0.01), kPeriod, s), "");
+  EXPECT_EQ(s.decimation, 100000u);
+  EXPECT_NEAR(s.rate_hz, 0.01, 1e-12);
+}
+
 TEST(StreamLines, AFrameHoldsTheColumnsAsTheCsvMeansThem) {
   TickRecord r = record(1234);
   r.fault = FaultCode::kJointLimit;

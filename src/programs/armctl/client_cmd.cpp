@@ -20,6 +20,7 @@ struct ClientFlags {
   bool config_trajectory = false;         // start --config-trajectory
   bool json = false;
   bool release = false;  // stop --release
+  bool force = false;    // reload --force
 };
 
 // The daemon reads FILE for its client: an absolute path, so that it names the same file.
@@ -112,6 +113,7 @@ int client_command(const std::string& cmd, const ClientFlags& f) {
   // stop --release is the daemon's release, which from a moving state stops first.
   Json req{{"cmd", cmd == "stop" && f.release ? std::string("release") : cmd}};
   if (f.file) req["file"] = absolute_path(*f.file);
+  if (f.force) req["force"] = true;
   if (f.trajectory && f.config_trajectory) {
     throw UsageError("--trajectory and --config-trajectory: give one of them");
   }
@@ -184,6 +186,9 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
     const std::string cmd = name;
     if (cmd == "reload") {
       cli::text(*app, "file", f->file, "the configuration file to apply", "FILE");
+      cli::flag(*app, "--force", f->force,
+                "while the arm is driven, let a gain step by more than "
+                "limits.max_gain_step_factor (never to an unstable or out-of-range value)");
     }
     if (cmd == "start") {
       cli::text(*app, "--trajectory", f->trajectory,
