@@ -9,7 +9,6 @@
 
 #include "config/schema.h"
 #include "model/dynamics.h"
-#include "model/kinematics.h"
 
 namespace armctl {
 
@@ -57,12 +56,11 @@ std::vector<double> elbow_postures(const RigParams& model, const LimitsConfig& l
 
 using Mat8 = Eigen::Matrix<double, 8, 8>;
 
-// The 8-state map of the header, states [dq, v, z, xi], at posture q.
-Mat8 synthetic_velocity_map(const Kinematics& kin, const Dynamics& dyn,
-                            const SyntheticVelocityGains& g, const Vec2& q, double t) {
-  const Mat2 j = kin.jacobian(q);
-  const Mat2 gk = j.inverse() * g.ko.asDiagonal() * j;  // G = J^-1 Ko J (17)
-  const Mat2 b = dyn.inertia(q).inverse();
+// The 8-state map of the header, states [dq, v, z, xi], at elbow angle q2 [rad] with the
+// kinematic loop at rate ko [1/s] (G = ko I).
+Mat8 synthetic_velocity_map(const Dynamics& dyn, const SyntheticVelocityGains& g, double q2,
+                            double ko, double t) {
+  const Mat2 b = dyn.inertia(Vec2(0.0, q2)).inverse();         // M depends on q2 only (44)
   const Mat2 bz = b * (-g.kp.cwiseProduct(g.a)).asDiagonal();  // M^-1 du/dz
   const Mat2 bi = b * g.ki.asDiagonal();                       // M^-1 du/dxi
   const Mat2 i2 = Mat2::Identity();
@@ -75,7 +73,7 @@ Mat8 synthetic_velocity_map(const Kinematics& kin, const Dynamics& dyn,
   m.block<2, 2>(2, 2) = i2;
   m.block<2, 2>(2, 4) = t * bz;
   m.block<2, 2>(2, 6) = t * bi;
-  m.block<2, 2>(4, 0) = t * gk;
+  m.block<2, 2>(4, 0) = t * ko * i2;
   m.block<2, 2>(4, 2) = t * i2;
   m.block<2, 2>(4, 4) = i2 - t * a + 0.5 * t * t * bz;
   m.block<2, 2>(4, 6) = 0.5 * t * t * bi;
@@ -181,17 +179,13 @@ std::string first_big_step(const char* section, const Gains& running, const Gain
 
 double synthetic_velocity_spectral_radius(const RigParams& model, const SyntheticVelocityGains& g,
                                           const LimitsConfig& limits, double period_s) {
-  const Kinematics kin(model);
   const Dynamics dyn(model.theta);
-  // G depends on q1 only when Ko_1 != Ko_2, with period pi: every 15 deg.
-  const int n_shoulder = g.ko(0) == g.ko(1) ? 1 : 12;
   double worst = 0.0;
   for (const double q2 : gain_stability_detail::elbow_postures(model, limits)) {
-    for (int k = 0; k < n_shoulder; ++k) {
-      const Vec2 q(M_PI * k / n_shoulder, q2);
+    for (const double ko : {g.ko(0), g.ko(1)}) {
       worst = std::max(
           worst, gain_stability_detail::spectral_radius(
-                     gain_stability_detail::synthetic_velocity_map(kin, dyn, g, q, period_s)));
+                     gain_stability_detail::synthetic_velocity_map(dyn, g, q2, ko, period_s)));
     }
   }
   return worst;

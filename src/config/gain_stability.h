@@ -5,18 +5,20 @@
 // synthetic-velocity (57)-(58), filter (15)-(16), kinematic loop (17)-(18), at rest on a constant
 // reference, linearised about a posture q (tanh e ~ e; Coriolis terms are second order; friction,
 // which only damps, left out). With z = x + q, the filter's state measured from the arm:
-//   omega_d = -G dq,  G = J(q)^-1 Ko J(q)                                    (17)
+//   omega_d = -G dq,  G = J(q)^-1 Ko J(q), taken as Ko_i I for each rate Ko_i    (17)
 //   theta = omega_d + A z,  xidot = omega_d - theta = -A z                   (16), (58)
 //   u = Kp' xidot + Ki' xi = -Kp' A z + Ki' xi                               (57)
 //   the arm:  M(q) qddot = u, held over each period T (zero-order hold)
 //   dq' = dq + T v + T^2/2 M^-1 u,   v' = v + T M^-1 u
 //   z'  = z - T theta + (dq' - dq),  xi' = xi - T A z                        forward Euler (15)
-// an 8-state linear map; the loop is stable if its spectral radius is below 1 at every posture
-// where it may run: q2 within the joint limits, the tip within limits.workspace_* and |det J|
-// above limits.det_j_min_m2 (elsewhere the safety layer faults; towards a singular posture
-// J^-1 Ko J grows ill-conditioned and the slow kinematic poles reach 1), sampled every 10 deg
-// and at those bounds; q1 every 15 deg over half a turn, as J^-1 Ko J repeats with period pi in
-// q1 and does not depend on q1 at all when Ko_1 = Ko_2.
+// an 8-state linear map; the loop is stable if its spectral radius is below 1 at every elbow
+// angle q2 where it may run (M depends on q2 alone): within the joint limits, the tip within
+// limits.workspace_* and |det J| above limits.det_j_min_m2 (elsewhere the safety layer faults),
+// sampled every 10 deg and at those bounds. G is similar to Ko, with its rates as eigenvalues;
+// with Ko_1 != Ko_2 it is not normal, and towards a singular posture the linearisation grows a
+// slow mode that sampling does not cause (it is there at T = 10 us, 0.24 1/s at q2 = 23 deg and
+// Ko = (11, 6)): that is the |det J| floor's and the workspace's to keep away, not a bound on the
+// gains at T, so each rate is judged as an isotropic loop.
 //
 // inverse-dynamics (55)-(56): with the model's M and terms cancelling the arm's, each joint's
 // error e = q - q_d obeys qddot = a held over T, a = -Kp' e - Kv' (e - e_prev) / T (the Euler

@@ -116,9 +116,9 @@ double sv_growth(const SyntheticVelocityGains& g, int n) {
 
 TEST(GainStability, SyntheticVelocityBoundaryIsWhereTheRealControllerStopsDecaying) {
   const double kp_max = boundary<SyntheticVelocityGains>(&SyntheticVelocityGains::kp, sv_radius);
-  // The velocity loop's gain T Kp' / m at the boundary is of order 1 (m22 = 0.0162).
-  EXPECT_GT(kp_max, 5.0);
-  EXPECT_LT(kp_max, 40.0);
+  // The velocity loop's gain T Kp' / m at the boundary is of order 1 (joint 1: m11 ~ 0.05).
+  EXPECT_GT(kp_max, 20.0);
+  EXPECT_LT(kp_max, 200.0);
   SyntheticVelocityGains g;
   g.kp(0) = kp_max * 1.001;
   EXPECT_GT(sv_radius(g), 1.0) << "just past the boundary";
@@ -142,13 +142,13 @@ TEST(GainStability, ARefusalNamesTheGainItsValueAndTheBound) {
   ASSERT_TRUE(shipped);
   const double kp_max = boundary<SyntheticVelocityGains>(&SyntheticVelocityGains::kp, sv_radius);
   Config c = *shipped;
-  c.controller.synthetic_velocity.kp(1) = kp_max * 1.01;
+  c.controller.synthetic_velocity.kp(0) = kp_max * 1.01;
   const GainRefusal r = unstable_gains(c, ControllerConfig{});
   ASSERT_TRUE(r);
   EXPECT_EQ(r.key, "controller.synthetic_velocity.Kp");
   char bound[32];
   std::snprintf(bound, sizeof bound, "%.4g", kp_max);
-  EXPECT_NE(r.what.find("joint 2: "), std::string::npos) << r.what;
+  EXPECT_NE(r.what.find("joint 1: "), std::string::npos) << r.what;
   EXPECT_NE(r.what.find("makes the loop unstable at loop.period_s = 0.001 s"), std::string::npos)
       << r.what;
   EXPECT_NE(r.what.find(std::string("must stay below ") + bound + " V s/rad"), std::string::npos)
