@@ -150,9 +150,10 @@ TEST(ConfigErrors, WrongSizeOrSign) {
                          "    Kp: [1, 2, 3]\n"),
             "sim.yaml:3:9: controller.synthetic_velocity.Kp: expected 2 positive numbers "
             "[V s/rad], got [1, 2, 3]");
-  EXPECT_EQ(single_error("controller:\n  inverse_dynamics:\n    Kv: 20\n"),
-            "sim.yaml:3:9: controller.inverse_dynamics.Kv: expected 2 positive numbers [1/s], "
-            "got 20");
+  EXPECT_EQ(
+      single_error("controller:\n  inverse_dynamics:\n    Kv: 20\n"),
+      "sim.yaml:3:9: controller.inverse_dynamics.Kv: expected 2 positive numbers up to 2000 [1/s], "
+      "got 20");
   EXPECT_TRUE(starts_with(single_error("model:\n  theta: [1, 2]\n"),
                           "sim.yaml:2:10: model.theta: expected 12 positive numbers"));
   EXPECT_EQ(single_error("telemetry:\n  max_mb: -1\n"),

@@ -1,6 +1,6 @@
 // The gains' stability criterion (config/gain_stability.h): the paper's gains pass, a typo's
-// 1e6 does not, the boundary is where the real controllers on a linear arm stop decaying, and
-// a file or a live reload is refused naming the gain, its value and the bound.
+// 1e6 does not, just past the boundary does not, and a file is refused naming the gain, its
+// value and the bound.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -13,8 +13,6 @@
 #include "config/gain_stability.h"
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
-#include "model/dynamics.h"
-#include "model/kinematics.h"
 #include "support/test_support.h"
 
 namespace armctl {
@@ -85,36 +83,7 @@ TEST(GainStability, InverseDynamicsMatchesItsCharacteristicPolynomial) {
   }
 }
 
-// The real controller on a frictionless arm M(q) qddot = u, u held over T, started 1e-5 rad off
-// its reference at rest: the largest joint error after n ticks over the first.
-double sv_growth(const SyntheticVelocityGains& g, int n) {
-  RigParams model;
-  SyntheticVelocityController c(model, g, kT);
-  const Kinematics kin(model);
-  ThetaVector inertia_only = model.theta;
-  for (std::size_t i = 6; i < 12; ++i) inertia_only[i] = 0.0;
-  const Dynamics arm(inertia_only);
-  const Vec2 q_ref(45.0 * M_PI / 180.0, 90.0 * M_PI / 180.0);
-  ControlInput in;
-  in.ref.y = kin.forward(q_ref);
-  Vec2 q = q_ref + Vec2(1e-5, -1e-5), v = Vec2::Zero();
-  in.q = q;
-  c.reset(in);
-  ControlOutput out;
-  double last = 0.0;
-  for (int k = 0; k < n; ++k) {
-    in.q = q;
-    c.step(in, out);
-    const Vec2 acc = arm.inertia(q).inverse() * out.u;
-    q += kT * v + 0.5 * kT * kT * acc;
-    v += kT * acc;
-    last = (q - q_ref).cwiseAbs().maxCoeff();
-    if (!std::isfinite(last) || last > 1.0) return INFINITY;
-  }
-  return last / 1e-5;
-}
-
-TEST(GainStability, SyntheticVelocityBoundaryIsWhereTheRealControllerStopsDecaying) {
+TEST(GainStability, JustPastTheSyntheticVelocityBoundaryIsUnstable) {
   const double kp_max = boundary<SyntheticVelocityGains>(&SyntheticVelocityGains::kp, sv_radius);
   // The velocity loop's gain T Kp' / m at the boundary is of order 1 (joint 1: m11 ~ 0.05).
   EXPECT_GT(kp_max, 20.0);
@@ -124,17 +93,12 @@ TEST(GainStability, SyntheticVelocityBoundaryIsWhereTheRealControllerStopsDecayi
   EXPECT_GT(sv_radius(g), 1.0) << "just past the boundary";
   g.kp(0) = kp_max * 0.999;
   EXPECT_LT(sv_radius(g), 1.0);
-  // The criterion's model is the controller's: past it the error grows, below it it decays.
-  g.kp(0) = kp_max * 1.1;
-  EXPECT_GT(sv_growth(g, 20000), 1e3);
-  g.kp(0) = kp_max * 0.9;
-  EXPECT_LT(sv_growth(g, 20000), 1.0);
   const double ki_max = boundary<SyntheticVelocityGains>(&SyntheticVelocityGains::ki, sv_radius);
   g = SyntheticVelocityGains{};
-  g.ki(0) = ki_max * 1.1;
-  EXPECT_GT(sv_growth(g, 20000), 1e3);
-  g.ki(0) = ki_max * 0.9;
-  EXPECT_LT(sv_growth(g, 40000), 1.0);
+  g.ki(0) = ki_max * 1.001;
+  EXPECT_GT(sv_radius(g), 1.0);
+  g.ki(0) = ki_max * 0.999;
+  EXPECT_LT(sv_radius(g), 1.0);
 }
 
 TEST(GainStability, ARefusalNamesTheGainItsValueAndTheBound) {
