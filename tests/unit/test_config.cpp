@@ -144,12 +144,12 @@ TEST(ConfigErrors, WrongSizeOrSign) {
                          "  synthetic_velocity:\n"
                          "    Kp: [-1, 0.8]\n"),
             "sim.yaml:3:9: controller.synthetic_velocity.Kp: expected 2 positive numbers "
-            "[V s/rad], got [-1, 0.8]");
+            "up to 100 [V s/rad], got [-1, 0.8]");
   EXPECT_EQ(single_error("controller:\n"
                          "  synthetic_velocity:\n"
                          "    Kp: [1, 2, 3]\n"),
             "sim.yaml:3:9: controller.synthetic_velocity.Kp: expected 2 positive numbers "
-            "[V s/rad], got [1, 2, 3]");
+            "up to 100 [V s/rad], got [1, 2, 3]");
   EXPECT_EQ(
       single_error("controller:\n  inverse_dynamics:\n    Kv: 20\n"),
       "sim.yaml:3:9: controller.inverse_dynamics.Kv: expected 2 positive numbers up to 2000 [1/s], "
@@ -174,7 +174,7 @@ TEST(ConfigErrors, WrongValueInTheShippedFileIsReportedAtItsLine) {
                            text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
   EXPECT_EQ(single_error(text), "sim.yaml:" + std::to_string(line) +
                                     ":9: controller.synthetic_velocity.Kp: expected 2 positive "
-                                    "numbers [V s/rad], got [-1, 0.8]");
+                                    "numbers up to 100 [V s/rad], got [-1, 0.8]");
 }
 
 TEST(ConfigErrors, FilterUnstableWhenATReachesTwo) {
