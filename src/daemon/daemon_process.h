@@ -63,8 +63,9 @@ class Daemon {
   std::string hand_over(int fd, const PeerCredentials& peer, const Request& r,
                         std::string& pending_output);
   std::string status_json();
-  // A client's reload reads as the client (handle's ReadOnBehalfOf scope, peer_access.h).
-  std::string reload(const std::string& file);
+  // A client's reload reads as the client (handle's ReadOnBehalfOf scope, peer_access.h);
+  // force: a gain step over limits.max_gain_step_factor while moving (never past a bound).
+  std::string reload(const std::string& file, bool force = false);
   // start --trajectory: the error reply, or nullopt once the loop runs the new trajectory.
   std::optional<std::string> set_trajectory(const std::string& file);
   ReloadHooks reload_hooks();

@@ -48,8 +48,8 @@ ReloadHooks Daemon::reload_hooks() {
           {}};
 }
 
-std::string Daemon::reload(const std::string& file) {
-  return config_.reload(file, *core_, reload_hooks());
+std::string Daemon::reload(const std::string& file, bool force) {
+  return config_.reload(file, *core_, reload_hooks(), force);
 }
 
 std::optional<std::string> Daemon::set_trajectory(const std::string& file) {
@@ -99,7 +99,7 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
       as_client.emplace(std::move(*reader));
     }
   }
-  if (reload_request) return reload(r.file);
+  if (reload_request) return reload(r.file, r.force);
   const CommandCheck c = check_command(r.command, core_->state());
   if (!c.refusal.empty()) return error_response(c.refusal);
   if (r.trajectory) {
