@@ -36,7 +36,7 @@ TEST(FieldCount, CountsEveryMemberOnceAndNoStatic) {
   static_assert(field_count<Mixed>() == 5);
   static_assert(field_count<MixedPlusOne>() == 6);  // one more field, one more count
   // The shipped sections, member by member (the numbers the daemon's asserts hold).
-  EXPECT_EQ(field_count<LimitsConfig>(), 12u);
+  EXPECT_EQ(field_count<LimitsConfig>(), 13u);
   EXPECT_EQ(field_count<ComediConfig>(), 11u);
   EXPECT_EQ(field_count<Config>(), 17u);  // 12 sections and five of the files (config.h)
 }

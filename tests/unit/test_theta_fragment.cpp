@@ -4,6 +4,7 @@
 // mapping's YAML round trip, a merge that cannot be valid).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -233,10 +234,12 @@ TEST(ThetaMerge, BlockListsKeepTheirLayoutAndItemComments) {
       "          0.0070, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]\n";
   ASSERT_NE(text.find(flow), std::string::npos);
   std::string block = "  theta:   # Table 1\n";
+  // Table 1 to two decimals: an arm (det M-bar > 0) whose loop the paper's gains keep stable.
+  const std::array<const char*, 12> values = {"0.05", "0.01", "0.01", "0.02", "0.02", "0.02",
+                                              "0.01", "0.01", "0.06", "0.01", "0.06", "0.01"};
   for (int i = 1; i <= 12; ++i) {
     if (i == 7) block += "    # friction\n";
-    // 0.15 first: an arm (with 0.05 throughout, det M-bar < 0 at q2 = 0).
-    block += std::string("    - ") + (i == 1 ? "0.15" : "0.05") + "   # theta_" +
+    block += std::string("    - ") + values[static_cast<std::size_t>(i - 1)] + "   # theta_" +
              std::to_string(i) + "\n";
   }
   text.replace(text.find(flow), flow.size(), block);
