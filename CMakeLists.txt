@@ -124,7 +124,8 @@ add_library(armctl_runtime STATIC
   src/runtime/control_core.cpp src/runtime/cpu_sets.cpp src/runtime/last_resort.cpp
   src/runtime/tick_record.cpp
   src/runtime/offline_sim.cpp src/runtime/periodic_loop.cpp src/runtime/rt_setup.cpp
-  src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp src/runtime/motion.cpp)
+  src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp src/runtime/motion.cpp
+  src/runtime/hold_window.cpp src/runtime/frozen_encoder.cpp)
 armctl_room(armctl_runtime runtime src/runtime)
 target_link_libraries(armctl_runtime PUBLIC armctl_config armctl_control armctl_hal
   Threads::Threads)

@@ -41,8 +41,9 @@ class Hal {
   [[nodiscard]] virtual const char* name() const noexcept = 0;
 
   // Real-time half.
-  // Called first in every tick with the period index k (k grows by more than one when the
-  // loop skipped periods). Hardware ignores it; the simulator advances its plant to k T.
+  // Called first in every tick with the index k of the period it woke in (k grows by more than
+  // one when the loop skipped periods, or woke late: then the tick's own index is behind k).
+  // Hardware ignores it; the simulator advances its plant to k T under the held output.
   virtual void on_tick(std::uint64_t /*k*/) noexcept {}
   [[nodiscard]] virtual HalStatus read(HalReading& out) noexcept = 0;
   [[nodiscard]] virtual HalStatus write(const Eigen::Vector2d& u_V) noexcept = 0;

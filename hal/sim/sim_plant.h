@@ -76,8 +76,8 @@ class SimPlant {
 
 // The simulator as a HAL backend, on the loop's clock: write() latches u (the D/A holds it),
 // on_tick(k) integrates the plant with that u up to time k T (several periods if the loop
-// skipped some, as the real arm would move on), read() samples the encoders. The daemon drives
-// it exactly as it drives the Comedi card.
+// skipped some or woke late, as the real arm would move on), read() samples the encoders. The
+// daemon drives it exactly as it drives the Comedi card.
 //
 // Injected faults (SimPlantParams::faults) act inside read() and write() only, on state sized
 // here at construction: nothing is allocated on the loop thread.

@@ -53,6 +53,14 @@ struct RunConfig {
   double stop_time_s = 0.5;
   double stop_ramp_s = 0.05;      // release: the output's ramp to 0 V [s]
   bool reload_on_change = false;  // reload when the config file is written (inotify)
+  // Holding's in-position window (runtime/hold_window.h): once every joint's measured error has
+  // stayed within hold_window_counts encoder counts for hold_settle_s, the feedback rests (no
+  // quantisation limit cycle), until an error exceeds the window by a count; 0: no window.
+  // Measured on the sim (2000 counts/rev, stops after 2-5 laps): the inverse-dynamics hold
+  // stands up to 2 counts off the point (its stiffness M Kp' is small against the spikes of
+  // (56)), and a settle longer than a few ms lets the limit cycle run on meanwhile.
+  double hold_window_counts = 2.0;  // [counts]
+  double hold_settle_s = 0.002;     // [s]
 };
 
 // The approach's limits: the move's peak tip speed and acceleration (raised to the

@@ -161,6 +161,18 @@ struct Schema<RunConfig> {
     v.boolean(&S::reload_on_change,
               {"reload_on_change", "true or false (reload when the file is written, inotify)", "",
                Reload::kRestart});
+    v.real(&S::hold_window_counts,
+           {"hold_window_counts",
+            "0 (no window) or a count in [0.5, 10] (Holding: the feedback rests once every "
+            "joint's measured error stays within it, until one exceeds it by a count)",
+            "counts", Reload::kLive},
+           [](double x) { return x == 0.0 || (x >= 0.5 && x <= 10.0); });
+    v.real(&S::hold_settle_s,
+           {"hold_settle_s",
+            "a duration in [0, 1] s (the error within hold_window_counts this long before the "
+            "feedback rests)",
+            "s", Reload::kLive},
+           [](double x) { return x >= 0.0 && x <= 1.0; });
   }
 };
 

@@ -24,6 +24,10 @@ struct ControlInput {
   // When set, the inverse-dynamics controller uses it instead of the Euler difference (56).
   bool has_exact_qdot = false;
   Vec2 exact_qdot = Vec2::Zero();
+  // The hold's in-position window (runtime/hold_window.h): the feedback rests. u is the model's
+  // torque for the reference's own motion alone, the integrators keep their value (frozen, not
+  // reset) and the observers ((15)-(16), (56)) follow q, so that full control resumes bumplessly.
+  bool in_position = false;
 };
 
 struct ControlOutput {

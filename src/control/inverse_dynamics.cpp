@@ -24,8 +24,13 @@ void InverseDynamicsController::step(const ControlInput& in, ControlOutput& out)
   }
   const Vec2 q_err = jr.q - in.q;
   const Vec2 qdot_err = jr.qdot - qdot;
-  const Vec2 accel = jr.qddot + gains_.kv.cwiseProduct(qdot_err) + gains_.kp.cwiseProduct(q_err);
-  out.u = dyn_.inertia(in.q) * accel + dyn_.nonlinear_terms(in.q, qdot);  // (55)
+  if (in.in_position) {
+    // (55) without its feedback: the model's torque for the reference's own motion.
+    out.u = dyn_.inertia(in.q) * jr.qddot + dyn_.nonlinear_terms(in.q, jr.qdot);
+  } else {
+    const Vec2 accel = jr.qddot + gains_.kv.cwiseProduct(qdot_err) + gains_.kp.cwiseProduct(q_err);
+    out.u = dyn_.inertia(in.q) * accel + dyn_.nonlinear_terms(in.q, qdot);  // (55)
+  }
   out.qd = jr.q;
   out.qdot_est = qdot;
   out.omega_d.setZero();

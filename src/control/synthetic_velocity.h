@@ -48,9 +48,12 @@ class SyntheticVelocityController {
   [[nodiscard]] const Vec2& integrator_state() const noexcept { return xi_; }
 
  private:
-  // omega_d (17) and omegadot_d* (18) for the reference and position q; false if J is singular.
-  bool secondary_loop(const CartesianReference& ref, const Vec2& q, Vec2& y, Vec2& omega_d,
-                      Vec2& omegadot_d) const noexcept;
+  // omega_d (17) and omegadot_d* (18) for the reference and position q with the gain ko (Ko, or
+  // zero for the reference's own motion); false if J is singular.
+  bool secondary_loop(const CartesianReference& ref, const Vec2& q, const Vec2& ko, Vec2& y,
+                      Vec2& omega_d, Vec2& omegadot_d) const noexcept;
+  // (57) without its feedback terms: the model's torque for the reference's motion [V].
+  [[nodiscard]] Vec2 feedforward(const CartesianReference& ref, const Vec2& q) const noexcept;
 
   Kinematics kin_;
   Dynamics dyn_;

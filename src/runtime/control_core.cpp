@@ -21,6 +21,15 @@ double encoder_resolution(const Config& c) noexcept {
   }
   return counts > 0 ? 2.0 * M_PI / counts : 0.0;
 }
+
+// Each joint's count [rad] (0: exact positions).
+Vec2 encoder_resolutions(const Config& c) noexcept {
+  Vec2 counts = Vec2::Constant(c.plant.counts_per_rev);
+  if (c.hal.backend == HalBackend::kComedi) {
+    counts = {c.hal.comedi.encoder_counts_per_rev[0], c.hal.comedi.encoder_counts_per_rev[1]};
+  }
+  return counts.unaryExpr([](double n) { return n > 0.0 ? 2.0 * M_PI / n : 0.0; });
+}
 }  // namespace
 
 std::string describe(const StartRefusal& r) {
@@ -67,31 +76,6 @@ void ControlCore::corrupt_running_controller(int joint) noexcept {
     g.kp(joint) = std::numeric_limits<double>::quiet_NaN();
     id_->set_gains(g);
   }
-}
-
-bool ControlCore::encoder_frozen(const HalReading& m, std::uint64_t k) noexcept {
-  const LimitsConfig& l = cfg_->limits;
-  bool frozen = false;
-  for (int j = 0; j < 2; ++j) {
-    const auto i = static_cast<std::size_t>(j);
-    // A quantised reading repeats exactly (the same count gives the same angle); an exact one
-    // never does while the arm moves. The stretch starts at the last reading that differed.
-    if (!have_last_q_ || m.q(j) != last_q_(j)) {
-      still_[i] = false;
-      continue;
-    }
-    if (!still_[i]) {
-      still_[i] = true;
-      still_since_[i] = last_q_tick_;
-    }
-    // Still for too long while the D/A holds a voltage that moves the arm (last_u_: what it held
-    // since the last reading). Judged on the present |u| only: a controller facing a frozen
-    // reading swings its command through zero, and a continuous-|u| rule would restart its
-    // clock at every crossing (0.36-0.40 s to detect instead of 0.10-0.25 s, measured).
-    const double still_s = static_cast<double>(k - still_since_[i]) * cfg_->loop.period_s;
-    if (still_s > l.encoder_frozen_s && std::abs(last_u_(j)) >= l.encoder_frozen_u_V) frozen = true;
-  }
-  return frozen;
 }
 
 void ControlCore::build_controllers() noexcept {
@@ -186,15 +170,16 @@ FaultCode ControlCore::check_measurement(const HalReading& m, const Vec2& y,
   return FaultCode::kNone;
 }
 
-void ControlCore::tick(std::uint64_t k, TickRecord& rec) noexcept {
+void ControlCore::tick(std::uint64_t k, TickRecord& rec, std::uint64_t now_k) noexcept {
   rec = TickRecord{};
   rec.tick = k;
-  hal_.on_tick(k);
+  hal_.on_tick(now_k);
   const Requests req = take_requests(k, rec);
   if (state() == LoopState::kFault) return tick_in_fault(req.command, rec);
 
   Vec2 y;
-  if (const FaultCode f = read_and_check(k, req.external_fault, y, rec); f != FaultCode::kNone) {
+  if (const FaultCode f = read_and_check(now_k, req.external_fault, y, rec);
+      f != FaultCode::kNone) {
     return enter_fault(f, rec);
   }
   LoopState s = transition(state(), req.command, k, y);
@@ -247,7 +232,7 @@ void ControlCore::tick_in_fault(Command cmd, TickRecord& rec) noexcept {
     fault_.store(FaultCode::kNone, std::memory_order_release);
     state_.store(LoopState::kReady, std::memory_order_release);
     have_last_q_ = false;  // the arm may have been moved by hand while faulted
-    still_ = {false, false};
+    frozen_watch_.restart();
     // The controllers come back from the configuration, which also undoes an injected
     // corrupt_parameter (the next start resets their states in any case).
     build_controllers();
@@ -256,7 +241,7 @@ void ControlCore::tick_in_fault(Command cmd, TickRecord& rec) noexcept {
   rec.fault = fault();
 }
 
-FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2& y,
+FaultCode ControlCore::read_and_check(std::uint64_t now_k, FaultCode external, Vec2& y,
                                       TickRecord& rec) noexcept {
   if (hal_.read(reading_) != HalStatus::kOk) return FaultCode::kHalRead;
   put(rec.q, reading_.q);
@@ -264,7 +249,7 @@ FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2&
   put(rec.y, y);
   if (external != FaultCode::kNone) return external;
   ready_warning_ = FaultCode::kNone;
-  if (const FaultCode f = check_measurement(reading_, y, k); f != FaultCode::kNone) {
+  if (const FaultCode f = check_measurement(reading_, y, now_k); f != FaultCode::kNone) {
     const bool posture =
         f == FaultCode::kJointLimit || f == FaultCode::kWorkspace || f == FaultCode::kSingular;
     // In Ready nothing is driven: a posture beyond a limit is reported, not latched (a fault
@@ -273,9 +258,19 @@ FaultCode ControlCore::read_and_check(std::uint64_t k, FaultCode external, Vec2&
     ready_warning_ = f;
     rec.warning = f;
   }
-  if (encoder_frozen(reading_, k)) return FaultCode::kEncoderFrozen;
+  FrozenEncoderWatch::Reading watched;
+  watched.q = reading_.q;
+  watched.k = now_k;
+  watched.prev_q = last_q_;
+  watched.prev_k = last_q_tick_;
+  watched.have_prev = have_last_q_;
+  watched.held_u = last_u_;
+  watched.holding = state() == LoopState::kHolding;
+  if (frozen_watch_.frozen(watched, cfg_->limits, cfg_->loop.period_s)) {
+    return FaultCode::kEncoderFrozen;
+  }
   last_q_ = reading_.q;
-  last_q_tick_ = k;
+  last_q_tick_ = now_k;
   have_last_q_ = true;
   return FaultCode::kNone;
 }
@@ -351,7 +346,7 @@ LoopState ControlCore::begin_run(LoopState s, std::uint64_t k, const Vec2& from,
   }
   // A run begins a new stillness stretch: a hold may have rested on one count for seconds at a
   // low voltage, and the start drives harder before the first count can change.
-  still_ = {false, false};
+  frozen_watch_.restart();
   if (reset) {
     ControlInput in;
     in.ref = n_approach > 0 ? approach.at(0.0) : target;
@@ -391,6 +386,7 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopSt
   in.q = reading_.q;
   in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
   in.exact_qdot = reading_.exact_qdot;
+  in.in_position = in_position(k, m);
   if (int joint = 0; hal_.take_gain_corruption(joint)) corrupt_running_controller(joint);
   ControlOutput out;
   if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
@@ -440,6 +436,25 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopSt
     s = begin_release(k);
   }
   return FaultCode::kNone;
+}
+
+bool ControlCore::in_position(std::uint64_t k, const MotionSample& m) noexcept {
+  if (m.phase != MotionPhase::kHold) {
+    hold_.end();
+    return false;
+  }
+  if (!hold_.active()) {
+    // The hold point in joint angles (50), on the rig's elbow branch; unreachable: no window.
+    JointReference jr;
+    if (!joint_reference(Kinematics(cfg_->model), m.ref.y, Vec2::Zero(), Vec2::Zero(), jr)) {
+      return false;
+    }
+    hold_.begin(jr.q, encoder_resolutions(*cfg_));
+  }
+  const RunConfig& run = cfg_->run;
+  const auto settle =
+      static_cast<std::uint64_t>(std::llround(run.hold_settle_s / cfg_->loop.period_s));
+  return hold_.rest(k, reading_.q, run.hold_window_counts, settle);
 }
 
 LoopState ControlCore::ramp_down(std::uint64_t k, Vec2& u) noexcept {

@@ -15,6 +15,8 @@
 #include "control/synthetic_velocity.h"
 #include "hal/hal.h"
 #include "model/trajectory.h"
+#include "runtime/frozen_encoder.h"
+#include "runtime/hold_window.h"
 #include "runtime/motion.h"
 #include "runtime/seqlock.h"
 #include "runtime/tick_record.h"
@@ -47,7 +49,11 @@ class ControlCore {
 
   // Runs tick k (the period index: trajectory time follows it, so skipped periods keep the
   // reference on the wall clock). noexcept: every failure becomes a fault with 0 V written.
-  void tick(std::uint64_t k, TickRecord& rec) noexcept;
+  // now_k >= k: the period the tick woke in; later than k after a late wake-up (a stop of the
+  // process), when the HAL (the sim's plant: the arm moved on under the held output) and the
+  // checks on the reading go by it, while the tick keeps its index.
+  void tick(std::uint64_t k, TickRecord& rec, std::uint64_t now_k) noexcept;
+  void tick(std::uint64_t k, TickRecord& rec) noexcept { tick(k, rec, k); }
 
   // Thread-safe requests, taken at the start of the next tick.
   void command(Command c) noexcept { pending_command_.store(c, std::memory_order_release); }
@@ -107,8 +113,9 @@ class ControlCore {
   [[nodiscard]] Requests take_requests(std::uint64_t k, TickRecord& rec) noexcept;
   // In Fault: read (best effort) for status, hold 0 V, and leave it on clear-fault.
   void tick_in_fault(Command cmd, TickRecord& rec) noexcept;
-  // The HAL read and every check on the measurement; y = h(q) into y and the record.
-  [[nodiscard]] FaultCode read_and_check(std::uint64_t k, FaultCode external, Vec2& y,
+  // The HAL read and every check on the measurement; y = h(q) into y and the record. now_k:
+  // the period of the reading.
+  [[nodiscard]] FaultCode read_and_check(std::uint64_t now_k, FaultCode external, Vec2& y,
                                          TickRecord& rec) noexcept;
   // The commands' state changes (start, stop, release); the state this tick runs in.
   // y: h(q) of this tick's reading (where an approach from Ready begins).
@@ -128,6 +135,8 @@ class ControlCore {
   // limit; u is what to write, s follows the sequencer's phase (Approaching -> Running ->
   // Stopping -> Holding).
   [[nodiscard]] FaultCode control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopState& s) noexcept;
+  // Holding: whether the feedback rests this tick (the in-position window, hold_window.h).
+  [[nodiscard]] bool in_position(std::uint64_t k, const MotionSample& m) noexcept;
   // Releasing: the ramp of the last command to 0 V; Ready when it ends.
   [[nodiscard]] LoopState ramp_down(std::uint64_t k, Vec2& u) noexcept;
   // The D/A write (0 V in Ready) and the record's outputs and state.
@@ -142,8 +151,6 @@ class ControlCore {
   // Kp'[joint] of the running controller set to NaN, through the same set_gains() a reload
   // uses: the sim backend's injected corrupt_parameter (Hal::take_gain_corruption).
   void corrupt_running_controller(int joint) noexcept;
-  // limits.encoder_frozen_*: true if a joint's reading has been still for too long under voltage.
-  [[nodiscard]] bool encoder_frozen(const HalReading& m, std::uint64_t k) noexcept;
 
   const Config* cfg_;
   Hal& hal_;
@@ -153,6 +160,7 @@ class ControlCore {
   std::atomic<const Trajectory*> pending_traj_{nullptr};
   std::atomic<const Trajectory*> retired_traj_{nullptr};
   MotionSequencer motion_;
+  HoldWindow hold_;
   bool release_after_stop_ = false;
   FaultCode ready_warning_ = FaultCode::kNone;  // Ready: the limit the posture breaks
   SeqLock<StartRefusal> refusal_;
@@ -176,10 +184,7 @@ class ControlCore {
   Vec2 ramp_from_u_ = Vec2::Zero();
   std::uint64_t release_tick_ = 0;
   bool exact_velocity_ = false;
-  // Frozen-encoder watch: per joint, whether the reading has been still under |u| >= the limit
-  // since tick still_since_.
-  std::array<bool, 2> still_{};
-  std::array<std::uint64_t, 2> still_since_{};
+  FrozenEncoderWatch frozen_watch_;
 };
 
 }  // namespace armctl

@@ -35,7 +35,11 @@ bool PeriodicLoop::one_tick() noexcept {
   // latches the fault and writes 0 V. An overrun alone skips periods and carries on.
   if (wake - deadline > stall_limit_ns_) core_.raise_fault(FaultCode::kStalled);
 
-  core_.tick(k_, rec_);
+  // Woken late (a stop): the tick keeps its index, but the arm has moved on for the whole gap
+  // under the output the D/A held, and the HAL reads it as it is now.
+  const std::uint64_t now_k =
+      k_ + (wake > deadline ? static_cast<std::uint64_t>((wake - deadline) / period_ns_) : 0);
+  core_.tick(k_, rec_, now_k);
 
   const std::int64_t end = clock_.now_ns();
   const std::int64_t latency = wake - deadline;  // exactly cyclictest's figure

@@ -372,6 +372,59 @@ TEST(FaultInjection, StallLimitIsTheConfiguredOne) {
   EXPECT_EQ(fi_stall_run(6'000'000, 5'000'000).fault, FaultCode::kStalled);
 }
 
+// During a stop of the loop the D/A holds its last command (as the Sensoray card does) and the
+// arm moves under it: the tick that wakes late reads the arm where it is at the wake-up, after
+// the whole gap under the held u, and never replays the gap at 0 V after the fault.
+TEST(FaultInjection, AStallMovesTheArmUnderTheHeldVoltageBeforeTheLateTick) {
+  const auto cfg = fi_config("[]");
+  SimHal hal(sim_plant_params(cfg->plant, cfg->loop.period_s));
+  ControlCore core(*cfg, hal);
+  core.prime();
+  core.command(Command::kStart);
+  FiClock clock;
+  SpscRing<TickRecord> ring(4096);
+  SpscRing<LoopEvent> events(64);
+  PeriodicLoop loop(core, clock, 1'000'000, 3, ring, events, kDefaultStallLimitNs);
+  loop.run_ticks(1000);  // ticks 0..999: the plant stands at 999 T under tick 999's command
+  TickRecord last;
+  while (ring.pop(last)) {
+  }
+  ASSERT_EQ(last.tick, 999u);
+  ASSERT_EQ(last.state, LoopState::kRunning);
+  const Vec2 held(last.u[0], last.u[1]);
+  ASSERT_GT(held.cwiseAbs().maxCoeff(), 0.05) << "a held command that moves the arm";
+  // The tick due at 1000 wakes 50 ms (+3 us) late, at period 1050: 51 periods under `held`.
+  SimPlant under_held = hal.plant(), at_zero = hal.plant();
+  for (int i = 0; i < 51; ++i) {
+    under_held.step(held);
+    at_zero.step(Vec2::Zero());
+  }
+  HalReading want, zero_u;
+  under_held.measure(want);
+  at_zero.measure(zero_u);
+  const double delta = 2.0 * M_PI / 2000;
+  ASSERT_GT((want.q - zero_u.q).cwiseAbs().maxCoeff(), 2 * delta) << "the held u must matter";
+  clock.stall_ns = 50'000'000;
+  loop.run_ticks(2);
+  TickRecord f;
+  ASSERT_TRUE(ring.pop(f));
+  EXPECT_EQ(f.tick, 1000u) << "the late tick keeps its index";
+  EXPECT_EQ(f.fault, FaultCode::kStalled);
+  EXPECT_EQ(f.q[0], want.q(0));
+  EXPECT_EQ(f.q[1], want.q(1));
+  EXPECT_EQ(hal.plant().applied_u(), Vec2::Zero()) << "0 V from the fault tick on";
+  TickRecord after;
+  ASSERT_TRUE(ring.pop(after));
+  EXPECT_EQ(after.tick, 1051u);
+  // From the wake-up on at 0 V: one period more, not the gap again.
+  at_zero = under_held;
+  at_zero.step(Vec2::Zero());
+  HalReading next;
+  at_zero.measure(next);
+  EXPECT_EQ(after.q[0], next.q(0));
+  EXPECT_EQ(after.q[1], next.q(1));
+}
+
 // A HAL whose one write takes 50 ms (stopped mid-tick): that tick's output went out late, so
 // the next tick faults, on time.
 class FiSlowWriteClockHal final : public Hal {

@@ -1,0 +1,210 @@
+// Holding on the simulated rig at 2000 counts/rev, both controllers: the in-position window
+// (run.hold_window_counts, run.hold_settle_s) keeps the hold quiet (no count limit cycle, u at
+// rest) and a push brings back full control at once. Judged on the plant's true state, through
+// a HAL that is the sim backend plus an external torque on the arm (a hand's push, in the
+// model's volt units: it adds to u in (43)).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include "config/config.h"
+#include "hal/sim/sim_config.h"
+#include "hal/sim/sim_plant.h"
+#include "runtime/control_core.h"
+#include "runtime/frozen_encoder.h"
+#include "support/test_support.h"
+
+namespace armctl {
+namespace {
+
+// The sim backend's plant and ZOH, with `push_V` added to the held command while it steps.
+class PushedPlantHal final : public Hal {
+ public:
+  explicit PushedPlantHal(const SimPlantParams& p) : plant_(p) {}
+  const char* name() const noexcept override { return "sim+push"; }
+  void on_tick(std::uint64_t k) noexcept override {
+    if (started_) {
+      for (; plant_k_ < k; ++plant_k_) plant_.step(held_u_ + push_V);
+    }
+    started_ = true;
+    plant_k_ = k;
+  }
+  HalStatus read(HalReading& out) noexcept override {
+    plant_.measure(out);
+    return HalStatus::kOk;
+  }
+  HalStatus write(const Eigen::Vector2d& u_V) noexcept override {
+    held_u_ = u_V;
+    return HalStatus::kOk;
+  }
+  HalStatus write_zero() noexcept override {
+    held_u_.setZero();
+    return HalStatus::kOk;
+  }
+  Eigen::Vector2d reference_posture() const noexcept override { return plant_.params().q0_rad; }
+  SimPlant& plant() noexcept { return plant_; }
+  Vec2 push_V = Vec2::Zero();  // external torque [V] on each joint
+
+ private:
+  SimPlant plant_;
+  Vec2 held_u_ = Vec2::Zero();
+  std::uint64_t plant_k_ = 0;
+  bool started_ = false;
+};
+
+struct HoldBench {
+  explicit HoldBench(const char* controller) : cfg(make_config(controller)), hal(params()) {
+    core.emplace(cfg, hal);
+    core->prime();
+  }
+  static Config make_config(const char* controller) {
+    Config c = *test::shipped_sim_config();
+    c.run.approach = ApproachMode::kSmooth;
+    c.run.autostart = false;
+    EXPECT_TRUE(parse_controller_kind(controller, c.controller.type)) << controller;
+    return c;
+  }
+  SimPlantParams params() const { return sim_plant_params(cfg.plant, cfg.loop.period_s); }
+  Vec2 tip() { return Kinematics(cfg.model).forward(hal.plant().q()); }
+  void tick() {
+    core->tick(k++, rec);
+    ASSERT_EQ(rec.fault, FaultCode::kNone) << "tick " << rec.tick;
+  }
+  // Start, 3 s of the circle, stop; returns once Holding begins.
+  void run_then_stop() {
+    tick();
+    core->command(Command::kStart);
+    while (!(rec.state == LoopState::kRunning && rec.t_s >= 3.0) && k < 60000) tick();
+    ASSERT_EQ(rec.state, LoopState::kRunning);
+    core->command(Command::kStop);
+    while (rec.state != LoopState::kHolding && k < 70000) tick();
+    ASSERT_EQ(rec.state, LoopState::kHolding);
+  }
+  Config cfg;
+  PushedPlantHal hal;
+  std::optional<ControlCore> core;
+  std::uint64_t k = 0;
+  TickRecord rec;
+};
+
+struct HoldFigures {
+  double u_rms_V = 0.0;      // the larger joint's RMS of u [V]
+  double flips_per_s = 0.0;  // the busier encoder's count changes per second
+  double tip_max_m = 0.0;    // largest true tip distance from the hold point [m]
+};
+
+// n ticks of Holding, measured.
+HoldFigures measure_hold(HoldBench& b, int n) {
+  HoldFigures f;
+  Vec2 sum_u2 = Vec2::Zero();
+  std::array<int, 2> flips{};
+  HalReading prev;
+  b.hal.plant().measure(prev);
+  for (int i = 0; i < n; ++i) {
+    b.tick();
+    if (b.rec.state != LoopState::kHolding) {
+      ADD_FAILURE() << "left Holding at tick " << b.rec.tick;
+      break;
+    }
+    sum_u2 += Vec2(b.rec.u[0] * b.rec.u[0], b.rec.u[1] * b.rec.u[1]);
+    HalReading now;
+    b.hal.plant().measure(now);
+    for (std::size_t j = 0; j < 2; ++j) flips[j] += now.counts[j] != prev.counts[j] ? 1 : 0;
+    prev = now;
+    const Vec2 hold_point(b.rec.yd[0], b.rec.yd[1]);
+    f.tip_max_m = std::max(f.tip_max_m, (b.tip() - hold_point).norm());
+  }
+  const double s = n * b.cfg.loop.period_s;
+  f.u_rms_V = std::sqrt((sum_u2 / n).maxCoeff());
+  f.flips_per_s = std::max(flips[0], flips[1]) / s;
+  return f;
+}
+
+class HoldBothControllers : public ::testing::TestWithParam<const char*> {};
+
+INSTANTIATE_TEST_SUITE_P(Controllers, HoldBothControllers,
+                         ::testing::Values("synthetic-velocity", "inverse-dynamics"));
+
+// 3 s of Holding from its first tick: quiet (u RMS <= 0.05 V, <= 10 count changes a second on
+// either encoder) and the true tip within 0.5 mm of the hold point.
+TEST_P(HoldBothControllers, TheHoldIsQuietAndStaysOnThePoint) {
+  HoldBench b(GetParam());
+  ASSERT_NO_FATAL_FAILURE(b.run_then_stop());
+  const HoldFigures f = measure_hold(b, 3000);
+  std::printf("[ hold     ] %s: u rms %.4f V, %.1f flips/s, true tip within %.3f mm\n", GetParam(),
+              f.u_rms_V, f.flips_per_s, f.tip_max_m * 1e3);
+  EXPECT_LE(f.u_rms_V, 0.05);
+  EXPECT_LE(f.flips_per_s, 10.0);
+  EXPECT_LE(f.tip_max_m, 0.5e-3);
+}
+
+// A hand's push of 1 V for 50 ms on one joint, after 1 s of rest: full control answers it at
+// once (the command opposes the push within it) and brings the true tip back within 1 mm of
+// the hold point in 0.5 s; then the hold is quiet again.
+TEST_P(HoldBothControllers, APushBringsBackFullControlAndTheArmBack) {
+  HoldBench b(GetParam());
+  ASSERT_NO_FATAL_FAILURE(b.run_then_stop());
+  for (int joint = 0; joint < 2; ++joint) {
+    for (int i = 0; i < 1000; ++i) ASSERT_NO_FATAL_FAILURE(b.tick());
+    const Vec2 hold_point(b.rec.yd[0], b.rec.yd[1]);
+    EXPECT_EQ(b.rec.u[0], 0.0) << "not at rest before the push on joint " << joint + 1;
+    EXPECT_EQ(b.rec.u[1], 0.0) << "not at rest before the push on joint " << joint + 1;
+    b.hal.push_V(joint) = 1.0;
+    double opposing = 0.0, pushed_away = 0.0;
+    for (int i = 0; i < 50; ++i) {
+      ASSERT_NO_FATAL_FAILURE(b.tick());
+      opposing = std::max(opposing, -b.rec.u[joint]);
+      pushed_away = std::max(pushed_away, (b.tip() - hold_point).norm());
+    }
+    b.hal.push_V.setZero();
+    for (int i = 0; i < 500; ++i) ASSERT_NO_FATAL_FAILURE(b.tick());
+    const double back = (b.tip() - hold_point).norm();
+    const HoldFigures after = measure_hold(b, 1000);  // from 0.5 s after the push's end
+    std::printf(
+        "[ hold     ] %s, push on joint %d: tip pushed %.2f mm away, the command opposed it "
+        "with %.3f V; %.3f mm from the hold point 0.5 s later; then u rms %.4f V, %.1f "
+        "flips/s\n",
+        GetParam(), joint + 1, pushed_away * 1e3, opposing, back * 1e3, after.u_rms_V,
+        after.flips_per_s);
+    EXPECT_GT(pushed_away, 1e-3) << "the push must move the arm for the test to mean anything";
+    EXPECT_GE(opposing, 0.2) << "full control did not answer the push within its 50 ms";
+    EXPECT_LE(back, 1e-3) << "the tip is not back within 1 mm 0.5 s after the push";
+    EXPECT_LE(after.tip_max_m, 1e-3);
+    EXPECT_LE(after.flips_per_s, 10.0);
+  }
+}
+
+// The frozen-encoder rule on a joint whose reading stays on one count: in Holding, spikes such
+// as the other joint's count flips put on its command (1.5 V every 12 ms, 0 between) are no
+// frozen encoder however long, a sustained 0.6 V is one after limits.encoder_frozen_s; while
+// the reference moves, the present |u| counts.
+TEST(FrozenEncoderWatch, InHoldingOnlyASustainedCommandIsAFrozenEncoder) {
+  const LimitsConfig limits;  // 0.15 s, 0.5 V
+  const auto run = [&limits](bool holding, auto u_at) {
+    FrozenEncoderWatch w;
+    FrozenEncoderWatch::Reading r;
+    r.q = r.prev_q = Vec2(0.3, 1.2);
+    r.have_prev = true;
+    r.holding = holding;
+    for (std::uint64_t k = 1; k <= 2000; ++k) {
+      r.prev_k = k - 1;
+      r.k = k;
+      r.held_u = Vec2(0.0, u_at(k));
+      if (w.frozen(r, limits, 1e-3)) return k;
+    }
+    return std::uint64_t{0};
+  };
+  const auto spikes = [](std::uint64_t k) { return k % 12 == 0 ? 1.5 : 0.0; };
+  const auto sustained = [](std::uint64_t) { return 0.6; };
+  EXPECT_EQ(run(true, spikes), 0u) << "a held arm's spikes taken for a frozen encoder";
+  EXPECT_EQ(run(true, sustained), 151u);
+  EXPECT_EQ(run(false, sustained), 151u);
+  EXPECT_EQ(run(false, spikes), 156u) << "moving: the first spike past encoder_frozen_s";
+}
+
+}  // namespace
+}  // namespace armctl
