@@ -15,6 +15,8 @@ run:
                          # smooth: a minimum-jerk move onto its start (approach:)
   stop_time_s: 0.5       # stop: slow to rest along the path within this time, then hold [s]
   stop_ramp_s: 0.05      # release: ramp the output to 0 V over this time [s]
+  hold_window_counts: 1  # Holding: the feedback rests within this many counts of the point
+                         # (the synthetic-velocity hold settles within one) [counts]
   reload_on_change: false  # true: reload when this file is written (inotify); else SIGHUP or armctl reload
 
 hal:

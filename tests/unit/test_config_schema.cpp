@@ -113,7 +113,8 @@ TEST(ConfigSchema, AnUnknownKeyListsTheSchemasKeys) {
   const ConfigResult r = parse_config("run: {autostrat: true}\n", "s.yaml");
   ASSERT_EQ(r.errors.size(), 1u) << joined(r.errors);
   EXPECT_NE(r.errors[0].find(
-                "known keys: approach, autostart, reload_on_change, stop_ramp_s, stop_time_s"),
+                "known keys: approach, autostart, hold_settle_s, hold_window_counts, "
+                "reload_on_change, stop_ramp_s, stop_time_s"),
             std::string::npos)
       << r.errors[0];
 }
