@@ -19,13 +19,13 @@ bool FrozenEncoderWatch::frozen(const Reading& r, const LimitsConfig& l, double 
       still_[i] = true;
       since_[i] = r.prev_k;
       ticks_[i] = 0;
-      abs_u_sum_[i] = 0.0;
+      u_sum_[i] = 0.0;
     }
     ++ticks_[i];
-    abs_u_sum_[i] += std::abs(r.held_u(j));
+    u_sum_[i] += r.held_u(j);
     const double still_s = static_cast<double>(r.k - since_[i]) * period_s;
     const double drive =
-        r.holding ? abs_u_sum_[i] / static_cast<double>(ticks_[i]) : std::abs(r.held_u(j));
+        std::abs(r.holding ? u_sum_[i] / static_cast<double>(ticks_[i]) : r.held_u(j));
     if (still_s > l.encoder_frozen_s && drive >= l.encoder_frozen_u_V) frozen = true;
   }
   return frozen;

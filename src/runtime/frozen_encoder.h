@@ -8,12 +8,13 @@
 //    zero, and a continuous-|u| rule would restart its clock at every crossing (0.36-0.40 s to
 //    detect instead of 0.10-0.25 s, measured).
 //  - In Holding the reference rests and a joint held still is the aim: only a sustained
-//    command, the mean |u| over the still stretch, says it should have moved. The other joint's
-//    count flips put spikes of up to 1.5 V on a still joint's command (the inverse-dynamics hold
-//    outside its in-position window: mean 0.17 V over 0.15 s, measured), which move it by no
-//    count: no frozen encoder. Inside the window the feedback rests at 0 V; a frozen encoder
-//    there goes unseen until a command asks for motion (nothing is driven, and the arm is where
-//    the reading says as long as nothing pushes it).
+//    command, |the mean u| over the still stretch, says it should have moved (a controller
+//    winding up against a frozen reading drives one way). The other joint's count flips put
+//    spikes of either sign on a still joint's command (the inverse-dynamics hold outside its
+//    in-position window: up to 2.7 V, mean |u| 0.65 V but mean u 0.036 V over 0.15 s,
+//    measured), which move it by no count: no frozen encoder. Inside the window the feedback
+//    rests at 0 V; a frozen encoder there goes unseen until a command asks for motion (nothing
+//    is driven, and the arm is where the reading says as long as nothing pushes it).
 #pragma once
 
 #include <array>
@@ -44,7 +45,7 @@ class FrozenEncoderWatch {
   std::array<bool, 2> still_{};
   std::array<std::uint64_t, 2> since_{};  // the period of the stretch's first reading
   std::array<std::uint64_t, 2> ticks_{};  // readings in the stretch since
-  std::array<double, 2> abs_u_sum_{};     // the sum of their |held u| [V]
+  std::array<double, 2> u_sum_{};         // the sum of their held u [V]
 };
 
 }  // namespace armctl

@@ -214,6 +214,11 @@ TEST(FrozenEncoderWatch, InHoldingOnlyASustainedCommandIsAFrozenEncoder) {
   const auto spikes = [](std::uint64_t k) { return k % 12 == 0 ? 1.5 : 0.0; };
   const auto sustained = [](std::uint64_t) { return 0.6; };
   EXPECT_EQ(run(true, spikes), 0u) << "a held arm's spikes taken for a frozen encoder";
+  // Spikes of both signs, 1.5 V every other tick: mean |u| 0.75 V, mean u 0.
+  const auto both_ways = [](std::uint64_t k) {
+    return k % 2 == 0 ? (k % 4 == 0 ? 1.5 : -1.5) : 0.0;
+  };
+  EXPECT_EQ(run(true, both_ways), 0u) << "a limit cycle's spikes taken for a frozen encoder";
   EXPECT_EQ(run(true, sustained), 151u);
   EXPECT_EQ(run(false, sustained), 151u);
   EXPECT_EQ(run(false, spikes), 156u) << "moving: the first spike past encoder_frozen_s";
