@@ -18,6 +18,8 @@ run:
   max_start_offset_m: 0.17  # approach none: refuse a start with the tip farther than this from
                          # the trajectory's start [m]; the paper's q(0) is 160 mm from the
                          # circle's, closed by the bounded secondary loop tanh (17)
+  hold_window_counts: 1  # Holding: the feedback rests within this many counts of the point
+                         # (the synthetic-velocity hold settles within one) [counts]
   reload_on_change: false  # true: reload when this file is written (inotify); else SIGHUP or armctl reload
 
 hal:

@@ -56,6 +56,14 @@ struct RunConfig {
   // approach none: a start whose tip [m] is farther than this from the trajectory's start is
   // refused (the reference would step by that distance at full gain).
   double max_start_offset_m = 0.005;
+  // Holding's in-position window (runtime/hold_window.h): once every joint's measured error has
+  // stayed within hold_window_counts encoder counts for hold_settle_s, the feedback rests (no
+  // quantisation limit cycle), until an error exceeds the window by a count; 0: no window.
+  // Measured on the sim (2000 counts/rev, stops after 2-5 laps): the inverse-dynamics hold
+  // stands up to 2 counts off the point (its stiffness M Kp' is small against the spikes of
+  // (56)), and a settle longer than a few ms lets the limit cycle run on meanwhile.
+  double hold_window_counts = 2.0;  // [counts]
+  double hold_settle_s = 0.002;     // [s]
 };
 
 // The approach's limits: the move's peak tip speed and acceleration (raised to the
