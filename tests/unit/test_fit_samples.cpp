@@ -65,8 +65,16 @@ std::string synthetic_csv(const Edit& edit = {}) {
       if (edit.column == "u1") u1 = edit.text;
       if (edit.column == "u2") u2 = edit.text;
     }
-    s += std::to_string(k) + "," + t_text + ",Running," + q1 + "," + q2 + "," + cell[3] + "," +
-         cell[4] + "," + cell[3] + "," + cell[4] + "," + u1 + "," + u2 + ",0\n";
+    // k,t,Running,q1,q2,y1,y2,yd1,yd2,u1,u2,drops (the reference equal to the tip)
+    s += std::to_string(k);
+    const std::string y1 = cell[3], y2 = cell[4];
+    for (const std::string* part : std::initializer_list<const std::string*>{
+             &t_text, &q1, &q2, &y1, &y2, &y1, &y2, &u1, &u2}) {
+      s += ',';
+      s += *part;
+      if (part == &t_text) s += ",Running";
+    }
+    s += ",0\n";
     if (k == kBlankAfterRow) s += "\n";
   }
   return s;

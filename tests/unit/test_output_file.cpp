@@ -56,7 +56,8 @@ TEST_F(OutputFileTest, ASymlinkAtTheNameIsNeverFollowed) {
   const std::string target = dir_ + "/passwd";
   std::ofstream(target) << "root:x:0:0\n";
   const std::string empty = dir_ + "/empty";
-  std::ofstream{empty};
+  std::ofstream empty_file{empty};
+  empty_file.close();
   const std::string to_file = dir_ + "/to-file.json", dangling = dir_ + "/dangling.json",
                     to_empty = dir_ + "/to-empty.json";
   ASSERT_EQ(symlink(target.c_str(), to_file.c_str()), 0);
@@ -99,8 +100,9 @@ TEST_F(OutputFileTest, AFailedWriteLeavesNoFileAndNamesIt) {
     // The disk fills: the stream's descriptor now refuses every write (a read-only one).
     const int readonly = open("/dev/null", O_RDONLY);
     ASSERT_GE(readonly, 0);
-    ASSERT_EQ(dup2(readonly, fileno(f.stream())), fileno(f.stream()));
+    const int replaced = dup2(readonly, fileno(f.stream()));
     close(readonly);
+    ASSERT_EQ(replaced, fileno(f.stream()));
     EXPECT_FALSE(f.commit());
     EXPECT_EQ(f.error(), path + ": cannot write: Bad file descriptor");
   }
@@ -129,7 +131,8 @@ TEST_F(OutputFileTest, TelemetryNeverFollowsALinkNorWritesThroughAHardLink) {
   const std::string target = dir_ + "/passwd";
   std::ofstream(target) << "root:x:0:0\n";
   const std::string empty = dir_ + "/empty";
-  std::ofstream{empty};
+  std::ofstream empty_file{empty};
+  empty_file.close();
   const std::string dangling = dir_ + "/dangling.csv", to_empty = dir_ + "/to-empty.csv";
   ASSERT_EQ(symlink((dir_ + "/created-by-root").c_str(), dangling.c_str()), 0);
   ASSERT_EQ(symlink(empty.c_str(), to_empty.c_str()), 0);

@@ -32,7 +32,7 @@ class ReadAsTest : public ::testing::Test {
   }
   // A root-owned file with text, mode mode.
   std::string file(const std::string& name, mode_t mode, const std::string& text = "x: 1\n") {
-    const std::string path = dir_ + "/" + name;
+    std::string path = dir_ + "/" + name;
     std::ofstream(path) << text;
     EXPECT_EQ(chmod(path.c_str(), mode), 0);
     return path;

@@ -244,7 +244,7 @@ std::string front_peer_key(int connected_fd) {
   return "ip:" + address_text(peer, port);
 }
 
-Front::Front(FrontLimits limits, FrontAnswer answer)
+Front::Front(const FrontLimits& limits, FrontAnswer answer)
     : limits_(limits),
       answer_(std::move(answer)),
       wake_fd_(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
@@ -310,9 +310,9 @@ void Front::serve() {
     fds.assign({{wake_fd_, POLLIN, 0}, {listen_fd_, POLLIN, 0}});
     ids.clear();
     for (const auto& [id, c] : connections_) {
-      const short events = c.phase == Phase::kReading    ? POLLIN
-                           : c.phase == Phase::kReplying ? POLLOUT
-                                                         : 0;
+      const auto events = static_cast<short>(c.phase == Phase::kReading    ? POLLIN
+                                             : c.phase == Phase::kReplying ? POLLOUT
+                                                                           : 0);
       fds.push_back({events != 0 ? c.fd : -1, events, 0});
       ids.push_back(id);
     }

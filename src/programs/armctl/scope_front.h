@@ -86,7 +86,7 @@ using FrontAnswer = std::function<std::string(const std::string& request,
 
 class Front {
  public:
-  Front(FrontLimits limits, FrontAnswer answer);
+  Front(const FrontLimits& limits, FrontAnswer answer);
   ~Front();
   Front(const Front&) = delete;
   Front& operator=(const Front&) = delete;

@@ -274,21 +274,24 @@ void ScopeServer::apply_gains(const httplib::Request& req, httplib::Response& re
     reply_json(res, 422, error_body(e.what()));
     return;
   }
-  ApplyOutcome outcome;
+  Json reply;
+  bool keep_file = true;
   try {
-    outcome.reply = daemon_reply(
-        control_request(link_.socket_path(), json_text(Json{{"cmd", "reload"}, {"file", written}}),
-                        kReloadReplyMs));
+    reply = daemon_reply(control_request(link_.socket_path(),
+                                         json_text(Json{{"cmd", "reload"}, {"file", written}}),
+                                         kReloadReplyMs));
     // A refused file is no configuration of this rig: it goes, and nothing has changed.
-    outcome.keep_file = outcome.reply.value("ok", false);
+    keep_file = reply.value("ok", false);
   } catch (const std::exception& e) {
     // The reply is lost, not the reload, which may well have been applied: never guess.
-    outcome = outcome_without_reply(written, e.what(), status_after_reload().get());
+    ApplyOutcome settled = outcome_without_reply(written, e.what(), status_after_reload().get());
+    reply = std::move(settled.reply);
+    keep_file = settled.keep_file;
   }
-  if (!outcome.keep_file) unlink(written.c_str());
-  outcome.reply["file"] = outcome.reply.value("ok", false) ? written : std::string();
+  if (!keep_file) unlink(written.c_str());
+  reply["file"] = reply.value("ok", false) ? written : std::string();
   link_.refresh_status();
-  reply_json(res, 200, outcome.reply);
+  reply_json(res, 200, reply);
 }
 
 std::shared_ptr<const Json> ScopeServer::status_after_reload() const {
