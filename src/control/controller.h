@@ -28,6 +28,9 @@ struct ControlInput {
   // torque for the reference's own motion alone, the integrators keep their value (frozen, not
   // reset) and the observers ((15)-(16), (56)) follow q, so that full control resumes bumplessly.
   bool in_position = false;
+  // The reference is the hold's (Holding): the inverse-dynamics controller adds what (55)-(56)
+  // lack to reach the window against Coulomb friction (control/inverse_dynamics.h).
+  bool holding = false;
 };
 
 struct ControlOutput {

@@ -387,6 +387,7 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopSt
   in.has_exact_qdot = exact_velocity_ && reading_.has_exact_qdot;
   in.exact_qdot = reading_.exact_qdot;
   in.in_position = in_position(k, m);
+  in.holding = m.phase == MotionPhase::kHold;
   if (int joint = 0; hal_.take_gain_corruption(joint)) corrupt_running_controller(joint);
   ControlOutput out;
   if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {

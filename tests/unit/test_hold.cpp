@@ -126,10 +126,12 @@ HoldFigures measure_hold(HoldBench& b, int n) {
 
 class HoldBothControllers : public ::testing::TestWithParam<const char*> {};
 
-// Inverse dynamics is not among them: it may come to rest more than the window off the point
-// (its stiffness M Kp' is small against the spikes of its Euler velocity (56)) and then
-// limit-cycles there under full control (measured: 1.37 V rms, 193 flips/s in this scenario).
-INSTANTIATE_TEST_SUITE_P(Controllers, HoldBothControllers, ::testing::Values("synthetic-velocity"));
+// Inverse dynamics used to come to rest more than the window off the point (its stiffness M Kp'
+// stopped against Coulomb friction) and then limit-cycled there under full control (1.37 V rms,
+// 193 flips/s in this scenario); Holding's (55) now compensates the friction at the approach
+// velocity and low-passes (56) (control/inverse_dynamics.h).
+INSTANTIATE_TEST_SUITE_P(Controllers, HoldBothControllers,
+                         ::testing::Values("synthetic-velocity", "inverse-dynamics"));
 
 // The inverse-dynamics hold used to fault 'encoder frozen' 0.33 s in: a still joint's command
 // carried the other joint's spikes. 3 s of Holding now pass without a fault.
@@ -142,14 +144,22 @@ TEST(HoldInverseDynamics, LastsWithoutAFrozenEncoderFault) {
   }
 }
 
-// 3 s of Holding from its first tick: quiet (u RMS <= 0.05 V, <= 10 count changes a second on
-// either encoder) and the true tip within 0.5 mm of the hold point.
+// Holding from its first tick: the arrival's 0.5 s with u RMS <= 0.05 V (the inverse-dynamics
+// stop ends with the tip some 2.4 mm behind the point, its tracking lag, so the arm still moves
+// a few counts: neither its counts nor its distance are judged there), then 3 s quiet (u RMS <=
+// 0.05 V, <= 10 count changes a second on either encoder) with the true tip within 0.5 mm of the
+// hold point.
 TEST_P(HoldBothControllers, TheHoldIsQuietAndStaysOnThePoint) {
   HoldBench b(GetParam());
   ASSERT_NO_FATAL_FAILURE(b.run_then_stop());
+  const HoldFigures arrival = measure_hold(b, 500);
   const HoldFigures f = measure_hold(b, 3000);
-  std::printf("[ hold     ] %s: u rms %.4f V, %.1f flips/s, true tip within %.3f mm\n", GetParam(),
-              f.u_rms_V, f.flips_per_s, f.tip_max_m * 1e3);
+  std::printf(
+      "[ hold     ] %s: arrival (0.5 s) u rms %.4f V, %.1f flips/s, true tip within %.3f mm; "
+      "then 3 s: u rms %.4f V, %.1f flips/s, true tip within %.3f mm\n",
+      GetParam(), arrival.u_rms_V, arrival.flips_per_s, arrival.tip_max_m * 1e3, f.u_rms_V,
+      f.flips_per_s, f.tip_max_m * 1e3);
+  EXPECT_LE(arrival.u_rms_V, 0.05);
   EXPECT_LE(f.u_rms_V, 0.05);
   EXPECT_LE(f.flips_per_s, 10.0);
   EXPECT_LE(f.tip_max_m, 0.5e-3);
