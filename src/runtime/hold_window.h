@@ -14,6 +14,12 @@
 //   leave: in the first tick any joint's error exceeds the window by more than one count (a
 //          push; one count of hysteresis, as an arm that came to rest may coast on by one),
 //          full control again, with the integrator where it was.
+// Both controllers must reach the window for it to help: the synthetic-velocity law does, as
+// (57) compensates friction at omega_d (17), which carries the error; the inverse-dynamics hold
+// evaluates friction at its approach velocity for the same reason (control/inverse_dynamics.h),
+// as (55) at the Euler velocity, 0 at rest, stopped up to ~11 counts short against Coulomb
+// friction. Entry does not wait for a still reading: a synthetic-velocity hold that has not yet
+// rested keeps a count flipping, and only the window stops it.
 // Errors are in counts of each joint's own encoder. With exact positions (no counts) there is
 // no quantisation cycle to rest from, and no window.
 #pragma once
