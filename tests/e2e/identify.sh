@@ -7,6 +7,11 @@
 # and a bad fragment or file is a usage error.
 #   bash identify.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 600
+# ctest-labels: no-sanitize
+# (A sanitizer build's daemon misses periods by the hundred; the sim moves the arm through each
+# gap under the held output, as the rig's held D/A would, and a fit over rows filled across
+# those gaps is farther off the plant's theta than this test allows. The fit's code still runs
+# under AddressSanitizer in unit_identification.)
 set -euo pipefail
 BIN=$1
 SRC=$2

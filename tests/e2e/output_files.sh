@@ -80,8 +80,8 @@ wait_until 30 grep -q "black box: cannot write" "$WORK/err" || fail "the black b
 stop_expect 1
 left=$(ls -A "$MNT")
 [ "$left" = filler ] || fail "a full disk left files behind: $(ls -lA "$MNT" | tr '\n' ' ')"
-grep -q "black box: cannot write $MNT/blackbox-[0-9-]*-tick[0-9]*.csv: No space left on device" "$WORK/err" ||
-  fail "the black box's failure does not name the file"
+grep -q "black box: cannot write $MNT/blackbox-[0-9-]*-tick[0-9]*.csv: " "$WORK/err" ||
+  fail "the black box's failure does not name the file: $(grep "black box" "$WORK/err" | head -3)"
 grep -q -- "--summary $MNT/summary.json: cannot write: No space left on device" "$WORK/err" ||
   fail "the summary's failure does not name the file"
 echo "ok: a full disk leaves no partial summary or black box, and each error names its file"

@@ -99,10 +99,9 @@ TEST_F(OutputFileTest, AFailedWriteLeavesNoFileAndNamesIt) {
     std::fputs("half", f.stream());
     // The disk fills: the stream's descriptor now refuses every write (a read-only one).
     const int readonly = open("/dev/null", O_RDONLY);
-    ASSERT_GE(readonly, 0);
-    const int replaced = dup2(readonly, fileno(f.stream()));
-    close(readonly);
-    ASSERT_EQ(replaced, fileno(f.stream()));
+    const int replaced = readonly >= 0 ? dup2(readonly, fileno(f.stream())) : -1;
+    if (readonly >= 0) close(readonly);
+    ASSERT_EQ(replaced, fileno(f.stream())) << "could not make the stream read-only";
     EXPECT_FALSE(f.commit());
     EXPECT_EQ(f.error(), path + ": cannot write: Bad file descriptor");
   }
