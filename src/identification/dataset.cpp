@@ -38,9 +38,18 @@ double period_of(const Telemetry& run, std::vector<std::string>& notes) {
   return steps[steps.size() / 2];
 }
 
-// [first, last) row ranges of driven ticks, at most kMaxFilledTicks missing between two rows;
-// `filled` counts the missing ticks inside the ranges, `breaks` the gaps that end one.
-std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetry& run,
+// The period a row's sample was taken in: its tick, plus the whole periods its wake-up was late
+// by. A late tick keeps its index (runtime/periodic_loop.cpp) but reads the encoders, and writes
+// the D/A, that many periods on: the arm moved on under the held output in between.
+std::uint64_t sample_period(const Telemetry& run, const TickRecord& r, double dt) {
+  if (!run.has_timing || !(r.wake_latency_us > 0.0f)) return r.tick;
+  return r.tick + static_cast<std::uint64_t>(std::floor(r.wake_latency_us * 1e-6 / dt));
+}
+
+// [first, last) row ranges of driven ticks, at most kMaxFilledTicks periods without a sample
+// between two rows; `filled` counts those periods inside the ranges, `breaks` the gaps that end
+// one.
+std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetry& run, double dt,
                                                                   std::size_t& filled,
                                                                   std::size_t& breaks) {
   std::vector<std::pair<std::size_t, std::size_t>> out;
@@ -51,10 +60,11 @@ std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetr
       continue;
     }
     std::size_t j = i + 1;
-    while (j < run.rows.size() && driven(run.rows[j].state) &&
-           run.rows[j].tick > run.rows[j - 1].tick &&
-           run.rows[j].tick - run.rows[j - 1].tick <= kMaxFilledTicks + 1) {
-      filled += run.rows[j].tick - run.rows[j - 1].tick - 1;
+    while (j < run.rows.size() && driven(run.rows[j].state)) {
+      const std::uint64_t a = sample_period(run, run.rows[j - 1], dt);
+      const std::uint64_t b = sample_period(run, run.rows[j], dt);
+      if (b <= a || b - a > kMaxFilledTicks + 1) break;
+      filled += b - a - 1;
       ++j;
     }
     if (j < run.rows.size() && driven(run.rows[j].state)) ++breaks;
@@ -64,17 +74,17 @@ std::vector<std::pair<std::size_t, std::size_t>> driven_stretches(const Telemetr
   return out;
 }
 
-// A stretch on the loop's tick grid: rows the telemetry lacks (the loop skipped periods, or the
-// writer dropped rows) are filled, q and y_d linearly between their neighbours and u held, as
-// the D/A held it.
+// A stretch on the grid of the periods its samples were taken in (sample_period): periods
+// without a sample (the loop skipped them, woke late, or the writer dropped rows) are filled, q
+// and y_d linearly between their neighbours and u held, as the D/A held it.
 struct TickGrid {
   std::array<std::vector<double>, 2> q, u, yd;
   Vec2 q_first = Vec2::Zero();
 };
 
-TickGrid tick_grid(const Telemetry& run, std::size_t first, std::size_t last) {
-  const std::uint64_t t0 = run.rows[first].tick;
-  const auto n = static_cast<std::size_t>(run.rows[last - 1].tick - t0 + 1);
+TickGrid tick_grid(const Telemetry& run, std::size_t first, std::size_t last, double dt) {
+  const std::uint64_t t0 = sample_period(run, run.rows[first], dt);
+  const auto n = static_cast<std::size_t>(sample_period(run, run.rows[last - 1], dt) - t0 + 1);
   TickGrid g;
   for (std::size_t j = 0; j < 2; ++j) {
     g.q[j].resize(n);
@@ -84,9 +94,10 @@ TickGrid tick_grid(const Telemetry& run, std::size_t first, std::size_t last) {
   }
   for (std::size_t r = first; r < last; ++r) {
     const TickRecord& a = run.rows[r];
-    const auto k = static_cast<std::size_t>(a.tick - t0);
+    const auto k = static_cast<std::size_t>(sample_period(run, a, dt) - t0);
     const std::size_t span =
-        r + 1 < last ? static_cast<std::size_t>(run.rows[r + 1].tick - a.tick) : 1;
+        r + 1 < last ? static_cast<std::size_t>(sample_period(run, run.rows[r + 1], dt) - t0 - k)
+                     : 1;
     const TickRecord& b = r + 1 < last ? run.rows[r + 1] : a;
     for (std::size_t m = 0; m < span; ++m) {
       const double w = static_cast<double>(m) / static_cast<double>(span);
@@ -204,7 +215,7 @@ SegmentSignals filter_segment(const Telemetry& run, std::size_t first, std::size
                               const Biquad& f, const Biquad& fq, double dt, const Kinematics& kin,
                               ExcitationStats& stats, const IdentificationOptions& opt,
                               const Dither* dither) {
-  const TickGrid g = tick_grid(run, first, last);
+  const TickGrid g = tick_grid(run, first, last, dt);
   const std::size_t n = g.q[0].size();
   std::uniform_real_distribution<double> unit(-0.5, 0.5);
   std::array<std::vector<double>, 2> q = g.q, u, qr;
@@ -369,9 +380,10 @@ IdentificationData build_equations(const std::vector<Telemetry>& runs,
     const auto step = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::lround(1.0 / (opt.row_rate_hz * dt))));
     std::size_t filled = 0, breaks = 0;
-    for (const auto& [first, last] : driven_stretches(run, filled, breaks)) {
-      const double length_s =
-          static_cast<double>(run.rows[last - 1].tick - run.rows[first].tick + 1) * dt;
+    for (const auto& [first, last] : driven_stretches(run, dt, filled, breaks)) {
+      const double length_s = static_cast<double>(sample_period(run, run.rows[last - 1], dt) -
+                                                  sample_period(run, run.rows[first], dt) + 1) *
+                              dt;
       if (length_s < opt.min_segment_s) continue;
       const SegmentSignals s =
           filter_segment(run, first, last, f, fq, dt, kin, d.stats, opt, dither);

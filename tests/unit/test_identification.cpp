@@ -254,6 +254,44 @@ TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
   expect_recovered(f, c.plant.theta, "1-4 periods skipped every 400", false);
 }
 
+// The run of `c` as a loaded daemon's loop runs it when it wakes late: from tick 1000 on, every
+// 300 ticks one tick wakes 1 to 3 periods late. It keeps its index (as PeriodicLoop's does) but
+// the plant has moved on under the held output, its row's wake_latency_us says by how much, and
+// the next tick is the next period after it.
+Telemetry late_waking_run(const Config& c, double duration_s) {
+  Telemetry t;
+  t.path = "late.csv";
+  t.has_joint_angles = true;
+  t.has_timing = true;
+  SimHal hal(sim_plant_params(c.plant, c.loop.period_s));
+  ControlCore core(c, hal);
+  core.prime();
+  core.command(Command::kStart);
+  const auto n = static_cast<std::uint64_t>(std::llround(duration_s / c.loop.period_s));
+  TickRecord rec;
+  for (std::uint64_t k = 0; k <= n; ++k) {
+    const std::uint64_t late = k > 1000 && k % 300 == 0 ? 1 + (k / 300) % 3 : 0;
+    core.tick(k, rec, k + late);
+    rec.wake_latency_us = static_cast<float>(late) * 1000.0f + 120.0f;
+    EXPECT_NE(rec.state, LoopState::kFault) << "at tick " << k;
+    t.rows.push_back(rec);
+    k += late;
+  }
+  return t;
+}
+
+TEST(IdentificationFit, PlacesALateTicksSampleInThePeriodItWasTaken) {
+  // A late tick's row carries its own index but the encoders of a later period: read at its
+  // index, q steps back and forth by up to three periods' motion about 200 times a minute.
+  const Config& c = designed_config();
+  const Telemetry run = late_waking_run(c, 62.0);
+  const FitResult f = identify({run}, IdentificationOptions{}, Kinematics(c.model));
+  ASSERT_FALSE(f.notes.empty());
+  EXPECT_NE(f.notes[0].find("missing tick(s) filled"), std::string::npos) << f.notes[0];
+  EXPECT_EQ(f.stats.segments, 1u);
+  expect_recovered(f, c.plant.theta, "1-3 periods late every 300", false);
+}
+
 TEST(IdentificationFit, RecoversThePlantNotTheModelWhenTheyDiffer) {
   Config c = designed_config();
   const double off[12] = {1.2, 0.8, 1.3, 0.9, 1.1, 0.75, 1.25, 0.85, 1.15, 0.7, 1.3, 0.8};
