@@ -80,13 +80,27 @@ function(armctl_room target)
     list(POP_FRONT links name path)
     get_filename_component(parent ${root}/${name} DIRECTORY)
     file(MAKE_DIRECTORY ${parent})
+    # A build directory from before a room's layout changed may hold a folder of links here.
+    if(IS_DIRECTORY ${root}/${name} AND NOT IS_SYMLINK ${root}/${name})
+      file(REMOVE_RECURSE ${root}/${name})
+    endif()
     file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${path} ${root}/${name} SYMBOLIC)
   endwhile()
-  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${root}>)
   string(REGEX REPLACE "^armctl_" "" room ${target})
   add_library(armctl::${room} ALIAS ${target})
-  target_compile_options(${target} PRIVATE ${ARMCTL_WARNINGS})
+  get_target_property(kind ${target} TYPE)
+  if(kind STREQUAL "INTERFACE_LIBRARY")  # headers only: nothing of its own to compile
+    target_include_directories(${target} INTERFACE $<BUILD_INTERFACE:${root}>)
+  else()
+    target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${root}>)
+    target_compile_options(${target} PRIVATE ${ARMCTL_WARNINGS})
+  endif()
 endfunction()
+
+# The bottom room every room may include: the descriptor owner and the other small pieces of
+# plumbing no room should write again.
+add_library(armctl_base INTERFACE)
+armctl_room(armctl_base base src/base)
 
 # The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
 add_library(armctl_model STATIC
@@ -94,7 +108,7 @@ add_library(armctl_model STATIC
   src/model/trajectory_kinds.cpp src/model/piecewise.cpp src/model/polyline.cpp
   src/model/min_jerk.cpp src/model/physical_theta.cpp)
 armctl_room(armctl_model model src/model)
-target_link_libraries(armctl_model PUBLIC Eigen3::Eigen)
+target_link_libraries(armctl_model PUBLIC armctl_base Eigen3::Eigen)
 
 # The controllers (55)-(58) with filter (15)-(16) and kinematic loop (17)-(18). Never the HAL.
 add_library(armctl_control STATIC
@@ -105,8 +119,7 @@ target_link_libraries(armctl_control PUBLIC armctl_model)
 # The HAL interface, the simulated plant (43)-(48) and its config section, and the Comedi
 # backend's config section (plain data, so that config needs no libcomedi).
 add_library(armctl_hal STATIC hal/hal.cpp hal/sim/sim_plant.cpp hal/sim/sim_config.cpp)
-armctl_room(armctl_hal hal/hal.h hal/hal.h hal/sim hal/sim
-  hal/comedi/comedi_config.h hal/comedi/comedi_config.h)
+armctl_room(armctl_hal hal/hal.h hal/hal.h hal/comedi_config.h hal/comedi_config.h hal/sim hal/sim)
 target_link_libraries(armctl_hal PUBLIC armctl_model)
 
 # The validated configuration (YAML -> Config) by its schema (config/schema.h: the keys, checks,
@@ -136,11 +149,7 @@ if(ARMCTL_WITH_COMEDI)
   add_library(armctl_hal_comedi STATIC
     hal/comedi/comedi_codec.cpp hal/comedi/comedi_device.cpp hal/comedi/comedi_hal.cpp
     hal/comedi/fake_comedi_device.cpp)
-  armctl_room(armctl_hal_comedi
-    hal/comedi/comedi_codec.h hal/comedi/comedi_codec.h
-    hal/comedi/comedi_device.h hal/comedi/comedi_device.h
-    hal/comedi/comedi_hal.h hal/comedi/comedi_hal.h
-    hal/comedi/fake_comedi_device.h hal/comedi/fake_comedi_device.h)
+  armctl_room(armctl_hal_comedi hal/comedi hal/comedi)
   target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal PRIVATE PkgConfig::COMEDI)
 endif()
 
@@ -176,28 +185,37 @@ add_library(armctl_identification STATIC
 armctl_room(armctl_identification identification src/identification)
 target_link_libraries(armctl_identification PUBLIC armctl_runtime armctl_analysis PRIVATE yaml-cpp)
 
-# ---- the programs ----------------------------------------------------------------------------
 # Command-line parsing for every program, on CLI11 (UsageError, exit status 2).
-add_library(armctl_cli STATIC src/programs/cli.cpp)
-armctl_room(armctl_cli programs/cli.h src/programs/cli.h)
+add_library(armctl_cli STATIC src/cli/cli.cpp)
+armctl_room(armctl_cli cli src/cli)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
-# armctl's commands (client, stream, simulate, report, tune, scope), a library so that the unit
-# tests reach them; the program is its main().
+# The control socket's client side: connect, one request and its reply line.
+add_library(armctl_client STATIC src/client/control_socket.cpp)
+armctl_room(armctl_client client src/client)
+target_link_libraries(armctl_client PUBLIC armctl_cli)
+
+# The web scope: its HTTP front (request bounds, per-user caps), the page's security, the link
+# to the daemon and the gains editor, on Debian's cpp-httplib.
+add_library(armctl_scope STATIC
+  src/scope/scope_frames.cpp src/scope/scope_front.cpp src/scope/scope_gains.cpp
+  src/scope/scope_link.cpp src/scope/scope_security.cpp src/scope/scope_server.cpp)
+armctl_room(armctl_scope scope src/scope)
+target_link_libraries(armctl_scope PUBLIC armctl_client armctl_protocol armctl_tuning
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+
+# ---- the programs ----------------------------------------------------------------------------
+# armctl's subcommands (client, stream, simulate, report, tune, identify, scope), a library so
+# that the unit tests reach them; the program is its main().
 include(GNUInstallDirs)
 add_library(armctl_commands STATIC
-  src/programs/armctl/client_cmd.cpp src/programs/armctl/control_socket.cpp
-  src/programs/armctl/simulate_cmd.cpp src/programs/armctl/report_cmd.cpp
-  src/programs/armctl/stream_cmd.cpp src/programs/armctl/stream_datagram.cpp
-  src/programs/armctl/tune_cmd.cpp src/programs/armctl/identify_cmd.cpp
-  src/programs/armctl/scope_cmd.cpp src/programs/armctl/scope_frames.cpp
-  src/programs/armctl/scope_front.cpp
-  src/programs/armctl/scope_gains.cpp src/programs/armctl/scope_link.cpp
-  src/programs/armctl/scope_security.cpp src/programs/armctl/scope_server.cpp)
-armctl_room(armctl_commands programs/armctl src/programs/armctl)
+  src/commands/client_cmd.cpp src/commands/simulate_cmd.cpp src/commands/report_cmd.cpp
+  src/commands/stream_cmd.cpp src/commands/stream_datagram.cpp src/commands/tune_cmd.cpp
+  src/commands/identify_cmd.cpp src/commands/scope_cmd.cpp)
+armctl_room(armctl_commands commands src/commands)
 target_link_libraries(armctl_commands PUBLIC armctl_cli
-  PRIVATE armctl_protocol armctl_analysis armctl_tuning armctl_identification armctl_runtime
-  nlohmann_json::nlohmann_json PkgConfig::HTTPLIB)
+  PRIVATE armctl_client armctl_scope armctl_protocol armctl_analysis armctl_tuning
+  armctl_identification armctl_runtime nlohmann_json::nlohmann_json)
 # Where `armctl scope` finds its page (share/scope: index.html, scope.js, scope.css): the
 # source tree's when run from a build, else the installed copy.
 target_compile_definitions(armctl_commands PRIVATE
@@ -245,6 +263,21 @@ target_compile_options(armctld PRIVATE ${ARMCTL_WARNINGS})
 # Extra targets kept in their own files (the Comedi test tools; install rules and packaging).
 include(cmake/Comedi.cmake OPTIONAL)
 include(cmake/Packaging.cmake OPTIONAL)
+
+# What each room's target links, for scripts/check-layering --build (test e2e_layering): its
+# rooms list and these include roots must agree. One line a target: name|direct|public links.
+set(ARMCTL_ROOM_LINKS "")
+foreach(target armctl_base armctl_model armctl_control armctl_hal armctl_hal_comedi
+    armctl_config armctl_runtime armctl_alloc_hook armctl_protocol armctl_analysis armctl_tuning
+    armctl_identification armctl_cli armctl_client armctl_scope armctl_commands armctl_daemon
+    armctl armctld armctl-comedi armctl-plant-emulator)
+  if(TARGET ${target})
+    get_target_property(direct ${target} LINK_LIBRARIES)
+    get_target_property(public ${target} INTERFACE_LINK_LIBRARIES)
+    string(APPEND ARMCTL_ROOM_LINKS "${target}|${direct}|${public}\n")
+  endif()
+endforeach()
+file(WRITE ${ARMCTL_ROOMS}/links.txt "${ARMCTL_ROOM_LINKS}")
 
 # The fuzz targets are built by scripts/fuzz with clang's libFuzzer; this never-built object
 # library only puts them in the compile database, so that scripts/lint checks them too.

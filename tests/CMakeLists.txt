@@ -1,18 +1,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Unit tests: one binary, every tests/unit/*.cpp, with the daemon's allocation hook linked in.
-file(GLOB ARMCTL_UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
+# Unit tests: one binary, every tests/unit/<room>/*.cpp (a folder for each room), with the
+# daemon's allocation hook linked in.
+file(GLOB_RECURSE ARMCTL_UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
 # fuzz/fuzz_targets.cpp: the fuzz targets' contracts, which the unit suite replays over the seed
 # corpus and the regression inputs (scripts/fuzz builds the same file into the fuzzers).
 add_executable(armctl_unit_tests ${ARMCTL_UNIT_TESTS} fuzz/fuzz_targets.cpp)
 target_include_directories(armctl_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_commands armctl_daemon
+  armctl_scope armctl_client
   armctl_protocol armctl_analysis armctl_tuning armctl_identification
   GTest::gtest GTest::gtest_main yaml-cpp spdlog::spdlog)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The Comedi backend's logic runs against its fake device (tests/unit/test_comedi_*.cpp);
+# The Comedi backend's logic runs against its fake device (tests/unit/hal_comedi/);
 # those files compile to nothing when the backend is not built.
 if(TARGET armctl_hal_comedi)
   target_link_libraries(armctl_unit_tests PRIVATE armctl_hal_comedi)

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <string>
 
-#include "hal/comedi/comedi_config.h"
 #include "hal/comedi/comedi_device.h"
+#include "hal/comedi_config.h"
 
 namespace armctl::comedi {
 

@@ -31,8 +31,8 @@
 #include <memory>
 
 #include "hal/comedi/comedi_codec.h"
-#include "hal/comedi/comedi_config.h"
 #include "hal/comedi/comedi_device.h"
+#include "hal/comedi_config.h"
 #include "hal/hal.h"
 
 namespace armctl::comedi {

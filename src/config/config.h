@@ -15,7 +15,7 @@
 #include "control/controller.h"
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
-#include "hal/comedi/comedi_config.h"
+#include "hal/comedi_config.h"
 #include "hal/sim/sim_config.h"
 #include "model/rig_params.h"
 #include "model/trajectory.h"

@@ -6,7 +6,7 @@
 #include <chrono>
 #include <string>
 
-#include "protocol/unique_fd.h"
+#include "base/unique_fd.h"
 
 namespace armctl {
 

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/unique_fd.h"
 #include "config/config.h"
 #include "config/input_file.h"
 #include "config/output_file.h"
@@ -35,7 +36,6 @@
 #include "daemon/status.h"
 #include "protocol/json.h"
 #include "protocol/protocol.h"
-#include "protocol/unique_fd.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
 #include "runtime/last_resort.h"

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "base/unique_fd.h"
 #include "config/config.h"
 #include "daemon/config_watch.h"
 #include "daemon/control_server.h"
@@ -21,7 +22,6 @@
 #include "daemon/stream_server.h"
 #include "hal/hal.h"
 #include "protocol/protocol.h"
-#include "protocol/unique_fd.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
 #include "runtime/loop_clock.h"

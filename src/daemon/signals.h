@@ -2,7 +2,7 @@
 // wake-ups, never in a handler.
 #pragma once
 
-#include "protocol/unique_fd.h"
+#include "base/unique_fd.h"
 
 namespace armctl {
 

@@ -18,9 +18,9 @@
 #include <thread>
 #include <vector>
 
+#include "base/unique_fd.h"
 #include "daemon/control_server.h"
 #include "protocol/protocol.h"
-#include "protocol/unique_fd.h"
 #include "runtime/spsc_ring.h"
 #include "runtime/tick_record.h"
 

@@ -121,7 +121,7 @@ assert len(marked) == 52, len(marked)  # 1 + SIGHUP + 50
 assert marked[0] == tick, (marked[0], tick)
 # One encoder count moves Kp' xidot = -Kp' A (x + q) by Kp' A delta = 0.8 * 500 * 2pi/2000
 # = 1.26 V, so u steps that much between ordinary ticks. The reload must not step more than the
-# ordinary ticks of the second before it (the exact bound is in tests/unit/test_reload.cpp).
+# ordinary ticks of the second before it (the exact bound is in tests/unit/runtime/test_reload.cpp).
 # That compares one period's step: if a loaded machine skipped periods right before the reload's
 # tick, its step spans several and proves nothing, and the next reload that changes the gains
 # is compared instead (SIGHUP's: Ki' and Ko back; then the first of the 50: Ki').

@@ -4,7 +4,7 @@
 # from the telemetry after the arrival's first 0.5 s (the inverse-dynamics stop ends with the
 # tip some 2.4 mm behind the point, its tracking lag; the arrival's u RMS is printed): u RMS at
 # most 0.05 V on each joint, at most 10 count changes a second on each encoder, the measured tip
-# within 1 mm of the hold point (the true tip's 0.5 mm is judged in tests/unit/test_hold.cpp,
+# within 1 mm of the hold point (the true tip's 0.5 mm is judged in tests/unit/runtime/test_hold.cpp,
 # on the plant's state), the same figures for both controllers.
 #   bash hold_quiet.sh BIN_DIR SOURCE_DIR
 # ctest-run-serial: two daemon runs timed by the wall clock

@@ -15,8 +15,32 @@ fail() {
   FAILURES=$((FAILURES + 1))
 }
 
-out=$("$SRC/scripts/check-layering" "$SRC" 2>&1) || fail "the tree breaks the layering: $out"
+out=$("$SRC/scripts/check-layering" --build "$BIN" "$SRC" 2>&1) ||
+  fail "the tree or the build breaks the layering: $out"
 echo "$out"
+
+# docs/architecture.md's room table is the script's list, printed.
+"$SRC/scripts/check-layering" --table >"$WORK/table"
+python3 - "$SRC/docs/architecture.md" "$WORK/table" <<'EOF' ||
+import sys
+doc, table = open(sys.argv[1]).read(), open(sys.argv[2]).read()
+sys.exit(0 if "```\n" + table + "```" in doc else 1)
+EOF
+  fail "docs/architecture.md's room table is not scripts/check-layering --table"
+
+# A build that does not link what the list allows (scope without tuning), or links past it
+# (control seeing runtime), is named with its target.
+mkdir -p "$WORK/build/rooms"
+sed -e 's/^armctl_scope|armctl_client;armctl_protocol;armctl_tuning;/armctl_scope|armctl_client;armctl_protocol;/' \
+  -e 's/^armctl_control|armctl_model|/armctl_control|armctl_model;armctl_runtime|/' \
+  "$BIN/rooms/links.txt" >"$WORK/build/rooms/links.txt"
+"$SRC/scripts/check-layering" --build "$WORK/build" "$SRC" >/dev/null 2>"$WORK/err"
+rc=$?
+[ "$rc" -eq 1 ] || fail "check-layering --build exited $rc on a build against the list (expected 1)"
+grep -q '^room scope may include tuning, but the build lets none of its targets see tuning' "$WORK/err" ||
+  fail "the missing arrow was not named: $(cat "$WORK/err")"
+grep -q '^armctl_control: the build lets room control see runtime' "$WORK/err" ||
+  fail "the extra link was not named: $(cat "$WORK/err")"
 
 # A copy of the sources with control including runtime (the controllers must never see it).
 cp -r "$SRC/src" "$SRC/hal" "$WORK/"
@@ -28,7 +52,7 @@ grep -q '#include "runtime/control_core.h"' "$WORK/src/control/controller.cpp" |
 "$WORK/scripts/check-layering" "$WORK" >"$WORK/out" 2>"$WORK/err"
 rc=$?
 [ "$rc" -eq 1 ] || fail "check-layering exited $rc on a wrong include (expected 1)"
-grep -q '^src/control/controller.cpp:[0-9]*: room control includes "runtime/control_core.h" of room runtime; control may see only model$' "$WORK/err" ||
+grep -q '^src/control/controller.cpp:[0-9]*: room control includes "runtime/control_core.h" of room runtime; control may see only base, model$' "$WORK/err" ||
   fail "check-layering's message: $(cat "$WORK/err")"
 cat "$WORK/err"
 

@@ -1,6 +1,6 @@
 // The bodies of the libFuzzer targets, as plain functions so that two callers share them: the
 // libFuzzer entry points (tests/fuzz/*_fuzzer.cpp, built by scripts/fuzz with ASan and UBSan)
-// trap on a broken contract, and the unit suite (tests/unit/test_fuzz_regressions.cpp) runs
+// trap on a broken contract, and the unit suite (tests/unit/fuzz/test_fuzz_regressions.cpp) runs
 // them over the seed corpus and tests/fuzz/regressions/ and fails the test instead. Each feeds
 // one input to the code under test and checks that code's contract, not only that it returns.
 #pragma once

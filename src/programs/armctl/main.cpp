@@ -6,15 +6,15 @@
 #include <string>
 #include <vector>
 
+#include "cli/cli.h"
+#include "commands/client_cmd.h"
+#include "commands/identify_cmd.h"
+#include "commands/report_cmd.h"
+#include "commands/scope_cmd.h"
+#include "commands/simulate_cmd.h"
+#include "commands/stream_cmd.h"
+#include "commands/tune_cmd.h"
 #include "config/schema.h"
-#include "programs/armctl/client_cmd.h"
-#include "programs/armctl/identify_cmd.h"
-#include "programs/armctl/report_cmd.h"
-#include "programs/armctl/scope_cmd.h"
-#include "programs/armctl/simulate_cmd.h"
-#include "programs/armctl/stream_cmd.h"
-#include "programs/armctl/tune_cmd.h"
-#include "programs/cli.h"
 
 namespace {
 

@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
+#include "cli/cli.h"
 #include "config/config.h"
 #include "daemon/backends.h"
 #include "daemon/daemon.h"
-#include "programs/cli.h"
 
 namespace {
 

@@ -18,11 +18,11 @@
 #include <utility>
 #include <vector>
 
+#include "cli/cli.h"
 #include "config/config.h"
 #include "hal/comedi/comedi_codec.h"
 #include "hal/comedi/comedi_device.h"
 #include "hal/comedi/comedi_hal.h"
-#include "programs/cli.h"
 
 namespace {
 

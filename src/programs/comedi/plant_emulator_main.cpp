@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/cli.h"
 #include "config/config.h"
 #include "config/output_file.h"
 #include "hal/comedi/comedi_codec.h"
@@ -28,7 +29,6 @@
 #include "hal/comedi/comedi_hal.h"
 #include "hal/sim/sim_config.h"
 #include "hal/sim/sim_plant.h"
-#include "programs/cli.h"
 
 namespace {
 
