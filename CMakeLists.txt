@@ -98,9 +98,11 @@ function(armctl_room target)
 endfunction()
 
 # The bottom room every room may include: the descriptor owner and the other small pieces of
-# plumbing no room should write again.
-add_library(armctl_base INTERFACE)
+# plumbing no room should write again (signals taken as data, the monotonic clock, the JSON
+# wrapper on nlohmann, UTF-8, the programs' guarded main).
+add_library(armctl_base STATIC src/base/json.cpp src/base/stop_signals.cpp src/base/utf8.cpp)
 armctl_room(armctl_base base src/base)
+target_link_libraries(armctl_base PUBLIC nlohmann_json::nlohmann_json)
 
 # The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
 add_library(armctl_model STATIC
@@ -139,33 +141,34 @@ add_library(armctl_runtime STATIC
   src/runtime/tick_record.cpp
   src/runtime/offline_sim.cpp src/runtime/periodic_loop.cpp src/runtime/rt_setup.cpp
   src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp src/runtime/motion.cpp
-  src/runtime/hold_window.cpp src/runtime/frozen_encoder.cpp)
+  src/runtime/hold_window.cpp src/runtime/frozen_encoder.cpp src/runtime/timing_json.cpp)
 armctl_room(armctl_runtime runtime src/runtime)
 target_link_libraries(armctl_runtime PUBLIC armctl_config armctl_control armctl_hal
   Threads::Threads)
 
 if(ARMCTL_WITH_COMEDI)
-  # The Sensoray 626 / Comedi backend (libcomedi), with a fake device for the unit tests.
+  # The Sensoray 626 / Comedi backend (libcomedi), with a fake device for the unit tests, and the
+  # plant emulator that closes the loop through a comedi_test device.
   add_library(armctl_hal_comedi STATIC
     hal/comedi/comedi_codec.cpp hal/comedi/comedi_device.cpp hal/comedi/comedi_hal.cpp
-    hal/comedi/fake_comedi_device.cpp)
+    hal/comedi/fake_comedi_device.cpp hal/comedi/plant_emulator.cpp hal/comedi/comedi_probe.cpp)
   armctl_room(armctl_hal_comedi hal/comedi hal/comedi)
   target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal PRIVATE PkgConfig::COMEDI)
 endif()
 
 # The control protocol, the one part both programs share: request framing and parsing (on
-# nlohmann's SAX parser), the replies' JSON (nlohmann, whose header protocol/json.h exports).
-# Reads runtime's TimingSummary (a header) for the timing figures.
-add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/json.cpp)
+# nlohmann's SAX parser, through base/json.h). Reads runtime's telemetry column table for the
+# names a subscription may ask for.
+add_library(armctl_protocol STATIC src/protocol/protocol.cpp)
 armctl_room(armctl_protocol protocol src/protocol)
-target_link_libraries(armctl_protocol PUBLIC armctl_runtime nlohmann_json::nlohmann_json)
+target_link_libraries(armctl_protocol PUBLIC armctl_runtime)
 
 # Analysis of runs: telemetry reading, run metrics, the report's figures and text.
 add_library(armctl_analysis STATIC
   src/analysis/telemetry_read.cpp src/analysis/run_metrics.cpp src/analysis/report_figures.cpp
   src/analysis/report_text.cpp)
 armctl_room(armctl_analysis analysis src/analysis)
-target_link_libraries(armctl_analysis PUBLIC armctl_runtime armctl_protocol)
+target_link_libraries(armctl_analysis PUBLIC armctl_runtime)
 
 # Gain tuning: the gain space, evaluation on the simulated rig, ranking, the YAML fragment and
 # merge. Throws its own TuneError.
@@ -186,7 +189,7 @@ armctl_room(armctl_identification identification src/identification)
 target_link_libraries(armctl_identification PUBLIC armctl_runtime armctl_analysis PRIVATE yaml-cpp)
 
 # Command-line parsing for every program, on CLI11 (UsageError, exit status 2).
-add_library(armctl_cli STATIC src/cli/cli.cpp)
+add_library(armctl_cli STATIC src/cli/cli.cpp src/cli/socket_flags.cpp)
 armctl_room(armctl_cli cli src/cli)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 

@@ -15,7 +15,7 @@
 
 #include "analysis/run_metrics.h"
 #include "analysis/telemetry_read.h"
-#include "protocol/json.h"
+#include "base/json.h"
 
 namespace armctl {
 

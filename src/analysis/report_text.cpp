@@ -9,8 +9,9 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "base/json.h"
 #include "config/output_file.h"
-#include "protocol/json.h"
+#include "runtime/timing_json.h"
 
 namespace armctl {
 

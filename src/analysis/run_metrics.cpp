@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 
+#include "config/schema.h"
 #include "runtime/metrics.h"
 
 namespace armctl {
@@ -28,8 +29,8 @@ std::string infer_controller(const std::vector<TickRecord>& rows) {
     sv = sv || r.xi[0] != 0.0 || r.xi[1] != 0.0 || r.theta[0] != 0.0 || r.theta[1] != 0.0;
     id = id || r.qd[0] != 0.0 || r.qd[1] != 0.0;
   }
-  if (sv && !id) return "synthetic-velocity";
-  if (id && !sv) return "inverse-dynamics";
+  if (sv && !id) return controller_name(ControllerKind::kSyntheticVelocity);
+  if (id && !sv) return controller_name(ControllerKind::kInverseDynamics);
   return sv ? "mixed" : "unknown";
 }
 

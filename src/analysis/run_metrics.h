@@ -12,16 +12,17 @@
 #include <vector>
 
 #include "runtime/histogram.h"
+#include "runtime/metrics.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
 
 struct RunMetricsOptions {
-  double settle_s = 2.0;        // contouring and Cartesian errors count from here [s]
-  double u_limit_V = 10.0;      // |u_i| >= u_limit - 1e-9 counts as saturated [V]
-  double period_s = 0.0;        // T [s]; 0: inferred from the rows (t against tick)
-  bool timing_columns = false;  // the file has wake_latency_us and exec_us (a daemon run)
-  bool tracking_column = true;  // the file has etrack; without it the tracking error is NaN
+  double settle_s = kDefaultSettleS;  // contouring and Cartesian errors count from here [s]
+  double u_limit_V = 10.0;            // |u_i| >= u_limit - 1e-9 counts as saturated [V]
+  double period_s = 0.0;              // T [s]; 0: inferred from the rows (t against tick)
+  bool timing_columns = false;        // the file has wake_latency_us and exec_us (a daemon run)
+  bool tracking_column = true;        // the file has etrack; without it the tracking error is NaN
 };
 
 struct RunMetrics {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -24,6 +25,14 @@ void write_named_file(const std::string& path, const std::string& text, const ch
   if (const std::string e = write_file(path, text); !e.empty()) {
     throw UsageError(std::string(flag) + ": " + e);
   }
+}
+
+std::shared_ptr<const Config> load_config_or_print(const std::string& path) {
+  const ConfigResult r = load_config(path);
+  if (!r.config) {
+    for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
+  }
+  return r.config;
 }
 
 std::shared_ptr<const Config> load_config_or_throw(const std::string& path,
@@ -136,6 +145,15 @@ CLI::Option* text(CLI::App& app, const std::string& name, std::optional<std::str
 
 CLI::Option* flag(CLI::App& app, const std::string& name, bool& out, const std::string& help) {
   return app.add_flag(name, out, help);
+}
+
+unsigned unsigned_argument(const std::string& what, const std::string& text, unsigned long hi) {
+  char* end = nullptr;
+  const unsigned long v = std::strtoul(text.c_str(), &end, 0);
+  if (text.empty() || *end != '\0' || v > hi) {
+    throw UsageError(what + ": expected an integer 0.." + std::to_string(hi) + ", got " + text);
+  }
+  return static_cast<unsigned>(v);
 }
 
 int run(CLI::App& app, const std::vector<std::string>& args, const std::string& program,

@@ -27,6 +27,10 @@ struct Config;
 [[nodiscard]] std::shared_ptr<const Config> load_config_or_throw(
     const std::string& path, const std::string& trajectory_file = "");
 
+// Loads a configuration file for the program's own use: null, with every error of the file on
+// stderr one a line (the program then exits 2), if it does not load.
+[[nodiscard]] std::shared_ptr<const Config> load_config_or_print(const std::string& path);
+
 // A file named on the command line, read whole (a regular file of at most kMaxConfigBytes,
 // config/input_file.h), or a UsageError naming `flag` and why not.
 [[nodiscard]] std::string read_named_file(const std::string& path, const char* flag);
@@ -55,6 +59,10 @@ CLI::Option* integer(CLI::App& app, const std::string& name, std::optional<long 
 // Any text into out (a path, a list the command splits itself).
 CLI::Option* text(CLI::App& app, const std::string& name, std::optional<std::string>& out,
                   const std::string& help, const std::string& type_name = "TEXT");
+// A positional argument parsed after CLI11: an integer 0..hi, decimal or hexadecimal (0x1fff,
+// as codes often are), or a UsageError "WHAT: expected an integer 0..HI, got TEXT".
+[[nodiscard]] unsigned unsigned_argument(const std::string& what, const std::string& text,
+                                         unsigned long hi);
 // A switch.
 CLI::Option* flag(CLI::App& app, const std::string& name, bool& out, const std::string& help);
 

@@ -6,10 +6,9 @@
 #include <string>
 
 #include "base/unique_fd.h"
+#include "cli/socket_flags.h"
 
 namespace armctl {
-
-inline constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 
 // The socket a command talks to: socket, else the socket.path of the configuration file config
 // (a file that does not load is a UsageError), else $ARMCTL_SOCKET, else kDefaultSocket.

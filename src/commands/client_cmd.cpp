@@ -7,9 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "base/json.h"
 #include "cli/cli.h"
+#include "cli/socket_flags.h"
 #include "client/control_socket.h"
-#include "protocol/json.h"
 
 namespace armctl {
 
@@ -202,11 +203,7 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
       cli::flag(*app, "--release", f->release,
                 "after the controlled stop, ramp to 0 V and disable the amplifier (Ready)");
     }
-    cli::text(*app, "--socket", f->socket,
-              "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                  std::string(kDefaultSocket) + ")",
-              "PATH");
-    cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+    cli::socket_flags(*app, f->socket, f->config);
     cli::flag(*app, "--json", f->json, "print the daemon's reply as it came (one JSON object)");
     out.push_back({app, [cmd, f] { return client_command(cmd, *f); }});
   }

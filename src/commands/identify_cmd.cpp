@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "analysis/telemetry_read.h"
+#include "base/json.h"
 #include "config/config.h"
 #include "config/input_file.h"
 #include "identification/excitation.h"
@@ -13,7 +14,7 @@
 #include "identification/regressor.h"
 #include "identification/theta_fragment.h"
 #include "identification/validation.h"
-#include "protocol/json.h"
+#include "runtime/metrics.h"
 
 namespace armctl {
 
@@ -260,7 +261,7 @@ int validate_command(const ValidateFlags& f) {
   if (f.theta) twin = read_fragment(*f.theta, "--theta").theta;
   const Telemetry run = read_runs({*f.run}).front();
   const Validation v =
-      validate_run(*cfg, twin, run, IdentificationOptions{}, f.settle_s.value_or(2.0));
+      validate_run(*cfg, twin, run, IdentificationOptions{}, f.settle_s.value_or(kDefaultSettleS));
   if (f.json) {
     std::puts(json_text(Json{{"voltage_nrmse", {v.voltage_nrmse[0], v.voltage_nrmse[1]}},
                              {"fu_rms_V", {v.fu_rms_V[0], v.fu_rms_V[1]}},

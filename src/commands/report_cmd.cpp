@@ -11,8 +11,9 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "base/json.h"
 #include "cli/cli.h"
-#include "protocol/json.h"
+#include "runtime/metrics.h"
 
 namespace armctl {
 
@@ -43,7 +44,7 @@ ReportOptions report_options(const ReportFlags& f) {
     throw UsageError("--out: expected the report directory (--out DIR)");
   ReportOptions o;
   o.out = *f.out;
-  o.metrics.settle_s = f.settle_s.value_or(2.0);
+  o.metrics.settle_s = f.settle_s.value_or(kDefaultSettleS);
   o.metrics.u_limit_V = f.u_limit_V.value_or(10.0);
   o.metrics.period_s = f.period_s.value_or(0.0);
   o.plots = !f.no_plots;

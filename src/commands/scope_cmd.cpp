@@ -1,18 +1,19 @@
 #include "commands/scope_cmd.h"
 
-#include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <memory>
 #include <thread>
 
+#include "base/stop_signals.h"
+#include "cli/socket_flags.h"
 #include "client/control_socket.h"
 #include "scope/scope_frames.h"
 #include "scope/scope_link.h"
@@ -69,21 +70,15 @@ std::optional<std::string> gains_dir(const ScopeFlags& f) {
 // and taken here, where stopping is safe.
 class StopOnSignal {
  public:
-  explicit StopOnSignal(scope::ScopeServer& server) {
-    sigemptyset(&signals_);
-    sigaddset(&signals_, SIGINT);
-    sigaddset(&signals_, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &signals_, nullptr);
-    thread_ = std::thread([this, &server] {
-      const timespec poll{0, 200'000'000};
-      while (!done_.load()) {
-        if (sigtimedwait(&signals_, nullptr, &poll) > 0) {
-          server.stop();
-          return;
-        }
-      }
-    });
-  }
+  explicit StopOnSignal(scope::ScopeServer& server)
+      : thread_([this, &server] {
+          while (!done_.load()) {
+            if (signals_.wait(std::chrono::milliseconds(200)) != 0) {
+              server.stop();
+              return;
+            }
+          }
+        }) {}
   ~StopOnSignal() {
     done_ = true;
     thread_.join();
@@ -92,7 +87,7 @@ class StopOnSignal {
   StopOnSignal& operator=(const StopOnSignal&) = delete;
 
  private:
-  sigset_t signals_{};
+  StopSignals signals_{StopSignals::AtEnd::kKeepBlocked};
   std::atomic<bool> done_{false};
   std::thread thread_;
 };
@@ -151,11 +146,7 @@ cli::Command add_scope_command(CLI::App& parent) {
       "scope",
       "A live web page of the arm (tip path, errors, voltages, timing, state, gains) with "
       "start/stop and a gains editor; prints its URL with the control token");
-  cli::text(*app, "--socket", f->socket,
-            "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                std::string(kDefaultSocket) + ")",
-            "PATH");
-  cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+  cli::socket_flags(*app, f->socket, f->config);
   cli::text(*app, "--listen", f->listen,
             "the page's address (default 127.0.0.1:8080; port 0: any free port; a non-loopback "
             "address is warned about)",

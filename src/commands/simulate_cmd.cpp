@@ -8,8 +8,9 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "base/json.h"
 #include "cli/cli.h"
-#include "protocol/json.h"
+#include "config/schema.h"
 #include "runtime/offline_sim.h"
 
 namespace armctl {
@@ -45,7 +46,7 @@ struct RunLengthFlags {
   [[nodiscard]] SimulationOptions options() const {
     SimulationOptions opt;
     opt.duration_s = duration_s.value_or(10.0);
-    opt.settle_s = settle_s.value_or(2.0);
+    opt.settle_s = settle_s.value_or(kDefaultSettleS);
     check_settle(settle_s.has_value(), opt);
     return opt;
   }
@@ -90,7 +91,7 @@ int simulate(const SimulateFlags& f) {
     cfg.run.approach = *f.approach == "smooth" ? ApproachMode::kSmooth : ApproachMode::kNone;
   }
   if (f.controller && !parse_controller_kind(f.controller->c_str(), cfg.controller.type)) {
-    throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
+    throw UsageError("--controller: expected " + controller_names(" or ") + ", got '" +
                      *f.controller + "'");
   }
   if (f.counts_per_rev) cfg.plant.counts_per_rev = static_cast<int>(*f.counts_per_rev);
@@ -241,8 +242,8 @@ cli::Command add_simulate_command(CLI::App& parent) {
       "Runs the configured loop offline on the simulated plant and prints the "
       "contouring error (exit status 1 if it faults or the start is refused)");
   cli::text(*app, "--config", f->config, "the configuration file", "FILE")->required();
-  cli::text(*app, "--controller", f->controller,
-            "synthetic-velocity | inverse-dynamics (default: the file's)", "NAME");
+  cli::text(*app, "--controller", f->controller, controller_names(" | ") + " (default: the file's)",
+            "NAME");
   cli::text(*app, "--trajectory", f->trajectory,
             "run the trajectory: section of this file instead (as armctl start --trajectory)",
             "FILE");

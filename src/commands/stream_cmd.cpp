@@ -2,7 +2,6 @@
 
 #include <netdb.h>
 #include <poll.h>
-#include <sys/signalfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -16,9 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "base/json.h"
+#include "base/stop_signals.h"
+#include "cli/socket_flags.h"
 #include "client/control_socket.h"
 #include "commands/stream_datagram.h"
-#include "protocol/json.h"
 
 namespace armctl {
 
@@ -98,36 +99,6 @@ class UdpSender {
   int last_error_ = 0;
 };
 
-// SIGINT and SIGTERM as a readable descriptor, so that one poll waits for them and the socket;
-// the signals are blocked while it lives, so they end the stream instead of the process.
-class StopSignals {
- public:
-  StopSignals() {
-    sigemptyset(&set_);
-    sigaddset(&set_, SIGINT);
-    sigaddset(&set_, SIGTERM);
-    sigprocmask(SIG_BLOCK, &set_, &old_);
-    fd_ = UniqueFd(signalfd(-1, &set_, SFD_CLOEXEC | SFD_NONBLOCK));
-    if (fd_.get() < 0) throw std::runtime_error(std::string("signalfd: ") + std::strerror(errno));
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-  ~StopSignals() { sigprocmask(SIG_SETMASK, &old_, nullptr); }
-  [[nodiscard]] int fd() const { return fd_.get(); }
-  // The name of the signal taken, or nullopt if none was pending.
-  std::optional<std::string> take() {
-    signalfd_siginfo info{};
-    if (read(fd_.get(), &info, sizeof info) != static_cast<ssize_t>(sizeof info)) {
-      return std::nullopt;
-    }
-    return info.ssi_signo == SIGINT ? "SIGINT" : "SIGTERM";
-  }
-
- private:
-  sigset_t set_{}, old_{};
-  UniqueFd fd_;
-};
-
 struct Counts {
   long long frames = 0, frames_sent = 0, events = 0, events_sent = 0, unsendable = 0;
   long long daemon_dropped = 0;  // the last frame's `dropped`: the daemon counts it so far
@@ -152,6 +123,8 @@ class StreamSession {
 
   StreamFlags flags_;
   std::optional<UdpSender> udp_;
+  // SIGINT and SIGTERM end the stream instead of the process: one poll waits for them and the
+  // socket.
   StopSignals signals_;
   std::string buffer_;
   bool subscribed_ = false;
@@ -184,8 +157,8 @@ StreamSession::Step StreamSession::wait_and_read(int socket_fd, const std::strin
     throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
   }
   if (fds[1].revents & POLLIN) {
-    if (auto name = signals_.take()) {
-      end_reason_ = *name;
+    if (const int signal_taken = signals_.take()) {
+      end_reason_ = signal_taken == SIGINT ? "SIGINT" : "SIGTERM";
       return Step::kEnd;
     }
   }
@@ -351,11 +324,7 @@ cli::Command add_stream_command(CLI::App& parent) {
       "stream",
       "Subscribes to the daemon's telemetry stream: prints its lines (one JSON object each), or "
       "with --udp sends each frame and event to PlotJuggler's UDP Server as one JSON datagram");
-  cli::text(*app, "--socket", f->socket,
-            "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                std::string(kDefaultSocket) + ")",
-            "PATH");
-  cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+  cli::socket_flags(*app, f->socket, f->config);
   cli::text(*app, "--udp", f->udp,
             "send datagrams to this IPv4 address or host name and port (PlotJuggler: 9870) "
             "instead of printing",

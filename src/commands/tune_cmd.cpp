@@ -9,10 +9,12 @@
 #include <string>
 #include <thread>
 
+#include "base/json.h"
 #include "cli/cli.h"
 #include "config/input_file.h"
+#include "config/schema.h"
 #include "identification/theta_fragment.h"
-#include "protocol/json.h"
+#include "runtime/metrics.h"
 #include "tuning/evaluation.h"
 #include "tuning/gain_space.h"
 #include "tuning/gains_yaml.h"
@@ -133,7 +135,7 @@ TunePlan plan_search(const TuneFlags& f) {
   TunePlan p;
   p.base = *load_config_or_throw(*f.config);
   if (f.controller && !parse_controller_kind(f.controller->c_str(), p.base.controller.type)) {
-    throw UsageError("--controller: expected synthetic-velocity or inverse-dynamics, got '" +
+    throw UsageError("--controller: expected " + controller_names(" or ") + ", got '" +
                      *f.controller + "'");
   }
   p.kind = p.base.controller.type;
@@ -147,7 +149,7 @@ TunePlan plan_search(const TuneFlags& f) {
     p.points = grid_points(p.space);
   }
   p.opt.sim.duration_s = f.duration_s.value_or(10.0);
-  p.opt.sim.settle_s = f.settle_s.value_or(2.0);
+  p.opt.sim.settle_s = f.settle_s.value_or(kDefaultSettleS);
   if (p.opt.sim.settle_s >= p.opt.sim.duration_s) {
     throw UsageError("--settle: expected less than --duration");
   }
@@ -369,8 +371,8 @@ cli::Command add_tune_command(CLI::App& parent) {
       "Searches gains offline on the simulated plant (a grid or a Latin hypercube), "
       "ranked by the worst contouring error over plants with theta mismatch");
   cli::text(*app, "--config", f->config, "the configuration file", "FILE");
-  cli::text(*app, "--controller", f->controller,
-            "synthetic-velocity | inverse-dynamics (default: the file's)", "NAME");
+  cli::text(*app, "--controller", f->controller, controller_names(" | ") + " (default: the file's)",
+            "NAME");
   cli::text(*app, "--grid", f->grid, "the gains to search, e.g. \"Ko=4:16:4,Ki=2:16:4\"", "SPEC");
   cli::integer(*app, "--samples", f->samples,
                "a Latin hypercube of N sets within the grid's bounds instead of the grid", 1,

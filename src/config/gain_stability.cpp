@@ -215,21 +215,22 @@ GainRefusal unstable_gains(const Config& c, const ControllerConfig& baseline) {
     return inverse_dynamics_spectral_radius(g, t) < 1.0;
   };
   if (GainRefusal r = gain_stability_detail::first_unstable(
-          "synthetic_velocity", c.controller.synthetic_velocity, baseline.synthetic_velocity, t,
-          sv_stable))
+          gain_section(ControllerKind::kSyntheticVelocity), c.controller.synthetic_velocity,
+          baseline.synthetic_velocity, t, sv_stable))
     return r;
-  return gain_stability_detail::first_unstable("inverse_dynamics", c.controller.inverse_dynamics,
+  return gain_stability_detail::first_unstable(gain_section(ControllerKind::kInverseDynamics),
+                                               c.controller.inverse_dynamics,
                                                baseline.inverse_dynamics, t, id_stable);
 }
 
 std::string gain_step_refusal(const Config& running, const Config& next) {
   const double factor = running.limits.max_gain_step_factor;
   if (running.controller.type == ControllerKind::kSyntheticVelocity) {
-    return gain_stability_detail::first_big_step("synthetic_velocity",
+    return gain_stability_detail::first_big_step(gain_section(ControllerKind::kSyntheticVelocity),
                                                  running.controller.synthetic_velocity,
                                                  next.controller.synthetic_velocity, factor);
   }
-  return gain_stability_detail::first_big_step("inverse_dynamics",
+  return gain_stability_detail::first_big_step(gain_section(ControllerKind::kInverseDynamics),
                                                running.controller.inverse_dynamics,
                                                next.controller.inverse_dynamics, factor);
 }

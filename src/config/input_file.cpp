@@ -50,7 +50,7 @@ void InputFile::open_on_behalf(const std::string& path, const char* what,
   const std::string name = printable(path);
   const OpenedAs o = open_as(path, reader);
   if (o.fd >= 0) {
-    fd_ = o.fd;
+    fd_.reset(o.fd);
     size_ = static_cast<std::uint64_t>(o.st.st_size);
   } else if (o.error == EACCES) {
     error_ = name + ": " + reader.who + " may not read this file; nothing was read";
@@ -75,31 +75,20 @@ void InputFile::open_as_this_process(const std::string& path, const char* what) 
     error_ = name + ": " + what + " is " + file_kind(before.st_mode) + ", not a regular file";
     return;
   }
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0) {
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY));
+  if (!fd.valid()) {
     error_ = name + ": cannot open " + what + ": " + std::strerror(errno);
     return;
   }
   struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_dev != before.st_dev ||
+  if (::fstat(fd.get(), &st) != 0 || !S_ISREG(st.st_mode) || st.st_dev != before.st_dev ||
       st.st_ino != before.st_ino) {
     error_ = name + ": " + what + " changed while it was opened (now " + file_kind(st.st_mode) +
              "); refused";
-    ::close(fd);
     return;
   }
-  fd_ = fd;
+  fd_ = std::move(fd);
   size_ = static_cast<std::uint64_t>(st.st_size);
-}
-
-InputFile::~InputFile() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-int InputFile::release() noexcept {
-  const int fd = fd_;
-  fd_ = -1;
-  return fd;
 }
 
 std::optional<std::string> read_input_file(const std::string& path, std::size_t max_bytes,

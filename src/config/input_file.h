@@ -12,6 +12,8 @@
 #include <optional>
 #include <string>
 
+#include "base/unique_fd.h"
+
 namespace armctl {
 
 struct ReaderIdentity;
@@ -26,22 +28,21 @@ struct ReaderIdentity;
 class InputFile {
  public:
   InputFile(const std::string& path, const char* what);
-  ~InputFile();
   InputFile(const InputFile&) = delete;
   InputFile& operator=(const InputFile&) = delete;
 
-  [[nodiscard]] bool ok() const noexcept { return fd_ >= 0; }
-  [[nodiscard]] int fd() const noexcept { return fd_; }
+  [[nodiscard]] bool ok() const noexcept { return fd_.valid(); }
+  [[nodiscard]] int fd() const noexcept { return fd_.get(); }
   [[nodiscard]] const std::string& error() const noexcept { return error_; }
   [[nodiscard]] std::uint64_t size() const noexcept { return size_; }  // at open
   // Releases the descriptor to the caller (who then closes it).
-  int release() noexcept;
+  int release() noexcept { return fd_.release(); }
 
  private:
   void open_on_behalf(const std::string& path, const char* what, const ReaderIdentity& reader);
   void open_as_this_process(const std::string& path, const char* what);
 
-  int fd_ = -1;
+  UniqueFd fd_;
   std::uint64_t size_ = 0;
   std::string error_;
 };

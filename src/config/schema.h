@@ -116,6 +116,24 @@ inline constexpr Word<ControllerKind> kControllerWords[] = {
     {"synthetic-velocity", ControllerKind::kSyntheticVelocity},
     {"inverse-dynamics", ControllerKind::kInverseDynamics}};
 
+// A controller's name as controller.type spells it ("synthetic-velocity").
+[[nodiscard]] constexpr const char* controller_name(ControllerKind kind) {
+  for (const auto& w : kControllerWords) {
+    if (w.value == kind) return w.word;
+  }
+  return "unknown";
+}
+// The section of controller: that holds a controller's gains ("synthetic_velocity").
+[[nodiscard]] constexpr const char* gain_section(ControllerKind kind) {
+  return kind == ControllerKind::kSyntheticVelocity ? "synthetic_velocity" : "inverse_dynamics";
+}
+// Every controller's name, `between` each two ("synthetic-velocity or inverse-dynamics").
+[[nodiscard]] inline std::string controller_names(const std::string& between) {
+  std::string out;
+  for (const auto& w : kControllerWords) out += (out.empty() ? "" : between) + w.word;
+  return out;
+}
+
 template <>
 struct Schema<LoopConfig> {
   template <class V>
@@ -303,8 +321,8 @@ struct Schema<ControllerConfig> {
     using S = ControllerConfig;
     v.choice(&S::type, {"type", nullptr, "", Reload::kReady},
              std::span<const Word<ControllerKind>>(kControllerWords));
-    v.section(&S::synthetic_velocity, "synthetic_velocity");
-    v.section(&S::inverse_dynamics, "inverse_dynamics");
+    v.section(&S::synthetic_velocity, gain_section(ControllerKind::kSyntheticVelocity));
+    v.section(&S::inverse_dynamics, gain_section(ControllerKind::kInverseDynamics));
   }
 };
 

@@ -50,9 +50,11 @@ std::string socket_address(const std::string& path, const std::string& name, soc
 
 // One daemon per socket: the lock is held for the process's life (the file stays; removing
 // a lock file that another process may be opening would let two daemons hold "the" lock).
-// lock_fd: the lock file, open even when it fails (the caller closes it). "" or the refusal.
-std::string take_lock(const std::string& lock_path, const std::string& name, int& lock_fd) {
-  lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
+// lock: the lock file, open even when it fails (the caller closes it). "" or the refusal.
+std::string take_lock(const std::string& lock_path, const std::string& name, UniqueFd& lock) {
+  lock.reset(
+      ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600));
+  const int lock_fd = lock.get();
   struct stat lst {};
   if (lock_fd < 0 || fstat(lock_fd, &lst) != 0 || !S_ISREG(lst.st_mode)) {
     return name + ": cannot use the lock file " + printable(lock_path) + ": " +
@@ -145,27 +147,24 @@ bool ControlServer::open(const SocketConfig& s, std::string& error) {
   };
   if (failed(take_lock(s.path + ".lock", name, lock_fd_))) return false;
   if (failed(clear_stale_socket(s.path, name, addr))) return false;
-  listen_fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (listen_fd_ < 0 && failed(name + ": socket: " + errno_text(errno))) return false;
-  if (failed(bind_private(listen_fd_, addr, name))) return false;
+  listen_fd_.reset(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0));
+  if (!listen_fd_.valid() && failed(name + ": socket: " + errno_text(errno))) return false;
+  if (failed(bind_private(listen_fd_.get(), addr, name))) return false;
   // The file this server made, so that close() removes that one and no other.
   if (struct stat st{}; lstat(s.path.c_str(), &st) == 0) {
     socket_dev_ = st.st_dev;
     socket_ino_ = st.st_ino;
   }
   if (failed(set_group_and_mode(s, name))) return false;
-  if (listen(listen_fd_, 64) != 0 && failed(name + ": listen: " + errno_text(errno))) return false;
+  if (listen(listen_fd_.get(), 64) != 0 && failed(name + ": listen: " + errno_text(errno)))
+    return false;
   return true;
 }
 
 void ControlServer::close() {
-  for (Client& c : clients_) {
-    if (c.fd >= 0) ::close(c.fd);
-  }
   clients_.clear();
-  if (listen_fd_ >= 0) {
-    ::close(listen_fd_);
-    listen_fd_ = -1;
+  if (listen_fd_.valid()) {
+    listen_fd_.reset();
     // Only the file this server made: a second daemon's socket at the same path is not ours.
     struct stat st {};
     if (lstat(path_.c_str(), &st) == 0 && S_ISSOCK(st.st_mode) && st.st_dev == socket_dev_ &&
@@ -173,40 +172,36 @@ void ControlServer::close() {
       unlink(path_.c_str());
     }
   }
-  if (lock_fd_ >= 0) {
-    ::close(lock_fd_);
-    lock_fd_ = -1;
-  }
+  lock_fd_.reset();
 }
 
 bool ControlServer::wants_input(const Client& c) const noexcept {
-  return c.fd >= 0 && !c.peer_done && c.queued.size() < limits_.max_queued_requests &&
+  return c.fd.valid() && !c.peer_done && c.queued.size() < limits_.max_queued_requests &&
          c.out.size() < limits_.max_pending_output / 2;
 }
 
 void ControlServer::add_pollfds(std::vector<pollfd>& fds) const {
-  fds.push_back({listen_fd_, POLLIN, 0});
+  fds.push_back({listen_fd_.get(), POLLIN, 0});
   for (const Client& c : clients_) {
     const short events =
         static_cast<short>((wants_input(c) ? POLLIN : 0) | (c.out.empty() ? 0 : POLLOUT));
-    fds.push_back({c.fd, events, 0});
+    fds.push_back({c.fd.get(), events, 0});
   }
 }
 
 bool ControlServer::has_queued_work() const noexcept {
   return std::any_of(clients_.begin(), clients_.end(), [this](const Client& c) {
-    return c.fd >= 0 && !c.queued.empty() && c.out.size() < limits_.max_pending_output;
+    return c.fd.valid() && !c.queued.empty() && c.out.size() < limits_.max_pending_output;
   });
 }
 
 void ControlServer::drop(Client& c, const std::string& why) {
-  if (c.fd < 0) return;
+  if (!c.fd.valid()) return;
   if (!why.empty()) {
     const std::string msg = error_response(why) + "\n";
-    (void)send(c.fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    (void)send(c.fd.get(), msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
   }
-  ::close(c.fd);
-  c.fd = -1;
+  c.fd.reset();
   ++dropped_;
 }
 
@@ -216,7 +211,7 @@ void ControlServer::read_from(Client& c, Clock::time_point now) {
   // A few reads at most, and none once enough is queued: the rest stays in the kernel's
   // buffer, and the sender blocks there, not us.
   for (int reads = 0; reads < 4 && wants_input(c); ++reads) {
-    const ssize_t n = recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
+    const ssize_t n = recv(c.fd.get(), buf, sizeof buf, MSG_DONTWAIT);
     if (n > 0) {
       const bool had_partial = c.framer.pending_bytes() > 0;
       items.clear();
@@ -244,10 +239,10 @@ void ControlServer::accept_clients(Clock::time_point now) {
   for (int accepted = 0; accepted < 64; ++accepted) {
     // Null address and length: the peer's address is not wanted (accept(2) allows this).
     // cppcheck-suppress nullPointer
-    const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    const int fd = accept4(listen_fd_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
     if (fd < 0) return;
     Client c;
-    c.fd = fd;
+    c.fd.reset(fd);
     c.last_input = now;
     c.output_since = now;
     ucred cred{};
@@ -274,7 +269,7 @@ void ControlServer::accept_clients(Clock::time_point now) {
 }
 
 bool ControlServer::try_hand_over(Client& c, const Request& r, const HandOver& hand_over) {
-  const std::string refusal = hand_over ? hand_over(c.fd, c.peer, r, c.out)
+  const std::string refusal = hand_over ? hand_over(c.fd.get(), c.peer, r, c.out)
                                         : std::string("subscribe is not served on this socket");
   if (!refusal.empty()) {
     c.out += error_response(refusal) + "\n";
@@ -284,7 +279,7 @@ bool ControlServer::try_hand_over(Client& c, const Request& r, const HandOver& h
   spdlog::info("control socket: a telemetry stream for PID {}", c.peer.pid);
   // The descriptor is the stream's now: forgotten here, not closed; what the client pipelined
   // after its subscribe is never answered (the connection carries the stream only).
-  c.fd = -1;
+  (void)c.fd.release();
   c.queued.clear();
   ++handed_over_;
   return true;
@@ -299,7 +294,7 @@ void ControlServer::answer(const Handler& handle, const HandOver& hand_over) {
     for (std::size_t j = 0; j < n; ++j) {
       const std::size_t idx = (next_turn_ + j) % n;
       Client& c = clients_[idx];
-      if (c.fd < 0 || c.queued.empty() || c.out.size() >= limits_.max_pending_output) continue;
+      if (!c.fd.valid() || c.queued.empty() || c.out.size() >= limits_.max_pending_output) continue;
       const RequestFramer::Item item = std::move(c.queued.front());
       c.queued.pop_front();
       any = true;
@@ -327,11 +322,11 @@ void ControlServer::answer(const Handler& handle, const HandOver& hand_over) {
 }
 
 void ControlServer::write_to(Client& c, Clock::time_point now) {
-  if (c.fd < 0 || c.out.empty()) {
+  if (!c.fd.valid() || c.out.empty()) {
     c.output_since = now;
     return;
   }
-  const ssize_t n = send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  const ssize_t n = send(c.fd.get(), c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
   if (n > 0) {
     c.out.erase(0, static_cast<std::size_t>(n));
     c.output_since = now;
@@ -343,7 +338,7 @@ void ControlServer::write_to(Client& c, Clock::time_point now) {
 }
 
 void ControlServer::expire(Client& c, Clock::time_point now) {
-  if (c.fd < 0) return;
+  if (!c.fd.valid()) return;
   if (c.partial_since != Clock::time_point{} && now - c.partial_since > limits_.partial_deadline) {
     spdlog::warn("control socket: a request unfinished after {} ms; closing (PID {})",
                  limits_.partial_deadline.count(), c.peer.pid);
@@ -356,8 +351,7 @@ void ControlServer::expire(Client& c, Clock::time_point now) {
   } else if (c.queued.empty() && c.out.empty() && now - c.last_input > limits_.idle_timeout) {
     drop(c, "idle for " + std::to_string(limits_.idle_timeout.count()) + " ms; closing");
   } else if (c.peer_done && c.queued.empty() && c.out.empty()) {
-    ::close(c.fd);
-    c.fd = -1;
+    c.fd.reset();
   }
 }
 
@@ -378,7 +372,7 @@ void ControlServer::service(const std::vector<pollfd>& fds, std::size_t first,
     write_to(c, now);
     expire(c, now);
   }
-  std::erase_if(clients_, [](const Client& c) { return c.fd < 0; });
+  std::erase_if(clients_, [](const Client& c) { return !c.fd.valid(); });
   if (!clients_.empty()) {
     next_turn_ %= clients_.size();
   } else {

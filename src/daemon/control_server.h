@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "base/unique_fd.h"
 #include "config/config.h"
 #include "protocol/protocol.h"
 
@@ -87,7 +88,7 @@ class ControlServer {
 
  private:
   struct Client {
-    int fd = -1;
+    UniqueFd fd;
     PeerCredentials peer;
     RequestFramer framer;
     std::deque<RequestFramer::Item> queued;
@@ -109,8 +110,8 @@ class ControlServer {
   [[nodiscard]] bool wants_input(const Client& c) const noexcept;
 
   ControlServerLimits limits_;
-  int listen_fd_ = -1;
-  int lock_fd_ = -1;
+  UniqueFd listen_fd_;
+  UniqueFd lock_fd_;
   std::string path_;
   dev_t socket_dev_ = 0;
   ino_t socket_ino_ = 0;

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/json.h"
 #include "base/unique_fd.h"
 #include "config/config.h"
 #include "config/input_file.h"
@@ -34,7 +35,6 @@
 #include "daemon/run_text.h"
 #include "daemon/signals.h"
 #include "daemon/status.h"
-#include "protocol/json.h"
 #include "protocol/protocol.h"
 #include "runtime/control_core.h"
 #include "runtime/cpu_sets.h"
@@ -209,7 +209,7 @@ int Daemon::set_up_io() {
     const TelemetryFiles files{static_cast<std::uint64_t>(cfg.telemetry.max_mb) << 20,
                                cfg.telemetry.keep};
     writer_ = std::make_unique<TelemetryWriter>(*telemetry_ring_, telemetry_path_,
-                                                cfg.telemetry.decimation, kSettleS, files);
+                                                cfg.telemetry.decimation, kDefaultSettleS, files);
   } catch (const std::exception& e) {
     spdlog::error("telemetry.path: {}", e.what());
     spdlog::shutdown();
@@ -351,7 +351,7 @@ int Daemon::finish(int exit_code) {
   }
   ExitFigures f = exit_figures(*core_, *loop_, *writer_);
   f.uptime_s = elapsed_s(started_);
-  f.settle_s = kSettleS;
+  f.settle_s = kDefaultSettleS;
   f.loop_allocations = loop_thread_.allocations();
   f.loop_page_faults = loop_thread_.final_page_faults();
   std::fputs(exit_summary_text(f).c_str(), stdout);

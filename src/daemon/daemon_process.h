@@ -36,8 +36,6 @@ inline constexpr std::size_t kEventCapacity = 256;
 inline constexpr std::size_t kStreamFeedCapacity = 1u << 13;
 inline constexpr std::size_t kHeapPrefault = 64u << 20;
 inline constexpr std::size_t kStackPrefault = 256u << 10;
-inline constexpr double kSettleS =
-    2.0;  // contouring statistics skip the first 2 s, as simulate does
 
 inline double elapsed_s(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();

@@ -8,12 +8,12 @@
 #include <optional>
 #include <thread>
 
+#include "base/json.h"
 #include "config/input_file.h"
 #include "daemon/commands.h"
 #include "daemon/daemon_process.h"
 #include "daemon/peer_access.h"
 #include "daemon/status.h"
-#include "protocol/json.h"
 
 namespace armctl::daemon_detail {
 
@@ -32,7 +32,7 @@ std::string Daemon::status_json() {
   v.hal = hal_->name();
   v.config = &config_.active();
   v.started_config_file = opts_.config_path;
-  v.settle_s = kSettleS;
+  v.settle_s = kDefaultSettleS;
   v.stream = stream_->stats();
   v.stream_feed_dropped = writer_->tap_dropped();
   return armctl::status_json(v);

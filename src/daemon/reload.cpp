@@ -4,10 +4,10 @@
 
 #include <cstdio>
 
+#include "base/json.h"
 #include "config/gain_stability.h"
 #include "config/schema.h"
 #include "daemon/daemon_files.h"
-#include "protocol/json.h"
 #include "protocol/protocol.h"
 
 namespace armctl {

@@ -1,7 +1,8 @@
 #include "daemon/status.h"
 
+#include "base/json.h"
 #include "config/schema.h"
-#include "protocol/json.h"
+#include "runtime/timing_json.h"
 
 namespace armctl {
 

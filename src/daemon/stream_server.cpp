@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <type_traits>
 
-#include "protocol/json.h"
+#include "base/json.h"
 #include "runtime/telemetry_columns.h"
 
 namespace armctl {

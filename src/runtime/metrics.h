@@ -13,9 +13,13 @@
 
 namespace armctl {
 
+// The start of a run the figures leave out by default (its transient) [s]: simulate, compare,
+// tune, report, identify validate and the daemon all count from here.
+inline constexpr double kDefaultSettleS = 2.0;
+
 class ContourStats {
  public:
-  explicit ContourStats(double settle_s = 2.0) noexcept : settle_s_(settle_s) {}
+  explicit ContourStats(double settle_s = kDefaultSettleS) noexcept : settle_s_(settle_s) {}
   void add(const TickRecord& r) noexcept {
     if (r.state != LoopState::kRunning || r.t_s < settle_s_) return;
     ec_min_ = std::min(ec_min_, r.ec_m);

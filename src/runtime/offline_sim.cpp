@@ -21,15 +21,15 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
   if (!opt.telemetry_path.empty()) {
     // Opened without blocking (a FIFO with no reader is refused at once, a non-telemetry file
     // is not overwritten); then written blocking: offline, a slow reader only slows the run.
-    const TelemetrySink sink = open_telemetry_sink(opt.telemetry_path);
-    if (sink.fd < 0) throw std::runtime_error(sink.error);
-    (void)::fcntl(sink.fd, F_SETFL, ::fcntl(sink.fd, F_GETFL) & ~O_NONBLOCK);
-    csv.reset(fdopen(sink.fd, "w"));
+    TelemetrySink sink = open_telemetry_sink(opt.telemetry_path);
+    if (!sink.fd.valid()) throw std::runtime_error(sink.error);
+    (void)::fcntl(sink.fd.get(), F_SETFL, ::fcntl(sink.fd.get(), F_GETFL) & ~O_NONBLOCK);
+    csv.reset(fdopen(sink.fd.get(), "w"));
     if (!csv) {
-      ::close(sink.fd);
       throw std::runtime_error(opt.telemetry_path +
                                ": cannot write telemetry: " + std::strerror(errno));
     }
+    (void)sink.fd.release();  // csv closes it now
     write_csv_header(csv.get(), false);
   }
   SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));

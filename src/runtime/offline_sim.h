@@ -7,13 +7,14 @@
 
 #include "config/config.h"
 #include "hal/sim/sim_plant.h"
+#include "runtime/metrics.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
 
 struct SimulationOptions {
   double duration_s = 10.0;
-  double settle_s = 2.0;
+  double settle_s = kDefaultSettleS;
   std::string telemetry_path;   // empty: none
   bool exact_velocity = false;  // inverse dynamics with the plant's exact qdot (a study)
 };

@@ -139,8 +139,8 @@ TelemetrySink open_telemetry_sink(const std::string& path) {
   // O_NONBLOCK always: a FIFO without a reader fails at once (ENXIO) instead of waiting.
   const int flags =
       O_WRONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY | O_NOFOLLOW | (stream ? 0 : O_CREAT | O_EXCL);
-  sink.fd = ::open(path.c_str(), flags, 0644);
-  if (sink.fd < 0) {
+  sink.fd.reset(::open(path.c_str(), flags, 0644));
+  if (!sink.fd.valid()) {
     sink.error = errno == ENXIO ? path +
                                       ": telemetry path is a FIFO with no reader (start the "
                                       "reader first)"
@@ -148,10 +148,10 @@ TelemetrySink open_telemetry_sink(const std::string& path) {
     return sink;
   }
   struct stat opened {};
-  sink.regular = ::fstat(sink.fd, &opened) == 0 && S_ISREG(opened.st_mode);
+  sink.regular = ::fstat(sink.fd.get(), &opened) == 0 && S_ISREG(opened.st_mode);
   if (sink.regular) {
     // A regular file never blocks: blocking writes, so that stdio sees no EAGAIN.
-    (void)::fcntl(sink.fd, F_SETFL, ::fcntl(sink.fd, F_GETFL) & ~O_NONBLOCK);
+    (void)::fcntl(sink.fd.get(), F_SETFL, ::fcntl(sink.fd.get(), F_GETFL) & ~O_NONBLOCK);
   }
   return sink;
 }

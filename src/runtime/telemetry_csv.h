@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 
+#include "base/unique_fd.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
@@ -30,7 +31,7 @@ void write_csv_row(std::FILE* f, const TickRecord& r, bool with_timing);
 // telemetry (its first line is not our header: a config file given by mistake) is refused,
 // never overwritten.
 struct TelemetrySink {
-  int fd = -1;           // -1: see error
+  UniqueFd fd;           // invalid: see error
   bool regular = false;  // a regular file (rotated, cut back on failure); else a stream
   std::string error;     // "PATH: ...", naming what was wrong
 };

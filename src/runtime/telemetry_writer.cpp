@@ -49,7 +49,7 @@ TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& 
 
 bool TelemetryWriter::open_file(std::string& error) {
   TelemetrySink sink = open_telemetry_sink(path_);
-  if (sink.fd < 0) {
+  if (!sink.fd.valid()) {
     error = sink.error;
     return false;
   }
@@ -60,16 +60,16 @@ bool TelemetryWriter::open_file(std::string& error) {
     // all; a full pipe drops the row (counted) rather than block the writer.
     // The header goes with the first drain, so that a failing device (/dev/full) shows as a
     // failed write, as a full disk does, not as a failed start.
-    stream_fd_ = sink.fd;
+    stream_fd_ = std::move(sink.fd);
     stream_header_pending_ = true;
     return true;
   }
-  file_ = fdopen(sink.fd, "w");
+  file_ = fdopen(sink.fd.get(), "w");
   if (!file_) {
     error = path_ + ": cannot write telemetry: " + std::strerror(errno);
-    ::close(sink.fd);
     return false;
   }
+  (void)sink.fd.release();  // file_ closes it now
   // Our own buffer: glibc ignores setvbuf's size without one (it takes st_blksize, 4 KiB).
   if (!buffer_) buffer_ = std::make_unique<char[]>(kBufferBytes);
   std::setvbuf(file_, buffer_.get(), _IOFBF, kBufferBytes);
@@ -80,7 +80,7 @@ bool TelemetryWriter::open_file(std::string& error) {
 }
 
 bool TelemetryWriter::write_stream(const char* data, std::size_t len, bool is_row) {
-  const ssize_t n = ::write(stream_fd_, data, len);
+  const ssize_t n = ::write(stream_fd_.get(), data, len);
   if (n == static_cast<ssize_t>(len)) return true;
   if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
     if (is_row) sink_dropped_.fetch_add(1, std::memory_order_relaxed);  // the reader is behind
@@ -88,8 +88,7 @@ bool TelemetryWriter::write_stream(const char* data, std::size_t len, bool is_ro
   }
   // The reader went away (EPIPE), or an error: writing stops, as for a file.
   error_errno_.store(n < 0 ? errno : EIO, std::memory_order_release);
-  ::close(stream_fd_);
-  stream_fd_ = -1;
+  stream_fd_.reset();
   return false;
 }
 
@@ -163,7 +162,7 @@ void TelemetryWriter::start() {
 
 void TelemetryWriter::drain() {
   std::uint64_t unflushed_rows = 0;
-  if (stream_fd_ >= 0 && stream_header_pending_) {
+  if (stream_fd_.valid() && stream_header_pending_) {
     char header[kCsvRowMaxBytes];
     std::FILE* mem = fmemopen(header, sizeof header, "w");
     if (mem != nullptr) {
@@ -190,7 +189,7 @@ void TelemetryWriter::drain() {
       if (fault_latched) write_black_box(r.tick);
     }
     const bool wanted = event || r.tick % static_cast<std::uint64_t>(decimation_) == 0;
-    if (stream_fd_ >= 0 && wanted) {
+    if (stream_fd_.valid() && wanted) {
       char row[kCsvRowMaxBytes];
       const std::size_t len = format_csv_row(row, r, true);
       if (write_stream(row, len, true)) rows_.fetch_add(1, std::memory_order_release);
@@ -276,10 +275,7 @@ void TelemetryWriter::stop() {
     std::fclose(file_);  // drain() flushed and checked every row
     file_ = nullptr;
   }
-  if (stream_fd_ >= 0) {
-    ::close(stream_fd_);
-    stream_fd_ = -1;
-  }
+  stream_fd_.reset();
   // Drained for the last time: the tap (and its flag, another object's) is never touched
   // again, not even by the destructor's stop().
   tap_ = nullptr;

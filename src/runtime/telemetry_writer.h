@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/unique_fd.h"
 #include "runtime/metrics.h"
 #include "runtime/spsc_ring.h"
 #include "runtime/tick_record.h"
@@ -127,7 +128,7 @@ class TelemetryWriter {
   int decimation_;
   std::unique_ptr<char[]> buffer_;  // the stdio buffer of file_ (outlives it: see stop())
   std::FILE* file_ = nullptr;
-  int stream_fd_ = -1;  // a FIFO or device sink, written with write(2), non-blocking
+  UniqueFd stream_fd_;  // a FIFO or device sink, written with write(2), non-blocking
   bool stream_header_pending_ = false;
   TelemetryFiles files_;
   bool rotating_ = false;              // a regular file with a size limit

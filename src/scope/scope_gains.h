@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "protocol/json.h"
+#include "base/json.h"
 #include "tuning/gains_yaml.h"
 
 namespace armctl::scope {

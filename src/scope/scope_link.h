@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-#include "protocol/json.h"
+#include "base/json.h"
 #include "scope/scope_frames.h"
 
 namespace armctl::scope {

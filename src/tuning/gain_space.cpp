@@ -14,9 +14,7 @@ namespace armctl {
 
 using namespace tuning_text;  // the room's own text helpers (src/tuning/text.h)
 
-const char* gain_section_name(ControllerKind k) {
-  return k == ControllerKind::kSyntheticVelocity ? "synthetic_velocity" : "inverse_dynamics";
-}
+const char* gain_section_name(ControllerKind k) { return gain_section(k); }
 
 std::vector<std::string> gain_keys(ControllerKind k) {
   std::vector<std::string> keys;

@@ -8,6 +8,7 @@
 #include <set>
 #include <string>
 
+#include "config/schema.h"
 #include "config/yaml_lines.h"
 #include "tuning/gain_space.h"
 #include "tuning/text.h"
@@ -279,10 +280,11 @@ std::vector<GainEntry> parse_fragment(const std::string& text, const std::string
   for (const auto& sec : root["controller"]) {
     const std::string section = sec.first.as<std::string>();
     ControllerKind kind;
-    if (section != "synthetic_velocity" && section != "inverse_dynamics") {
-      throw bad("controller." + section +
-                ": only the gain sections synthetic_velocity and inverse_dynamics belong in a "
-                "gains fragment");
+    if (section != gain_section(ControllerKind::kSyntheticVelocity) &&
+        section != gain_section(ControllerKind::kInverseDynamics)) {
+      throw bad("controller." + section + ": only the gain sections " +
+                gain_section(ControllerKind::kSyntheticVelocity) + " and " +
+                gain_section(ControllerKind::kInverseDynamics) + " belong in a gains fragment");
     }
     (void)parse_controller_kind(section.c_str(), kind);
     if (!sec.second.IsMap()) throw bad("controller." + section + ": expected a mapping of gains");

@@ -10,10 +10,10 @@
 
 #include "analysis/run_metrics.h"
 #include "analysis/telemetry_read.h"
+#include "base/json.h"
 #include "config/config.h"
 #include "fuzz/request_oracle.h"
 #include "identification/theta_fragment.h"
-#include "protocol/json.h"
 #include "protocol/protocol.h"
 #include "runtime/telemetry_columns.h"
 
@@ -21,110 +21,9 @@
 // namespace carry an fz_ prefix so that they cannot collide with a test file's.
 namespace armctl::fuzz {
 
-bool fz_is_utf8(std::string_view s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto b = static_cast<unsigned char>(s[i]);
-    std::size_t n = 0;
-    std::uint32_t cp = 0, min = 0;
-    if (b < 0x80) {
-      ++i;
-      continue;
-    } else if ((b & 0xE0) == 0xC0) {
-      n = 1, cp = b & 0x1Fu, min = 0x80;
-    } else if ((b & 0xF0) == 0xE0) {
-      n = 2, cp = b & 0x0Fu, min = 0x800;
-    } else if ((b & 0xF8) == 0xF0) {
-      n = 3, cp = b & 0x07u, min = 0x10000;
-    } else {
-      return false;
-    }
-    if (i + n >= s.size()) return false;  // truncated sequence
-    for (std::size_t k = 1; k <= n; ++k) {
-      const auto c = static_cast<unsigned char>(s[i + k]);
-      if ((c & 0xC0) != 0x80) return false;
-      cp = (cp << 6) | (c & 0x3Fu);
-    }
-    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
-    i += n + 1;
-  }
-  return true;
-}
+bool fz_is_utf8(std::string_view s) { return oracle::is_utf8(s); }
 
 namespace {
-
-// Decodes the JSON string literal whose text starts at `pos` (just after the opening quote) and
-// leaves `pos` after the closing quote. False if it is not a valid JSON string.
-bool fz_decode_json_string(std::string_view s, std::size_t& pos, std::string& out) {
-  out.clear();
-  while (pos < s.size()) {
-    const char c = s[pos++];
-    if (c == '"') return true;
-    if (static_cast<unsigned char>(c) < 0x20) return false;  // must be escaped
-    if (c != '\\') {
-      out += c;
-      continue;
-    }
-    if (pos >= s.size()) return false;
-    const char e = s[pos++];
-    switch (e) {
-      case '"':
-      case '\\':
-      case '/':
-        out += e;
-        break;
-      case 'b':
-        out += '\b';
-        break;
-      case 'f':
-        out += '\f';
-        break;
-      case 'n':
-        out += '\n';
-        break;
-      case 'r':
-        out += '\r';
-        break;
-      case 't':
-        out += '\t';
-        break;
-      case 'u': {
-        if (pos + 4 > s.size()) return false;
-        unsigned v = 0;
-        for (int k = 0; k < 4; ++k) {
-          const char h = s[pos++];
-          v <<= 4;
-          if (h >= '0' && h <= '9') {
-            v |= static_cast<unsigned>(h - '0');
-          } else if (h >= 'a' && h <= 'f') {
-            v |= static_cast<unsigned>(h - 'a' + 10);
-          } else if (h >= 'A' && h <= 'F') {
-            v |= static_cast<unsigned>(h - 'A' + 10);
-          } else {
-            return false;
-          }
-        }
-        // The replies' JSON writer (nlohmann) only writes \u00XX for control characters; decode
-        // those exactly and anything else as UTF-8 of the BMP code point (no surrogate pairs
-        // needed here).
-        if (v < 0x80) {
-          out += static_cast<char>(v);
-        } else if (v < 0x800) {
-          out += static_cast<char>(0xC0 | (v >> 6));
-          out += static_cast<char>(0x80 | (v & 0x3F));
-        } else {
-          out += static_cast<char>(0xE0 | (v >> 12));
-          out += static_cast<char>(0x80 | ((v >> 6) & 0x3F));
-          out += static_cast<char>(0x80 | (v & 0x3F));
-        }
-        break;
-      }
-      default:
-        return false;
-    }
-  }
-  return false;
-}
 
 // The daemon writes error_response(message) + "\n" to the client, which reads one line and
 // parses it as JSON: it must be exactly {"ok":false,"error":"..."} on one line, valid UTF-8,
@@ -135,10 +34,20 @@ std::string fz_check_error_response(const std::string& message) {
   if (r.rfind(head, 0) != 0) return "error_response does not start with " + std::string(head);
   if (r.find('\n') != std::string::npos) return "error_response is not one line: " + r;
   if (!fz_is_utf8(r)) return "error_response is not valid UTF-8 JSON: " + r;
-  std::size_t pos = head.size();
-  std::string decoded;
-  if (!fz_decode_json_string(r, pos, decoded)) return "error_response: bad JSON string: " + r;
-  if (r.substr(pos) != "}") return "error_response: trailing text after the message: " + r;
+  // Read back by the oracle's strict reader: exactly the two members, ok false and the text.
+  std::string decoded, error;
+  int members = 0;
+  bool ok_false = false;
+  const bool read = oracle::JsonObjectReader(r).read(
+      [&](const std::string& key, RequestValue value) {
+        ++members;
+        if (key == "ok") ok_false = value.kind == RequestValue::Kind::kBool && !value.flag;
+        if (key == "error" && value.kind == RequestValue::Kind::kString) decoded = value.text;
+        return true;
+      },
+      error);
+  if (!read) return "error_response: bad JSON (" + error + "): " + r;
+  if (members != 2 || !ok_false) return "error_response: not {\"ok\":false,\"error\":...}: " + r;
   if (decoded != message) return "error_response does not carry the message back: " + r;
   return "";
 }

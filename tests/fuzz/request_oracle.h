@@ -1,7 +1,8 @@
-// The fuzz target's independent oracle for parse_request: the protocol's earlier hand-written
-// strict reader of one JSON object (RFC 8259), kept here when the daemon moved to nlohmann's
-// parser. fuzz_request checks that both accept exactly the same lines and read the same
-// request from them. Only fuzz_targets.cpp includes it.
+// The fuzz target's independent oracle for parse_request: a hand-written strict reader of one
+// JSON object (RFC 8259) and its own UTF-8 check, written apart from the protocol's (nlohmann's
+// SAX parser, base/utf8.h) so that a bug in either shows as a difference. fuzz_request checks
+// that both accept exactly the same lines and read the same request from them. Only
+// fuzz_targets.cpp and the unit tests include it.
 #pragma once
 
 #include <cstdint>
@@ -15,37 +16,47 @@
 
 namespace armctl::fuzz::oracle {
 
-// The length of the UTF-8 character at s[i], or 0 if the bytes there are not one (RFC 3629:
-// no overlong forms, no surrogates, nothing beyond U+10FFFF).
+// The well-formed UTF-8 byte sequences of the Unicode Standard (chapter 3, table 3-7), each as
+// the range every one of its bytes may take: no overlong forms, no surrogates, nothing beyond
+// U+10FFFF. Read by ranges, not by decoding bits as the protocol does, so that a slip in either
+// shows as a difference.
+struct Utf8Form {
+  std::size_t length;
+  unsigned char low[4], high[4];
+};
+inline constexpr Utf8Form kUtf8Forms[] = {
+    {1, {0x00}, {0x7F}},
+    {2, {0xC2, 0x80}, {0xDF, 0xBF}},
+    {3, {0xE0, 0xA0, 0x80}, {0xE0, 0xBF, 0xBF}},
+    {3, {0xE1, 0x80, 0x80}, {0xEC, 0xBF, 0xBF}},
+    {3, {0xED, 0x80, 0x80}, {0xED, 0x9F, 0xBF}},
+    {3, {0xEE, 0x80, 0x80}, {0xEF, 0xBF, 0xBF}},
+    {4, {0xF0, 0x90, 0x80, 0x80}, {0xF0, 0xBF, 0xBF, 0xBF}},
+    {4, {0xF1, 0x80, 0x80, 0x80}, {0xF3, 0xBF, 0xBF, 0xBF}},
+    {4, {0xF4, 0x80, 0x80, 0x80}, {0xF4, 0x8F, 0xBF, 0xBF}},
+};
+
+// The length of the well-formed sequence at s[i], or 0 if none starts there.
 inline std::size_t utf8_length(std::string_view s, std::size_t i) {
-  const auto b = static_cast<unsigned char>(s[i]);
-  if (b < 0x80) return 1;
-  std::size_t n = 0;
-  std::uint32_t cp = 0, min = 0;
-  if ((b & 0xE0) == 0xC0) {
-    n = 1, cp = b & 0x1Fu, min = 0x80;
-  } else if ((b & 0xF0) == 0xE0) {
-    n = 2, cp = b & 0x0Fu, min = 0x800;
-  } else if ((b & 0xF8) == 0xF0) {
-    n = 3, cp = b & 0x07u, min = 0x10000;
-  } else {
-    return 0;
+  for (const Utf8Form& form : kUtf8Forms) {
+    if (s.size() - i < form.length) continue;
+    std::size_t k = 0;
+    while (k < form.length && static_cast<unsigned char>(s[i + k]) >= form.low[k] &&
+           static_cast<unsigned char>(s[i + k]) <= form.high[k]) {
+      ++k;
+    }
+    if (k == form.length) return form.length;
   }
-  if (i + n >= s.size()) return 0;
-  for (std::size_t k = 1; k <= n; ++k) {
-    const auto c = static_cast<unsigned char>(s[i + k]);
-    if ((c & 0xC0) != 0x80) return 0;
-    cp = (cp << 6) | (c & 0x3Fu);
-  }
-  if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return n + 1;
+  return 0;
 }
 
-// JSON text is UTF-8, and the reply echoes parts of the request: a byte that is not UTF-8 would
-// make the daemon's reply invalid JSON for the client.
+// Whether all of s is a run of well-formed sequences.
 inline bool is_utf8(std::string_view s) {
-  for (std::size_t i = 0, n = 0; i < s.size(); i += n) {
-    if ((n = utf8_length(s, i)) == 0) return false;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const std::size_t n = utf8_length(s, i);
+    if (n == 0) return false;
+    i += n;
   }
   return true;
 }

@@ -2,10 +2,10 @@
 // of the daemon's control socket (status, start, stop, clear-fault, reload, stream) and its live
 // web page (scope). `armctl --help` and `armctl COMMAND --help` list every flag.
 #include <cstdio>
-#include <exception>
 #include <string>
 #include <vector>
 
+#include "base/guarded_main.h"
 #include "cli/cli.h"
 #include "commands/client_cmd.h"
 #include "commands/identify_cmd.h"
@@ -57,15 +57,6 @@ int program(int argc, char** argv) {
 
 }  // namespace
 
-// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
-// are defined) ends here instead of in std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return program(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", "armctl", e.what());
-  } catch (...) {
-    std::fprintf(stderr, "%s: unknown error\n", "armctl");
-  }
-  return 2;
+  return armctl::guarded_main("armctl", [&] { return program(argc, argv); });
 }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "base/guarded_main.h"
 #include "cli/cli.h"
 #include "config/config.h"
 #include "daemon/backends.h"
@@ -16,13 +17,10 @@ namespace {
 // service runs this after the daemon has gone (ExecStopPost), because closing a Comedi device
 // leaves the last value on the card.
 int zero_outputs(const std::string& path) {
-  const armctl::ConfigResult r = armctl::load_config(path);
-  if (!r.config) {
-    for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
-    return 2;
-  }
+  const auto config = armctl::load_config_or_print(path);
+  if (!config) return 2;
   try {
-    auto hal = armctl::make_hal(*r.config, armctl::HalUse::kZeroOutputs);
+    auto hal = armctl::make_hal(*config, armctl::HalUse::kZeroOutputs);
     const armctl::HalStatus z = hal->write_zero();
     const armctl::HalStatus e = hal->set_enable(false);
     if (z != armctl::HalStatus::kOk || e != armctl::HalStatus::kOk) {
@@ -91,15 +89,6 @@ int program(int argc, char** argv) {
 
 }  // namespace
 
-// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
-// are defined) ends here instead of in std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return program(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", "armctld", e.what());
-  } catch (...) {
-    std::fprintf(stderr, "%s: unknown error\n", "armctld");
-  }
-  return 2;
+  return armctl::guarded_main("armctld", [&] { return program(argc, argv); });
 }

@@ -6,75 +6,35 @@
 //       the backend exactly as the daemon builds it (same set-up, counters preloaded on the
 //       s626, D/As at 0 V, amplifier disabled): prints raw codes, unwrapped counts and q [deg].
 //       For wiring checks and counts-per-revolution checks with the daemon stopped.
-#include <time.h>
 
+#include <chrono>
 #include <cmath>
-#include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "base/guarded_main.h"
+#include "base/monotonic_clock.h"
+#include "base/stop_signals.h"
 #include "cli/cli.h"
 #include "config/config.h"
 #include "hal/comedi/comedi_codec.h"
 #include "hal/comedi/comedi_device.h"
 #include "hal/comedi/comedi_hal.h"
+#include "hal/comedi/comedi_probe.h"
 
 namespace {
 
-using armctl::comedi::Insn;
 using armctl::comedi::Sample;
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
-
-unsigned number(const std::string& what, const std::string& s, unsigned long hi) {
-  char* end = nullptr;
-  const unsigned long v = std::strtoul(s.c_str(), &end, 0);
-  if (s.empty() || *end != '\0' || v > hi) {
-    throw armctl::UsageError(what + ": expected an integer 0.." + std::to_string(hi) + ", got " +
-                             s);
-  }
-  return static_cast<unsigned>(v);
-}
-
-std::unique_ptr<armctl::comedi::ComediDevice> open(const std::string& path) {
-  std::string reason;
-  auto dev = armctl::comedi::open_libcomedi(path, reason);
-  if (!dev) {
-    throw armctl::HalError(
-        armctl::comedi::open_error_message(path, reason, armctl::comedi::Board::kGeneric));
-  }
-  return dev;
-}
-
 int info(const std::string& device) {
-  auto dev = open(device);
-  std::printf("%s: driver %s, board %s, %d subdevices\n", device.c_str(),
-              dev->driver_name().c_str(), dev->board_name().c_str(), dev->n_subdevices());
-  for (int s = 0; s < dev->n_subdevices(); ++s) {
-    const auto u = static_cast<unsigned>(s);
-    const auto type = dev->subdevice_type(u);
-    std::printf("  %d: %s", s, armctl::comedi::describe(type).c_str());
-    if (type == armctl::comedi::SubdeviceType::kUnused) {
-      std::printf("\n");
-      continue;
-    }
-    std::printf(", %d channels, maxdata 0x%x, ranges", dev->n_channels(u), dev->maxdata(u, 0));
-    for (int r = 0; r < dev->n_ranges(u, 0); ++r) {
-      if (const auto ri = dev->range(u, 0, static_cast<unsigned>(r))) {
-        std::printf(" %d: [%g, %g]%s", r, ri->min, ri->max,
-                    ri->unit == armctl::comedi::RangeUnit::kVolt       ? " V"
-                    : ri->unit == armctl::comedi::RangeUnit::kMilliamp ? " mA"
-                                                                       : "");
-      }
-    }
-    std::printf("\n");
-  }
+  std::fputs(
+      armctl::comedi::describe_device(*armctl::comedi::open_any_board(device), device).c_str(),
+      stdout);
   return 0;
 }
 
@@ -86,18 +46,12 @@ struct ChannelArgs {
 };
 
 int read_write(const ChannelArgs& a, bool write) {
-  auto dev = open(a.device);
-  const unsigned subdev = number("SUBDEV", a.subdev, 255);
-  const unsigned chan = number("CHAN", a.chan, 65535);
-  const unsigned range = a.range ? number("RANGE", *a.range, 255) : 0;
-  Sample data = write ? number("CODE", a.code, 0xffffffffu) : 0;
-  Insn insn{write ? armctl::comedi::kInsnWrite : armctl::comedi::kInsnRead,
-            1,
-            &data,
-            subdev,
-            armctl::comedi::chanspec(chan, range),
-            {}};
-  if (dev->do_insnlist(&insn, 1) != 1) {
+  auto dev = armctl::comedi::open_any_board(a.device);
+  const unsigned subdev = armctl::cli::unsigned_argument("SUBDEV", a.subdev, 255);
+  const unsigned chan = armctl::cli::unsigned_argument("CHAN", a.chan, 65535);
+  const unsigned range = a.range ? armctl::cli::unsigned_argument("RANGE", *a.range, 255) : 0;
+  Sample data = write ? armctl::cli::unsigned_argument("CODE", a.code, 0xffffffffu) : 0;
+  if (!armctl::comedi::single_insn(*dev, write, subdev, chan, range, data)) {
     std::fprintf(stderr, "armctl-comedi: %s subdevice %u channel %u: %s\n",
                  write ? "write" : "read", subdev, chan, dev->error_text());
     return 1;
@@ -112,41 +66,31 @@ struct WatchFlags {
 };
 
 int watch(const WatchFlags& f) {
-  const armctl::ConfigResult r = armctl::load_config(*f.config);
-  if (!r.config) {
-    for (const auto& e : r.errors) std::fprintf(stderr, "%s\n", e.c_str());
-    return 2;
-  }
+  const auto config = armctl::load_config_or_print(*f.config);
+  if (!config) return 2;
   const double seconds = f.seconds.value_or(0.0);
   const double hz = f.hz.value_or(10.0);
-  auto hal = armctl::comedi::make_comedi_hal(r.config->hal.comedi);
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGINT, on_signal);
+  auto hal = armctl::comedi::make_comedi_hal(config->hal.comedi);
+  const armctl::StopSignals stop(armctl::StopSignals::AtEnd::kKeepBlocked);
   std::printf(
       "# t [s]  raw1 raw2  counts1 counts2  q1 q2 [deg]   (D/A at 0 V, enable low; "
       "Ctrl-C ends)\n");
-  timespec start{};
-  clock_gettime(CLOCK_MONOTONIC, &start);
+  const std::int64_t start_ns = armctl::monotonic_ns();
   int status = 0;
-  while (!g_stop) {
+  for (;;) {
     armctl::HalReading m;
     if (hal->read(m) != armctl::HalStatus::kOk) {
       std::fprintf(stderr, "armctl-comedi: %s\n", hal->last_error());
       status = 1;
       break;
     }
-    timespec now{};
-    clock_gettime(CLOCK_MONOTONIC, &now);
-    const double t = static_cast<double>(now.tv_sec - start.tv_sec) +
-                     static_cast<double>(now.tv_nsec - start.tv_nsec) * 1e-9;
+    const double t = static_cast<double>(armctl::monotonic_ns() - start_ns) * 1e-9;
     std::printf("%8.2f  %u %u  %lld %lld  %.3f %.3f\n", t, hal->raw_counts()[0],
                 hal->raw_counts()[1], static_cast<long long>(m.counts[0]),
                 static_cast<long long>(m.counts[1]), m.q(0) * 180.0 / M_PI, m.q(1) * 180.0 / M_PI);
     std::fflush(stdout);
     if (seconds > 0.0 && t >= seconds) break;
-    const double dt = 1.0 / hz;
-    timespec ts{static_cast<time_t>(dt), static_cast<long>((dt - std::floor(dt)) * 1e9)};
-    nanosleep(&ts, nullptr);
+    if (stop.wait(std::chrono::nanoseconds(std::llround(1e9 / hz))) != 0) break;
   }
   hal->close();
   return status;
@@ -197,15 +141,6 @@ int program(int argc, char** argv) {
 
 }  // namespace
 
-// CLI11 reports bad usage through cli::run; what is left (a failed allocation while the flags
-// are defined) ends here instead of in std::terminate.
 int main(int argc, char** argv) {
-  try {
-    return program(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", "armctl-comedi", e.what());
-  } catch (...) {
-    std::fprintf(stderr, "%s: unknown error\n", "armctl-comedi");
-  }
-  return 2;
+  return armctl::guarded_main("armctl-comedi", [&] { return program(argc, argv); });
 }

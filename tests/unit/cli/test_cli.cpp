@@ -84,5 +84,20 @@ TEST(Cli, RunGivesTwoForEveryMistakeZeroForHelpAndTheBodysStatus) {
       << "other errors: the default status";
 }
 
+TEST(Cli, UnsignedArgumentsAreDecimalOrHexWithinTheirBound) {
+  EXPECT_EQ(cli::unsigned_argument("CHAN", "7", 65535), 7u);
+  EXPECT_EQ(cli::unsigned_argument("CODE", "0x1fff", 0xffffffffu), 0x1fffu);
+  EXPECT_EQ(cli::unsigned_argument("SUBDEV", "255", 255), 255u);
+  for (const char* bad : {"256", "", "7x", "-1"}) {
+    try {
+      (void)cli::unsigned_argument("SUBDEV", bad, 255);
+      ADD_FAILURE() << bad << " was taken";
+    } catch (const UsageError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                std::string("SUBDEV: expected an integer 0..255, got ") + bad);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace armctl

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "base/json.h"
 #include "cli/cli.h"
 #include "commands/tune_cmd.h"
 #include "config/config.h"
 #include "identification/theta_fragment.h"
-#include "protocol/json.h"
 #include "tuning/evaluation.h"
 #include "tuning/gain_space.h"
 

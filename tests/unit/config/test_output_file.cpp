@@ -137,7 +137,7 @@ TEST_F(OutputFileTest, TelemetryNeverFollowsALinkNorWritesThroughAHardLink) {
   ASSERT_EQ(symlink(empty.c_str(), to_empty.c_str()), 0);
   for (const std::string& link : {dangling, to_empty}) {
     const TelemetrySink sink = open_telemetry_sink(link);
-    EXPECT_EQ(sink.fd, -1);
+    EXPECT_FALSE(sink.fd.valid());
     EXPECT_EQ(sink.error,
               link + ": telemetry path is a symbolic link; not followed (name the file itself)");
   }
@@ -147,9 +147,8 @@ TEST_F(OutputFileTest, TelemetryNeverFollowsALinkNorWritesThroughAHardLink) {
   const std::string hard = dir_ + "/hard.csv";
   ASSERT_EQ(::link(empty.c_str(), hard.c_str()), 0);
   const TelemetrySink sink = open_telemetry_sink(hard);
-  ASSERT_GE(sink.fd, 0) << sink.error;
-  ASSERT_EQ(write(sink.fd, "tick,t,state,\n", 14), 14);
-  close(sink.fd);
+  ASSERT_TRUE(sink.fd.valid()) << sink.error;
+  ASSERT_EQ(write(sink.fd.get(), "tick,t,state,\n", 14), 14);
   EXPECT_EQ(std::filesystem::file_size(empty), 0u);
   EXPECT_EQ(std::filesystem::file_size(hard), 14u);
 }

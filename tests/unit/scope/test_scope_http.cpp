@@ -19,7 +19,7 @@
 #include <thread>
 #include <vector>
 
-#include "protocol/json.h"
+#include "base/json.h"
 #include "scope/scope_frames.h"
 #include "scope/scope_link.h"
 #include "scope/scope_server.h"

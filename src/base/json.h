@@ -17,8 +17,4 @@ using Json = nlohmann::ordered_json;
 // [a, b]: a joint or Cartesian pair.
 [[nodiscard]] Json json_pair(double a, double b);
 
-struct TimingSummary;
-// {min, mean, p50, p99, p999, max, samples} [us], as status, summaries and reports print them.
-[[nodiscard]] Json timing_json(const TimingSummary& s);
-
 }  // namespace armctl
