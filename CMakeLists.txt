@@ -97,9 +97,10 @@ function(armctl_room target)
   endif()
 endfunction()
 
-# The bottom room every room may include: the descriptor owner and the other small pieces of
-# plumbing no room should write again.
-add_library(armctl_base INTERFACE)
+# The bottom room every room may include: the descriptor owner, numbers as text (the shortest
+# round-trip form, the one strict parse), split/trim, and the other small pieces of plumbing no
+# room should write again.
+add_library(armctl_base STATIC src/base/numbers.cpp src/base/text.cpp)
 armctl_room(armctl_base base src/base)
 
 # The arm: kinematics, dynamics (43)-(47), Table 1, the reference (49). Eigen only.
@@ -128,7 +129,7 @@ add_library(armctl_config STATIC
   src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
   src/config/config_reference.cpp src/config/input_file.cpp src/config/output_file.cpp
   src/config/read_as.cpp src/config/feasibility.cpp src/config/gain_stability.cpp
-  src/config/theta_checks.cpp src/config/trajectory_file.cpp)
+  src/config/theta_checks.cpp src/config/trajectory_file.cpp src/config/yaml_merge.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <ext/stdio_filebuf.h>
@@ -12,6 +11,8 @@
 #include <type_traits>
 #include <variant>  // std::holds_alternative
 
+#include "base/numbers.h"
+#include "base/text.h"
 #include "config/input_file.h"
 #include "runtime/telemetry_columns.h"
 
@@ -29,28 +30,12 @@ static_assert(std::ranges::all_of(kTelemetryColumns, [](const TelemetryColumn& c
          std::holds_alternative<float TickRecord::*>(c.field);
 }));
 
-// Splits a CSV line without quoting (the telemetry format never quotes).
-void split(std::string_view line, std::vector<std::string_view>& out) {
-  out.clear();
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    if (comma == std::string_view::npos) {
-      out.push_back(line.substr(start));
-      return;
-    }
-    out.push_back(line.substr(start, comma - start));
-    start = comma + 1;
-  }
-}
-
+// A cell as a number: spaces before it, spaces or a '\r' after it; inf and nan are a double's
+// or a float's values like any other (the timing columns check their range themselves).
 template <typename T>
-bool parse_number(std::string_view s, T& v) {
-  while (!s.empty() && s.front() == ' ') s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\r')) s.remove_suffix(1);
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  return ec == std::errc() && ptr == s.data() + s.size();
+bool parse_cell(std::string_view cell, T& v) {
+  const NumberText r = read_number(trim_back(trim_front(cell, " "), " \r"), v);
+  return r == NumberText::kOk || r == NumberText::kNotFinite;
 }
 
 // Where each column of the table is in the header, -1 if absent.
@@ -106,14 +91,14 @@ void read_cell(const TelemetryColumn& c, std::string_view cell, TickRecord& r,
   visit_field(c.field, [&](auto field) {
     using Field = decltype(field);
     if constexpr (std::is_same_v<Field, PairElement>) {
-      if (!parse_number(cell, (r.*field.pair)[field.index])) throw not_a_number();
+      if (!parse_cell(cell, (r.*field.pair)[field.index])) throw not_a_number();
     } else if constexpr (std::is_same_v<Field, LoopState TickRecord::*>) {
       if (!parse_loop_state(cell, r.*field)) {
         throw column_error("unknown state '" + std::string(cell) + "'");
       }
     } else if constexpr (std::is_same_v<Field, FaultCode TickRecord::*>) {
       int code = 0;
-      if (!parse_number(cell, code)) throw not_a_number();
+      if (!parse_cell(cell, code)) throw not_a_number();
       // A code the enum does not name (or 256, which would wrap to "none") is not an
       // armctl row.
       if (code < 0 || code > 255 ||
@@ -123,7 +108,7 @@ void read_cell(const TelemetryColumn& c, std::string_view cell, TickRecord& r,
       r.*field = static_cast<FaultCode>(code);
     } else if constexpr (std::is_same_v<Field, bool TickRecord::*>) {
       int flag = 0;  // written 0 or 1; any other integer reads as true
-      if (!parse_number(cell, flag)) throw not_a_number();
+      if (!parse_cell(cell, flag)) throw not_a_number();
       r.*field = flag != 0;
     } else if constexpr (std::is_same_v<Field, float TickRecord::*>) {
       // The timing columns (the only float fields: see the static_assert above). The
@@ -131,12 +116,12 @@ void read_cell(const TelemetryColumn& c, std::string_view cell, TickRecord& r,
       // they are not a measurement either, and the timing histograms sum them in int64
       // [ns]: a few rows of 1e15 us would overflow that sum.
       float& v = r.*field;
-      if (!parse_number(cell, v)) throw not_a_number();
+      if (!parse_cell(cell, v)) throw not_a_number();
       if (!(std::abs(v) <= kMaxTiming_us)) {
         throw column_error("not a time in [-1e9, 1e9] us: " + std::to_string(v));
       }
     } else {  // the integers and the doubles, as they are
-      if (!parse_number(cell, r.*field)) throw not_a_number();
+      if (!parse_cell(cell, r.*field)) throw not_a_number();
     }
   });
 }
@@ -151,7 +136,7 @@ class RowReader {
   void parse_row(std::string& row, std::size_t lineno) {
     if (!row.empty() && row.back() == '\r') row.pop_back();
     if (row.empty()) return;
-    split(row, cells_);
+    split(row, ',', cells_);
     const LineError bad{t_.path, lineno};
     if (cells_.size() != ncols_) {
       throw bad("expected " + std::to_string(ncols_) + " columns, got " +
@@ -217,7 +202,7 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
   if (!std::getline(in, line)) throw std::runtime_error(path + ": empty file, expected a header");
   if (!line.empty() && line.back() == '\r') line.pop_back();
   std::vector<std::string_view> header;
-  split(line, header);
+  split(line, ',', header);
   const ColumnPositions position = locate_columns(header, path, t.has_timing);
   t.has_tracking = std::find(header.begin(), header.end(), "etrack") != header.end();
   t.has_joint_angles = std::find(header.begin(), header.end(), "q1") != header.end() &&

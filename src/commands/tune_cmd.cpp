@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "base/numbers.h"
 #include "cli/cli.h"
 #include "config/input_file.h"
 #include "identification/theta_fragment.h"
@@ -176,10 +177,10 @@ std::string plants_summary(const TunePlan& p) {
   if (p.mismatch_from.empty()) {
     std::string scale_list;
     for (const double sc : plant_scales(p.opt.mismatch))
-      scale_list += (scale_list.empty() ? "" : ", ") + tuning_text::num(sc);
+      scale_list += (scale_list.empty() ? "" : ", ") + shortest_text(sc);
     return "theta x {" + scale_list + "}";
   }
-  return "identified theta of " + p.mismatch_from + " -+ " + tuning_text::num(p.sigmas) + " sigma";
+  return "identified theta of " + p.mismatch_from + " -+ " + shortest_text(p.sigmas) + " sigma";
 }
 
 std::string best_fragment(const TunePlan& p, const TuneOutcome& r, const std::string& cfg_path) {

@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
-#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <system_error>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "base/numbers.h"
+#include "base/text.h"
 
 namespace armctl {
 
@@ -17,38 +20,12 @@ namespace {
 constexpr std::array<const char*, 7> kTrajColumnNames = {"t", "x", "y", "xd", "yd", "xdd", "ydd"};
 constexpr std::string_view kTrajHeader3 = "t,x,y";
 constexpr std::string_view kTrajHeader7 = "t,x,y,xd,yd,xdd,ydd";
-constexpr std::size_t kTrajMaxFields = 8;  // one more than a row may have: enough to count
 
-std::string_view traj_trim(std::string_view s) {
-  const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
-  while (!s.empty() && blank(s.front())) s.remove_prefix(1);
-  while (!s.empty() && blank(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-// The comma-separated fields of line, trimmed (the first kTrajMaxFields kept); their count.
-std::size_t traj_split(std::string_view line, std::array<std::string_view, kTrajMaxFields>& out) {
-  std::size_t n = 0;
-  while (true) {
-    const std::size_t comma = line.find(',');
-    if (n < out.size()) out[n] = traj_trim(line.substr(0, comma));
-    ++n;
-    if (comma == std::string_view::npos) return n;
-    line.remove_prefix(comma + 1);
-  }
-}
-
-enum class TrajNumber : std::uint8_t { kOk, kNotNumber, kNotFinite, kOutOfRange };
-
-// The whole token as a decimal number (from_chars: no locale, no partial matches); a leading
-// '+' is accepted as strtod would.
-TrajNumber traj_parse_number(std::string_view s, double& v) {
-  if (s.size() > 1 && s.front() == '+' && s[1] != '-' && s[1] != '+') s.remove_prefix(1);
-  const char* end = s.data() + s.size();
-  const auto [ptr, ec] = std::from_chars(s.data(), end, v, std::chars_format::general);
-  if (s.empty() || ptr != end || ec == std::errc::invalid_argument) return TrajNumber::kNotNumber;
-  if (ec == std::errc::result_out_of_range) return TrajNumber::kOutOfRange;
-  return std::isfinite(v) ? TrajNumber::kOk : TrajNumber::kNotFinite;
+// The comma-separated fields of line, trimmed; their count.
+std::size_t traj_split(std::string_view line, std::vector<std::string_view>& out) {
+  split(line, ',', out);
+  for (std::string_view& field : out) field = trim(field);
+  return out.size();
 }
 
 // Seconds with 4 decimals, or more for a small value: at least 3 significant digits. The
@@ -82,8 +59,7 @@ class TrajCsvReader {
  private:
   bool header(std::string_view text, int line_no);
   bool column_count(std::size_t n, int line_no);
-  bool numbers(const std::array<std::string_view, kTrajMaxFields>& fields, int line_no,
-               std::array<double, 7>& v);
+  bool numbers(const std::vector<std::string_view>& fields, int line_no, std::array<double, 7>& v);
   bool time_increases(double t_s, int line_no);
   bool fail(int line_no, const std::string& what) {
     error = traj_row(line_no, what);
@@ -96,17 +72,17 @@ class TrajCsvReader {
 };
 
 bool TrajCsvReader::line(std::string_view raw, int line_no) {
-  const std::string_view text = traj_trim(raw);
+  const std::string_view text = trim(raw);
   if (text.empty() || text.front() == '#') return true;
   const bool first = !content_seen_;
   content_seen_ = true;
-  std::array<std::string_view, kTrajMaxFields> fields{};
+  std::vector<std::string_view> fields;
   const std::size_t n = traj_split(text, fields);
   double t_first = 0.0;
   const bool has_letter = std::any_of(fields[0].begin(), fields[0].end(), [](char c) {
     return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z');
   });
-  if (first && has_letter && traj_parse_number(fields[0], t_first) == TrajNumber::kNotNumber) {
+  if (first && has_letter && read_number(fields[0], t_first) == NumberText::kNotNumber) {
     return header(text, line_no);
   }
   if (!column_count(n, line_no)) return false;
@@ -128,13 +104,11 @@ bool TrajCsvReader::line(std::string_view raw, int line_no) {
 }
 
 bool TrajCsvReader::header(std::string_view text, int line_no) {
-  std::array<std::string_view, kTrajMaxFields> fields{};
+  std::vector<std::string_view> fields;
   const std::size_t n = traj_split(text, fields);
   std::string names;
-  for (std::size_t i = 0; i < std::min(n, kTrajMaxFields); ++i) {
-    names += (i > 0 ? "," : "") + std::string(fields[i]);
-  }
-  if (n > kTrajMaxFields || (names != kTrajHeader3 && names != kTrajHeader7)) {
+  for (std::size_t i = 0; i < n; ++i) names += (i > 0 ? "," : "") + std::string(fields[i]);
+  if (names != kTrajHeader3 && names != kTrajHeader7) {
     return fail(line_no, "the header must be " + std::string(kTrajHeader3) + " or " +
                              std::string(kTrajHeader7) + ", not '" + std::string(text) + "'");
   }
@@ -160,18 +134,18 @@ bool TrajCsvReader::column_count(std::size_t n, int line_no) {
                            ", " + why + "), got " + std::to_string(n));
 }
 
-bool TrajCsvReader::numbers(const std::array<std::string_view, kTrajMaxFields>& fields, int line_no,
+bool TrajCsvReader::numbers(const std::vector<std::string_view>& fields, int line_no,
                             std::array<double, 7>& v) {
   for (std::size_t i = 0; i < columns_; ++i) {
     const std::string quoted = "'" + std::string(fields[i]) + "'";
-    switch (traj_parse_number(fields[i], v[i])) {
-      case TrajNumber::kOk:
+    switch (read_number(fields[i], v[i])) {
+      case NumberText::kOk:
         break;
-      case TrajNumber::kNotNumber:
+      case NumberText::kNotNumber:
         return fail(line_no, std::string(kTrajColumnNames[i]) + " is not a number: " + quoted);
-      case TrajNumber::kNotFinite:
+      case NumberText::kNotFinite:
         return fail(line_no, std::string(kTrajColumnNames[i]) + " is not finite: " + quoted);
-      case TrajNumber::kOutOfRange:
+      case NumberText::kOutOfRange:
         return fail(line_no, std::string(kTrajColumnNames[i]) + " is out of range: " + quoted);
     }
   }

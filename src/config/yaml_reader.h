@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "base/numbers.h"
 #include "config/input_file.h"
 #include "config/schema.h"
 #include "model/kinematics.h"
@@ -217,20 +218,12 @@ class Reader {
   static bool plain(const YAML::Node& n) { return n.IsScalar() && n.Tag() == "?"; }
   static bool as_double(const YAML::Node& n, double& v) {
     if (!plain(n)) return false;
-    // yaml-cpp accepts "1e-3", ".inf", ".nan"; a configuration must be finite.
-    if (!YAML::convert<double>::decode(n, v)) return false;
-    return std::isfinite(v);
+    // A finite decimal ("1e-3"; not ".inf" or ".nan": a configuration must be finite).
+    return parse_number(n.Scalar(), v);
   }
+  // Base 10 only: no octal "02000", no "0x10".
   static bool as_int(const YAML::Node& n, long long& v) {
-    if (!plain(n)) return false;
-    try {
-      std::size_t used = 0;
-      // Base 10: base 0 would read "02000" as octal 1024 and accept "0x10".
-      v = std::stoll(n.Scalar(), &used, 10);
-      return used == n.Scalar().size();
-    } catch (const std::exception&) {
-      return false;
-    }
+    return plain(n) && parse_number(n.Scalar(), v);
   }
 
   std::string file_;

@@ -4,8 +4,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
-#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <set>
@@ -14,16 +12,18 @@
 #include <utility>
 #include <vector>
 
+#include "base/numbers.h"
+#include "base/text.h"
 #include "config/config.h"
-#include "config/yaml_lines.h"
+#include "config/yaml_merge.h"
 #include "model/physical_theta.h"
 
 namespace armctl {
 
 // The file's helpers in a namespace of their own: the room builds as one unity translation unit,
-// where another file's anonymous-namespace trim() or indent_of() would collide with these.
+// where another file's anonymous-namespace helper of the same name would collide with these.
 namespace theta_yaml {
-using namespace yaml_lines;  // the line reader the merges share (src/config/yaml_lines.h)
+using namespace yaml_merge;  // the comment-keeping merge (src/config/yaml_merge.h)
 namespace {
 
 constexpr std::size_t kThetaCount = std::tuple_size_v<ThetaVector>;
@@ -33,38 +33,12 @@ constexpr std::size_t kMaxColumns = 100;
 
 // ---- text ------------------------------------------------------------------------------------
 
-// Shortest text that reads back as the same double: the merged configuration must carry exactly
-// the theta it was given.
-std::string exact_number(double v) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 // Six significant digits: the fragment is read by people; the fit's standard errors are far
 // larger than the rounding.
 std::string fragment_number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
-}
-
-std::vector<std::string> split_lines(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t p = s.find('\n', start);
-    out.push_back(s.substr(start, p == std::string::npos ? std::string::npos : p - start));
-    if (p == std::string::npos) return out;
-    start = p + 1;
-  }
-}
-
-std::string trim(const std::string& s) {
-  const auto a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const auto b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
 }
 
 // "a, b, c" of theta[first, last) in the given format.
@@ -181,10 +155,7 @@ class FragmentReader {
   // A plain (unquoted) decimal: no hex, no .inf or .nan (a theta must be a finite number).
   static bool plain_number(const YAML::Node& n, double& v) {
     if (!n.IsScalar() || n.Tag() != "?") return false;
-    const std::string& s = n.Scalar();
-    const char* first = s.data() + (!s.empty() && s[0] == '+' ? 1 : 0);
-    const auto r = std::from_chars(first, s.data() + s.size(), v, std::chars_format::general);
-    return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(v);
+    return parse_number(n.Scalar(), v);
   }
   static std::string text(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : kind(n); }
 
@@ -214,8 +185,7 @@ void FragmentReader::identification(const YAML::Node& id, IdentifiedTheta& out) 
   }
   if (const YAML::Node n = id["rows"]; n.IsDefined()) {
     const std::string s = n.IsScalar() ? n.Scalar() : "";
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), out.rows);
-    if (n.Tag() != "?" || s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size()) {
+    if (n.Tag() != "?" || (!s.empty() && s[0] == '+') || !parse_number(s, out.rows)) {
       throw error("identification.rows", "expected a count of rows, got " + text(n));
     }
   }
@@ -230,87 +200,16 @@ void FragmentReader::identification(const YAML::Node& id, IdentifiedTheta& out) 
   }
 }
 
-// ---- the line merge: layout --------------------------------------------------------------------
-
-// A flow collection ([...] or {...}) that opens at lines[first][column], possibly over several
-// lines: where it closes, and the comments met on the way.
-struct FlowComment {
-  std::size_t line = 0, column = 0;
-  std::string text;  // from the '#'
-};
-struct FlowSpan {
-  std::size_t last = 0;   // the line holding the closing bracket
-  std::size_t after = 0;  // the column just after it
-  std::vector<FlowComment> comments;
-};
-
-std::optional<FlowSpan> flow_span(const std::vector<std::string>& lines, std::size_t first,
-                                  std::size_t column) {
-  FlowSpan span;
-  int depth = 0;
-  for (std::size_t li = first; li < lines.size(); ++li) {
-    const std::string& l = lines[li];
-    char quote = 0;
-    for (std::size_t i = li == first ? column : 0; i < l.size(); ++i) {
-      const char c = l[i];
-      if (quote) {
-        if (c == quote) quote = 0;
-      } else if (c == '"' || c == '\'') {
-        quote = c;
-      } else if (c == '#' && (i == 0 || l[i - 1] == ' ' || l[i - 1] == '\t')) {
-        span.comments.push_back({li, i, trim(l.substr(i))});
-        break;
-      } else if (c == '[' || c == '{') {
-        ++depth;
-      } else if ((c == ']' || c == '}') && --depth == 0) {
-        span.last = li;
-        span.after = i + 1;
-        return span;
-      }
-    }
-  }
-  return std::nullopt;
-}
-
-// The lines after `key:` (at indent ind) that belong to its block value: deeper-indented lines,
-// or "- item" lines at the key's indent; blank and comment lines only between them. Returns the
-// last such line (i if none).
-std::size_t end_of_block(const std::vector<std::string>& lines, std::size_t i, int ind) {
-  std::size_t last = i;
-  for (std::size_t j = i + 1; j < lines.size(); ++j) {
-    const std::string& n = lines[j];
-    if (blank_or_comment(n)) continue;
-    const int ni = indent_of(n);
-    const bool item = n[static_cast<std::size_t>(ni)] == '-';
-    if (!(ni > ind || (ni == ind && item))) break;
-    last = j;
-  }
-  return last;
-}
-
-// A block scalar (key: | or key: >): its lines are the blank or deeper-indented ones after it.
-std::size_t end_of_block_scalar(const std::vector<std::string>& lines, std::size_t i, int ind) {
-  std::size_t last = i;
-  for (std::size_t j = i + 1; j < lines.size(); ++j) {
-    if (trim(lines[j]).empty()) continue;
-    if (indent_of(lines[j]) <= ind) break;
-    last = j;
-  }
-  return last;
-}
-
 // ---- the line merge: writing theta -------------------------------------------------------------
-
-std::string spaces(int n) { return std::string(static_cast<std::size_t>(std::max(n, 0)), ' '); }
 
 // "  theta: [..]" on one line, or on two (theta_1..6, then theta_7..12 at cont_indent).
 std::vector<std::string> theta_flow_lines(int ind, const ThetaVector& theta, bool two_lines,
                                           int cont_indent) {
   const std::string head = spaces(ind) + "theta: [";
-  if (!two_lines) return {head + joined_numbers(theta, 0, kThetaCount, exact_number) + "]"};
+  if (!two_lines) return {head + joined_numbers(theta, 0, kThetaCount, shortest_text) + "]"};
   const int cont = cont_indent > ind ? cont_indent : static_cast<int>(head.size());
-  return {head + joined_numbers(theta, 0, 6, exact_number) + ",",
-          spaces(cont) + joined_numbers(theta, 6, kThetaCount, exact_number) + "]"};
+  return {head + joined_numbers(theta, 0, 6, shortest_text) + ",",
+          spaces(cont) + joined_numbers(theta, 6, kThetaCount, shortest_text) + "]"};
 }
 
 // One line if it fits within kMaxColumns, else two.
@@ -319,19 +218,6 @@ std::vector<std::string> theta_lines_fitting(int ind, const ThetaVector& theta) 
   if (one[0].size() <= kMaxColumns) return one;
   return theta_flow_lines(ind, theta, true, 0);
 }
-
-// line + comment, the comment at `column` if the line is shorter, else one space after it.
-std::string with_comment(std::string line, const std::string& comment, std::size_t column) {
-  if (comment.empty()) return line;
-  line += line.size() < column ? std::string(column - line.size(), ' ') : std::string(" ");
-  return line + comment;
-}
-
-// What replaces a theta key and its value in the output.
-struct Replacement {
-  std::size_t last = 0;  // the last input line it replaces
-  std::vector<std::string> lines;
-};
 
 // theta: [a, b, ... (possibly over several lines) ...]  # comment: the same number of lines (one
 // or two), the first line's and the closing line's comments kept at their columns, any other
@@ -391,13 +277,13 @@ Replacement replace_block_list(const std::vector<std::string>& lines, std::size_
     if (blank_or_comment(l)) {
       r.lines.push_back(l);
     } else if (item && li == item_indent && k < kThetaCount) {
-      r.lines.push_back(with_comment(spaces(li) + "- " + exact_number(theta[k++]), comment, c));
+      r.lines.push_back(with_comment(spaces(li) + "- " + shortest_text(theta[k++]), comment, c));
     } else if (!comment.empty()) {
       r.lines.push_back(spaces(item_indent) + comment);  // an item beyond the 12th, or its tail
     }
   }
   for (; k < kThetaCount; ++k)
-    r.lines.push_back(spaces(item_indent) + "- " + exact_number(theta[k]));
+    r.lines.push_back(spaces(item_indent) + "- " + shortest_text(theta[k]));
   return r;
 }
 
@@ -408,7 +294,7 @@ std::optional<Replacement> replace_theta(const std::vector<std::string>& lines, 
   const std::string& l = lines[i];
   const std::size_t rest_column = l.size() - rest.size();
   const std::size_t c = comment_start(rest);
-  const std::string value = trim(c == std::string::npos ? rest : rest.substr(0, c));
+  const std::string value(trim(std::string_view(rest).substr(0, c)));
   const std::string comment = c == std::string::npos ? "" : rest.substr(c);
   if (value.rfind('[', 0) == 0) {
     return replace_flow(lines, i, ind, l.find('[', rest_column), theta);
@@ -438,156 +324,38 @@ std::optional<Replacement> replace_theta(const std::vector<std::string>& lines, 
   return r;
 }
 
-// ---- the line merge: the walk ------------------------------------------------------------------
-
-// A section that must hold theta (model:, and plant: when asked): its header's line in the output
-// (-1 if absent), its indent, its children's (-1 until one is seen), whether theta was replaced.
-struct Section {
-  std::string name;
-  std::ptrdiff_t header = -1;
-  int indent = 0, child_indent = -1;
-  bool merged = false;
-};
-
-struct Walk {
-  std::vector<Section> sections;
-  int indent_step = -1;  // the file's own indentation (its first nested key), for new sections
-};
-
-Section* find_section(Walk& w, const std::string& name) {
-  for (Section& s : w.sections) {
-    if (s.name == name) return &s;
-  }
-  return nullptr;
-}
-
-// Copies the lines a value of another key continues on (a flow list or mapping over several
-// lines, a block scalar) so that the walk does not read them as keys; returns the last one.
-std::size_t copy_value_lines(const std::vector<std::string>& lines, std::size_t i, int ind,
-                             const std::string& rest, std::vector<std::string>& out) {
-  const std::size_t c = comment_start(rest);
-  const std::string value = trim(c == std::string::npos ? rest : rest.substr(0, c));
-  std::size_t last = i;
-  if (!value.empty() && (value[0] == '[' || value[0] == '{')) {
-    const std::size_t open = lines[i].size() - rest.size() + rest.find(value[0]);
-    if (const auto span = flow_span(lines, i, open)) last = span->last;
-  } else if (!value.empty() && (value[0] == '|' || value[0] == '>')) {
-    last = end_of_block_scalar(lines, i, ind);
-  }
-  for (std::size_t j = i + 1; j <= last; ++j) out.push_back(lines[j]);
-  return last;
-}
-
-// theta where a section lacks it: the first child of its header, at the children's indent; a
-// section the file lacks: appended at the end.
-void insert_missing(const Walk& w, const ThetaVector& theta, std::vector<std::string>& out) {
-  const int step = w.indent_step > 0 ? w.indent_step : 2;
-  std::vector<std::pair<std::ptrdiff_t, std::vector<std::string>>> inserts;
+// The text with model.theta (and plant.theta) replaced, or inserted where a section lacks it
+// (the first child of its header, at the children's indent; a section the file lacks: appended
+// at the end); every other line as it was.
+std::string merge_lines(const std::string& text, const ThetaVector& theta, bool plant) {
+  std::vector<std::string> sections = {"model"};
+  if (plant) sections.emplace_back("plant");
+  std::set<std::string> merged;
+  LineMerge merge(text);
+  merge.walk(
+      [&](const std::vector<std::string>& lines, const KeyLine& k) -> std::optional<Replacement> {
+        const bool wanted = std::find(sections.begin(), sections.end(), k.parent) != sections.end();
+        if (k.depth != 1 || k.key != "theta" || !wanted || merged.count(k.parent) > 0) {
+          return std::nullopt;
+        }
+        std::optional<Replacement> r = replace_theta(lines, k.index, k.indent, k.rest, theta);
+        if (r) merged.insert(k.parent);
+        return r;
+      });
+  const int step = merge.indent_step() > 0 ? merge.indent_step() : 2;
   std::vector<std::string> appended;
-  for (const Section& s : w.sections) {
-    if (s.merged) continue;
-    if (s.header >= 0) {
-      const int child = s.child_indent >= 0 ? s.child_indent : s.indent + step;
-      inserts.emplace_back(s.header, theta_lines_fitting(child, theta));
+  for (const std::string& name : sections) {
+    if (merged.count(name) > 0) continue;
+    if (const Header* h = merge.header(name)) {
+      const int child = h->child_indent >= 0 ? h->child_indent : h->indent + step;
+      merge.insert_after(h->line, theta_lines_fitting(child, theta));
     } else {
-      appended.push_back(s.name + ":");
+      appended.push_back(name + ":");
       for (const std::string& l : theta_lines_fitting(step, theta)) appended.push_back(l);
     }
   }
-  // From the bottom up, so that each header's line number still holds.
-  std::sort(inserts.begin(), inserts.end(),
-            [](const auto& a, const auto& b) { return a.first > b.first; });
-  for (const auto& [header, block] : inserts) {
-    out.insert(out.begin() + (header + 1), block.begin(), block.end());
-  }
-  if (!appended.empty() && !out.empty() && !trim(out.back()).empty()) out.emplace_back();
-  out.insert(out.end(), appended.begin(), appended.end());
-}
-
-std::string join_lines(const std::vector<std::string>& out, bool trailing_newline) {
-  std::string result;
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    result += out[i];
-    if (i + 1 < out.size() || trailing_newline) result += "\n";
-  }
-  return result;
-}
-
-// The text with model.theta (and plant.theta) replaced or inserted, every other line as it was.
-std::string merge_lines(const std::string& text, const ThetaVector& theta, bool plant) {
-  std::vector<std::string> lines = split_lines(text);
-  const bool trailing_newline = !text.empty() && text.back() == '\n';
-  if (trailing_newline) lines.pop_back();
-  Walk w;
-  w.sections.push_back({"model"});
-  if (plant) w.sections.push_back({"plant"});
-  std::vector<std::pair<int, std::string>> stack;  // the keys enclosing the line, with indents
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const std::string& l = lines[i];
-    std::string key, rest;
-    if (blank_or_comment(l) || !split_key(l, key, rest)) {
-      out.push_back(l);
-      continue;
-    }
-    const int ind = indent_of(l);
-    while (!stack.empty() && stack.back().first >= ind) stack.pop_back();
-    Section* parent = stack.size() == 1 ? find_section(w, stack[0].second) : nullptr;
-    if (stack.size() == 1 && w.indent_step < 0) w.indent_step = ind - stack[0].first;
-    if (parent && parent->child_indent < 0) parent->child_indent = ind;
-    Section* header = stack.empty() ? find_section(w, key) : nullptr;
-    if (header && header->header < 0) {
-      header->header = static_cast<std::ptrdiff_t>(out.size());
-      header->indent = ind;
-    }
-    stack.emplace_back(ind, key);
-    if (parent && key == "theta" && !parent->merged) {
-      if (const auto r = replace_theta(lines, i, ind, rest, theta)) {
-        parent->merged = true;
-        out.insert(out.end(), r->lines.begin(), r->lines.end());
-        i = r->last;
-        continue;
-      }
-    }
-    out.push_back(l);
-    i = copy_value_lines(lines, i, ind, rest, out);
-  }
-  insert_missing(w, theta, out);
-  return join_lines(out, trailing_newline);
-}
-
-// ---- the fallback and the check --------------------------------------------------------------
-
-// For layouts the line merge does not follow (flow mappings, anchors): a YAML round trip, which
-// loses the comments. "" if the text is not a YAML mapping.
-std::string merge_yaml(const std::string& text, const ThetaVector& theta, bool plant) {
-  YAML::Node root = YAML::Load(text);
-  if (!root.IsMap()) return "";
-  const auto list = [&] {
-    YAML::Node seq(YAML::NodeType::Sequence);
-    for (const double t : theta) seq.push_back(exact_number(t));  // written plain
-    seq.SetStyle(YAML::EmitterStyle::Flow);
-    return seq;
-  };
-  root["model"]["theta"] = list();
-  if (plant) root["plant"]["theta"] = list();
-  YAML::Emitter em;
-  em << root;
-  return std::string(em.c_str()) + "\n";
-}
-
-// "" if text is a valid configuration carrying exactly theta; else what is wrong.
-std::string merge_problem(const std::string& text, const ThetaVector& theta, bool plant,
-                          const std::string& name) {
-  const ConfigResult r = parse_config(text, name);
-  if (!r.config) {
-    std::string all;
-    for (const std::string& e : r.errors) all += (all.empty() ? "" : "; ") + e;
-    return all;
-  }
-  if (r.config->model.theta != theta) return "model.theta did not take";
-  if (plant && r.config->plant.theta != theta) return "plant.theta did not take";
-  return "";
+  merge.append(std::move(appended));
+  return merge.text();
 }
 
 }  // namespace
@@ -595,7 +363,7 @@ std::string merge_problem(const std::string& text, const ThetaVector& theta, boo
 
 std::string theta_fragment(const IdentifiedTheta& id, const std::string& comment) {
   std::string s;
-  for (const std::string& line : theta_yaml::split_lines(comment)) {
+  for (const std::string& line : split(comment, '\n')) {
     if (!line.empty()) s += "# " + line + "\n";
   }
   const std::string theta = theta_yaml::flow_list(id.theta, theta_yaml::fragment_number);
@@ -658,16 +426,19 @@ IdentifiedTheta parse_theta_fragment(const std::string& text, const std::string&
 
 std::string merge_theta(const std::string& config_text, const ThetaVector& theta, bool plant,
                         const std::string& name) {
-  std::string merged = theta_yaml::merge_lines(config_text, theta, plant);
-  const std::string why = theta_yaml::merge_problem(merged, theta, plant, name);
-  if (why.empty()) return merged;
-  std::string fallback;
-  try {
-    fallback = theta_yaml::merge_yaml(config_text, theta, plant);
-  } catch (const YAML::Exception&) {
+  std::vector<yaml_merge::TreeList> lists = {{{"model", "theta"}, {theta.begin(), theta.end()}}};
+  if (plant) lists.push_back({{"plant", "theta"}, {theta.begin(), theta.end()}});
+  const auto carries = [&](const Config& c) -> std::string {
+    if (c.model.theta != theta) return "model.theta did not take";
+    if (plant && c.plant.theta != theta) return "plant.theta did not take";
+    return "";
+  };
+  std::string why;
+  if (auto merged = yaml_merge::checked_merge(
+          config_text, theta_yaml::merge_lines(config_text, theta, plant), lists,
+          yaml_merge::TreeNumbers::kShortest, name, carries, why)) {
+    return *std::move(merged);
   }
-  if (!fallback.empty() && theta_yaml::merge_problem(fallback, theta, plant, name).empty())
-    return fallback;
   throw IdentifyError(name + ": the merged configuration is not valid: " + why);
 }
 

@@ -12,7 +12,7 @@
 
 namespace armctl {
 
-using namespace tuning_text;  // the room's own text helpers (src/tuning/text.h)
+using tuning_text::parse_double;
 
 const char* gain_section_name(ControllerKind k) {
   return k == ControllerKind::kSyntheticVelocity ? "synthetic_velocity" : "inverse_dynamics";
@@ -155,7 +155,7 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
   const std::vector<std::string> keys = gain_keys(controller);
   std::set<std::pair<std::string, int>> seen;
   for (const std::string& raw : split(spec, ',')) {
-    const std::string item = trim(raw);
+    const std::string item(trim(raw));
     if (item.empty()) throw TuneError("--grid: empty item in '" + spec + "'");
     const auto eq = item.find('=');
     if (eq == std::string::npos) {
@@ -163,10 +163,11 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
                       " or NAME=a|b|c");
     }
     GainAxis axis;
-    axis.name = trim(item.substr(0, eq));
+    axis.name = std::string(trim(std::string_view(item).substr(0, eq)));
     name_axis(axis, keys, controller, seen);
     const ItemError bad{item};
-    const std::vector<double> nums = axis_values(axis, trim(item.substr(eq + 1)), lhs, bad);
+    const std::vector<double> nums =
+        axis_values(axis, std::string(trim(std::string_view(item).substr(eq + 1))), lhs, bad);
     check_gain_values(axis, nums, period_s, bad);
     space.axes.push_back(axis);
   }

@@ -242,6 +242,9 @@ TEST(TelemetryRead, ABadCellIsRefusedNamingTheLineTheColumnAndWhatWasExpected) {
       {"q2", "", "column q2: not a number: ''"},
       {"qdot_est1", "1e999", "column qdot_est1: not a number: '1e999'"},
       {"ec_true", "0x10", "column ec_true: not a number: '0x10'"},
+      {"q1", "+-5", "column q1: not a number: '+-5'"},  // one sign at most
+      {"tick", "+-5", "column tick: not a number: '+-5'"},
+      {"fault", "+-1", "column fault: not a number: '+-1'"},
       {"wake_latency_us", "2e9",
        "column wake_latency_us: not a time in [-1e9, 1e9] us: 2000000000.000000"},
       {"exec_us", "nan", "column exec_us: not a time in [-1e9, 1e9] us: nan"},

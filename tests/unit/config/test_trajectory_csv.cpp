@@ -105,6 +105,8 @@ TEST(TrajectoryFileCsv, RefusesAFieldThatIsNotAFiniteNumber) {
   EXPECT_EQ(csv_error(head + "0.08,0.1,\n"), "row 9: y is not a number: ''");
   EXPECT_EQ(csv_error(head + "0.08,0.1,0.1 0.2\n"), "row 9: y is not a number: '0.1 0.2'");
   EXPECT_EQ(csv_error(head + "0.08,--1,0.1\n"), "row 9: x is not a number: '--1'");
+  EXPECT_EQ(csv_error(head + "0.08,+-5,0.1\n"), "row 9: x is not a number: '+-5'");
+  EXPECT_EQ(csv_error(head + "0.08,-+5,0.1\n"), "row 9: x is not a number: '-+5'");
   EXPECT_EQ(csv_error(head + "0.08,0.1,nan\n"), "row 9: y is not finite: 'nan'");
   EXPECT_EQ(csv_error(head + "0.08,-inf,0.1\n"), "row 9: x is not finite: '-inf'");
   EXPECT_EQ(csv_error(head + "1e999,0.1,0.1\n"), "row 9: t is out of range: '1e999'");

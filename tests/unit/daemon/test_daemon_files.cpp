@@ -2,6 +2,7 @@
 // test_output_file.cpp.)
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "daemon/daemon_files.h"

@@ -127,6 +127,12 @@ TEST(ThetaFragment, RefusesWhatIsNotAFragmentNamingTheKey) {
             "model.theta: theta_12 is '.inf'");
   expect_in(refusal("model:\n  theta: [0, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]\n" + ident),
             "model.theta: theta_1 is '0'");
+  // One sign at most: "+-0" is not a number (it is not -0, which a standard error may be).
+  expect_in(refusal("model:\n  theta: " + theta12 +
+                    "\nidentification:\n  theta_std_error: [+-0, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, "
+                    "12]\n"),
+            "identification.theta_std_error: theta_1 is '+-0': expected a non-negative finite "
+            "number");
   expect_in(refusal("model:\n  theta: " + theta12 + "\n"),
             "identification.theta_std_error: missing");
   expect_in(refusal("model:\n  theta: " + theta12 + "\nidentification:\n  rows: 3\n"),
