@@ -99,8 +99,10 @@ endfunction()
 
 # The bottom room every room may include: the descriptor owner and the other small pieces of
 # plumbing no room should write again (signals taken as data, the monotonic clock, the JSON
-# wrapper on nlohmann, UTF-8, the programs' guarded main).
-add_library(armctl_base STATIC src/base/json.cpp src/base/stop_signals.cpp src/base/utf8.cpp)
+# wrapper on nlohmann, UTF-8, the programs' guarded main, numbers as text: the shortest
+# round-trip form and the one strict parse, split/trim).
+add_library(armctl_base STATIC src/base/json.cpp src/base/stop_signals.cpp src/base/utf8.cpp
+  src/base/numbers.cpp src/base/text.cpp)
 armctl_room(armctl_base base src/base)
 target_link_libraries(armctl_base PUBLIC nlohmann_json::nlohmann_json)
 
@@ -130,7 +132,7 @@ add_library(armctl_config STATIC
   src/config/config.cpp src/config/config_checks.cpp src/config/config_custom.cpp
   src/config/config_reference.cpp src/config/input_file.cpp src/config/output_file.cpp
   src/config/read_as.cpp src/config/feasibility.cpp src/config/gain_stability.cpp
-  src/config/theta_checks.cpp src/config/trajectory_file.cpp)
+  src/config/theta_checks.cpp src/config/trajectory_file.cpp src/config/yaml_merge.cpp)
 armctl_room(armctl_config config src/config)
 target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yaml-cpp)
 

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "base/json.h"
+#include "base/numbers.h"
 #include "cli/cli.h"
 #include "config/input_file.h"
 #include "config/schema.h"
@@ -178,10 +179,10 @@ std::string plants_summary(const TunePlan& p) {
   if (p.mismatch_from.empty()) {
     std::string scale_list;
     for (const double sc : plant_scales(p.opt.mismatch))
-      scale_list += (scale_list.empty() ? "" : ", ") + tuning_text::num(sc);
+      scale_list += (scale_list.empty() ? "" : ", ") + shortest_text(sc);
     return "theta x {" + scale_list + "}";
   }
-  return "identified theta of " + p.mismatch_from + " -+ " + tuning_text::num(p.sigmas) + " sigma";
+  return "identified theta of " + p.mismatch_from + " -+ " + shortest_text(p.sigmas) + " sigma";
 }
 
 std::string best_fragment(const TunePlan& p, const TuneOutcome& r, const std::string& cfg_path) {
