@@ -6,19 +6,12 @@
 set -uo pipefail
 BIN=$1
 SRC=$2
+. "$SRC/tests/e2e/lib/daemon.sh"
 ARMCTL=$BIN/armctl
 CONFIG=$SRC/config/sim.yaml
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-FAILURES=0
 
-fail() {
-  echo "FAIL: $*" >&2
-  FAILURES=$((FAILURES + 1))
-}
-
-[ -x "$ARMCTL" ] || { echo "FAIL: $ARMCTL is not an executable" >&2; exit 1; }
-[ -f "$CONFIG" ] || { echo "FAIL: $CONFIG is missing" >&2; exit 1; }
+[ -x "$ARMCTL" ] || fail "$ARMCTL is not an executable"
+[ -f "$CONFIG" ] || fail "$CONFIG is missing"
 
 # expect_usage_error NAME NEEDLE ARGS...: exit status 2, empty stdout, exactly one stderr line
 # containing NEEDLE, and nothing that looks like a crash.
@@ -70,9 +63,9 @@ expect_usage_error "malformed YAML" "$WORK/malformed.yaml:4:1:" \
   simulate --config "$WORK/malformed.yaml"
 grep -qF "YAML syntax error" "$WORK/err" || fail "malformed YAML: message does not say so"
 
-sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [-1, 0.8]/' "$CONFIG" >"$WORK/badgain.yaml"
-KP_LINE=$(grep -n '^    Kp: \[-1, 0.8\]' "$WORK/badgain.yaml" | cut -d: -f1)
-[ -n "$KP_LINE" ] || fail "could not plant the bad gain"
+overlay "$CONFIG" "$WORK/badgain.yaml" 'controller.synthetic_velocity.Kp=[-1, 0.8]'
+KP_LINE=$(python3 "$E2E_LIB/overlay.py" --line "$WORK/badgain.yaml" controller.synthetic_velocity.Kp) ||
+  fail "no controller.synthetic_velocity.Kp in $WORK/badgain.yaml"
 expect_usage_error "invalid key value" \
   "$WORK/badgain.yaml:$KP_LINE:9: controller.synthetic_velocity.Kp: expected 2 positive numbers" \
   simulate --config "$WORK/badgain.yaml"
@@ -99,9 +92,10 @@ rc=$?
 [ ! -s "$WORK/err" ] || fail "valid run: unexpected stderr: $(head -c 300 "$WORK/err")"
 
 python3 - "$WORK/json" "$CSV" <<'EOF' || fail "valid run: JSON or telemetry check failed"
-import csv
 import json
 import sys
+
+import telemetry
 
 text = open(sys.argv[1]).read()
 lines = [l for l in text.splitlines() if l.strip()]
@@ -122,9 +116,7 @@ assert isinstance(obj["ticks"], int) and obj["ticks"] == 501, obj["ticks"]  # ti
 extra = sorted(set(obj) - set(required))
 print(f"ok: JSON object with keys {required}" + (f" (and {extra})" if extra else ""))
 
-with open(sys.argv[2], newline="") as f:
-    rows = list(csv.reader(f))
-header, body = rows[0], rows[1:]
+header, body = telemetry.cells(sys.argv[2])
 want = ["t", "q1", "q2", "y1", "y2", "yd1", "yd2", "u1", "u2", "ec", "omega_d1", "omega_d2",
         "theta1", "theta2", "xi1", "xi2"]
 absent = [c for c in want if c not in header]
@@ -142,9 +134,4 @@ EOF
 # The --json output is the same run as the table (deterministic).
 "$ARMCTL" simulate --config "$CONFIG" --duration 0.5 --settle 0.1 --json >"$WORK/json2" 2>/dev/null
 cmp -s "$WORK/json" "$WORK/json2" || fail "two identical runs printed different JSON"
-
-if [ "$FAILURES" -ne 0 ]; then
-  echo "$FAILURES check(s) failed" >&2
-  exit 1
-fi
 echo "all CLI checks passed"

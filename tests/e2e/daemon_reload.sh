@@ -12,65 +12,60 @@ SRC=$2
 CFG=$WORK/sim.yaml
 bench_config "$CFG"
 cp "$CFG" "$WORK/original.yaml"
-"$BIN/armctld" --config "$CFG" --telemetry "$WORK/run.csv" --summary "$WORK/summary.json" \
-  >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "no answer on $SOCK"
+start_daemon "$CFG" --telemetry "$WORK/run.csv" --summary "$WORK/summary.json"
 # Tracking for more than a second (the reload's step is compared with the second before it).
 wait_until 60 status_is 's["state"] not in ("Ready", "Running") or s["t_s"] >= 2.5' ||
   fail "not 2.5 s into the run"
-status() { "$BIN/armctl" status --json --socket "$SOCK"; }
-get() { status | python3 -c "import json,sys; s=json.load(sys.stdin); print(s$1)"; }
-hash0=$(get '["config_hash"]')
+# configuration: the hash, version and gains in force, which a refused reload must keep.
+configuration() { ctl status --json | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])'; }
+hash0=$(field '["config_hash"]')
 
 # 1. A valid file with new Ko and Ki'.
-sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [12.0, 12.0]/' -e 's/^    Ko: \[8.0, 6.0\]/    Ko: [10.0, 8.0]/' \
-  "$WORK/original.yaml" >"$CFG"
+overlay "$WORK/original.yaml" "$CFG" 'controller.synthetic_velocity.Ki=[12.0, 12.0]' 'controller.synthetic_velocity.Ko=[10.0, 8.0]'
 out=$("$BIN/armctl" reload --socket "$SOCK") || fail "valid reload refused: $out"
 echo "$out" | grep -Eq '^applied config [0-9a-f]{16} at tick [0-9]+$' || fail "reload said: $out"
 hash1=$(echo "$out" | awk '{print $3}')
 tick1=$(echo "$out" | awk '{print $6}')
 [ "$hash1" != "$hash0" ] || fail "hash did not change"
-[ "$(get '["config_hash"]')" = "$hash1" ] || fail "status shows another hash"
-[ "$(get '["config_version"]')" = 2 ] || fail "config_version is not 2"
-[ "$(get '["gains"]["Ki"]')" = "[12.0, 12.0]" ] || fail "Ki not in force: $(get '["gains"]')"
-[ "$(get '["gains"]["Ko"]')" = "[10.0, 8.0]" ] || fail "Ko not in force"
+[ "$(field '["config_hash"]')" = "$hash1" ] || fail "status shows another hash"
+[ "$(field '["config_version"]')" = 2 ] || fail "config_version is not 2"
+[ "$(field '["gains"]["Ki"]')" = "[12.0, 12.0]" ] || fail "Ki not in force: $(field '["gains"]')"
+[ "$(field '["gains"]["Ko"]')" = "[10.0, 8.0]" ] || fail "Ko not in force"
 
 # 2. An invalid file: every error reported, nothing changes.
-sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [-1, 0.8]/' -e 's/^  radius_m: 0.05/  radius_m: fifty/' \
-  "$WORK/original.yaml" >"$CFG"
-before=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
-state_before=$(get '["state"]')
+overlay "$WORK/original.yaml" "$CFG" 'controller.synthetic_velocity.Kp=[-1, 0.8]' trajectory.radius_m=fifty
+before=$(configuration)
+state_before=$(field '["state"]')
 if "$BIN/armctl" reload --socket "$SOCK" 2>"$WORK/bad.txt"; then fail "invalid reload accepted"; fi
 grep -q "sim.yaml:[0-9]*:[0-9]*: controller.synthetic_velocity.Kp: expected 2 positive numbers" "$WORK/bad.txt" \
   || fail "no Kp error with file:line:col: $(cat "$WORK/bad.txt")"
 grep -q "trajectory.radius_m" "$WORK/bad.txt" || fail "the second error was not reported"
-after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
+after=$(configuration)
 [ "$before" = "$after" ] || fail "invalid reload changed something: $before -> $after"
 # The state the refused reload found is the state it leaves (Running on a calm machine; a slow
 # sanitizer build can have faulted on its own before, as a stall lets the held voltage carry the
 # simulated arm past a limit, which no reload causes or cures).
-st=$(get '["state"]')
+st=$(field '["state"]')
 [ "$st" = "$state_before" ] ||
-  fail "state changed after an invalid reload: $state_before -> $st, fault $(get '["fault"]'), t_s $(get '["t_s"]')"
+  fail "state changed after an invalid reload: $state_before -> $st, fault $(field '["fault"]'), t_s $(field '["t_s"]')"
 
 # 3. A restart-only key: rejected, naming the key.
-sed -e 's/^  period_s: 0.001/  period_s: 0.002/' "$WORK/original.yaml" >"$CFG"
+overlay "$WORK/original.yaml" "$CFG" loop.period_s=0.002
 if "$BIN/armctl" reload --socket "$SOCK" 2>"$WORK/restart.txt"; then fail "period change accepted"; fi
 grep -q "loop.period_s differs and needs a restart" "$WORK/restart.txt" || fail "$(cat "$WORK/restart.txt")"
-after=$(status | python3 -c 'import json,sys; s=json.load(sys.stdin); print(s["config_hash"], s["config_version"], s["gains"])')
+after=$(configuration)
 [ "$before" = "$after" ] || fail "restart-only change changed something"
 
 # 4. SIGHUP reloads the daemon's own file.
-sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [10.0, 10.0]/' "$WORK/original.yaml" >"$CFG"
+overlay "$WORK/original.yaml" "$CFG" 'controller.synthetic_velocity.Ki=[10.0, 10.0]'
 kill -HUP "$DPID"
 wait_until 30 status_is 's["config_version"] == 3' || fail "SIGHUP did not reload"
-[ "$(get '["gains"]["Ki"]')" = "[10.0, 10.0]" ] || fail "SIGHUP gains not in force"
+[ "$(field '["gains"]["Ki"]')" = "[10.0, 10.0]" ] || fail "SIGHUP gains not in force"
 
 # 5. 100 reloads, valid and invalid alternating.
 cp "$WORK/original.yaml" "$WORK/good.yaml"
-sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [8.0, -8.0]/' "$WORK/original.yaml" >"$WORK/bad.yaml"
-drops0=$(get '["telemetry_dropped"]')
+overlay "$WORK/original.yaml" "$WORK/bad.yaml" 'controller.synthetic_velocity.Ki=[8.0, -8.0]'
+drops0=$(field '["telemetry_dropped"]')
 # reload_good FILE: a valid reload, applied. The daemon waits 100 periods for the loop to take it;
 # on a loaded machine the loop can miss that ("did not take the new configuration in time; it
 # will when it next ticks": applied, later) and the next reload is then answered "still being
@@ -94,21 +89,18 @@ for i in $(seq 50); do
 done
 [ "$ok" = 50 ] && [ "$refused" = 50 ] || fail "100 reloads: $ok applied, $refused refused"
 wait_until 30 status_is 's["config_version"] == 53' ||
-  fail "version after 50 good reloads is $(get '["config_version"]')"
-[ "$(get '["state"]')" = Running ] || fail "not Running after the reload storm"
-[ "$(get '["telemetry_dropped"]')" = "$drops0" ] || fail "telemetry dropped during reloads"
+  fail "version after 50 good reloads is $(field '["config_version"]')"
+[ "$(field '["state"]')" = Running ] || fail "not Running after the reload storm"
+[ "$(field '["telemetry_dropped"]')" = "$drops0" ] || fail "telemetry dropped during reloads"
 # None: a sanitizer build, where the sanitizer owns malloc and nothing is counted.
-case "$(get '["loop_allocations"]')" in 0 | None) ;; *) fail "the loop allocated" ;; esac
+case "$(field '["loop_allocations"]')" in 0 | None) ;; *) fail "the loop allocated" ;; esac
 
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "exit $rc"
+stop_daemon
 python3 - "$WORK/run.csv" "$tick1" <<'PY' || fail "telemetry does not mark the reload"
-import csv, sys
+import sys
+import telemetry
 tick = int(sys.argv[2])
-rows = {int(r["tick"]): r for r in csv.DictReader(open(sys.argv[1]))}
+rows = {int(r["tick"]): r for r in telemetry.rows(sys.argv[1])}
 r = rows[tick]
 assert r["config_applied"] == "1" and r["config_version"] == "2", r
 prev = max(t for t in rows if t < tick)
@@ -133,26 +125,19 @@ assert step(t) <= ordinary + 1e-9, f"step {step(t)} V at the reload at tick {t},
 PY
 # 6. run.reload_on_change: writing the file (as an editor does: a new file renamed over it)
 #    reloads it; a bad write is refused and changes nothing.
-sed -e 's/^  reload_on_change: false.*/  reload_on_change: true/' "$WORK/original.yaml" >"$CFG"
-"$BIN/armctld" --config "$CFG" >"$WORK/out2" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "no answer on $SOCK (watch)"
+overlay "$WORK/original.yaml" "$CFG" run.reload_on_change=true
+DAEMON_OUT=$WORK/out2 start_daemon "$CFG"
 sleep 0.5
-[ "$(get '["config_version"]')" = 1 ] || fail "watch: version is not 1 at start"
-sed -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [9.0, 9.0]/' -e 's/^  reload_on_change: false.*/  reload_on_change: true/' \
-  "$WORK/original.yaml" >"$CFG.new"
+[ "$(field '["config_version"]')" = 1 ] || fail "watch: version is not 1 at start"
+overlay "$WORK/original.yaml" "$CFG.new" 'controller.synthetic_velocity.Ki=[9.0, 9.0]' run.reload_on_change=true
 mv "$CFG.new" "$CFG"
 wait_until 30 status_is 's["config_version"] == 2' || fail "writing the file did not reload it"
-[ "$(get '["gains"]["Ki"]')" = "[9.0, 9.0]" ] || fail "watch: gains not in force"
-sed -i -e 's/^    Ki: \[9.0, 9.0\]/    Ki: [9.0, -9.0]/' "$CFG"
+[ "$(field '["gains"]["Ki"]')" = "[9.0, 9.0]" ] || fail "watch: gains not in force"
+overlay "$CFG" "$CFG" 'controller.synthetic_velocity.Ki=[9.0, -9.0]'
 # The daemon reloads after 200 ms of quiet and logs the refusal: wait for that log line (the
 # reload has then been tried), then nothing may have changed.
 wait_until 30 grep -q "controller.synthetic_velocity.Ki: expected 2 positive numbers" "$WORK/err" ||
   fail "bad write not logged"
-[ "$(get '["config_version"]')" = 2 ] || fail "a bad write changed the configuration"
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "exit $rc (watch)"
+[ "$(field '["config_version"]')" = 2 ] || fail "a bad write changed the configuration"
+stop_daemon 0 watch
 echo "daemon_reload: ok"

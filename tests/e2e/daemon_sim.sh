@@ -15,19 +15,13 @@ bench_config "$WORK/sim.yaml"
 # `armctl start`; `armctl stop` slows the arm to rest along the circle (run.stop_time_s) and
 # holds it there (Holding, driven); `armctl release` ramps to 0 V and returns to Ready. The
 # circle runs at 0.05 m/s here: after the release the arm is at rest and stays inside the limits.
-sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
-  "$WORK/sim.yaml" >"$WORK/manual.yaml"
-grep -q "^  speed_mps: 0.05" "$WORK/manual.yaml" || fail "could not slow the circle for the manual phase"
-"$BIN/armctld" --config "$WORK/manual.yaml" --telemetry "$WORK/manual.csv" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+overlay "$WORK/sim.yaml" "$WORK/manual.yaml" run.autostart=false trajectory.speed_mps=0.05
+start_daemon "$WORK/manual.yaml" --telemetry "$WORK/manual.csv"
 sleep 0.5
 [ "$(field '["state"]')" = Ready ] || fail "autostart false: state is not Ready"
 [ "$(field '["u"]')" = "[0.0, 0.0]" ] || fail "Ready but u = $(field '["u"]')"
 if "$BIN/armctl" stop --socket "$SOCK" 2>/dev/null; then fail "stop in Ready was accepted"; fi
 "$BIN/armctl" start --socket "$SOCK" >/dev/null || fail "armctl start failed"
-# On a failure, which fault and what the daemon logged about it.
-why() { echo "fault $(field '["fault"]'); daemon: $(grep -m3 -E 'FAULT|error' "$WORK/err" | tr '\n' ' ')"; }
 # The loop takes a command at its next tick (however late a loaded machine runs it); then
 # tracking for 1 s of trajectory time, past the approach from q(0), before the stop.
 wait_until 30 status_is 's["state"] != "Ready"' || fail "the start was not taken"
@@ -52,14 +46,11 @@ wait_until 30 status_is 's["state"] not in ("Holding", "Releasing")' || fail "th
 [ "$(field '["state"]')" = Ready ] || fail "state after release is $(field '["state"]') ($(why))"
 # u is that of the last published tick, which follows the state change by a moment.
 wait_until 10 status_is 's["u"] == [0, 0]' || fail "stopped but u = $(field '["u"]')"
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "armctld (manual) exited $rc after SIGTERM"
+stop_daemon 0 manual
 python3 - "$WORK/manual.csv" <<'PY' || fail "manual-start telemetry wrong"
-import csv, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
+import sys
+import telemetry
+rows = telemetry.rows(sys.argv[1])
 states = [r["state"] for r in rows]
 tick = lambda i: int(rows[i]["tick"])
 first_run = states.index("Running")
@@ -87,10 +78,7 @@ PY
 
 # Phase B, the bench: autostart true, SIGTERM while Running.
 
-"$BIN/armctld" --config "$WORK/sim.yaml" --duration 60 --telemetry "$WORK/run.csv" \
-  --summary "$WORK/summary.json" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+start_daemon "$WORK/sim.yaml" --duration 60 --telemetry "$WORK/run.csv" --summary "$WORK/summary.json"
 [ "$(stat -c %a "$SOCK")" = 660 ] || fail "socket mode is $(stat -c %a "$SOCK"), expected 660"
 # 1.5 s of tracking (trajectory time: the transient from q(0) is over), however late autostart
 # was taken.
@@ -117,22 +105,10 @@ PY
 # Bad requests get a JSON error; a stalled client holds nothing up; the daemon carries on.
 python3 - "$SOCK" <<'PY' || fail "bad requests were not answered with errors"
 import json, socket, sys, time
+import armctl_socket
 path = sys.argv[1]
-def ask(payload):
-    s = socket.socket(socket.AF_UNIX)
-    s.settimeout(5)
-    s.connect(path)
-    s.sendall(payload)
-    data = b""
-    while not data.endswith(b"\n"):
-        chunk = s.recv(65536)
-        if not chunk:
-            break
-        data += chunk
-    s.close()
-    return json.loads(data.decode().splitlines()[0])
-stalled = socket.socket(socket.AF_UNIX)
-stalled.connect(path)
+ask = lambda payload: armctl_socket.ask(path, payload)
+stalled = armctl_socket.connect(path)
 stalled.sendall(b'{"cmd": "sta')          # never finishes its line
 for bad, expect in [(b"garbage\n", "JSON object"),
                     (b'{"cmd": "launch"}\n', "unknown command"),
@@ -145,33 +121,21 @@ for bad, expect in [(b"garbage\n", "JSON object"),
     r = ask(bad)
     assert r["ok"] is False and expect in r["error"], (bad[:20], r)
 # The tail of an oversize line, arriving in a later read, is no request: here a stop.
-s = socket.socket(socket.AF_UNIX)
-s.settimeout(5)
-s.connect(path)
+s = armctl_socket.connect(path)
 s.sendall(b" " * 4097)
 time.sleep(0.3)
 s.sendall(b'{"cmd": "stop"}\n{"cmd": "status"}\n')
-data = b""
-while data.count(b"\n") < 2:
-    chunk = s.recv(65536)
-    assert chunk, data
-    data += chunk
+data = armctl_socket.read_lines(s, 2)
+assert data.count(b"\n") >= 2, data
 s.close()
 first, second = (json.loads(x) for x in data.decode().splitlines()[:2])
 assert first["ok"] is False and "4096" in first["error"], first
 assert second["ok"] is True and second["state"] == "Running", second
 # A client that shuts its side down after the request (socat, nc -N) still gets the answer.
-s = socket.socket(socket.AF_UNIX)
-s.settimeout(5)
-s.connect(path)
+s = armctl_socket.connect(path)
 s.sendall(b'{"cmd": "status"}\n')
 s.shutdown(socket.SHUT_WR)
-data = b""
-while True:
-    chunk = s.recv(65536)
-    if not chunk:
-        break
-    data += chunk
+data = armctl_socket.read_lines(s, None)
 s.close()
 r = json.loads(data.decode())
 assert r["ok"] is True and r["state"] == "Running", r
@@ -187,16 +151,13 @@ PY
 wait_until 60 status_is 's["state"] != "Running" or (s["t_s"] >= 2.5 and s["ticks_run"] > 2000)' ||
   fail "the run did not reach 2.5 s and 2000 ticks"
 
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM, expected 0"
+stop_daemon
 [ ! -e "$SOCK" ] || fail "socket left behind"
 
 python3 - "$WORK/run.csv" "$WORK/summary.json" <<'PY' || fail "telemetry or summary wrong"
-import csv, json, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
+import json, sys
+import telemetry
+rows = telemetry.rows(sys.argv[1])
 assert len(rows) > 2000, len(rows)
 for col in ("t", "q1", "q2", "y1", "y2", "yd1", "yd2", "u1", "u2", "ec", "omega_d1", "theta1",
             "xi1", "wake_latency_us", "exec_us"):
@@ -257,8 +218,7 @@ grep -q "stopped at 0 V" "$WORK/out" || fail "no exit summary printed"
 # Phase C: a bounded run that faults ends with exit 1 (it could never reach its duration):
 # a command beyond limits.u_max_V under u_policy fault (2 V: feasible for the circle by
 # the model, but the entry onto it takes 4.4 V).
-sed -e 's/^  u_max_V: \[10.0, 10.0\].*/  u_max_V: [2.0, 2.0]/' -e 's/^  u_policy: saturate.*/  u_policy: fault/' \
-  "$WORK/sim.yaml" >"$WORK/fault.yaml"
+overlay "$WORK/sim.yaml" "$WORK/fault.yaml" 'limits.u_max_V=[2.0, 2.0]' limits.u_policy=fault
 # (`timeout` only guards against a hang: a sanitizer build on a loaded machine starts slowly.)
 rc=0
 timeout 120 "$BIN/armctld" --config "$WORK/fault.yaml" --duration 30 --summary "$WORK/fault.json" \
@@ -293,8 +253,9 @@ timeout 120 "$BIN/armctld" --config "$WORK/sim.yaml" --duration 1 --telemetry "$
 # run.csv is the new run and only it: its rows are those the second run wrote (a count that does
 # not depend on how long either run took), from its tick 0.
 python3 - "$WORK/run.csv" "$WORK/second.json" <<'PY' || fail "run.csv is not the new run"
-import csv, json, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
+import json, sys
+import telemetry
+rows = telemetry.rows(sys.argv[1])
 s = json.load(open(sys.argv[2]))
 assert len(rows) == s["telemetry_rows"] > 0, (len(rows), s["telemetry_rows"])
 assert int(rows[0]["tick"]) == 0, rows[0]["tick"]

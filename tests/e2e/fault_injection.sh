@@ -25,18 +25,10 @@ run() {
   local name=$1 faults=$2 reason=$3 stall=${4:-}
   local cfg=$WORK/$name.yaml csv=$WORK/$name.csv
   mkdir -p "$WORK/bb-$name"
-  sed -e "s/^  faults: \[\]/  faults: $faults/" -e "s#^  dir: \"\" .*#  dir: $WORK/bb-$name#" \
-    "$WORK/base.yaml" >"$cfg"
-  grep -q "^  dir: $WORK/bb-$name" "$cfg" || fail "$name: could not set blackbox.dir"
-  if [ -n "$stall" ]; then
-    sed -i -e "s/^  stall_limit_ms: 1000 /  stall_limit_ms: $STALL_LIMIT_MS /" "$cfg"
-    grep -q "^  stall_limit_ms: $STALL_LIMIT_MS " "$cfg" || fail "$name: could not set stall_limit_ms"
-  fi
+  overlay "$WORK/base.yaml" "$cfg" plant.faults="$faults" blackbox.dir="$WORK/bb-$name" \
+    ${stall:+loop.stall_limit_ms=$STALL_LIMIT_MS}
   "$BIN/armctld" --check-config "$cfg" >/dev/null || fail "$name: --check-config rejected $faults"
-  "$BIN/armctld" --config "$cfg" --telemetry "$csv" --summary "$WORK/$name.json" \
-    >"$WORK/out" 2>"$WORK/err" &
-  DPID=$!
-  wait_until 60 answering || fail "$name: no answer on $SOCK"
+  start_daemon "$cfg" --telemetry "$csv" --summary "$WORK/$name.json"
   if [ -n "$stall" ]; then
     # Tracking for a while first, so that the row before the fault is Running.
     wait_until 60 status_is 's["state"] != "Ready" and (s["state"] != "Running" or s["t_s"] >= 1.0)' ||
@@ -53,14 +45,11 @@ run() {
   ticks=$(field '["ticks_run"]')
   wait_until 60 status_is "s['ticks_run'] >= $ticks + 150" || fail "$name: the loop stopped ticking in Fault"
   "$BIN/armctl" status --json --socket "$SOCK" >"$WORK/$name.status"
-  kill -TERM "$DPID"
-  local rc=0
-  wait "$DPID" || rc=$?
-  DPID=
-  [ "$rc" = 0 ] || fail "$name: armctld exited $rc after SIGTERM"
+  stop_daemon 0 "$name"
   python3 - "$WORK/$name.status" "$WORK/$name.json" "$csv" "$reason" "$name" "$stall" "$STALL_LIMIT_MS" \
     "$WORK/bb-$name" "$cfg" <<'PY' ||
-import csv, glob, json, os, sys
+import glob, json, os, sys
+import telemetry
 status, summary, path, reason, name, stall, stall_limit_ms, bb_dir, cfg = sys.argv[1:10]
 st = json.load(open(status))
 assert st["state"] == "Fault", st["state"]
@@ -69,7 +58,7 @@ assert st["u"] == [0, 0], st["u"]
 sm = json.load(open(summary))
 assert sm["state"] == "Fault" and sm["fault"] == reason, (sm["state"], sm["fault"])
 assert sm["telemetry_dropped"] == 0, sm["telemetry_dropped"]
-rows = list(csv.DictReader(open(path)))
+rows = telemetry.rows(path)
 assert len(rows) == sm["telemetry_rows"], (len(rows), sm["telemetry_rows"])
 ticks = [int(r["tick"]) for r in rows]
 assert ticks[0] == 0, ticks[0]
@@ -106,7 +95,7 @@ if stall:
 boxes = glob.glob(os.path.join(bb_dir, "blackbox-*-tick*.csv"))
 assert len(boxes) == 1, boxes
 assert sm["blackbox_file"] == boxes[0], (sm["blackbox_file"], boxes)
-box = list(csv.DictReader(open(boxes[0])))
+box = telemetry.rows(boxes[0])
 assert box[-1]["state"] == "Fault" and int(box[-1]["tick"]) == ticks[fault], box[-1]
 assert float(box[-1]["u1"]) == 0 and float(box[-1]["u2"]) == 0, box[-1]
 assert box[-2]["state"] == "Running", box[-2]
@@ -131,14 +120,10 @@ run corrupt "[{kind: corrupt_parameter, at_s: 1.0, joint: 1}]" "non-finite comma
 run stall "[]" "loop stalled beyond loop.stall_limit_ms" stall
 
 # plant.faults is restart-only: a reload that changes it is refused, naming the key.
-sed -e "s/^  faults: \[\]/  faults: []/" "$WORK/base.yaml" >"$WORK/reload.yaml"
-"$BIN/armctld" --config "$WORK/reload.yaml" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "reload: no answer on $SOCK"
-sed -i -e "s/^  faults: \[\]/  faults: [{kind: dac_write_fail, at_s: 1.0}]/" "$WORK/reload.yaml"
+overlay "$WORK/base.yaml" "$WORK/reload.yaml" "plant.faults=[]"
+start_daemon "$WORK/reload.yaml"
+overlay "$WORK/reload.yaml" "$WORK/reload.yaml" "plant.faults=[{kind: dac_write_fail, at_s: 1.0}]"
 if out=$("$BIN/armctl" reload --socket "$SOCK" 2>&1); then fail "reload changing plant.faults was applied"; fi
 echo "$out" | grep -q "plant.faults differs and needs a restart" || fail "reload refusal: $out"
-kill -TERM "$DPID"
-wait "$DPID" || fail "armctld (reload) did not exit 0"
-DPID=
+stop_daemon 0 reload
 echo "fault_injection: all five faults end in Fault at 0 V in their tick, telemetry complete"

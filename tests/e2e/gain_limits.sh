@@ -9,19 +9,14 @@ set -euo pipefail
 BIN=$1
 SRC=$2
 . "$SRC/tests/e2e/lib/daemon.sh"
-CFG=$WORK/sim.yaml
-bench_config "$CFG"
-cp "$CFG" "$WORK/original.yaml"
-"$BIN/armctld" --config "$CFG" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "no answer on $SOCK"
+bench_config "$WORK/original.yaml"
+start_daemon "$WORK/original.yaml"
 wait_until 60 status_is 's["state"] == "Running" and s["t_s"] >= 0.5' || fail "not Running"
 gains() { field '["gains"]'; }
 before=$(gains)
 
 # 1. The typo: 1e6 for both, forced. Refused by the range, the gains in force kept.
-sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [1e6, 1e6]/' -e 's/^    Ki: \[8.0, 8.0\]/    Ki: [1e6, 1e6]/' \
-  "$WORK/original.yaml" >"$WORK/million.yaml"
+overlay "$WORK/original.yaml" "$WORK/million.yaml" 'controller.synthetic_velocity.Kp=[1e6, 1e6]' 'controller.synthetic_velocity.Ki=[1e6, 1e6]'
 if "$BIN/armctl" reload --force "$WORK/million.yaml" --socket "$SOCK" 2>"$WORK/million.txt"; then
   fail "Kp = Ki = 1e6 accepted while Running"
 fi
@@ -34,7 +29,7 @@ grep -q "controller.synthetic_velocity.Ki: expected 2 positive numbers up to 100
 [ "$(field '["state"]')" = Running ] || fail "not Running after the refusal: $(field '["state"]')"
 
 # 2. In range but unstable at 1 kHz, forced: refused naming the gain, its value and the bound.
-sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [0.8, 80]/' "$WORK/original.yaml" >"$WORK/unstable.yaml"
+overlay "$WORK/original.yaml" "$WORK/unstable.yaml" 'controller.synthetic_velocity.Kp=[0.8, 80]'
 if "$BIN/armctl" reload --force "$WORK/unstable.yaml" --socket "$SOCK" 2>"$WORK/unstable.txt"; then
   fail "an unstable Kp accepted"
 fi
@@ -43,7 +38,7 @@ grep -Eq "controller.synthetic_velocity.Kp: joint 2: 80 V s/rad makes the loop u
 [ "$(gains)" = "$before" ] || fail "gains changed by the unstable reload"
 
 # 3. A tenfold step while Running: refused without --force, applied with it.
-sed -e 's/^    Kp: \[0.8, 0.8\]/    Kp: [8.0, 0.8]/' "$WORK/original.yaml" >"$WORK/tenfold.yaml"
+overlay "$WORK/original.yaml" "$WORK/tenfold.yaml" 'controller.synthetic_velocity.Kp=[8.0, 0.8]'
 if "$BIN/armctl" reload "$WORK/tenfold.yaml" --socket "$SOCK" 2>"$WORK/step.txt"; then
   fail "a tenfold step accepted while Running"
 fi
@@ -53,26 +48,14 @@ grep -q "controller.synthetic_velocity.Kp joint 1: 0.8 -> 8 V s/rad is a step of
 out=$("$BIN/armctl" reload --force "$WORK/tenfold.yaml" --socket "$SOCK") || fail "forced step refused: $out"
 [ "$(field '["gains"]["Kp"]')" = "[8.0, 0.8]" ] || fail "forced Kp not in force: $(gains)"
 [ "$(field '["state"]')" = Running ] || fail "not Running after the forced step"
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "exit $rc"
+stop_daemon
 
 # 4. run.approach: none with the default 5 mm: the paper's q(0) is 160 mm off the circle's start.
-sed -e 's/^  autostart: true.*/  autostart: false/' -e '/^  max_start_offset_m:/d' \
-  "$WORK/original.yaml" >"$CFG"
-grep -q "^  max_start_offset_m" "$CFG" && fail "could not drop run.max_start_offset_m"
-"$BIN/armctld" --config "$CFG" >"$WORK/out2" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "no answer on $SOCK (offset)"
+overlay "$WORK/original.yaml" "$WORK/offset.yaml" run.autostart=false run.max_start_offset_m=
+DAEMON_OUT=$WORK/out2 start_daemon "$WORK/offset.yaml"
 if "$BIN/armctl" start --socket "$SOCK" 2>"$WORK/start.txt"; then fail "a start 160 mm off accepted"; fi
 grep -Eq "start refused: the tip is 160\.[0-9] mm from the trajectory's start, over run.max_start_offset_m = 5\.0 mm .*run.approach: smooth" \
   "$WORK/start.txt" || fail "offset refusal: $(cat "$WORK/start.txt")"
 [ "$(field '["state"]')" = Ready ] || fail "not Ready after the refused start"
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "exit $rc (offset)"
+stop_daemon 0 offset
 echo "gain_limits: ok"

@@ -12,26 +12,11 @@ SRC=$2
 . "$SRC/tests/e2e/lib/daemon.sh"
 chmod 755 "$WORK"  # the unprivileged client below must reach the socket
 bench_config "$WORK/sim.yaml"
-ctl() { "$BIN/armctl" "$@" --socket "$SOCK"; }
 # start CONFIG [ARGS...]: armctld in the background, waited for until it answers (60 s).
 start() {
   local cfg=$1
   shift
-  "$BIN/armctld" --config "$cfg" --telemetry /dev/null "$@" >"$WORK/out" 2>"$WORK/err" &
-  DPID=$!
-  for _ in $(seq 600); do
-    ctl status >/dev/null 2>&1 && return 0
-    kill -0 "$DPID" 2>/dev/null || fail "armctld exited during start-up"
-    sleep 0.1
-  done
-  fail "armctld did not answer within 60 s"
-}
-stop_daemon() {
-  kill -TERM "$DPID"
-  local rc=0
-  wait "$DPID" || rc=$?
-  DPID=
-  [ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM"
+  start_daemon "$cfg" --telemetry /dev/null "$@"
 }
 wait_state() {  # wait_state STATE: up to 30 s
   for _ in $(seq 300); do [ "$(field '["state"]')" = "$1" ] && return 0; sleep 0.1; done
@@ -61,9 +46,7 @@ echo "ok: special files refused without blocking"
 printf 'root:$6$SECRETHASH:19000:0:99999:7:::\n' >"$WORK/shadow"
 chmod 600 "$WORK/shadow"
 # (The slow circle, as below: the stop in section 3 must end in Ready, not in a coasting Fault.)
-sed -e 's/^  mode: "0660"/  mode: "0666"/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
-  "$WORK/sim.yaml" >"$WORK/open.yaml"
-grep -q "^  speed_mps: 0.05" "$WORK/open.yaml" || fail "could not slow the circle"
+overlay "$WORK/sim.yaml" "$WORK/open.yaml" 'socket.mode="0666"' trajectory.speed_mps=0.05
 stop_daemon
 start "$WORK/open.yaml"
 # The client runs as nobody from a copy in $WORK: the build tree's directories may be closed to
@@ -79,10 +62,8 @@ out=$(ctl reload "$WORK/shadow" 2>&1) && fail "the shadow file applied as a conf
 grep -q "unknown key\|expected" <<<"$out" || fail "root reload: $out"
 # A configuration the client may read that names, as its trajectory file, one it may not: the
 # trajectory file is checked against the client too, before it is read.
-sed -e 's|^trajectory:.*|trajectory:\n  kind: file\n  file: '"$WORK/shadow"'|' \
-  -e '/^  centre_m:/d' -e '/^  radius_m:/d' -e '/^  speed_mps:/d' "$WORK/open.yaml" >"$WORK/traj-secret.yaml"
+overlay "$WORK/open.yaml" "$WORK/traj-secret.yaml" "trajectory={kind: file, file: $WORK/shadow}"
 chmod 644 "$WORK/traj-secret.yaml"
-grep -q "^  file: $WORK/shadow" "$WORK/traj-secret.yaml" || fail "could not write traj-secret.yaml"
 out=$(setpriv --reuid=nobody --regid=nogroup --clear-groups "$WORK/armctl-client" reload \
   "$WORK/traj-secret.yaml" --socket "$SOCK" 2>&1) && fail "a trajectory file the client cannot read applied"
 grep -q "SECRET" <<<"$out" && fail "the reply disclosed the trajectory file: $out"
@@ -91,42 +72,22 @@ echo "ok: reload of a file the client cannot read is refused unread (a trajector
 
 # ---- 3. idle clients cannot lock stop out; a flood does not delay it -----------------------------
 python3 - "$SOCK" "$SOCK.flood.json" <<'PY' || fail "flood"
-import json, socket, sys, time
+import json, sys, time
+import armctl_socket
 path = sys.argv[1]
-def conn():
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    s.connect(path)
-    return s
+conn = lambda: armctl_socket.connect(path, timeout=None)
 idle = [conn() for _ in range(40)]  # more than the daemon's 32
 time.sleep(0.3)
 # A pipelined flood of reloads of the daemon's own file in one write, and 20 clients that send
 # 3000 status requests each and read nothing.
-flood = conn()
-flood.setblocking(False)
-try:
-    flood.send(b'{"cmd":"reload"}\n' * 3855)
-except BlockingIOError:
-    pass
-deaf = []
-for _ in range(20):
-    d = conn()
-    d.setblocking(False)
-    try:
-        d.send(b'{"cmd":"status"}\n' * 3000)
-    except BlockingIOError:
-        pass
-    deaf.append(d)
+flood = armctl_socket.flood(path, b'{"cmd":"reload"}\n', 3855)
+deaf = [armctl_socket.flood(path, b'{"cmd":"status"}\n', 3000) for _ in range(20)]
 time.sleep(0.2)
 c = conn()
 t0 = time.monotonic()
 c.sendall(b'{"cmd":"stop"}\n')
 c.settimeout(30)
-reply = b""
-while not reply.endswith(b"\n"):
-    chunk = c.recv(4096)
-    if not chunk:
-        break
-    reply += chunk
+reply = armctl_socket.read_lines(c)
 dt = time.monotonic() - t0
 json.dump({"stop_reply_s": dt, "reply": reply.decode()}, open(sys.argv[2], "w"))
 print(f"stop answered in {dt * 1e3:.1f} ms under 40 idle clients, 3855 pipelined reloads, "
@@ -145,26 +106,12 @@ stop_daemon  # (after a stop at 0.3 m/s the unpowered arm may coast into a Fault
 start "$WORK/sim.yaml"
 wait_state Running
 python3 - "$SOCK" "$DPID" <<'PY' || fail "SIGTERM under a flood"
-import os, signal, socket, sys, time
+import os, signal, sys, time
+import armctl_socket
 path, pid = sys.argv[1], int(sys.argv[2])
-def conn():
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    s.connect(path)
-    s.setblocking(False)
-    return s
-held = [conn() for _ in range(30)]
-flood = conn()
-try:
-    flood.send(b'{"cmd":"reload"}\n' * 3855)
-except BlockingIOError:
-    pass
-for _ in range(20):
-    d = conn()
-    try:
-        d.send(b'{"cmd":"status"}\n' * 3000)
-    except BlockingIOError:
-        pass
-    held.append(d)
+held = [armctl_socket.connect(path, blocking=False) for _ in range(30)]
+flood = armctl_socket.flood(path, b'{"cmd":"reload"}\n', 3855)
+held += [armctl_socket.flood(path, b'{"cmd":"status"}\n', 3000) for _ in range(20)]
 time.sleep(0.2)
 t0 = time.monotonic()
 os.kill(pid, signal.SIGTERM)
@@ -183,29 +130,20 @@ print(f"SIGTERM to exit under the flood: {dt * 1e3:.0f} ms (of which the control
       f"the ramp are 550 ms)")
 assert dt < 5.0, dt
 PY
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM under the flood"
+reap_daemon 0 "SIGTERM under the flood"
 grep -q "Terminated: stopping safely" "$WORK/err" || fail "SIGTERM not logged"
 
 # ---- 4. requests take effect in the order sent ---------------------------------------------------
 # The slow circle: after a stop the unpowered arm coasts, and from the 0.3 m/s circle it can
 # coast into the workspace limit (a Fault in Ready); at 0.05 m/s it comes to rest inside.
-sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  speed_mps: 0.30/  speed_mps: 0.05/' \
-  "$WORK/sim.yaml" >"$WORK/manual.yaml"
-grep -q "^  speed_mps: 0.05" "$WORK/manual.yaml" || fail "could not slow the circle"
+overlay "$WORK/sim.yaml" "$WORK/manual.yaml" run.autostart=false trajectory.speed_mps=0.05
 start "$WORK/manual.yaml"
 replies=$(python3 - "$SOCK" <<'PY'
-import socket, sys
-s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-s.connect(sys.argv[1])
+import sys
+import armctl_socket
+s = armctl_socket.connect(sys.argv[1], timeout=30)
 s.sendall(b'{"cmd":"start"}\n{"cmd":"stop"}\n')
-s.settimeout(30)
-got = b""
-while got.count(b"\n") < 2:
-    got += s.recv(4096)
-print(got.decode(), end="")
+print(armctl_socket.read_lines(s, 2).decode(), end="")
 PY
 )
 [ "$(grep -c '"ok":true' <<<"$replies")" = 2 ] || fail "start+stop in one write: $replies"
@@ -223,8 +161,7 @@ cp "$WORK/manual.yaml" "$WORK/other.yaml"
 ctl reload "$WORK/other.yaml" >/dev/null || fail "reload of other.yaml"
 [ "$(field '["config_file"]')" = "$WORK/other.yaml" ] || fail "config_file is not other.yaml"
 [ "$(field '["started_config_file"]')" = "$WORK/manual.yaml" ] || fail "started_config_file"
-for _ in $(seq 100); do grep -q "config file is now $WORK/other.yaml" "$WORK/err" && break; sleep 0.1; done
-grep -q "config file is now $WORK/other.yaml" "$WORK/err" || fail "the switch of file is not logged"
+logged "config file is now $WORK/other.yaml" || fail "the switch of file is not logged"
 echo "ok: a reload of another file is logged and shown"
 
 # ---- 6. log injection -------------------------------------------------------------------------
@@ -240,23 +177,17 @@ echo "ok: control characters are escaped in the log"
 # ---- 7. a SIGHUP storm coalesces and does not starve the socket ------------------------------------
 before=$(grep -c "SIGHUP: reloading" "$WORK/err" || true)
 python3 - "$DPID" "$SOCK" <<'PY' || fail "SIGHUP storm"
-import os, signal, socket, sys, time
+import os, signal, sys, time
+import armctl_socket
 pid, path = int(sys.argv[1]), sys.argv[2]
 t_end = time.monotonic() + 1.0
 slowest = 0.0
 while time.monotonic() < t_end:
     for _ in range(5):
         os.kill(pid, signal.SIGHUP)
-    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    s.connect(path)
     t0 = time.monotonic()
-    s.sendall(b'{"cmd":"status"}\n')
-    s.settimeout(10)
-    got = b""
-    while not got.endswith(b"\n"):
-        got += s.recv(65536)
+    armctl_socket.ask_raw(path, b'{"cmd":"status"}', timeout=10)
     slowest = max(slowest, time.monotonic() - t0)
-    s.close()
 print(f"status under a SIGHUP storm: slowest reply {slowest * 1e3:.1f} ms")
 assert slowest < 3.0, slowest
 PY
@@ -314,9 +245,7 @@ out=$(timeout 20 "$BIN/armctld" --config "$WORK/manual.yaml" --telemetry "$WORK/
 [ "$rc" = 2 ] || fail "telemetry FIFO with no reader: exit $rc (124: hung)"
 grep -q "telemetry path is a FIFO with no reader" <<<"$out" || fail "FIFO no reader: $out"
 exec 7<>"$WORK/tel.fifo"  # a reader that never reads
-"$BIN/armctld" --config "$WORK/sim.yaml" --telemetry "$WORK/tel.fifo" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-for _ in $(seq 300); do ctl status >/dev/null 2>&1 && break; sleep 0.1; done
+start_daemon "$WORK/sim.yaml" --telemetry "$WORK/tel.fifo"
 sleep 2  # the pipe (64 KiB) is full after a fraction of a second
 dropped=$(field '["telemetry_sink_dropped"]')
 [ "$dropped" -gt 0 ] || fail "a full pipe dropped no rows ($dropped)"
@@ -348,10 +277,7 @@ echo "ok: telemetry never overwrites a config; a failed summary fails the run"
 start "$WORK/sim.yaml"
 wait_state Running
 kill -SEGV "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 139 ] || fail "SIGSEGV: exit $rc, expected 139 (re-raised)"
+reap_daemon 139 "SIGSEGV, re-raised"
 grep -q "armctld: fatal signal 11 (SEGV): outputs written to 0 V, amplifier disabled" "$WORK/err" ||
   fail "the last resort did not run"
 [ ! -e "$SOCK" ] || fail "the socket file was left behind"

@@ -17,13 +17,8 @@ bench_config "$WORK/base.yaml"
 
 for controller in ${HOLD_CONTROLLERS:-synthetic-velocity inverse-dynamics}; do
   cfg=$WORK/$controller.yaml csv=$WORK/$controller.csv
-  sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  approach: none .*/  approach: smooth/' \
-    -e "s/^  type: synthetic-velocity .*/  type: $controller/" "$WORK/base.yaml" >"$cfg"
-  grep -q "^  type: $controller" "$cfg" || fail "$controller: could not set controller.type"
-  grep -q "^  approach: smooth" "$cfg" || fail "$controller: could not set run.approach"
-  "$BIN/armctld" --config "$cfg" --telemetry "$csv" >"$WORK/out" 2>"$WORK/err" &
-  DPID=$!
-  wait_until 60 answering || fail "$controller: armctld did not answer on $SOCK"
+  overlay "$WORK/base.yaml" "$cfg" run.autostart=false run.approach=smooth controller.type="$controller"
+  start_daemon "$cfg" --telemetry "$csv"
   "$BIN/armctl" start --socket "$SOCK" >/dev/null || fail "$controller: armctl start failed"
   wait_until 120 status_is 's["state"] not in ("Ready", "Approaching", "Running") or s["t_s"] >= 3.0' ||
     fail "$controller: not 3 s into the circle"
@@ -36,15 +31,12 @@ for controller in ${HOLD_CONTROLLERS:-synthetic-velocity inverse-dynamics}; do
     fail "$controller: Holding did not last 3.8 s"
   [ "$(field '["state"]')" = Holding ] ||
     fail "$controller: state $(field '["state"]') in the hold (fault $(field '["fault"]'))"
-  kill -TERM "$DPID"
-  rc=0
-  wait "$DPID" || rc=$?
-  DPID=
-  [ "$rc" = 0 ] || fail "$controller: armctld exited $rc after SIGTERM"
+  stop_daemon 0 "$controller"
   python3 - "$csv" "$controller" <<'PY' || fail "$controller: the hold is not quiet"
-import csv, math, sys
+import math, sys
+import telemetry
 path, controller = sys.argv[1:3]
-rows = list(csv.DictReader(open(path)))
+rows = telemetry.rows(path)
 start = next(i for i, r in enumerate(rows) if r["state"] == "Holding")
 t0 = int(rows[start]["tick"])
 # The arrival's 0.5 s and the next 3 s of Holding, by tick number; a loaded machine skips

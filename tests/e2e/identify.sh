@@ -17,7 +17,6 @@ BIN=$1
 SRC=$2
 . "$SRC/tests/e2e/lib/daemon.sh"
 bench_config "$WORK/sim.yaml"
-ctl() { "$BIN/armctl" "$@" --socket "$SOCK"; }
 A="$BIN/armctl"
 json() { python3 -c "import json,sys; d=json.load(sys.stdin); print($1)"; }
 
@@ -33,19 +32,14 @@ grep -q "^  kind: joint_fourier$" "$WORK/excite.yaml" || fail "the design is no 
 echo "ok: identify design (condition number $cond)"
 
 # The rig's way of working: up in Ready, every tick recorded, the excitation started by hand.
-sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  approach: none .*/  approach: smooth/' \
-  "$WORK/sim.yaml" >"$WORK/rig.yaml"
-"$BIN/armctld" --config "$WORK/rig.yaml" --telemetry "$WORK/excite.csv" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+overlay "$WORK/sim.yaml" "$WORK/rig.yaml" run.autostart=false run.approach=smooth
+start_daemon "$WORK/rig.yaml" --telemetry "$WORK/excite.csv"
 out=$(ctl start --trajectory "$(realpath "$WORK/excite.yaml")") || fail "start --trajectory: $out"
 wait_until 120 status_is 's["state"] == "Holding"' ||
   fail "the excitation did not end in Holding: $(field '["state"]') $(field '["fault"]')"
 ctl stop --release >/dev/null || fail "stop --release"
 wait_until 30 status_is 's["state"] == "Ready"' || fail "not Ready after the release"
-kill -TERM "$DPID"  # a safe stop that flushes the telemetry
-wait "$DPID" || fail "armctld exited $?"
-DPID=
+stop_daemon  # a safe stop that flushes the telemetry
 echo "ok: the excitation ran on the daemon and ended at rest"
 
 # Fit from the daemon's own telemetry. The bounds here are twice the issue's (a loaded machine
@@ -80,17 +74,13 @@ changed=$(diff "$SRC/config/rig.yaml" "$WORK/rig-merged.yaml" | grep -c '^>' || 
 [ "$changed" = 2 ] || fail "merging into config/rig.yaml changed $changed lines, not model.theta's 2"
 first=$(sed -n 's/^  theta: \[\([^,]*\),.*/\1/p' "$WORK/theta.yaml")
 grep -q "^  theta: \[$first," "$WORK/merged.yaml" || fail "the merged file lacks the fit's theta_1 $first"
-"$BIN/armctld" --config "$WORK/rig.yaml" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+start_daemon "$WORK/rig.yaml"
 hash=$(field '["config_hash"]')
 cp "$WORK/merged.yaml" "$WORK/rig.yaml"
 out=$(ctl reload) || fail "reload of the merged configuration: $out"
 wait_until 30 status_is "s['config_hash'] != '$hash'" || fail "the reload did not take: $out"
 echo "ok: identify merge, --check-config and a live reload ($out)"
-kill -TERM "$DPID"
-wait "$DPID" || fail "armctld exited $?"
-DPID=
+stop_daemon
 
 # Validate on a circle the fit never saw: the predicted voltages and the re-simulated contour.
 "$A" simulate --config "$WORK/merged.yaml" --duration 12 --telemetry "$WORK/circle.csv" >/dev/null ||

@@ -7,13 +7,7 @@
 set -uo pipefail
 BIN=$1
 SRC=$2
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-FAILURES=0
-fail() {
-  echo "FAIL: $*" >&2
-  FAILURES=$((FAILURES + 1))
-}
+. "$SRC/tests/e2e/lib/daemon.sh"
 
 out=$("$SRC/scripts/check-layering" --build "$BIN" "$SRC" 2>&1) ||
   fail "the tree or the build breaks the layering: $out"
@@ -83,6 +77,4 @@ if [ -f "$flags" ]; then
 else
   fail "$flags is missing (not a CMake build directory?)"
 fi
-
-[ "$FAILURES" -eq 0 ] || { echo "$FAILURES failure(s)" >&2; exit 1; }
 echo "layering: ok"

@@ -16,23 +16,12 @@ cleanup_mount() {
 }
 trap cleanup_mount EXIT
 bench_config "$WORK/sim.yaml"
-# stop DAEMON_EXIT: SIGTERM, and the exit status expected.
-stop_expect() {
-  kill -TERM "$DPID"
-  local rc=0
-  wait "$DPID" || rc=$?
-  DPID=
-  [ "$rc" = "$1" ] || fail "armctld exited $rc after SIGTERM, expected $1"
-}
 
 # ---- 1. --summary through a symlink: refused, the target untouched ------------------------------
 cp /etc/passwd "$WORK/passwd"
 ln -s "$WORK/passwd" "$WORK/summary.json"
-"$BIN/armctld" --config "$WORK/sim.yaml" --telemetry /dev/null --summary "$WORK/summary.json" \
-  >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
-stop_expect 1
+start_daemon "$WORK/sim.yaml" --telemetry /dev/null --summary "$WORK/summary.json"
+stop_daemon 1
 cmp -s /etc/passwd "$WORK/passwd" || fail "--summary wrote through the symlink into the passwd copy"
 [ -L "$WORK/summary.json" ] || fail "the symlink at --summary was replaced"
 grep -q -- "--summary $WORK/summary.json: cannot write: is a symbolic link; not followed" "$WORK/err" ||
@@ -68,16 +57,12 @@ MNT=$WORK/full
 mkdir "$MNT"
 mount -t tmpfs -o size=64k tmpfs "$MNT" || { MNT=; echo "skipped: cannot mount a tmpfs"; exit 0; }
 dd if=/dev/zero of="$MNT/filler" bs=4k 2>/dev/null || true  # until ENOSPC
-sed -e "s/^  faults: \[\]/  faults: [{kind: dac_write_fail, at_s: 1.0}]/" \
-  -e "s#^  dir: \"\" .*#  dir: $MNT#" "$WORK/sim.yaml" >"$WORK/fault.yaml"
-grep -q "^  dir: $MNT" "$WORK/fault.yaml" || fail "could not set blackbox.dir"
-"$BIN/armctld" --config "$WORK/fault.yaml" --telemetry /dev/null --summary "$MNT/summary.json" \
-  >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+overlay "$WORK/sim.yaml" "$WORK/fault.yaml" "plant.faults=[{kind: dac_write_fail, at_s: 1.0}]" \
+  blackbox.dir="$MNT"
+start_daemon "$WORK/fault.yaml" --telemetry /dev/null --summary "$MNT/summary.json"
 wait_until 60 status_is 's["state"] == "Fault"' || fail "state $(field '["state"]'), expected Fault"
 wait_until 30 grep -q "black box: cannot write" "$WORK/err" || fail "the black box's failure not logged"
-stop_expect 1
+stop_daemon 1
 left=$(ls -A "$MNT")
 [ "$left" = filler ] || fail "a full disk left files behind: $(ls -lA "$MNT" | tr '\n' ' ')"
 grep -q "black box: cannot write $MNT/blackbox-[0-9-]*-tick[0-9]*.csv: " "$WORK/err" ||

@@ -9,13 +9,7 @@
 set -uo pipefail
 BIN=$1
 SRC=$2
-WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT
-FAILURES=0
-fail() {
-  echo "FAIL: $*" >&2
-  FAILURES=$((FAILURES + 1))
-}
+. "$SRC/tests/e2e/lib/daemon.sh"
 
 # Table 1 with theta_5 = 0.2: all positive, det M-bar < 0 at q2 = 0.
 NO_ARM="[0.048, 0.0037, 0.0033, 0.0161, 0.2, 0.0162, 0.007, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]"
@@ -24,27 +18,18 @@ NEG_FRICTION="[0.048, 0.0037, 0.0033, 0.0161, 0.022, 0.0162, -0.007, 0.0071, 0.0
 
 # expect_refused NAME FILE NEEDLE: --check-config exits non-zero naming NEEDLE.
 expect_refused() {
-  local out rc before=$FAILURES
+  local out rc
   out=$("$BIN/armctld" --check-config "$2" 2>&1)
   rc=$?
   [ "$rc" -ne 0 ] || fail "$1: --check-config accepted it: $out"
   grep -qF -- "$3" <<<"$out" || fail "$1: does not name '$3': $out"
-  [ "$FAILURES" -ne "$before" ] || echo "ok: $1 -> $(grep -F -- "$3" <<<"$out" | head -n 1)"
+  echo "ok: $1 -> $(grep -F -- "$3" <<<"$out" | head -n 1)"
 }
 
 # The bench file with model.theta's list (two lines) replaced by one line.
-python3 - "$SRC/config/sim.yaml" "$WORK" "$NO_ARM" "$NEG_FRICTION" <<'PY'
-import re, sys
-src, work, no_arm, neg = sys.argv[1:]
-text = open(src).read()
-old = re.search(r"  theta: \[[^\]]*\]\n", text)
-assert old, "no model.theta list in sim.yaml"
-open(f"{work}/model.yaml", "w").write(text.replace(old.group(0), f"  theta: {no_arm}\n"))
-open(f"{work}/friction.yaml", "w").write(text.replace(old.group(0), f"  theta: {neg}\n"))
-line = text[:old.start()].count("\n") + 1
-open(f"{work}/line", "w").write(str(line))
-PY
-line=$(cat "$WORK/line")
+overlay "$SRC/config/sim.yaml" "$WORK/model.yaml" "model.theta=$NO_ARM"
+overlay "$SRC/config/sim.yaml" "$WORK/friction.yaml" "model.theta=$NEG_FRICTION"
+line=$(python3 "$E2E_LIB/overlay.py" --line "$SRC/config/sim.yaml" model.theta) || fail "no model.theta in sim.yaml"
 expect_refused "model.theta not positive definite" "$WORK/model.yaml" \
   "$WORK/model.yaml:$line:10: model.theta: det M-bar = (theta_1 + 2 theta_2 cos q2) theta_6"
 expect_refused "model.theta's q2 named" "$WORK/model.yaml" "is -0.0006152 at q2 = 0.0 deg"
@@ -65,7 +50,6 @@ identification:
   consistent: true
   warnings: []
 YAML
-before=$FAILURES
 out=$("$BIN/armctl" identify merge "$WORK/lie.yaml" --merge-into "$SRC/config/sim.yaml" \
   --out "$WORK/merged.yaml" 2>&1)
 rc=$?
@@ -75,7 +59,7 @@ grep -qF "$WORK/lie.yaml: model.theta: not a physical arm: det M-bar" <<<"$out" 
   fail "identify merge does not name the problem: $out"
 grep -qF "(identification.consistent: true says otherwise)" <<<"$out" ||
   fail "identify merge does not say the fragment's claim is wrong: $out"
-[ "$FAILURES" -ne "$before" ] || echo "ok: identify merge of a lying fragment -> exit $rc: $out"
+echo "ok: identify merge of a lying fragment -> exit $rc: $out"
 
 # identify fit: a NaN and a voltage of 1e300 in a driven row, named by file and line.
 python3 - "$WORK" <<'PY'
@@ -99,14 +83,11 @@ PY
 for case in "nan:u1 = nan is not a finite number" "huge:u1 = 1e+300 is beyond +-10 V"; do
   name=${case%%:*}
   needle="$WORK/$name.csv:3002: ${case#*:}"
-  before=$FAILURES
   out=$("$BIN/armctl" identify fit "$WORK/$name.csv" --out "$WORK/$name-theta.yaml" 2>&1)
   rc=$?
   [ "$rc" -ne 0 ] || fail "identify fit of $name.csv exited 0: $out"
   [ ! -e "$WORK/$name-theta.yaml" ] || fail "identify fit of $name.csv wrote a fragment"
   grep -qF -- "$needle" <<<"$out" || fail "identify fit of $name.csv does not name '$needle': $out"
-  [ "$FAILURES" -ne "$before" ] || echo "ok: identify fit $name.csv -> exit $rc: $out"
+  echo "ok: identify fit $name.csv -> exit $rc: $out"
 done
-
-[ "$FAILURES" -eq 0 ] || { echo "$FAILURES failure(s)" >&2; exit 1; }
 echo "physical_theta: all checks passed"

@@ -11,44 +11,22 @@ BIN=$1
 SRC=$2
 SECONDS_TO_RUN=${ARMCTL_PROOF_SECONDS:-60}
 WARMUP=5
-WORK=$(mktemp -d)
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null || true
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-fail() {
-  echo "FAIL: $*" >&2
-  tail -20 "$WORK/err" >&2 || true
-  exit 1
-}
+. "$SRC/tests/e2e/lib/daemon.sh"
 [ "$(id -u)" -eq 0 ] || { echo "SKIP: needs root for SCHED_FIFO and mlockall"; exit 77; }
 
-SOCK=$WORK/armctl.sock
 # Shared, noisy machines: overruns are counted, not faulted (timing is measured elsewhere).
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: [0-9.]* /  stall_limit_ms: 1000 /" -e "s/^  realtime: warn /  realtime: enforce /" \
-  "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
-grep -q "realtime: enforce" "$WORK/sim.yaml" || fail "could not set loop.realtime: enforce"
+bench_config "$WORK/sim.yaml" loop.realtime=enforce
 
-"$BIN/armctld" --config "$WORK/sim.yaml" --duration "$SECONDS_TO_RUN" --telemetry "$WORK/run.csv" \
-  --summary "$WORK/summary.json" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
 # Until it answers (mlockall and the heap prefault come first; a loaded machine is slow at them).
-for _ in $(seq 1200); do
-  [ -S "$SOCK" ] && "$BIN/armctl" status --socket "$SOCK" >/dev/null 2>&1 && break
-  kill -0 "$DPID" 2>/dev/null || fail "armctld exited at start"
-  sleep 0.05
-done
-[ -S "$SOCK" ] || fail "socket did not appear"
+start_daemon "$WORK/sim.yaml" --duration "$SECONDS_TO_RUN" --telemetry "$WORK/run.csv" \
+  --summary "$WORK/summary.json"
 sleep "$WARMUP"
-"$BIN/armctl" status --json --socket "$SOCK" >"$WORK/warm.json" || fail "status after warm-up"
-wait "$DPID" || fail "armctld exited with status $?"
-DPID=
+ctl status --json >"$WORK/warm.json" || fail "status after warm-up"
+reap_daemon 0
 
 python3 - "$WORK/warm.json" "$WORK/summary.json" "$WORK/run.csv" "$SECONDS_TO_RUN" "$WARMUP" <<'PY'
-import csv, json, sys
+import json, sys
+import telemetry
 warm, end = (json.load(open(p)) for p in sys.argv[1:3])
 duration, warmup = float(sys.argv[4]), float(sys.argv[5])
 problems = []
@@ -77,7 +55,7 @@ print(f"after warm-up: {ticks} ticks run, {missed} periods skipped, of about {pe
 if ticks + missed < 0.99 * periods: problems.append(f"the loop stopped: {ticks + missed} periods of {periods:.0f} after warm-up")
 if ticks < 0.5 * periods: problems.append(f"only {ticks} ticks after warm-up, {missed} periods skipped")
 if end["telemetry_dropped"] != 0: problems.append(f"{end['telemetry_dropped']} telemetry drops")
-rows = list(csv.DictReader(open(sys.argv[3])))
+rows = telemetry.rows(sys.argv[3])
 if len(rows) != end["ticks_run"]: problems.append(f"{len(rows)} telemetry rows for {end['ticks_run']} ticks")
 faults = [r for r in rows if r["state"] == "Fault"]
 if faults: problems.append(f"a fault at tick {faults[0]['tick']}: {faults[0]['fault']}")

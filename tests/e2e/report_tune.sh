@@ -13,27 +13,12 @@ set -uo pipefail
 BIN=$1
 SRC=$2
 ARMCTL=$BIN/armctl
-WORK=$(mktemp -d)
-DPID=
-cleanup() {
-  [ -n "$DPID" ] && kill -9 "$DPID" 2>/dev/null
-  rm -rf "$WORK"
-}
-trap cleanup EXIT
-FAILURES=0
-fail() {
-  echo "FAIL: $*" >&2
-  FAILURES=$((FAILURES + 1))
-}
+. "$SRC/tests/e2e/lib/daemon.sh"
 ok() { echo "ok: $*"; }
 
-command -v gnuplot >/dev/null || { echo "FAIL: gnuplot is not installed (scripts/setup)" >&2; exit 1; }
-SOCK=$WORK/armctl.sock
+command -v gnuplot >/dev/null || fail "gnuplot is not installed (scripts/setup)"
 # Shared, noisy machines: a burst of overruns must not fault the daemon runs here.
-sed -e "s#^  path: /tmp/armctl-sim.sock#  path: $SOCK#" -e "s/^  overrun_limit: 3 /  overrun_limit: 1000 /" \
-  -e "s/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /" \
-  "$SRC/config/sim.yaml" >"$WORK/sim.yaml"
-grep -q "$SOCK" "$WORK/sim.yaml" || { echo "FAIL: could not point the config at $SOCK" >&2; exit 1; }
+bench_config "$WORK/sim.yaml"
 
 # ---- report: metrics equal simulate --json ---------------------------------------------------
 "$ARMCTL" simulate --config "$WORK/sim.yaml" --json --settle 2 --telemetry "$WORK/sv.csv" >"$WORK/sv.json" ||
@@ -212,21 +197,15 @@ assert len(orig.splitlines()) == len(merged.splitlines()) and len(changed) <= 4,
 PY
 
 # The merged file, reloaded into a running daemon, is taken.
-"$BIN/armctld" --config "$WORK/sim.yaml" --duration 30 >"$WORK/r.out" 2>&1 &
-DPID=$!
-# Until it answers, with a deadline for a sanitizer build on a loaded machine.
-for _ in $(seq 1200); do
-  [ -S "$SOCK" ] && "$ARMCTL" status --socket "$SOCK" >/dev/null 2>&1 && break
-  kill -0 "$DPID" 2>/dev/null || break
-  sleep 0.05
-done
-if [ -S "$SOCK" ]; then
-  sleep 0.3
-  "$ARMCTL" reload "$WORK/merged.yaml" --socket "$SOCK" >"$WORK/reload.out" 2>&1 ||
-    fail "armctl reload of the merged config: $(cat "$WORK/reload.out")"
-  sleep 0.3
-  "$ARMCTL" status --json --socket "$SOCK" >"$WORK/status.json" || fail "status"
-  python3 - "$WORK" <<'PY' && ok "armctl reload took the tuned gains" || fail "reloaded gains"
+DAEMON_OUT=$WORK/r.out
+DAEMON_LOG=$WORK/r.err
+start_daemon "$WORK/sim.yaml" --duration 30
+sleep 0.3
+"$ARMCTL" reload "$WORK/merged.yaml" --socket "$SOCK" >"$WORK/reload.out" 2>&1 ||
+  fail "armctl reload of the merged config: $(cat "$WORK/reload.out")"
+sleep 0.3
+"$ARMCTL" status --json --socket "$SOCK" >"$WORK/status.json" || fail "status"
+python3 - "$WORK" <<'PY' && ok "armctl reload took the tuned gains" || fail "reloaded gains"
 import json, re, sys
 w = sys.argv[1]
 s = json.load(open(w + "/status.json"))
@@ -235,13 +214,7 @@ ko = json.loads(re.search(r"^    Ko: (\[.*\])$", frag, re.M).group(1))
 assert s["config_version"] >= 2, s["config_version"]
 assert [round(x, 9) for x in s["gains"]["Ko"]] == [round(x, 9) for x in ko], (s["gains"], ko)
 PY
-  kill -TERM "$DPID"
-  wait "$DPID" 2>/dev/null
-else
-  fail "daemon socket did not appear: $(tail -5 "$WORK/r.out")"
-  kill -9 "$DPID" 2>/dev/null
-fi
-DPID=
+stop_daemon
 
 # ---- tune: usage errors ----------------------------------------------------------------------
 expect2() {
@@ -259,9 +232,4 @@ expect2 "bad jobs" "--jobs" tune --config "$WORK/sim.yaml" --grid "Ko=8" --jobs 
 expect2 "merge without out" "--out" tune --config "$WORK/sim.yaml" --grid "Ko=8" --merge-into "$WORK/sim.yaml"
 expect2 "bad mismatch" "--mismatch" tune --config "$WORK/sim.yaml" --grid "Ko=8" --mismatch 1.5
 ok "tune usage errors"
-
-if [ "$FAILURES" -ne 0 ]; then
-  echo "$FAILURES failure(s)" >&2
-  exit 1
-fi
 echo "all report/tune checks passed"

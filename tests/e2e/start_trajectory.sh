@@ -13,17 +13,11 @@ BIN=$1
 SRC=$2
 . "$SRC/tests/e2e/lib/daemon.sh"
 bench_config "$WORK/sim.yaml"
-ctl() { "$BIN/armctl" "$@" --socket "$SOCK"; }
-why() { echo "fault $(field '["fault"]'); daemon: $(grep -m3 -E 'FAULT|error' "$WORK/err" | tr '\n' ' ')"; }
 
 # The rig's way of working: up in Ready, a smooth approach at start. The socket open to all, so
 # that an unprivileged client can try to make the daemon read a file for it.
-sed -e 's/^  autostart: true.*/  autostart: false/' -e 's/^  approach: none .*/  approach: smooth/' \
-  -e 's/^  mode: "0660"/  mode: "0666"/' "$WORK/sim.yaml" >"$WORK/rig.yaml"
-grep -q "^  approach: smooth" "$WORK/rig.yaml" || fail "could not set run.approach: smooth"
-"$BIN/armctld" --config "$WORK/rig.yaml" --telemetry "$WORK/run.csv" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+overlay "$WORK/sim.yaml" "$WORK/rig.yaml" run.autostart=false run.approach=smooth 'socket.mode="0666"'
+start_daemon "$WORK/rig.yaml" --telemetry "$WORK/run.csv"
 [ "$(field '["trajectory"]')" = circle ] || fail "the configuration's trajectory is not the circle"
 
 # A trajectory file is read only if the client could read it itself: a root-only file, and a
@@ -49,8 +43,7 @@ echo "ok: start --trajectory reads no file its client could not read"
 # The lemniscate: validated, put in force, approached, run. The shipped file's three laps (12 s)
 # can end, on a loaded machine, before the checks below that need it Running are done (seen under
 # stress-ng beside a full CI run), so the run is the same file with 100 laps.
-sed -e 's/^  laps: 3$/  laps: 100/' "$SRC/config/trajectories/lemniscate.yaml" >"$WORK/lemniscate.yaml"
-grep -q "^  laps: 100$" "$WORK/lemniscate.yaml" || fail "could not give the lemniscate 100 laps"
+overlay "$SRC/config/trajectories/lemniscate.yaml" "$WORK/lemniscate.yaml" trajectory.laps=100
 LEM=$(realpath "$WORK/lemniscate.yaml")  # as the client sends it
 out=$(ctl start --trajectory "$LEM") || fail "start --trajectory lemniscate.yaml: $out"
 grep -q "^start: ok (trajectory lemniscate from $LEM, config [0-9a-f]\{16\})$" <<<"$out" ||
@@ -62,7 +55,7 @@ wait_until 60 status_is 's["state"] == "Running" and s["t_s"] >= 0.5' ||
 out=$(ctl start --trajectory "$SRC/config/trajectories/spline.yaml" 2>&1) && fail "start while Running was accepted"
 grep -q "cannot start in state Running" <<<"$out" || fail "start while Running: $out"
 # New gains, live: the started trajectory stays (the file's own circle is not brought back).
-sed -e 's/^    Ki: \[8.0, 8.0\].*/    Ki: [9.0, 9.0]/' "$WORK/rig.yaml" >"$WORK/gains.yaml"
+overlay "$WORK/rig.yaml" "$WORK/gains.yaml" 'controller.synthetic_velocity.Ki=[9.0, 9.0]'
 out=$(ctl reload "$WORK/gains.yaml") || fail "gain reload while running the lemniscate: $out"
 [ "$(field '["trajectory"]')" = lemniscate ] || fail "a reload replaced the started trajectory"
 [ "$(field '["gains"]["Ki"]')" = "[9.0, 9.0]" ] || fail "the reload's gains: $(field '["gains"]')"
@@ -88,17 +81,14 @@ grep -q "^start: ok (trajectory circle from the configuration file, config " <<<
 [ "$(field '["trajectory_file"]')" = "" ] || fail "trajectory_file after --config-trajectory"
 wait_until 60 status_is 's["state"] == "Running" and s["t_s"] >= 0.5' ||
   fail "not 0.5 s into the circle: state $(field '["state"]') ($(why))"
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM"
+stop_daemon
 
 # The telemetry: Approaching before each run, the lemniscate's references, then the circle's,
 # and never a fault.
 python3 - "$WORK/run.csv" <<'PY' || fail "telemetry wrong"
-import csv, math, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
+import math, sys
+import telemetry
+rows = telemetry.rows(sys.argv[1])
 states = [r["state"] for r in rows]
 assert "Fault" not in states, "a fault row"
 runs = [i for i in range(1, len(rows)) if states[i] == "Approaching" and states[i - 1] != "Approaching"]

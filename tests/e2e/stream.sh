@@ -11,19 +11,17 @@ BIN=$1
 SRC=$2
 . "$SRC/tests/e2e/lib/daemon.sh"
 bench_config "$WORK/sim.yaml"
-"$BIN/armctld" --config "$WORK/sim.yaml" --telemetry "$WORK/run.csv" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+start_daemon "$WORK/sim.yaml" --telemetry "$WORK/run.csv"
 wait_until 60 status_is 's["state"] == "Running"' || fail "the daemon did not reach Running"
 grep -qx armctl-stream /proc/"$DPID"/task/*/comm || fail "no thread named armctl-stream"
 
 # The subscribers: a client per line of $WORK/subs ("NAME RATE COLUMNS-JSON"), each writing what
 # it receives to $WORK/NAME.lines until the daemon ends the stream or it is killed.
 cat >"$WORK/subscribe.py" <<'PY'
-import json, socket, sys
+import json, sys
+import armctl_socket
 sock, rate, columns, out = sys.argv[1], float(sys.argv[2]), json.loads(sys.argv[3]), sys.argv[4]
-s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-s.connect(sock)
+s = armctl_socket.connect(sock, timeout=None)
 req = {"cmd": "subscribe", "rate_hz": rate}
 if columns:
     req["columns"] = columns
@@ -48,16 +46,15 @@ status_is 'sorted(x["rate_hz"] for x in s["stream"]["subscribers"]) == [100.0, 1
 # A stop and a reload while they watch: each an event at its tick.
 "$BIN/armctl" stop --socket "$SOCK" >/dev/null || fail "stop refused"
 wait_until 60 grep -q '"to":"Holding"' "$WORK/a.lines" || fail "no state event for Holding"
-sed -e 's/Kp: \[0.8, 0.8\]/Kp: [0.9, 0.9]/' "$WORK/sim.yaml" >"$WORK/retuned.yaml"
-grep -q "Kp: \[0.9, 0.9\]" "$WORK/retuned.yaml" || fail "could not change a gain"
+overlay "$WORK/sim.yaml" "$WORK/retuned.yaml" 'controller.synthetic_velocity.Kp=[0.9, 0.9]'
 "$BIN/armctl" reload "$WORK/retuned.yaml" --socket "$SOCK" >/dev/null || fail "reload refused"
 wait_until 60 grep -q '"type":"reload"' "$WORK/b.lines" || fail "no reload event"
 
 # A bad subscription is refused, and the connection goes on as a control connection.
 reply=$(python3 - "$SOCK" <<'PY'
-import socket, sys
-s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-s.connect(sys.argv[1])
+import sys
+import armctl_socket
+s = armctl_socket.connect(sys.argv[1], timeout=30)
 s.sendall(b'{"cmd":"subscribe","columns":["y1","bogus"]}\n{"cmd":"status"}\n')
 f = s.makefile("r")
 print(f.readline().strip())
@@ -100,9 +97,7 @@ wait_until 30 status_is 'len(s["stream"]["subscribers"]) == 1' ||
   fail "the subscriber that hung up is still in status: $(field '["stream"]')"
 
 # The daemon's stop ends the stream that is left, with its reason.
-kill -TERM "$DPID"
-wait "$DPID" || fail "armctld did not exit cleanly"
-DPID=
+stop_daemon
 wait "$B" 2>/dev/null || true
 tail -1 "$WORK/b.lines" | grep -qF '{"type":"end","reason":"the daemon is stopping"}' ||
   fail "the stream did not end with its reason: $(tail -1 "$WORK/b.lines")"

@@ -12,9 +12,14 @@ SRC=$2
 bench_config "$WORK/sim.yaml"
 stream() { "$BIN/armctl" stream --socket "$SOCK" "$@"; }
 
-"$BIN/armctld" --config "$WORK/sim.yaml" --telemetry "$WORK/run.csv" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+start_daemon "$WORK/sim.yaml" --telemetry "$WORK/run.csv"
+# watch NAME WHAT: `armctl stream` of y1 in the background (SPID), its lines in NAME.out and its
+# stderr in NAME.err, once its first frame has come (WHAT: before what, for the failure).
+watch() {
+  stream --columns y1 >"$WORK/$1.out" 2>"$WORK/$1.err" &
+  SPID=$!
+  wait_until 30 grep -qE '"type": ?"frame"' "$WORK/$1.out" || fail "no frame before $2"
+}
 
 # listen PREFIX: a UDP listener on 127.0.0.1 in the background (LPID); its port in PREFIX.port,
 # each datagram as one line of PREFIX.datagrams; it ends 2 s after the last datagram (30 s if
@@ -132,9 +137,7 @@ grep -qE 'send errors [1-9][0-9]* \(last: Connection refused\)' "$WORK/closed.er
   fail "send errors not counted: $(cat "$WORK/closed.err")"
 
 # SIGTERM ends the stream with its summary and exit 0.
-"$BIN/armctl" stream --socket "$SOCK" --columns y1 >"$WORK/term.out" 2>"$WORK/term.err" &
-SPID=$!
-wait_until 30 grep -qE '"type": ?"frame"' "$WORK/term.out" || fail "no frame before SIGTERM"
+watch term SIGTERM
 kill -TERM "$SPID"
 rc=0
 wait "$SPID" || rc=$?
@@ -162,14 +165,8 @@ grep -q "cannot connect to $WORK/no-daemon.sock" "$WORK/usage.err" ||
 kill -0 "$DPID" || fail "armctld exited during the streams"
 
 # The daemon's stop ends a stream too: its end line (or its close), exit 0.
-"$BIN/armctl" stream --socket "$SOCK" --columns y1 >"$WORK/stop.out" 2>"$WORK/stop.err" &
-SPID=$!
-wait_until 30 grep -qE '"type": ?"frame"' "$WORK/stop.out" || fail "no frame before the daemon's stop"
-kill -TERM "$DPID"
-rc=0
-wait "$DPID" || rc=$?
-DPID=
-[ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM"
+watch stop "the daemon's stop"
+stop_daemon
 rc=0
 wait "$SPID" || rc=$?
 [ "$rc" = 0 ] || fail "stream after the daemon's stop: exit $rc: $(cat "$WORK/stop.err")"

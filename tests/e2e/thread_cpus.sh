@@ -16,33 +16,13 @@ grep -q "^  cpu: auto" "$WORK/auto.yaml" || fail "the shipped sim.yaml does not 
 start() {
   local cfg=$1
   shift
-  "$@" "$BIN/armctld" --config "$cfg" --telemetry /dev/null >"$WORK/out" 2>"$WORK/err" &
-  DPID=$!
-  for _ in $(seq 600); do
-    if [ -S "$SOCK" ] && grep -qx armctl-loop /proc/"$DPID"/task/*/comm 2>/dev/null &&
-      "$BIN/armctl" status --json --socket "$SOCK" 2>/dev/null | grep -q '"ticks_run":[1-9]'; then
-      return 0
-    fi
-    kill -0 "$DPID" 2>/dev/null || fail "armctld exited during start-up"
-    sleep 0.1
-  done
-  fail "armctld did not come up within 60 s"
+  local -a DAEMON_LAUNCHER=("$@")
+  launch_daemon "$cfg" --telemetry /dev/null
+  wait_until 60 ticking || fail "armctld did not come up within 60 s"
 }
-# logged PATTERN: the daemon's log has that line. Its logger is asynchronous (its own thread,
-# which a loaded machine may run late): wait for the line rather than read the log once.
-logged() {
-  for _ in $(seq 300); do
-    grep -q "$1" "$WORK/err" && return 0
-    sleep 0.1
-  done
-  return 1
-}
-stop() {
-  kill -TERM "$DPID"
-  local rc=0
-  wait "$DPID" || rc=$?
-  DPID=
-  [ "$rc" = 0 ] || fail "armctld exited $rc after SIGTERM"
+ticking() {
+  answering && grep -qx armctl-loop /proc/"$DPID"/task/*/comm 2>/dev/null &&
+    ctl status --json 2>/dev/null | grep -q '"ticks_run":[1-9]'
 }
 
 # check EXPECTED_LOOP_CPU ("none" or N) EXPECTED_OTHERS (a cpu list, e.g. 0 or 0-2)
@@ -124,13 +104,13 @@ if [ "$n" -ge 2 ]; then
   check "$last" "$others" || fail "loop.cpu auto on CPUs $allowed"
   logged "real-time: housekeeping affinity: ok (supervisor, telemetry, stream, logger on CPUs $others)" ||
     fail "the housekeeping CPUs are not logged"
-  stop
+  stop_daemon
   # An explicit CPU (the first allowed one) keeps working, and is taken out of housekeeping.
   first=${allowed_cpus[0]}
-  sed -e "s/^  cpu: auto .*/  cpu: $first/" "$WORK/auto.yaml" >"$WORK/first.yaml"
+  overlay "$WORK/auto.yaml" "$WORK/first.yaml" loop.cpu="$first"
   start "$WORK/first.yaml"
   check "$first" "$(cpu_list "$first" $allowed)" || fail "loop.cpu: $first"
-  stop
+  stop_daemon
 else
   echo "one CPU allowed: the two-CPU checks are not possible here"
 fi
@@ -140,5 +120,5 @@ one=${allowed_cpus[0]}
 start "$WORK/auto.yaml" taskset -c "$one"
 check none "$one" || fail "loop.cpu auto under taskset -c $one"
 logged "real-time: affinity: ok (not pinned" || fail "an unpinned loop is not logged"
-stop
+stop_daemon
 echo "thread_cpus: ok"

@@ -115,15 +115,13 @@ fi
 
 WORK=$(mktemp -d /var/tmp/armctl-e2e.XXXXXX)
 ct() { nsenter -t "$LEADER" -a env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin LANG=C.UTF-8 "$@"; }
-# wait_until SECONDS CMD...: true once CMD succeeds, false if SECONDS pass first. The waits are
-# for conditions; their deadlines only run out when something is wrong (a loaded machine is slow).
-wait_until() {
-  local deadline=$((SECONDS + $1))
-  shift
-  until "$@"; do
-    ((SECONDS < deadline)) || return 1
-    sleep 0.1
-  done
+. "$SRC/tests/e2e/lib/wait.sh"
+# bench_set KEY=VALUE...: the container's /etc/armctl/bench.yaml with the keys (dotted paths) set
+# in place, through the container's root from here (tests/e2e/lib/overlay.py: a key the file
+# does not have is a failure naming it).
+bench_set() {
+  local file=$WORK/root/etc/armctl/bench.yaml
+  python3 "$SRC/tests/e2e/lib/overlay.py" "$file" "$file" "$@" || fail "could not set $* in /etc/armctl/bench.yaml"
 }
 # journal_to FILE CURSOR PATTERN...: armctld.service's journal (after CURSOR, if not empty) into
 # FILE, once every PATTERN is in it (up to 30 s; the checks that follow say what is missing).
@@ -263,8 +261,7 @@ ct mkdir -p /etc/systemd/system/armctld.service.d
 ct ln -s /usr/share/armctl/systemd/armctld.service.d/bench.conf /etc/systemd/system/armctld.service.d/bench.conf
 # The machines that run the tests are shared and noisy: a burst of overruns must not fault the
 # bench daemon here (timing is measured by scripts/latency-vs-cyclictest, not asserted by tests).
-ct sed -i -e 's/^  overrun_limit: 3 /  overrun_limit: 1000 /' -e 's/^  stall_limit_ms: 20 /  stall_limit_ms: 1000 /' /etc/armctl/bench.yaml
-ct grep -q '^  overrun_limit: 1000 ' /etc/armctl/bench.yaml || fail "could not raise overrun_limit"
+bench_set loop.overrun_limit=1000 loop.stall_limit_ms=1000
 ct useradd --no-create-home --gid users --groups armctl operator
 ct useradd --no-create-home --gid users visitor
 ct systemctl daemon-reload
@@ -304,8 +301,7 @@ ok "armctl status as another user: refused ($out)"
 # --- reload --------------------------------------------------------------------------------------------
 hash0=$(jget '["config_hash"]' <<<"$st")
 ki0=$(jget '["gains"]["Ki"]' <<<"$st")
-ct sed -i 's/^    Ki: \[8.0, 8.0\]/    Ki: [9.5, 9.5]/' /etc/armctl/bench.yaml
-ct grep -q '^    Ki: \[9.5, 9.5\]' /etc/armctl/bench.yaml || fail "could not edit Ki in /etc/armctl/bench.yaml"
+bench_set 'controller.synthetic_velocity.Ki=[9.5, 9.5]'
 ct systemctl reload armctld.service || fail "systemctl reload"
 # ExecReload sends SIGHUP and returns: the reload follows.
 hash_changed() { st=$(status) && [ "$(jget '["config_hash"]' <<<"$st")" != "$hash0" ]; }
@@ -385,8 +381,7 @@ ok "systemctl stop: exit 0, ramp to 0 V, $rows telemetry rows flushed, --zero-ou
 if [ "$(nproc)" -ge 2 ]; then
   ct ln -s /usr/share/armctl/systemd/armctld.service.d/cpu-isolation.conf \
     /etc/systemd/system/armctld.service.d/cpu-isolation.conf
-  ct sed -i 's/^  cpu: [-a-z0-9]* /  cpu: 1 /' /etc/armctl/bench.yaml
-  ct grep -q '^  cpu: 1 ' /etc/armctl/bench.yaml || fail "could not set loop.cpu 1"
+  bench_set loop.cpu=1
   ct systemctl daemon-reload
   ct timeout 40 systemctl start armctld.service || fail "start with the CPU-isolation drop-in"
   pid=$(show MainPID)
