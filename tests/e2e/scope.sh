@@ -17,9 +17,7 @@ PY=/usr/bin/python3
 # The config in a directory of its own: applied gains are written beside it.
 mkdir "$WORK/etc"
 bench_config "$WORK/etc/sim.yaml"
-"$BIN/armctld" --config "$WORK/etc/sim.yaml" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+start_daemon "$WORK/etc/sim.yaml"
 # check_reconnect kills this daemon and runs its own; cleanup's kill of DPID is then a no-op.
 DPID=$DPID "$PY" "$SRC/tests/e2e/lib/scope_page.py" "$BIN" "$SOCK" "$WORK/etc/sim.yaml" "$WORK" \
   "$BIN/artifacts/scope.png" || fail "armctl scope: $(tail -20 "$WORK/scope.err" 2>/dev/null)"

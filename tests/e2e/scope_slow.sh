@@ -10,9 +10,7 @@ SRC=$2
 . "$SRC/tests/e2e/lib/daemon.sh"
 
 bench_config "$WORK/sim.yaml"
-"$BIN/armctld" --config "$WORK/sim.yaml" >"$WORK/out" 2>"$WORK/err" &
-DPID=$!
-wait_until 60 answering || fail "armctld did not answer on $SOCK"
+start_daemon "$WORK/sim.yaml"
 wait_until 60 status_is 's["state"] == "Running"' || fail "the daemon is not Running"
 python3 "$SRC/tests/e2e/lib/scope_slow.py" "$BIN" "$SOCK" "$WORK" ||
   fail "armctl scope: $(tail -20 "$WORK/scope.err" 2>/dev/null)"

@@ -16,7 +16,7 @@ start_daemon "$WORK/sim.yaml" --telemetry "$WORK/run.csv"
 # watch NAME WHAT: `armctl stream` of y1 in the background (SPID), its lines in NAME.out and its
 # stderr in NAME.err, once its first frame has come (WHAT: before what, for the failure).
 watch() {
-  stream --columns y1 >"$WORK/$1.out" 2>"$WORK/$1.err" &
+  "$BIN/armctl" stream --socket "$SOCK" --columns y1 >"$WORK/$1.out" 2>"$WORK/$1.err" &
   SPID=$!
   wait_until 30 grep -qE '"type": ?"frame"' "$WORK/$1.out" || fail "no frame before $2"
 }

@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # The end-to-end scripts' harness. Source it after setting BIN (the built programs) and SRC (the
 # source tree):
 #   . "$SRC/tests/e2e/lib/daemon.sh"

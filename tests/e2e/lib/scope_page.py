@@ -20,14 +20,11 @@ import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from cdp import Chromium, png_size_and_colours  # noqa: E402
+import scope_client  # noqa: E402
+from scope_client import fail  # noqa: E402
 
 BIN, SOCK, CONFIG, WORK, ARTIFACT = sys.argv[1:6]
 WIDTH, HEIGHT = 1400, 1100
-
-
-def fail(message):
-    print("FAIL: " + message, file=sys.stderr)
-    sys.exit(1)
 
 
 def wait_for(what, predicate, seconds=60, why=None):
@@ -42,25 +39,11 @@ def wait_for(what, predicate, seconds=60, why=None):
 
 
 def status():
-    out = subprocess.run([f"{BIN}/armctl", "status", "--json", "--socket", SOCK],
-                         capture_output=True, text=True, check=False)
-    return json.loads(out.stdout) if out.returncode == 0 else {}
+    return scope_client.status(BIN, SOCK)
 
 
 def start_scope():
-    token_file = os.path.join(WORK, "scope.token")
-    proc = subprocess.Popen([f"{BIN}/armctl", "scope", "--socket", SOCK, "--listen",
-                             "127.0.0.1:0", "--token-file", token_file],
-                            stdout=subprocess.PIPE, stderr=open(os.path.join(WORK, "scope.err"), "w"),
-                            text=True)
-    port = None
-    for line in proc.stdout:
-        m = re.search(r"open http://127\.0\.0\.1:(\d+)/", line)
-        if m:
-            port = int(m.group(1))
-            break
-    if port is None:
-        fail("armctl scope printed no URL: " + open(os.path.join(WORK, "scope.err")).read())
+    proc, port, token_file = scope_client.start_scope(BIN, SOCK, WORK)
     mode = stat.S_IMODE(os.stat(token_file).st_mode)
     if mode != 0o640:
         fail(f"token file mode {oct(mode)}, not 0640")

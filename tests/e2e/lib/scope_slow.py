@@ -10,26 +10,22 @@ import json
 import os
 import re
 import socket
-import subprocess
 import sys
 import threading
 import time
 import urllib.error
 import urllib.request
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import scope_client  # noqa: E402
+from scope_client import fail  # noqa: E402
+
 BIN, SOCK, WORK = sys.argv[1:4]
 ANSWER_WITHIN_S = 20  # generous for a loaded machine; without the fix nothing comes at all
 
 
-def fail(message):
-    print("FAIL: " + message, file=sys.stderr)
-    sys.exit(1)
-
-
 def status():
-    out = subprocess.run([f"{BIN}/armctl", "status", "--json", "--socket", SOCK],
-                         capture_output=True, text=True, check=False)
-    return json.loads(out.stdout) if out.returncode == 0 else {}
+    return scope_client.status(BIN, SOCK)
 
 
 def rss_kib(pid):
@@ -38,17 +34,9 @@ def rss_kib(pid):
 
 
 def start_scope():
-    token_file = os.path.join(WORK, "scope.token")
-    proc = subprocess.Popen([f"{BIN}/armctl", "scope", "--socket", SOCK, "--listen",
-                             "127.0.0.1:0", "--token-file", token_file],
-                            stdout=subprocess.PIPE,
-                            stderr=open(os.path.join(WORK, "scope.err"), "w"), text=True)
-    for line in proc.stdout:
-        m = re.search(r"open http://127\.0\.0\.1:(\d+)/", line)
-        if m:
-            with open(token_file) as f:
-                return proc, int(m.group(1)), f.read().strip()
-    fail("armctl scope printed no URL")
+    proc, port, token_file = scope_client.start_scope(BIN, SOCK, WORK)
+    with open(token_file) as f:
+        return proc, port, f.read().strip()
 
 
 def request(port, path, body=None, token=None):

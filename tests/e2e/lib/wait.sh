@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # wait_until, for the end-to-end scripts and tests/systemd/e2e-nspawn.sh. Every wait is for a
 # condition, with a deadline generous enough for a sanitizer build on a loaded machine (it only
 # runs out when something is wrong).
