@@ -227,9 +227,7 @@ rm -f "$SOCK"
 out=$(timeout 20 "$BIN/armctld" --config "$WORK/manual.yaml" --telemetry /dev/null 2>&1) &&
   fail "a second daemon started"
 grep -q "another armctld (PID $DPID) is running" <<<"$out" || fail "second daemon: $out"
-kill -TERM "$DPID"
-wait "$DPID" || true
-DPID=
+stop_daemon
 echo "notes" >"$SOCK"
 out=$(timeout 20 "$BIN/armctld" --config "$WORK/manual.yaml" --telemetry /dev/null 2>&1) &&
   fail "a daemon started over a regular file at socket.path"
