@@ -11,6 +11,7 @@
 # failed one would run on a state the failure left behind and say nothing about the code.
 E2E_LIB=$SRC/tests/e2e/lib
 export PYTHONPATH=$E2E_LIB${PYTHONPATH:+:$PYTHONPATH}
+export PYTHONDONTWRITEBYTECODE=1  # no tests/e2e/lib/__pycache__ in the source tree
 WORK=$(mktemp -d)
 DPID=
 SOCK=$WORK/armctl.sock
