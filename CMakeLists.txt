@@ -156,7 +156,8 @@ endif()
 # The control protocol, the one part both programs share: request framing and parsing (on
 # nlohmann's SAX parser), the replies' JSON (nlohmann, whose header protocol/json.h exports).
 # Reads runtime's TimingSummary (a header) for the timing figures.
-add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/json.cpp)
+add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/json.cpp
+  src/protocol/client_messages.cpp)
 armctl_room(armctl_protocol protocol src/protocol)
 target_link_libraries(armctl_protocol PUBLIC armctl_runtime nlohmann_json::nlohmann_json)
 
@@ -191,7 +192,7 @@ armctl_room(armctl_cli cli src/cli)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
 # The control socket's client side: connect, one request and its reply line.
-add_library(armctl_client STATIC src/client/control_socket.cpp)
+add_library(armctl_client STATIC src/client/control_socket.cpp src/client/control_client.cpp)
 armctl_room(armctl_client client src/client)
 target_link_libraries(armctl_client PUBLIC armctl_cli)
 

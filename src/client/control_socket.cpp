@@ -1,12 +1,9 @@
 #include "client/control_socket.h"
 
-#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <unistd.h>
 
 #include <cerrno>
-#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
@@ -28,6 +25,15 @@ std::string control_socket_path(const std::optional<std::string>& socket,
   return kDefaultSocket;
 }
 
+void add_socket_flags(CLI::App& app, std::optional<std::string>& socket,
+                      std::optional<std::string>& config) {
+  cli::text(app, "--socket", socket,
+            "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
+                std::string(kDefaultSocket) + ")",
+            "PATH");
+  cli::text(app, "--config", config, "take the socket path from this file", "FILE");
+}
+
 UniqueFd connect_control_socket(const std::string& socket_path) {
   UniqueFd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   if (fd.get() < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
@@ -45,38 +51,6 @@ UniqueFd connect_control_socket(const std::string& socket_path) {
                                             : ""));
   }
   return fd;
-}
-
-void send_request_line(int fd, const std::string& socket_path, const std::string& request_line) {
-  const std::string line = request_line + "\n";
-  if (send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) {
-    throw std::runtime_error("send to " + socket_path + ": " + std::strerror(errno));
-  }
-}
-
-std::string control_request(const std::string& socket_path, const std::string& request_line,
-                            int timeout_ms) {
-  const UniqueFd fd = connect_control_socket(socket_path);
-  send_request_line(fd.get(), socket_path, request_line);
-  std::string reply;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  char buf[4096];
-  while (reply.find('\n') == std::string::npos) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          deadline - std::chrono::steady_clock::now())
-                          .count();
-    pollfd p{fd.get(), POLLIN, 0};
-    if (left <= 0 || poll(&p, 1, static_cast<int>(left)) <= 0) {
-      throw std::runtime_error(socket_path + ": no reply from armctld within " +
-                               std::to_string(timeout_ms) + " ms");
-    }
-    const ssize_t n = recv(fd.get(), buf, sizeof buf, 0);
-    if (n <= 0) break;
-    reply.append(buf, static_cast<std::size_t>(n));
-  }
-  const auto nl = reply.find('\n');
-  if (nl == std::string::npos) throw std::runtime_error(socket_path + ": connection closed");
-  return reply.substr(0, nl);
 }
 
 }  // namespace armctl

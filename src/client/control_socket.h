@@ -1,11 +1,14 @@
-// The client's side of the daemon's control socket, shared by the one-shot commands (status,
-// start, ...) and the stream: which socket, connecting to it, one request line.
+// Which control socket a client talks to, and connecting to it (control_client.h talks over it).
 #pragma once
 
 #include <optional>
 #include <string>
 
 #include "base/unique_fd.h"
+
+namespace CLI {
+class App;
+}  // namespace CLI
 
 namespace armctl {
 
@@ -16,16 +19,12 @@ inline constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 [[nodiscard]] std::string control_socket_path(const std::optional<std::string>& socket,
                                               const std::optional<std::string>& config);
 
+// A client's --socket and --config flags, the two control_socket_path reads.
+void add_socket_flags(CLI::App& app, std::optional<std::string>& socket,
+                      std::optional<std::string>& config);
+
 // A connected stream socket to the daemon; throws std::runtime_error naming the socket and the
 // likely cause (no daemon, not in its group), or UsageError for a path too long for sun_path.
 [[nodiscard]] UniqueFd connect_control_socket(const std::string& socket_path);
-
-// Sends request_line and its newline, whole; throws std::runtime_error naming the socket.
-void send_request_line(int fd, const std::string& socket_path, const std::string& request_line);
-
-// Sends one request line and returns the daemon's one-line JSON reply (throws on I/O errors
-// with a message naming the socket).
-[[nodiscard]] std::string control_request(const std::string& socket_path,
-                                          const std::string& request_line, int timeout_ms = 5000);
 
 }  // namespace armctl

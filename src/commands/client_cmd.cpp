@@ -4,11 +4,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "cli/cli.h"
+#include "client/control_client.h"
 #include "client/control_socket.h"
+#include "protocol/client_messages.h"
 #include "protocol/json.h"
 
 namespace armctl {
@@ -50,7 +51,7 @@ std::string text_of(const Json& s, const char* key) {
   return it == s.end() ? "-" : human_text(*it);
 }
 
-void print_human_status(const nlohmann::ordered_json& s) {
+void print_human_status(const Json& s) {
   const auto get = [&](const char* k) { return text_of(s, k); };
   const auto pair = [&](const char* k) {
     const auto it = s.find(k);
@@ -108,42 +109,41 @@ void print_human_status(const nlohmann::ordered_json& s) {
               get("etrack_m").c_str(), get("track_max_m").c_str(), get("track_rms_m").c_str(),
               get("settle_s").c_str());
 }
-int client_command(const std::string& cmd, const ClientFlags& f) {
+int client_command(const std::string& cmd, RequestCommand command, const ClientFlags& f) {
   const std::string path = control_socket_path(f.socket, f.config);
   // stop --release is the daemon's release, which from a moving state stops first.
-  Json req{{"cmd", cmd == "stop" && f.release ? std::string("release") : cmd}};
-  if (f.file) req["file"] = absolute_path(*f.file);
-  if (f.force) req["force"] = true;
+  ClientRequest req(command == RequestCommand::kStop && f.release ? RequestCommand::kRelease
+                                                                  : command);
+  if (f.file) req.file(absolute_path(*f.file));
+  req.force(f.force);
   if (f.trajectory && f.config_trajectory) {
     throw UsageError("--trajectory and --config-trajectory: give one of them");
   }
-  if (f.trajectory) req["trajectory"] = absolute_path(*f.trajectory);
-  if (f.config_trajectory) req["trajectory"] = std::string();
+  if (f.trajectory) req.trajectory(absolute_path(*f.trajectory));
+  if (f.config_trajectory) req.trajectory("");
   std::string reply;
   try {
-    reply = control_request(path, json_text(req));
+    reply = control_request(path, req.line());
   } catch (const UsageError&) {
     throw;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), e.what());
     return 2;
   }
-  // The daemon's gains keep its order (ordered_json); a reply that is not one JSON object is
-  // named, not guessed at.
-  const nlohmann::ordered_json r = nlohmann::ordered_json::parse(reply, nullptr, false);
-  if (r.is_discarded() || !r.is_object()) {
-    std::fprintf(stderr, "armctl %s: unreadable reply: %s\n", cmd.c_str(), reply.c_str());
+  // The daemon's gains keep its order (Json is ordered); a reply that is not one is named, not
+  // guessed at.
+  std::string unreadable;
+  const std::optional<ControlReply> read = read_reply(reply, unreadable);
+  if (!read) {
+    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), unreadable.c_str());
     return 2;
   }
-  const auto ok_it = r.find("ok");
-  const bool ok = ok_it != r.end() && ok_it->is_boolean() && ok_it->get<bool>();
+  const Json& r = read->body;
+  const bool ok = read->ok;
   if (f.json) {
     std::printf("%s\n", reply.c_str());
   } else if (!ok) {
-    const auto err = r.find("error");
-    std::fprintf(
-        stderr, "armctl %s: %s\n", cmd.c_str(),
-        err != r.end() && err->is_string() ? err->get<std::string>().c_str() : reply.c_str());
+    std::fprintf(stderr, "armctl %s: %s\n", cmd.c_str(), read->error.c_str());
     if (const auto errs = r.find("errors"); errs != r.end() && errs->is_array()) {
       for (std::size_t i = 1; i < errs->size(); ++i) {
         const auto& e = (*errs)[i];
@@ -168,19 +168,27 @@ int client_command(const std::string& cmd, const ClientFlags& f) {
 }  // namespace
 
 std::vector<cli::Command> add_client_commands(CLI::App& parent) {
-  const std::vector<std::pair<const char*, const char*>> commands{
-      {"status", "The daemon's state, fault, gains, timing and config in force"},
-      {"start",
+  struct ClientCommand {
+    const char* name;
+    RequestCommand request;
+    const char* help;
+  };
+  const std::vector<ClientCommand> commands{
+      {"status", RequestCommand::kStatus,
+       "The daemon's state, fault, gains, timing and config in force"},
+      {"start", RequestCommand::kStart,
        "Ready or Holding -> Approaching -> Running: a smooth approach (run.approach), then the "
        "trajectory (--trajectory FILE: the trajectory: section of FILE, from now on)"},
-      {"stop",
+      {"stop", RequestCommand::kStop,
        "Running -> Stopping -> Holding: slows to rest along the path (run.stop_time_s) and holds "
        "there; --release then ramps to 0 V"},
-      {"release", "Holding -> Releasing -> Ready: the outputs ramp to 0 V (run.stop_ramp_s)"},
-      {"clear-fault", "Fault -> Ready, once the cause is gone"},
-      {"reload", "Validates FILE (default: the daemon's file) and applies it between two ticks"}};
+      {"release", RequestCommand::kRelease,
+       "Holding -> Releasing -> Ready: the outputs ramp to 0 V (run.stop_ramp_s)"},
+      {"clear-fault", RequestCommand::kClearFault, "Fault -> Ready, once the cause is gone"},
+      {"reload", RequestCommand::kReload,
+       "Validates FILE (default: the daemon's file) and applies it between two ticks"}};
   std::vector<cli::Command> out;
-  for (const auto& [name, help] : commands) {
+  for (const auto& [name, request, help] : commands) {
     auto f = std::make_shared<ClientFlags>();
     CLI::App* app = parent.add_subcommand(name, help);
     const std::string cmd = name;
@@ -202,13 +210,9 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
       cli::flag(*app, "--release", f->release,
                 "after the controlled stop, ramp to 0 V and disable the amplifier (Ready)");
     }
-    cli::text(*app, "--socket", f->socket,
-              "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                  std::string(kDefaultSocket) + ")",
-              "PATH");
-    cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+    add_socket_flags(*app, f->socket, f->config);
     cli::flag(*app, "--json", f->json, "print the daemon's reply as it came (one JSON object)");
-    out.push_back({app, [cmd, f] { return client_command(cmd, *f); }});
+    out.push_back({app, [cmd, request, f] { return client_command(cmd, request, *f); }});
   }
   return out;
 }

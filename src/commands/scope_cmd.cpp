@@ -151,11 +151,7 @@ cli::Command add_scope_command(CLI::App& parent) {
       "scope",
       "A live web page of the arm (tip path, errors, voltages, timing, state, gains) with "
       "start/stop and a gains editor; prints its URL with the control token");
-  cli::text(*app, "--socket", f->socket,
-            "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                std::string(kDefaultSocket) + ")",
-            "PATH");
-  cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+  add_socket_flags(*app, f->socket, f->config);
   cli::text(*app, "--listen", f->listen,
             "the page's address (default 127.0.0.1:8080; port 0: any free port; a non-loopback "
             "address is warned about)",

@@ -16,8 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "client/control_client.h"
 #include "client/control_socket.h"
 #include "commands/stream_datagram.h"
+#include "protocol/client_messages.h"
 #include "protocol/json.h"
 
 namespace armctl {
@@ -28,8 +30,6 @@ using Clock = std::chrono::steady_clock;
 
 // The daemon answers a subscription at once; this only guards against a stuck peer [ms].
 constexpr int kReplyTimeoutMs = 5000;
-// A line longer than this without its newline is not the stream's (its lines are < 4 KiB).
-constexpr std::size_t kMaxLineBytes = 1 << 20;
 
 struct StreamFlags {
   std::optional<std::string> socket, config, udp, columns;
@@ -50,10 +50,10 @@ std::vector<std::string> split_columns(const std::string& list) {
 }
 
 std::string subscribe_request(const StreamFlags& f) {
-  Json req{{"cmd", "subscribe"}};
-  if (f.columns) req["columns"] = split_columns(*f.columns);
-  if (f.rate_hz) req["rate_hz"] = *f.rate_hz;
-  return json_text(req);
+  ClientRequest req(RequestCommand::kSubscribe);
+  if (f.columns) req.columns(split_columns(*f.columns));
+  if (f.rate_hz) req.rate_hz(*f.rate_hz);
+  return req.line();
 }
 
 // A connected, non-blocking UDP socket: a send never waits, and an ICMP port unreachable from
@@ -141,9 +141,9 @@ class StreamSession {
 
  private:
   enum class Step { kGoOn, kEnd, kRefused };
-  Step wait_and_read(int socket_fd, const std::string& socket_path);
+  Step wait_and_read(ControlConnection& daemon);
   // What one recv brings, line by line; the end of the stream when the daemon closed it.
-  Step read_lines(int socket_fd, const std::string& socket_path);
+  Step read_lines(ControlConnection& daemon);
   Step take_line(const std::string& line);
   Step take_reply(const std::string& line);
   void forward(const std::string& line, const Json& parsed, StreamLineType type);
@@ -153,7 +153,6 @@ class StreamSession {
   StreamFlags flags_;
   std::optional<UdpSender> udp_;
   StopSignals signals_;
-  std::string buffer_;
   bool subscribed_ = false;
   Clock::time_point reply_deadline_{}, end_time_{Clock::time_point::max()};
   std::string end_reason_;
@@ -161,11 +160,11 @@ class StreamSession {
 };
 
 int StreamSession::run(const std::string& socket_path) {
-  const UniqueFd fd = connect_control_socket(socket_path);
-  send_request_line(fd.get(), socket_path, subscribe_request(flags_));
+  ControlConnection daemon(socket_path);
+  daemon.send_line(subscribe_request(flags_));
   reply_deadline_ = Clock::now() + std::chrono::milliseconds(kReplyTimeoutMs);
   Step step = Step::kGoOn;
-  while (step == Step::kGoOn) step = wait_and_read(fd.get(), socket_path);
+  while (step == Step::kGoOn) step = wait_and_read(daemon);
   if (step == Step::kRefused) return 1;
   print_summary();
   return 0;
@@ -178,8 +177,8 @@ int StreamSession::poll_timeout_ms() const {
   return left < 0 ? 0 : static_cast<int>(left);
 }
 
-StreamSession::Step StreamSession::wait_and_read(int socket_fd, const std::string& socket_path) {
-  pollfd fds[2] = {{socket_fd, POLLIN, 0}, {signals_.fd(), POLLIN, 0}};
+StreamSession::Step StreamSession::wait_and_read(ControlConnection& daemon) {
+  pollfd fds[2] = {{daemon.fd(), POLLIN, 0}, {signals_.fd(), POLLIN, 0}};
   if (poll(fds, 2, poll_timeout_ms()) < 0 && errno != EINTR) {
     throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
   }
@@ -197,54 +196,38 @@ StreamSession::Step StreamSession::wait_and_read(int socket_fd, const std::strin
   }
   if (!(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
     if (!subscribed_ && now >= reply_deadline_) {
-      throw std::runtime_error(socket_path + ": no reply from armctld within " +
-                               std::to_string(kReplyTimeoutMs) + " ms");
+      throw std::runtime_error(no_reply_message(daemon.socket_path(), kReplyTimeoutMs));
     }
     return Step::kGoOn;
   }
-  return read_lines(socket_fd, socket_path);
+  return read_lines(daemon);
 }
 
-StreamSession::Step StreamSession::read_lines(int socket_fd, const std::string& socket_path) {
-  char chunk[16384];
-  const ssize_t n = recv(socket_fd, chunk, sizeof chunk, 0);
-  if (n < 0) {
-    if (errno == EINTR || errno == EAGAIN) return Step::kGoOn;
-    throw std::runtime_error(socket_path + ": " + std::strerror(errno));
-  }
-  if (n == 0) {
-    if (!subscribed_) throw std::runtime_error(socket_path + ": connection closed before a reply");
+StreamSession::Step StreamSession::read_lines(ControlConnection& daemon) {
+  const ControlConnection::Received received = daemon.receive();
+  if (received == ControlConnection::Received::kInterrupted) return Step::kGoOn;
+  if (received == ControlConnection::Received::kClosed) {
+    if (!subscribed_) {
+      throw std::runtime_error(daemon.socket_path() + ": connection closed before a reply");
+    }
     end_reason_ = "the daemon closed the connection";
     return Step::kEnd;
   }
-  buffer_.append(chunk, static_cast<std::size_t>(n));
   Step step = Step::kGoOn;
-  std::size_t begin = 0;
-  for (std::size_t nl; step == Step::kGoOn && (nl = buffer_.find('\n', begin)) != std::string::npos;
-       begin = nl + 1) {
-    step = take_line(buffer_.substr(begin, nl - begin));
-  }
-  buffer_.erase(0, begin);
-  if (buffer_.size() > kMaxLineBytes) throw std::runtime_error(socket_path + ": a line over 1 MiB");
+  for (std::string line; step == Step::kGoOn && daemon.take_line(line);) step = take_line(line);
   if (!udp_) std::fflush(stdout);
   return step;
 }
 
 StreamSession::Step StreamSession::take_reply(const std::string& line) {
-  const Json reply = Json::parse(line, nullptr, /*allow_exceptions=*/false);
-  const bool is_object = !reply.is_discarded() && reply.is_object();
-  const auto ok = is_object ? reply.find("ok") : reply.end();
-  if (!is_object || ok == reply.end() || !ok->is_boolean()) {
-    throw std::runtime_error("unreadable reply: " + line);
-  }
-  if (!ok->get<bool>()) {
-    const auto error = reply.find("error");
-    std::fprintf(stderr, "armctl stream: %s\n",
-                 error != reply.end() && error->is_string()
-                     ? error->get_ref<const std::string&>().c_str()
-                     : line.c_str());
+  std::string unreadable;
+  const std::optional<ControlReply> read = read_reply(line, unreadable);
+  if (!read) throw std::runtime_error(unreadable);
+  if (!read->ok) {
+    std::fprintf(stderr, "armctl stream: %s\n", read->error.c_str());
     return Step::kRefused;
   }
+  const Json& reply = read->body;
   subscribed_ = true;
   if (flags_.duration_s) {
     end_time_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -351,11 +334,7 @@ cli::Command add_stream_command(CLI::App& parent) {
       "stream",
       "Subscribes to the daemon's telemetry stream: prints its lines (one JSON object each), or "
       "with --udp sends each frame and event to PlotJuggler's UDP Server as one JSON datagram");
-  cli::text(*app, "--socket", f->socket,
-            "the daemon's socket (default: --config's socket.path, else $ARMCTL_SOCKET, else " +
-                std::string(kDefaultSocket) + ")",
-            "PATH");
-  cli::text(*app, "--config", f->config, "take the socket path from this file", "FILE");
+  add_socket_flags(*app, f->socket, f->config);
   cli::text(*app, "--udp", f->udp,
             "send datagrams to this IPv4 address or host name and port (PlotJuggler: 9870) "
             "instead of printing",

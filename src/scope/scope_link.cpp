@@ -1,73 +1,33 @@
 #include "scope/scope_link.h"
 
-#include <poll.h>
-#include <sys/socket.h>
-
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <utility>
 
-#include "client/control_socket.h"
+#include "client/control_client.h"
+#include "protocol/client_messages.h"
 
 namespace armctl::scope {
 
 namespace {
 
-// A frame line is a few hundred bytes; a longer one is not the protocol.
-constexpr std::size_t kMaxStreamLine = std::size_t{64} * 1024;
 // How often a blocked read looks at stop() [ms].
 constexpr int kStreamPollMs = 200;
 
-// Lines from a connected socket; closes it when done.
-class SocketLines {
- public:
-  explicit SocketLines(UniqueFd fd) : fd_(std::move(fd)) {}
-
-  void send_line(const std::string& line) {
-    const std::string out = line + "\n";
-    if (send(fd_.get(), out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
-      throw std::runtime_error(std::string("send: ") + std::strerror(errno));
-    }
+// The next line from the daemon into line: true; false on a timeout. Throws when the daemon
+// closed the stream (or on an error, control_client.h).
+bool next_stream_line(ControlConnection& daemon, std::string& line) {
+  const ControlConnection::Wait got = daemon.next_line(line, kStreamPollMs);
+  if (got == ControlConnection::Wait::kClosed) {
+    throw std::runtime_error("the daemon closed the stream");
   }
-  // The next line into line: true; false on a timeout (line untouched); throws at the end of
-  // the stream or on an error.
-  bool next(std::string& line, int timeout_ms) {
-    for (;;) {
-      if (const auto nl = pending_.find('\n'); nl != std::string::npos) {
-        line = pending_.substr(0, nl);
-        pending_.erase(0, nl + 1);
-        return true;
-      }
-      if (pending_.size() > kMaxStreamLine) throw std::runtime_error("stream line too long");
-      pollfd p{fd_.get(), POLLIN, 0};
-      const int ready = poll(&p, 1, timeout_ms);
-      if (ready == 0) return false;
-      if (ready < 0 && errno == EINTR) continue;
-      char buf[8192];
-      const ssize_t n = ready < 0 ? -1 : recv(fd_.get(), buf, sizeof buf, 0);
-      if (n == 0) throw std::runtime_error("the daemon closed the stream");
-      if (n < 0) throw std::runtime_error(std::string("recv: ") + std::strerror(errno));
-      pending_.append(buf, static_cast<std::size_t>(n));
-    }
-  }
-
- private:
-  UniqueFd fd_;
-  std::string pending_;
-};
+  return got == ControlConnection::Wait::kLine;
+}
 
 double number_or_nan(const Json& v) {
   return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-// The text of a reply's "error", or the whole reply.
-std::string error_of(const Json& reply, const std::string& line) {
-  const auto e = reply.find("error");
-  return e != reply.end() && e->is_string() ? e->get<std::string>() : line;
 }
 
 }  // namespace
@@ -146,19 +106,20 @@ void DaemonLink::stream_thread() {
 }
 
 std::string DaemonLink::run_subscription() {
-  SocketLines lines(connect_control_socket(socket_path_));
-  lines.send_line(
-      json_text(Json{{"cmd", "subscribe"}, {"columns", columns_}, {"rate_hz", rate_hz_}}));
+  ControlConnection daemon(socket_path_);
+  daemon.send_line(
+      ClientRequest(RequestCommand::kSubscribe).columns(columns_).rate_hz(rate_hz_).line());
   std::string line;
-  while (!lines.next(line, kStreamPollMs)) {
+  while (!next_stream_line(daemon, line)) {
     const std::lock_guard lock(mutex_);
     if (stopping_) return "stopped";
   }
-  const Json reply = Json::parse(line, nullptr, false);
-  if (reply.is_discarded() || !reply.value("ok", false)) {
-    throw std::runtime_error("subscribe refused: " + error_of(reply, line));
+  std::string unreadable;
+  const std::optional<ControlReply> reply = read_reply(line, unreadable);
+  if (!reply || !reply->ok) {
+    throw std::runtime_error("subscribe refused: " + (reply ? reply->error : line));
   }
-  stream_columns_ = reply.value("columns", columns_);
+  stream_columns_ = reply->body.value("columns", columns_);
   frames_.begin_session(stream_columns_);
   {
     const std::lock_guard lock(mutex_);
@@ -167,7 +128,7 @@ std::string DaemonLink::run_subscription() {
   }
   refresh_status();  // a new stream may be a new daemon
   for (;;) {
-    if (lines.next(line, kStreamPollMs)) {
+    if (next_stream_line(daemon, line)) {
       const Json event = Json::parse(line, nullptr, false);
       // A line that is not the protocol is skipped: the next one may be.
       if (event.is_object() && event.value("type", "") == "end") {
@@ -212,20 +173,22 @@ void DaemonLink::status_thread() {
 void DaemonLink::poll_status_once() {
   std::string line;
   try {
-    line = control_request(socket_path_, R"({"cmd":"status"})", 2000);
+    line = control_request(socket_path_, request_line(RequestCommand::kStatus), 2000);
   } catch (const std::exception& e) {
     const std::lock_guard lock(mutex_);
     snapshot_.status_connected = false;
     snapshot_.status_error = e.what();
     return;
   }
-  auto status = std::make_shared<Json>(Json::parse(line, nullptr, false));
-  if (status->is_discarded() || !status->is_object()) {
+  std::string unreadable;
+  std::optional<ControlReply> reply = read_reply(line, unreadable);
+  if (!reply) {
     const std::lock_guard lock(mutex_);
     snapshot_.status_connected = false;
     snapshot_.status_error = "unreadable status reply: " + line.substr(0, 200);
     return;
   }
+  auto status = std::make_shared<Json>(std::move(reply->body));
   // The daemon's limits.u_max_V, from its status (every daemon of this version gives it).
   std::vector<double> u_max;
   if (const auto it = status->find("u_max_V"); it != status->end() && it->is_array()) {

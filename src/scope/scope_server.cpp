@@ -13,11 +13,12 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
-#include <set>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
-#include "client/control_socket.h"
+#include "client/control_client.h"
+#include "protocol/client_messages.h"
 #include "scope/scope_gains.h"
 
 namespace armctl::scope {
@@ -50,9 +51,9 @@ std::optional<Json> body_object(const httplib::Request& req, httplib::Response& 
 
 // The daemon's reply line as JSON (a line that is not is passed on as the error).
 Json daemon_reply(const std::string& line) {
-  Json reply = Json::parse(line, nullptr, false);
-  if (reply.is_discarded() || !reply.is_object()) return error_body("unreadable reply: " + line);
-  return reply;
+  std::string unreadable;
+  std::optional<ControlReply> reply = read_reply(line, unreadable);
+  return reply ? std::move(reply->body) : error_body(unreadable);
 }
 
 // A request the Front has read whole, as cpp-httplib's stream: reads come from it, writes go
@@ -239,14 +240,18 @@ void ScopeServer::status(const httplib::Request& req, httplib::Response& res) co
 void ScopeServer::command(const httplib::Request& req, httplib::Response& res) const {
   const std::optional<Json> body = body_object(req, res);
   if (!body) return;
-  static const std::set<std::string> kCommands{"start", "stop", "release", "clear-fault"};
-  const std::string cmd = body->value("cmd", "");
-  if (kCommands.count(cmd) == 0) {
+  static const std::map<std::string, RequestCommand> kCommands{
+      {"start", RequestCommand::kStart},
+      {"stop", RequestCommand::kStop},
+      {"release", RequestCommand::kRelease},
+      {"clear-fault", RequestCommand::kClearFault}};
+  const auto command = kCommands.find(body->value("cmd", ""));
+  if (command == kCommands.end()) {
     reply_json(res, 400, error_body("cmd: expected start, stop, release or clear-fault"));
     return;
   }
   try {
-    const std::string line = control_request(link_.socket_path(), json_text(Json{{"cmd", cmd}}));
+    const std::string line = control_request(link_.socket_path(), request_line(command->second));
     link_.refresh_status();
     reply_json(res, 200, daemon_reply(line));
   } catch (const std::exception& e) {
@@ -277,9 +282,9 @@ void ScopeServer::apply_gains(const httplib::Request& req, httplib::Response& re
   Json reply;
   bool keep_file = true;
   try {
-    reply = daemon_reply(control_request(link_.socket_path(),
-                                         json_text(Json{{"cmd", "reload"}, {"file", written}}),
-                                         kReloadReplyMs));
+    reply = daemon_reply(control_request(
+        link_.socket_path(), ClientRequest(RequestCommand::kReload).file(written).line(),
+        kReloadReplyMs));
     // A refused file is no configuration of this rig: it goes, and nothing has changed.
     keep_file = reply.value("ok", false);
   } catch (const std::exception& e) {
@@ -296,10 +301,11 @@ void ScopeServer::apply_gains(const httplib::Request& req, httplib::Response& re
 
 std::shared_ptr<const Json> ScopeServer::status_after_reload() const {
   try {
-    auto status = std::make_shared<Json>(
-        Json::parse(control_request(link_.socket_path(), R"({"cmd":"status"})", kReloadReplyMs),
-                    nullptr, false));
-    if (status->is_object()) return status;
+    std::string unreadable;
+    std::optional<ControlReply> reply = read_reply(
+        control_request(link_.socket_path(), request_line(RequestCommand::kStatus), kReloadReplyMs),
+        unreadable);
+    if (reply) return std::make_shared<const Json>(std::move(reply->body));
   } catch (const std::exception&) {
   }
   return nullptr;
