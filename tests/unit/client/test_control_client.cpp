@@ -95,12 +95,18 @@ TEST(ControlConnection, RefusesALineOverTheBound) {
 
 TEST(ControlConnection, TakesALineOfExactlyTheBound) {
   ClientSocketPair p;
+  // The bound's bytes first, the newline once the reader holds them all: an unfinished line of
+  // exactly the bound is no fault.
   std::thread writer([&] {
-    const std::string run = std::string(kMaxReplyLineBytes, 'x') + "\n";
+    const std::string run(kMaxReplyLineBytes, 'x');
     ::send(p.daemon.get(), run.data(), run.size(), MSG_NOSIGNAL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ::send(p.daemon.get(), "\n", 1, MSG_NOSIGNAL);
   });
   std::string line;
-  EXPECT_EQ(p.client->next_line(line, 5000), ControlConnection::Wait::kLine);
+  ControlConnection::Wait got = ControlConnection::Wait::kTimeout;
+  EXPECT_NO_THROW(got = p.client->next_line(line, 5000));
+  EXPECT_EQ(got, ControlConnection::Wait::kLine);
   EXPECT_EQ(line.size(), kMaxReplyLineBytes);
   writer.join();
 }
