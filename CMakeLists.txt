@@ -154,7 +154,8 @@ if(ARMCTL_WITH_COMEDI)
 endif()
 
 # The control protocol, the one part both programs share: request framing and parsing (on
-# nlohmann's SAX parser), the replies' JSON (nlohmann, whose header protocol/json.h exports).
+# nlohmann's SAX parser), the replies' JSON (nlohmann, whose header protocol/json.h exports), and
+# the clients' half: their request lines and the reader of a reply.
 # Reads runtime's TimingSummary (a header) for the timing figures.
 add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/json.cpp
   src/protocol/client_messages.cpp)
@@ -191,7 +192,8 @@ add_library(armctl_cli STATIC src/cli/cli.cpp)
 armctl_room(armctl_cli cli src/cli)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
-# The control socket's client side: connect, one request and its reply line.
+# The control socket's client side: which socket, connecting, the one connection every client
+# talks through (a request line out, lines back under one bound).
 add_library(armctl_client STATIC src/client/control_socket.cpp src/client/control_client.cpp)
 armctl_room(armctl_client client src/client)
 target_link_libraries(armctl_client PUBLIC armctl_cli)
