@@ -159,9 +159,10 @@ if(ARMCTL_WITH_COMEDI)
 endif()
 
 # The control protocol, the one part both programs share: request framing and parsing (on
-# nlohmann's SAX parser, through base/json.h). Reads runtime's telemetry column table for the
-# names a subscription may ask for.
-add_library(armctl_protocol STATIC src/protocol/protocol.cpp)
+# nlohmann's SAX parser, through base/json.h) and the clients' half: their request lines and the
+# reader of a reply. Reads runtime's telemetry column table for the names a subscription may
+# ask for.
+add_library(armctl_protocol STATIC src/protocol/protocol.cpp src/protocol/client_messages.cpp)
 armctl_room(armctl_protocol protocol src/protocol)
 target_link_libraries(armctl_protocol PUBLIC armctl_runtime)
 
@@ -195,8 +196,9 @@ add_library(armctl_cli STATIC src/cli/cli.cpp src/cli/socket_flags.cpp)
 armctl_room(armctl_cli cli src/cli)
 target_link_libraries(armctl_cli PUBLIC armctl_config CLI11::CLI11)
 
-# The control socket's client side: connect, one request and its reply line.
-add_library(armctl_client STATIC src/client/control_socket.cpp)
+# The control socket's client side: which socket, connecting, the one connection every client
+# talks through (a request line out, lines back under one bound).
+add_library(armctl_client STATIC src/client/control_socket.cpp src/client/control_client.cpp)
 armctl_room(armctl_client client src/client)
 target_link_libraries(armctl_client PUBLIC armctl_cli)
 
