@@ -136,7 +136,7 @@ target_link_libraries(armctl_config PUBLIC armctl_control armctl_hal PRIVATE yam
 # (ring, writer, black box), the offline simulation.
 add_library(armctl_runtime STATIC
   src/runtime/control_core.cpp src/runtime/cpu_sets.cpp src/runtime/last_resort.cpp
-  src/runtime/tick_record.cpp
+  src/runtime/start_refusal.cpp src/runtime/tick_record.cpp
   src/runtime/offline_sim.cpp src/runtime/periodic_loop.cpp src/runtime/rt_setup.cpp
   src/runtime/telemetry_csv.cpp src/runtime/telemetry_writer.cpp src/runtime/motion.cpp
   src/runtime/hold_window.cpp src/runtime/frozen_encoder.cpp)
@@ -145,12 +145,18 @@ target_link_libraries(armctl_runtime PUBLIC armctl_config armctl_control armctl_
   Threads::Threads)
 
 if(ARMCTL_WITH_COMEDI)
-  # The Sensoray 626 / Comedi backend (libcomedi), with a fake device for the unit tests.
+  # The Sensoray 626 / Comedi backend (libcomedi).
   add_library(armctl_hal_comedi STATIC
-    hal/comedi/comedi_codec.cpp hal/comedi/comedi_device.cpp hal/comedi/comedi_hal.cpp
-    hal/comedi/fake_comedi_device.cpp)
+    hal/comedi/comedi_codec.cpp hal/comedi/comedi_device.cpp hal/comedi/comedi_hal.cpp)
   armctl_room(armctl_hal_comedi hal/comedi hal/comedi)
   target_link_libraries(armctl_hal_comedi PUBLIC armctl_hal PRIVATE PkgConfig::COMEDI)
+  if(ARMCTL_BUILD_TESTS)
+    # The backend's device in memory, for the unit tests only (the same room, the same include
+    # name "hal/comedi/fake_comedi_device.h"); no program links it.
+    add_library(armctl_hal_comedi_fake STATIC hal/comedi/fake_comedi_device.cpp)
+    target_link_libraries(armctl_hal_comedi_fake PUBLIC armctl_hal_comedi)
+    target_compile_options(armctl_hal_comedi_fake PRIVATE ${ARMCTL_WARNINGS})
+  endif()
 endif()
 
 # The control protocol, the one part both programs share: request framing and parsing (on
@@ -268,9 +274,9 @@ include(cmake/Packaging.cmake OPTIONAL)
 # rooms list and these include roots must agree. One line a target: name|direct|public links.
 set(ARMCTL_ROOM_LINKS "")
 foreach(target armctl_base armctl_model armctl_control armctl_hal armctl_hal_comedi
-    armctl_config armctl_runtime armctl_alloc_hook armctl_protocol armctl_analysis armctl_tuning
-    armctl_identification armctl_cli armctl_client armctl_scope armctl_commands armctl_daemon
-    armctl armctld armctl-comedi armctl-plant-emulator)
+    armctl_hal_comedi_fake armctl_config armctl_runtime armctl_alloc_hook armctl_protocol
+    armctl_analysis armctl_tuning armctl_identification armctl_cli armctl_client armctl_scope
+    armctl_commands armctl_daemon armctl armctld armctl-comedi armctl-plant-emulator)
   if(TARGET ${target})
     get_target_property(direct ${target} LINK_LIBRARIES)
     get_target_property(public ${target} INTERFACE_LINK_LIBRARIES)

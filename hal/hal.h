@@ -53,10 +53,6 @@ class Hal {
   [[nodiscard]] virtual HalStatus set_enable(bool /*on*/) noexcept { return HalStatus::kOk; }
   // Text of the last error, for the supervisor to log (never printed from the loop).
   [[nodiscard]] virtual const char* last_error() const noexcept { return ""; }
-  // Fault injection, a seam for the sim backend (plant.faults corrupt_parameter): true once, when
-  // the running controller's gain Kp'[joint] is to become NaN (a corrupted memory). The core owns
-  // the controllers and applies it; the rig's backends never ask for it.
-  [[nodiscard]] virtual bool take_gain_corruption(int& /*joint*/) noexcept { return false; }
   // Position the counters were preloaded at [rad] (the arm's known start posture).
   [[nodiscard]] virtual Eigen::Vector2d reference_posture() const noexcept = 0;
 };

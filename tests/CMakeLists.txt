@@ -17,7 +17,7 @@ target_compile_definitions(armctl_unit_tests PRIVATE
 # The Comedi backend's logic runs against its fake device (tests/unit/hal_comedi/);
 # those files compile to nothing when the backend is not built.
 if(TARGET armctl_hal_comedi)
-  target_link_libraries(armctl_unit_tests PRIVATE armctl_hal_comedi)
+  target_link_libraries(armctl_unit_tests PRIVATE armctl_hal_comedi armctl_hal_comedi_fake)
   target_compile_definitions(armctl_unit_tests PRIVATE ARMCTL_HAVE_COMEDI=1)
 endif()
 # One CTest entry per test, but the Identification* tests run as one: they share one designed

@@ -34,7 +34,7 @@ void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p
         s.kind = SimFaultKind::kDacWriteFail;
         break;
       case InjectedFaultKind::kCorruptParameter:
-        s.kind = SimFaultKind::kCorruptGain;  // applied by the core (Hal::take_gain_corruption)
+        s.kind = SimFaultKind::kCorruptGain;  // applied by the core (FaultInjector)
         break;
     }
     s.at_periods = static_cast<std::uint64_t>(std::llround(f.at_s / period_s));

@@ -46,7 +46,7 @@ struct PlantConfig {
 [[nodiscard]] SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s);
 
 // plant.faults into the plant's parameters, at_s rounded to whole periods: the SimHal injects
-// them (corrupt_parameter through Hal::take_gain_corruption, which the core applies to the
+// them (corrupt_parameter through its FaultInjector, which the core applies to the
 // controllers it owns). Set-up half: call before constructing the SimHal.
 void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p) noexcept;
 

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "hal/hal.h"
+#include "hal/sim/fault_injector.h"
 #include "model/dynamics.h"
 
 namespace armctl {
@@ -18,7 +19,7 @@ enum class SimFaultKind : std::uint8_t {
   kEncoderGlitch,  // one read: `joint`'s count jumps by `counts` (noise on the encoder lines)
   kEncoderFreeze,  // every read from then on, until the amplifier is disabled: the count stays
   kDacWriteFail,   // one write() of a command fails; write_zero() still works
-  kCorruptGain,    // once: the running controller's Kp'[joint] becomes NaN (take_gain_corruption)
+  kCorruptGain,    // once: the running controller's Kp'[joint] becomes NaN (FaultInjector)
 };
 struct SimFault {
   SimFaultKind kind = SimFaultKind::kEncoderGlitch;
@@ -79,9 +80,10 @@ class SimPlant {
 // skipped some or woke late, as the real arm would move on), read() samples the encoders. The
 // daemon drives it exactly as it drives the Comedi card.
 //
-// Injected faults (SimPlantParams::faults) act inside read() and write() only, on state sized
-// here at construction: nothing is allocated on the loop thread.
-class SimHal final : public Hal {
+// Injected faults (SimPlantParams::faults) act inside read() and write(), on state sized here at
+// construction: nothing is allocated on the loop thread. A corrupted gain is the core's to
+// apply: the core given this backend as its FaultInjector asks take_gain_corruption().
+class SimHal final : public Hal, public FaultInjector {
  public:
   explicit SimHal(const SimPlantParams& p) : plant_(p) {}
   [[nodiscard]] const char* name() const noexcept override { return "sim"; }
@@ -92,11 +94,11 @@ class SimHal final : public Hal {
   // The rising edge arms the injected faults (Running begins); the falling edge ends a freeze.
   [[nodiscard]] HalStatus set_enable(bool on) noexcept override;
   [[nodiscard]] const char* last_error() const noexcept override { return last_error_; }
-  [[nodiscard]] bool take_gain_corruption(int& joint) noexcept override;
   [[nodiscard]] Eigen::Vector2d reference_posture() const noexcept override {
     return plant_.params().q0_rad;
   }
   [[nodiscard]] SimPlant& plant() noexcept { return plant_; }
+  [[nodiscard]] bool take_gain_corruption(int& joint) noexcept override;
 
  private:
   SimPlant plant_;

@@ -26,4 +26,6 @@ std::unique_ptr<Hal> make_hal(const Config& cfg, HalUse use) {
 #endif
 }
 
+FaultInjector* injected_faults(Hal& hal) noexcept { return dynamic_cast<SimHal*>(&hal); }
+
 }  // namespace armctl

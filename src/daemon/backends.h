@@ -6,6 +6,7 @@
 
 #include "config/config.h"
 #include "hal/hal.h"
+#include "hal/sim/fault_injector.h"
 
 namespace armctl {
 
@@ -14,5 +15,9 @@ namespace armctl {
 enum class HalUse : std::uint8_t { kControl, kZeroOutputs };
 
 [[nodiscard]] std::unique_ptr<Hal> make_hal(const Config& cfg, HalUse use = HalUse::kControl);
+
+// The faults a backend injects into the core (plant.faults corrupt_parameter), for the core's
+// construction: the sim backend's, null for the rig's.
+[[nodiscard]] FaultInjector* injected_faults(Hal& hal) noexcept;
 
 }  // namespace armctl

@@ -228,7 +228,7 @@ int Daemon::set_up_io() {
     return 2;
   }
   spdlog::info("control socket {} (mode {:04o})", printable(cfg.socket.path), cfg.socket.mode);
-  core_ = std::make_unique<ControlCore>(cfg, *hal_);
+  core_ = std::make_unique<ControlCore>(cfg, *hal_, injected_faults(*hal_));
   core_->prime();
   const auto period_ns = static_cast<std::int64_t>(std::llround(cfg.loop.period_s * 1e9));
   // From here to the orderly end, a crash or an abort on any thread writes 0 V first.

@@ -2,9 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
-#include <string>
 
 namespace armctl {
 
@@ -33,34 +31,11 @@ Vec2 encoder_resolutions(const Config& c) noexcept {
 }
 }  // namespace
 
-std::string describe(const StartRefusal& r) {
-  switch (r.why) {
-    case StartRefusal::Why::kNone:
-      return "";
-    case StartRefusal::Why::kPosture:
-      return std::string("start refused: the posture breaks a limit (") + to_string(r.posture) +
-             "); move the arm within the limits by hand first";
-    case StartRefusal::Why::kApproachPlan:
-      return "start refused: no approach within approach.max_duration_s meets "
-             "approach.max_speed_mps "
-             "and approach.max_accel_mps2";
-    case StartRefusal::Why::kApproachLimit:
-      return "start refused: approach: " + describe(r.approach);
-    case StartRefusal::Why::kStartOffset: {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "start refused: the tip is %.1f mm from the trajectory's start, over "
-                    "run.max_start_offset_m = %.1f mm with run.approach: none (the reference "
-                    "would step there at once); use run.approach: smooth to move there first",
-                    r.offset_m * 1e3, r.max_offset_m * 1e3);
-      return buf;
-    }
-  }
-  return "";
-}
-
-ControlCore::ControlCore(const Config& cfg, Hal& hal)
-    : cfg_(&cfg), hal_(hal), traj_(std::make_unique<Trajectory>(cfg.trajectory, cfg.model)) {
+ControlCore::ControlCore(const Config& cfg, Hal& hal, FaultInjector* faults)
+    : cfg_(&cfg),
+      hal_(hal),
+      faults_(faults),
+      traj_(std::make_unique<Trajectory>(cfg.trajectory, cfg.model)) {
   build_controllers();
 }
 
@@ -407,7 +382,8 @@ FaultCode ControlCore::control(std::uint64_t k, TickRecord& rec, Vec2& u, LoopSt
   in.exact_qdot = reading_.exact_qdot;
   in.in_position = in_position(k, m);
   in.holding = m.phase == MotionPhase::kHold;
-  if (int joint = 0; hal_.take_gain_corruption(joint)) corrupt_running_controller(joint);
+  if (int joint = 0; faults_ != nullptr && faults_->take_gain_corruption(joint))
+    corrupt_running_controller(joint);
   ControlOutput out;
   if (cfg_->controller.type == ControllerKind::kSyntheticVelocity) {
     sv_->step(in, out);

@@ -14,11 +14,13 @@
 #include "control/inverse_dynamics.h"
 #include "control/synthetic_velocity.h"
 #include "hal/hal.h"
+#include "hal/sim/fault_injector.h"
 #include "model/trajectory.h"
 #include "runtime/frozen_encoder.h"
 #include "runtime/hold_window.h"
 #include "runtime/motion.h"
 #include "runtime/seqlock.h"
+#include "runtime/start_refusal.h"
 #include "runtime/tick_record.h"
 
 namespace armctl {
@@ -27,25 +29,12 @@ namespace armctl {
 // while moving, the controlled stop first (kStopRelease is the same from any driven state).
 enum class Command : std::uint8_t { kNone, kStart, kStop, kClearFault, kRelease, kStopRelease };
 
-// Why the last `start` did not move the arm (the loop stays where it was, at 0 V in Ready).
-struct StartRefusal {
-  enum class Why : std::uint8_t { kNone, kPosture, kApproachPlan, kApproachLimit, kStartOffset };
-  Why why = Why::kNone;
-  FaultCode posture = FaultCode::kNone;  // kPosture: the limit the measured posture breaks
-  Violation approach;                    // kApproachLimit: what the approach would break
-  // kStartOffset (run.approach none): the tip's distance from the trajectory's start, and
-  // run.max_start_offset_m [m].
-  double offset_m = 0.0, max_offset_m = 0.0;
-  std::uint32_t count = 0;  // refusals so far
-};
-// "start refused: ..." for a reply or the log.
-[[nodiscard]] std::string describe(const StartRefusal& r);
-
 class ControlCore {
  public:
-  // cfg must outlive the core or be replaced through offer_config(); hal likewise. Builds the
+  // cfg must outlive the core or be replaced through offer_config(); hal and faults likewise.
+  // faults: the sim backend's injected corrupt_parameter, null on the rig. Builds the
   // configuration's trajectory (may throw std::invalid_argument: a kind's impossibility).
-  ControlCore(const Config& cfg, Hal& hal);
+  ControlCore(const Config& cfg, Hal& hal, FaultInjector* faults = nullptr);
   ~ControlCore();
   ControlCore(const ControlCore&) = delete;
   ControlCore& operator=(const ControlCore&) = delete;
@@ -154,11 +143,12 @@ class ControlCore {
                                             std::uint64_t k) const noexcept;
   void build_controllers() noexcept;
   // Kp'[joint] of the running controller set to NaN, through the same set_gains() a reload
-  // uses: the sim backend's injected corrupt_parameter (Hal::take_gain_corruption).
+  // uses: the sim backend's injected corrupt_parameter (FaultInjector).
   void corrupt_running_controller(int joint) noexcept;
 
   const Config* cfg_;
   Hal& hal_;
+  FaultInjector* faults_;
   // The trajectory of cfg_, and of the pending configuration (built by offer_config), and the
   // one a swap let go of (freed by take_retired, off the loop).
   std::unique_ptr<const Trajectory> traj_;

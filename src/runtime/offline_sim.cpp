@@ -33,7 +33,7 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
     write_csv_header(csv.get(), false);
   }
   SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));
-  ControlCore core(cfg, hal);
+  ControlCore core(cfg, hal, &hal);
   core.use_exact_velocity(opt.exact_velocity);
   core.prime();
   core.command(Command::kStart);

@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdint>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -12,7 +11,6 @@
 #include <vector>
 
 #include "config/config.h"
-#include "runtime/loop_clock.h"
 
 namespace armctl::test {
 
@@ -44,18 +42,5 @@ inline std::string joined(const std::vector<std::string>& lines) {
   for (const auto& l : lines) all += l + "\n";
   return all;
 }
-
-// Time advances only by sleeping: every tick wakes exactly on its deadline and never overruns,
-// so a loop runs as fast as the CPU allows.
-class VirtualClock final : public LoopClock {
- public:
-  std::int64_t now_ns() noexcept override { return now_; }
-  void sleep_until_ns(std::int64_t deadline_ns) noexcept override {
-    if (deadline_ns > now_) now_ = deadline_ns;
-  }
-
- private:
-  std::int64_t now_ = 1'000'000'000;
-};
 
 }  // namespace armctl::test

@@ -9,23 +9,15 @@
 
 #include "config/config.h"
 #include "model/rig_params.h"
+#include "support/test_support.h"
+#include "support/theta_cases.h"
 
 namespace armctl {
 namespace config_theta_test {  // unity builds: these helpers' names are this file's own
 namespace {
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const std::string& x : v) s += x + "\n";
-  return s;
-}
-
-// Table 1 with theta_5 = 0.2: every entry positive, but det M-bar < 0 at q2 = 0.
-ThetaVector det_negative_at_zero() {
-  ThetaVector t = kPaperTheta;
-  t[4] = 0.2;
-  return t;
-}
+using test::det_negative_at_zero;
+using test::joined;
 
 std::string theta_text(const ThetaVector& t) {
   std::string s = "[";

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <string>
 
@@ -219,12 +220,13 @@ TEST(IdentificationFit, RecoversThePlantsThetaFromADesignedRun) {
   expect_recovered(f, c.plant.theta, "plant = model (Table 1)", true);
 }
 
-// The run of `c` as a loaded daemon's loop runs it: from tick 1000 on, 1 to 4 periods skipped
-// every 400 (no tick, no record; the D/A holds u and the plant moves on, as SimHal::on_tick
-// integrates over the skipped periods).
-Telemetry skipping_run(const Config& c, double duration_s) {
-  Telemetry t;
-  t.path = "skipping.csv";
+// The run of `c` on the sim backend as a loaded daemon's loop runs it: the tick of period k
+// wakes late_periods(k) periods late (it keeps its index, the plant has moved on under the held
+// output, and the next tick is the next period after it), or is skipped when that is negative
+// (no tick, no record; the D/A holds u and the plant moves on, as SimHal::on_tick integrates
+// over the skipped periods). With t.has_timing each row's wake_latency_us says how late.
+Telemetry loaded_run(const Config& c, double duration_s,
+                     const std::function<std::int64_t(std::uint64_t)>& late_periods, Telemetry t) {
   t.has_joint_angles = true;
   SimHal hal(sim_plant_params(c.plant, c.loop.period_s));
   ControlCore core(c, hal);
@@ -233,12 +235,28 @@ Telemetry skipping_run(const Config& c, double duration_s) {
   const auto n = static_cast<std::uint64_t>(std::llround(duration_s / c.loop.period_s));
   TickRecord rec;
   for (std::uint64_t k = 0; k <= n; ++k) {
-    if (k > 1000 && k % 400 < 1 + (k / 400) % 4) continue;
-    core.tick(k, rec);
+    const std::int64_t late = late_periods(k);
+    if (late < 0) continue;
+    const auto late_k = static_cast<std::uint64_t>(late);
+    core.tick(k, rec, k + late_k);
+    if (t.has_timing) rec.wake_latency_us = static_cast<float>(late) * 1000.0f + 120.0f;
     EXPECT_NE(rec.state, LoopState::kFault) << "at tick " << k;
     t.rows.push_back(rec);
+    k += late_k;
   }
   return t;
+}
+
+// From tick 1000 on, 1 to 4 periods skipped every 400.
+Telemetry skipping_run(const Config& c, double duration_s) {
+  Telemetry t;
+  t.path = "skipping.csv";
+  return loaded_run(
+      c, duration_s,
+      [](std::uint64_t k) -> std::int64_t {
+        return k > 1000 && k % 400 < 1 + (k / 400) % 4 ? -1 : 0;
+      },
+      t);
 }
 
 TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
@@ -254,30 +272,17 @@ TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
   expect_recovered(f, c.plant.theta, "1-4 periods skipped every 400", false);
 }
 
-// The run of `c` as a loaded daemon's loop runs it when it wakes late: from tick 1000 on, every
-// 300 ticks one tick wakes 1 to 3 periods late. It keeps its index (as PeriodicLoop's does) but
-// the plant has moved on under the held output, its row's wake_latency_us says by how much, and
-// the next tick is the next period after it.
+// From tick 1000 on, every 300 ticks one tick wakes 1 to 3 periods late.
 Telemetry late_waking_run(const Config& c, double duration_s) {
   Telemetry t;
   t.path = "late.csv";
-  t.has_joint_angles = true;
   t.has_timing = true;
-  SimHal hal(sim_plant_params(c.plant, c.loop.period_s));
-  ControlCore core(c, hal);
-  core.prime();
-  core.command(Command::kStart);
-  const auto n = static_cast<std::uint64_t>(std::llround(duration_s / c.loop.period_s));
-  TickRecord rec;
-  for (std::uint64_t k = 0; k <= n; ++k) {
-    const std::uint64_t late = k > 1000 && k % 300 == 0 ? 1 + (k / 300) % 3 : 0;
-    core.tick(k, rec, k + late);
-    rec.wake_latency_us = static_cast<float>(late) * 1000.0f + 120.0f;
-    EXPECT_NE(rec.state, LoopState::kFault) << "at tick " << k;
-    t.rows.push_back(rec);
-    k += late;
-  }
-  return t;
+  return loaded_run(
+      c, duration_s,
+      [](std::uint64_t k) -> std::int64_t {
+        return k > 1000 && k % 300 == 0 ? static_cast<std::int64_t>(1 + (k / 300) % 3) : 0;
+      },
+      t);
 }
 
 TEST(IdentificationFit, PlacesALateTicksSampleInThePeriodItWasTaken) {

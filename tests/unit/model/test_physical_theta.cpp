@@ -10,30 +10,21 @@
 #include <vector>
 
 #include "model/physical_theta.h"
+#include "support/test_support.h"
+#include "support/theta_cases.h"
 
 namespace armctl {
 namespace physical_theta_test {  // unity builds: these helpers' names are this file's own
 namespace {
+
+using test::det_negative_at_zero;
+using test::joined;
 
 bool has(const std::vector<std::string>& problems, const std::string& needle) {
   for (const std::string& p : problems) {
     if (p.find(needle) != std::string::npos) return true;
   }
   return false;
-}
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const std::string& x : v) s += x + "\n";
-  return s;
-}
-
-// Table 1 with theta_5 = 0.2: every entry positive, but det M-bar < 0 at q2 = 0 (and > 0 at
-// q2 = 180 deg); test_config_theta.cpp's configurations carry it.
-ThetaVector det_negative_at_zero() {
-  ThetaVector t = kPaperTheta;
-  t[4] = 0.2;
-  return t;
 }
 
 TEST(PhysicalTheta, TableOnePasses) {

@@ -16,48 +16,15 @@
 #include "hal/sim/sim_plant.h"
 #include "runtime/control_core.h"
 #include "runtime/frozen_encoder.h"
+#include "support/fake_hal.h"
 #include "support/test_support.h"
 
 namespace armctl {
 namespace {
 
-// The sim backend's plant and ZOH, with `push_V` added to the held command while it steps.
-class PushedPlantHal final : public Hal {
- public:
-  explicit PushedPlantHal(const SimPlantParams& p) : plant_(p) {}
-  const char* name() const noexcept override { return "sim+push"; }
-  void on_tick(std::uint64_t k) noexcept override {
-    if (started_) {
-      for (; plant_k_ < k; ++plant_k_) plant_.step(held_u_ + push_V);
-    }
-    started_ = true;
-    plant_k_ = k;
-  }
-  HalStatus read(HalReading& out) noexcept override {
-    plant_.measure(out);
-    return HalStatus::kOk;
-  }
-  HalStatus write(const Eigen::Vector2d& u_V) noexcept override {
-    held_u_ = u_V;
-    return HalStatus::kOk;
-  }
-  HalStatus write_zero() noexcept override {
-    held_u_.setZero();
-    return HalStatus::kOk;
-  }
-  Eigen::Vector2d reference_posture() const noexcept override { return plant_.params().q0_rad; }
-  SimPlant& plant() noexcept { return plant_; }
-  Vec2 push_V = Vec2::Zero();  // external torque [V] on each joint
-
- private:
-  SimPlant plant_;
-  Vec2 held_u_ = Vec2::Zero();
-  std::uint64_t plant_k_ = 0;
-  bool started_ = false;
-};
-
 struct HoldBench {
-  explicit HoldBench(const char* controller) : cfg(make_config(controller)), hal(params()) {
+  explicit HoldBench(const char* controller)
+      : cfg(make_config(controller)), sim(params()), hal(sim) {
     core.emplace(cfg, hal);
     core->prime();
   }
@@ -69,7 +36,7 @@ struct HoldBench {
     return c;
   }
   SimPlantParams params() const { return sim_plant_params(cfg.plant, cfg.loop.period_s); }
-  Vec2 tip() { return Kinematics(cfg.model).forward(hal.plant().q()); }
+  Vec2 tip() { return Kinematics(cfg.model).forward(sim.plant().q()); }
   void tick() {
     core->tick(k++, rec);
     ASSERT_EQ(rec.fault, FaultCode::kNone) << "tick " << rec.tick;
@@ -85,7 +52,8 @@ struct HoldBench {
     ASSERT_EQ(rec.state, LoopState::kHolding);
   }
   Config cfg;
-  PushedPlantHal hal;
+  SimHal sim;
+  test::FakeHal hal;  // the sim backend plus hal.push_V, an external torque on the arm
   std::optional<ControlCore> core;
   std::uint64_t k = 0;
   TickRecord rec;
@@ -103,7 +71,7 @@ HoldFigures measure_hold(HoldBench& b, int n) {
   Vec2 sum_u2 = Vec2::Zero();
   std::array<int, 2> flips{};
   HalReading prev;
-  b.hal.plant().measure(prev);
+  b.sim.plant().measure(prev);
   for (int i = 0; i < n; ++i) {
     b.tick();
     if (b.rec.state != LoopState::kHolding) {
@@ -112,7 +80,7 @@ HoldFigures measure_hold(HoldBench& b, int n) {
     }
     sum_u2 += Vec2(b.rec.u[0] * b.rec.u[0], b.rec.u[1] * b.rec.u[1]);
     HalReading now;
-    b.hal.plant().measure(now);
+    b.sim.plant().measure(now);
     for (std::size_t j = 0; j < 2; ++j) flips[j] += now.counts[j] != prev.counts[j] ? 1 : 0;
     prev = now;
     const Vec2 hold_point(b.rec.yd[0], b.rec.yd[1]);

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
@@ -18,10 +19,10 @@
 #include "runtime/control_core.h"
 #include "runtime/last_resort.h"
 #include "runtime/offline_sim.h"
+#include "support/fake_hal.h"
 #include "support/test_support.h"
 #ifdef ARMCTL_HAVE_COMEDI
-#include "hal/comedi/comedi_hal.h"
-#include "hal/comedi/fake_comedi_device.h"
+#include "support/comedi_fixtures.h"
 #endif
 
 namespace armctl {
@@ -44,38 +45,6 @@ SharedOutputs* shared() {
   }();
   return s;
 }
-
-// Forwards to a real backend and mirrors every write into shared memory.
-class Mirrored final : public Hal {
- public:
-  explicit Mirrored(Hal& inner) : inner_(inner) {}
-  const char* name() const noexcept override { return inner_.name(); }
-  void on_tick(std::uint64_t k) noexcept override { inner_.on_tick(k); }
-  bool take_gain_corruption(int& joint) noexcept override {
-    return inner_.take_gain_corruption(joint);
-  }
-  HalStatus read(HalReading& out) noexcept override { return inner_.read(out); }
-  HalStatus write(const Eigen::Vector2d& u) noexcept override {
-    SharedOutputs& s = *shared();
-    s.last_u[0] = u(0);
-    s.last_u[1] = u(1);
-    s.max_abs_u = std::max(s.max_abs_u, u.cwiseAbs().maxCoeff());
-    if (u.cwiseAbs().maxCoeff() > 0.0) ++s.writes;
-    return inner_.write(u);
-  }
-  HalStatus write_zero() noexcept override {
-    shared()->last_u[0] = shared()->last_u[1] = 0.0;
-    return inner_.write_zero();
-  }
-  HalStatus set_enable(bool on) noexcept override {
-    shared()->enabled = on;
-    return inner_.set_enable(on);
-  }
-  Eigen::Vector2d reference_posture() const noexcept override { return inner_.reference_posture(); }
-
- private:
-  Hal& inner_;
-};
 
 enum class Death { kSegfault, kAbort, kThrowInNoexcept, kSignalFromOutside };
 
@@ -132,19 +101,40 @@ void expect_died_safe(int status, int signal) {
   EXPECT_FALSE(s.enabled) << "the amplifier is disabled";
 }
 
-// The simulated plant, ControlCore at 1 kHz, 200 ticks of tracking, then death.
-void drive_sim(Death how) {
-  const std::shared_ptr<const Config> cfg = test::shipped_sim_config();
-  SimHal sim(sim_plant_params(cfg->plant, cfg->loop.period_s));
-  Mirrored hal(sim);
-  ControlCore core(*cfg, hal);
+// Every output and enable of the child's HAL mirrored into shared memory.
+void mirror_outputs(test::FakeHal& hal) {
+  hal.on_output = [](const Eigen::Vector2d& u) {
+    SharedOutputs& s = *shared();
+    s.last_u[0] = u(0);
+    s.last_u[1] = u(1);
+    s.max_abs_u = std::max(s.max_abs_u, u.cwiseAbs().maxCoeff());
+    if (u.cwiseAbs().maxCoeff() > 0.0) ++s.writes;
+  };
+  hal.on_enable = [](bool on) { shared()->enabled = on; };
+}
+
+// The daemon's order on `inner`, mirrored: the core primed, the last resort armed (and disarmed
+// at once for an orderly end), start, `ticks` ticks that must reach Running, then death `how`.
+[[noreturn]] void drive_then_die(const Config& cfg, Hal& inner, FaultInjector* faults,
+                                 std::uint64_t ticks, Death how, bool disarm_first = false) {
+  test::FakeHal hal(inner);
+  mirror_outputs(hal);
+  ControlCore core(cfg, hal, faults);
   core.prime();
   arm_last_resort(&hal, &core, nullptr, 1'000'000);
+  if (disarm_first) disarm_last_resort();
   core.command(Command::kStart);
   TickRecord rec;
-  for (std::uint64_t k = 0; k < 200; ++k) core.tick(k, rec);
+  for (std::uint64_t k = 0; k < ticks; ++k) core.tick(k, rec);
   if (rec.state != LoopState::kRunning) std::_Exit(5);
   die(how);
+}
+
+// The simulated plant, ControlCore at 1 kHz, 200 ticks of tracking, then death.
+[[noreturn]] void drive_sim(Death how, bool disarm_first = false) {
+  const std::shared_ptr<const Config> cfg = test::shipped_sim_config();
+  SimHal sim(sim_plant_params(cfg->plant, cfg->loop.period_s));
+  drive_then_die(*cfg, sim, &sim, 200, how, disarm_first);
 }
 
 TEST(LastResort, ASegfaultMidMotionWritesZeroVolts) {
@@ -166,19 +156,7 @@ TEST(LastResort, ASignalSentFromOutsideWritesZeroVolts) {
 // The handler also tells the loop: the core's next tick is a fault at 0 V, whatever a tick in
 // flight was about to write.
 TEST(LastResort, NotArmedTheCrashIsPlainAndNothingIsWritten) {
-  const int status = run_child([] {
-    const std::shared_ptr<const Config> cfg = test::shipped_sim_config();
-    SimHal sim(sim_plant_params(cfg->plant, cfg->loop.period_s));
-    Mirrored hal(sim);
-    ControlCore core(*cfg, hal);
-    core.prime();
-    arm_last_resort(&hal, &core, nullptr, 1'000'000);
-    disarm_last_resort();  // an orderly end came first
-    core.command(Command::kStart);
-    TickRecord rec;
-    for (std::uint64_t k = 0; k < 200; ++k) core.tick(k, rec);
-    die(Death::kAbort);
-  });
+  const int status = run_child([] { drive_sim(Death::kAbort, /*disarm_first=*/true); });
   ASSERT_TRUE(WIFSIGNALED(status));
   EXPECT_EQ(WTERMSIG(status), SIGABRT);
   EXPECT_NE(shared()->last_u[0], 0.0) << "disarmed: the handler must not touch the HAL";
@@ -187,31 +165,12 @@ TEST(LastResort, NotArmedTheCrashIsPlainAndNothingIsWritten) {
 #ifdef ARMCTL_HAVE_COMEDI
 // Hands the backend the fake device and mirrors the AO codes into shared memory after every
 // instruction list, so that the parent sees what the device held when the child died.
-class MirroredDevice final : public comedi::ComediDevice {
- public:
-  MirroredDevice(comedi::FakeComediDevice& f, unsigned ao) : f_(f), ao_(ao) {}
-  std::string driver_name() const override { return f_.driver_name(); }
-  std::string board_name() const override { return f_.board_name(); }
-  int n_subdevices() const override { return f_.n_subdevices(); }
-  comedi::SubdeviceType subdevice_type(unsigned s) const override { return f_.subdevice_type(s); }
-  int n_channels(unsigned s) const override { return f_.n_channels(s); }
-  comedi::Sample maxdata(unsigned s, unsigned c) const override { return f_.maxdata(s, c); }
-  int n_ranges(unsigned s, unsigned c) const override { return f_.n_ranges(s, c); }
-  std::optional<comedi::RangeInfo> range(unsigned s, unsigned c, unsigned r) const override {
-    return f_.range(s, c, r);
-  }
-  int do_insnlist(comedi::Insn* insns, unsigned n) noexcept override {
-    const int r = f_.do_insnlist(insns, n);
-    shared()->ao_code[0] = static_cast<int>(f_.value(ao_, 0));
-    shared()->ao_code[1] = static_cast<int>(f_.value(ao_, 1));
-    return r;
-  }
-  const char* error_text() const noexcept override { return f_.error_text(); }
-
- private:
-  comedi::FakeComediDevice& f_;
-  unsigned ao_;
-};
+std::unique_ptr<comedi::ComediDevice> mirrored_device(comedi::FakeComediDevice& f, unsigned ao) {
+  return std::make_unique<test::BorrowedDevice>(f, [ao](const comedi::FakeComediDevice& d) {
+    shared()->ao_code[0] = static_cast<int>(d.value(ao, 0));
+    shared()->ao_code[1] = static_cast<int>(d.value(ao, 1));
+  });
+}
 
 // The rig's backend (config/rig.yaml on a fake Sensoray 626): after a SIGSEGV mid-motion the
 // device holds the zero-volt code on both D/As.
@@ -223,28 +182,20 @@ TEST(LastResort, OnTheComediBackendTheDeviceIsLeftAtZeroVolts) {
   int zero_code[2] = {-1, -1};
   {
     comedi::FakeComediDevice f(comedi::s626_device_info());
-    comedi::ComediHal hal(cfg.hal.comedi, std::make_unique<MirroredDevice>(f, ao));
+    comedi::ComediHal hal(cfg.hal.comedi, mirrored_device(f, ao));
     (void)hal.write_zero();
     zero_code[0] = static_cast<int>(f.value(ao, 0));
     zero_code[1] = static_cast<int>(f.value(ao, 1));
   }
   const int status = run_child([&cfg, ao] {
     comedi::FakeComediDevice f(comedi::s626_device_info());
-    comedi::ComediHal comedi_hal(cfg.hal.comedi, std::make_unique<MirroredDevice>(f, ao));
-    Mirrored hal(comedi_hal);
+    comedi::ComediHal comedi_hal(cfg.hal.comedi, mirrored_device(f, ao));
     Config running = cfg;
     running.run.approach = ApproachMode::kNone;  // Running from the first tick
     running.run.max_start_offset_m = 0.17;       // from q(0), 160 mm off the circle's start
-    ControlCore core(running, hal);
-    core.prime();
-    arm_last_resort(&hal, &core, nullptr, 1'000'000);
-    core.command(Command::kStart);
-    TickRecord rec;
     // The fake's encoders never move, so the command grows; 50 ticks stay below the frozen-
     // encoder limit.
-    for (std::uint64_t k = 0; k < 50; ++k) core.tick(k, rec);
-    if (rec.state != LoopState::kRunning) std::_Exit(5);
-    die(Death::kSegfault);
+    drive_then_die(running, comedi_hal, nullptr, 50, Death::kSegfault);
   });
   ASSERT_TRUE(WIFSIGNALED(status)) << (WIFEXITED(status) ? WEXITSTATUS(status) : -1);
   EXPECT_EQ(WTERMSIG(status), SIGSEGV);

@@ -19,6 +19,7 @@
 #include "model/min_jerk.h"
 #include "runtime/control_core.h"
 #include "runtime/motion.h"
+#include "support/fake_hal.h"
 #include "support/test_support.h"
 
 namespace armctl {
@@ -296,31 +297,6 @@ TEST(ControlledStopOnTheRig, RestsWithinStopTimeHoldsThenReleasesToZero) {
   EXPECT_EQ(rec.u[1], 0.0);
 }
 
-// The sim HAL, with its readings held at the last one while `still` is set: a hold that rests
-// on one count, whatever the plant does beneath.
-class HeldReadings final : public Hal {
- public:
-  explicit HeldReadings(Hal& inner) : inner_(inner) {}
-  const char* name() const noexcept override { return inner_.name(); }
-  void on_tick(std::uint64_t k) noexcept override { inner_.on_tick(k); }
-  HalStatus read(HalReading& out) noexcept override {
-    const HalStatus s = inner_.read(out);
-    if (still && have_) out.q = held_.q;
-    held_ = out;
-    have_ = true;
-    return s;
-  }
-  HalStatus write(const Eigen::Vector2d& u_V) noexcept override { return inner_.write(u_V); }
-  HalStatus write_zero() noexcept override { return inner_.write_zero(); }
-  Eigen::Vector2d reference_posture() const noexcept override { return inner_.reference_posture(); }
-  bool still = false;
-
- private:
-  Hal& inner_;
-  HalReading held_;
-  bool have_ = false;
-};
-
 // A start from a long hold (the counts unchanged for longer than limits.encoder_frozen_s at a
 // low voltage) drives above limits.encoder_frozen_u_V before the first count can change: the
 // stillness clock starts again with the run, so that this is no frozen encoder at once (the
@@ -330,7 +306,7 @@ TEST(ControlledStopOnTheRig, AStartFromAStillHoldIsNoFrozenEncoderAtOnce) {
   Config c = smooth_config();
   c.run.approach = ApproachMode::kNone;
   SimHal sim(sim_plant_params(c.plant, c.loop.period_s));
-  HeldReadings hal(sim);
+  test::FakeHal hal(sim);  // its readings held still when told
   ControlCore core(c, hal);
   core.prime();
   std::uint64_t k = 0;
@@ -341,7 +317,7 @@ TEST(ControlledStopOnTheRig, AStartFromAStillHoldIsNoFrozenEncoderAtOnce) {
   core.command(Command::kStop);
   for (int i = 0; i < 600; ++i) core.tick(k++, rec);
   ASSERT_EQ(rec.state, LoopState::kHolding);
-  hal.still = true;  // 0.5 s resting on one count at a holding voltage
+  hal.hold_readings = true;  // 0.5 s resting on one count at a holding voltage
   for (int i = 0; i < 500; ++i) {
     core.tick(k++, rec);
     ASSERT_EQ(rec.fault, FaultCode::kNone) << "a hold at low voltage is no frozen encoder";

@@ -14,6 +14,7 @@
 #include "runtime/rt_setup.h"
 #include "runtime/spsc_ring.h"
 #include "support/alloc_counter.h"
+#include "support/sim_loop.h"
 #include "support/test_support.h"
 
 namespace armctl {
@@ -23,14 +24,8 @@ TEST(RealTimeProof, MillionTicksAllocateNothingAndFaultNoPageAfterWarmUp) {
   ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
   const auto cfg = test::shipped_sim_config();
   ASSERT_TRUE(cfg);
-  SimHal hal(sim_plant_params(cfg->plant, cfg->loop.period_s));
-  ControlCore core(*cfg, hal);
-  test::VirtualClock clock;
-  SpscRing<TickRecord> telemetry(4096);
-  SpscRing<LoopEvent> events(64);
-  PeriodicLoop loop(core, clock, 1'000'000, cfg->loop.overrun_limit, telemetry, events);
-  core.prime();
-  core.command(Command::kStart);
+  test::SimLoop sim(cfg, 4096, 64);
+  auto& [config, hal, core, clock, telemetry, events, loop] = sim;
 
   std::uint64_t drained = 0;
   TickRecord last{};

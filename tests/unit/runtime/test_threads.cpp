@@ -27,6 +27,7 @@
 #include "runtime/spsc_ring.h"
 #include "runtime/telemetry_csv.h"
 #include "runtime/telemetry_writer.h"
+#include "support/sim_loop.h"
 #include "support/test_support.h"
 
 namespace armctl {
@@ -323,14 +324,8 @@ TEST(ThreadedStatus, SnapshotReadsAreNeverTorn) {
 TEST(ThreadedReload, ConfigurationsHandedToARunningLoopAreAppliedAndRetiredOnce) {
   const auto shipped = test::shipped_sim_config();
   ASSERT_TRUE(shipped);
-  SimHal hal(sim_plant_params(shipped->plant, shipped->loop.period_s));
-  ControlCore core(*shipped, hal);
-  test::VirtualClock clock;
-  SpscRing<TickRecord> telemetry(1024);
-  SpscRing<LoopEvent> events(1024);
-  PeriodicLoop loop(core, clock, 1'000'000, shipped->loop.overrun_limit, telemetry, events);
-  core.prime();
-  core.command(Command::kStart);
+  test::SimLoop sim(shipped, 1024, 1024);
+  auto& [cfg, hal, core, clock, telemetry, events, loop] = sim;
 
   // The supervisor's side: offer a new configuration (a live-reloadable gain changed), wait
   // until the loop lets go of the old one, free it. The loop thread runs meanwhile.
