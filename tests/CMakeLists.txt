@@ -14,8 +14,8 @@ target_link_libraries(armctl_unit_tests PRIVATE armctl_alloc_hook armctl_command
   GTest::gtest GTest::gtest_main yaml-cpp spdlog::spdlog)
 target_compile_definitions(armctl_unit_tests PRIVATE
   ARMCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The Comedi backend's logic runs against its fake device (tests/unit/hal_comedi/);
-# those files compile to nothing when the backend is not built.
+# The Comedi backend's logic runs against its fake device (tests/unit/hal_comedi/), a library
+# only the unit tests link; those files compile to nothing when the backend is not built.
 if(TARGET armctl_hal_comedi)
   target_link_libraries(armctl_unit_tests PRIVATE armctl_hal_comedi armctl_hal_comedi_fake)
   target_compile_definitions(armctl_unit_tests PRIVATE ARMCTL_HAVE_COMEDI=1)

@@ -7,11 +7,7 @@ namespace armctl {
 namespace daemon_events_test {
 
 LoopEvent event_at(std::uint64_t tick, LoopState s, FaultCode f = FaultCode::kNone) {
-  LoopEvent ev;
-  ev.tick = tick;
-  ev.state = s;
-  ev.fault = f;
-  return ev;
+  return LoopEvent{.tick = tick, .state = s, .fault = f};
 }
 
 TEST(DaemonEvents, StateChangeIsLoggedOnceAndNotified) {

@@ -28,11 +28,7 @@ namespace {
 using test::shipped_sim_config;
 
 CartesianReference motion_state(const Vec2& y, const Vec2& v, const Vec2& a) {
-  CartesianReference r;
-  r.y = y;
-  r.ydot = v;
-  r.yddot = a;
-  return r;
+  return CartesianReference{y, v, a};
 }
 
 TEST(MinJerkMove, MeetsBothEndStatesExactly) {

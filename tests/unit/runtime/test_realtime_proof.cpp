@@ -25,7 +25,9 @@ TEST(RealTimeProof, MillionTicksAllocateNothingAndFaultNoPageAfterWarmUp) {
   const auto cfg = test::shipped_sim_config();
   ASSERT_TRUE(cfg);
   test::SimLoop sim(cfg, 4096, 64);
-  auto& [config, hal, core, clock, telemetry, events, loop] = sim;
+  SpscRing<TickRecord>& telemetry = sim.telemetry;
+  SpscRing<LoopEvent>& events = sim.events;
+  PeriodicLoop& loop = sim.loop;
 
   std::uint64_t drained = 0;
   TickRecord last{};

@@ -325,7 +325,10 @@ TEST(ThreadedReload, ConfigurationsHandedToARunningLoopAreAppliedAndRetiredOnce)
   const auto shipped = test::shipped_sim_config();
   ASSERT_TRUE(shipped);
   test::SimLoop sim(shipped, 1024, 1024);
-  auto& [cfg, hal, core, clock, telemetry, events, loop] = sim;
+  ControlCore& core = sim.core;
+  SpscRing<TickRecord>& telemetry = sim.telemetry;
+  SpscRing<LoopEvent>& events = sim.events;
+  PeriodicLoop& loop = sim.loop;
 
   // The supervisor's side: offer a new configuration (a live-reloadable gain changed), wait
   // until the loop lets go of the old one, free it. The loop thread runs meanwhile.
