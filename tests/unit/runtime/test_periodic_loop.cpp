@@ -155,6 +155,3 @@ TEST(PeriodicLoop, ConfigurationSwapIsTakenAtTheStartOfATick) {
 
 }  // namespace
 }  // namespace armctl
-
-}  // namespace
-}  // namespace armctl

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "runtime/spsc_ring.h"
+#include "runtime/tick_record.h"
 #include "support/alloc_counter.h"
 
 namespace armctl {
