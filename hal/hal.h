@@ -8,15 +8,11 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
-#include <stdexcept>
 #include <string>
 
-namespace armctl {
+#include "hal/errors.h"
 
-class HalError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace armctl {
 
 enum class HalStatus : std::uint8_t { kOk, kReadFailed, kWriteFailed, kDeviceLost };
 [[nodiscard]] const char* to_string(HalStatus s) noexcept;

@@ -28,20 +28,21 @@ inline constexpr std::uint32_t kInsnBits = 0x0c000002u;    // INSN_BITS
 inline constexpr std::uint32_t kInsnConfig = 0x0c000003u;  // INSN_CONFIG
 inline constexpr Sample kConfigDioOutput = 1;              // INSN_CONFIG_DIO_OUTPUT
 
+// In the order of comedi.h's COMEDI_SUBD_* from 0 (comedi_device.cpp checks the values).
 enum class SubdeviceType : int {
-  kUnused = 0,
-  kAi = 1,
-  kAo = 2,
-  kDi = 3,
-  kDo = 4,
-  kDio = 5,
-  kCounter = 6,
-  kTimer = 7,
-  kMemory = 8,
-  kCalib = 9,
-  kProc = 10,
-  kSerial = 11,
-  kPwm = 12,
+  kUnused,
+  kAi,
+  kAo,
+  kDi,
+  kDo,
+  kDio,
+  kCounter,
+  kTimer,
+  kMemory,
+  kCalib,
+  kProc,
+  kSerial,
+  kPwm
 };
 // "an analog output (ao)", for messages.
 [[nodiscard]] std::string describe(SubdeviceType t);

@@ -56,6 +56,20 @@ SubdeviceType check_channel(const ComediDevice& dev, const std::string& key,
   return type;
 }
 
+// The line's subdevice, channel and maxdata into plan (an EncoderPlan or a DacPlan); the s626
+// has one width for each kind of line: `kind` ("a 24-bit counter") at maxdata s626_maxdata.
+template <class Plan>
+void read_line(const ComediDevice& dev, const std::string& key, const ComediChannel& ch, bool s626,
+               const char* kind, Sample s626_maxdata, Plan& plan) {
+  plan.subdevice = static_cast<unsigned>(ch.subdevice);
+  plan.channel = static_cast<unsigned>(ch.channel);
+  plan.maxdata = dev.maxdata(plan.subdevice, plan.channel);
+  if (s626 && plan.maxdata != s626_maxdata) {
+    fail(key, std::string("board s626 expects ") + kind + " (maxdata " + hex(s626_maxdata) + "), " +
+                  where(plan.subdevice, plan.channel) + " has maxdata " + hex(plan.maxdata));
+  }
+}
+
 // The board profile s626 only on the s626 driver.
 void check_board(const ComediConfig& cfg, const ComediDevice& dev, bool s626) {
   if (s626 && dev.driver_name() != "s626") {
@@ -75,13 +89,7 @@ EncoderPlan plan_encoder(const ComediConfig& cfg, const ComediDevice& dev, bool 
   e.type = s626 ? check_channel(dev, key, ch, {SubdeviceType::kCounter}, "a counter")
                 : check_channel(dev, key, ch, {SubdeviceType::kCounter, SubdeviceType::kAi},
                                 "a counter or an analog input");
-  e.subdevice = static_cast<unsigned>(ch.subdevice);
-  e.channel = static_cast<unsigned>(ch.channel);
-  e.maxdata = dev.maxdata(e.subdevice, e.channel);
-  if (s626 && e.maxdata != kS626CounterMaxdata) {
-    fail(key, "board s626 expects a 24-bit counter (maxdata " + hex(kS626CounterMaxdata) + "), " +
-                  where(e.subdevice, e.channel) + " has maxdata " + hex(e.maxdata));
-  }
+  read_line(dev, key, ch, s626, "a 24-bit counter", kS626CounterMaxdata, e);
   if (e.maxdata < 3) {
     fail(key, where(e.subdevice, e.channel) + " has maxdata " + hex(e.maxdata) +
                   ": too few codes to count an encoder");
@@ -149,14 +157,8 @@ DacPlan plan_dac(const ComediConfig& cfg, const ComediDevice& dev, Board board, 
   const ComediChannel& ch = cfg.dacs[i];
   DacPlan d;
   check_channel(dev, key, ch, {SubdeviceType::kAo}, "an analog output");
-  d.subdevice = static_cast<unsigned>(ch.subdevice);
-  d.channel = static_cast<unsigned>(ch.channel);
+  read_line(dev, key, ch, s626, "a 14-bit D/A", kS626AoMaxdata, d);
   d.range = static_cast<unsigned>(ch.range);
-  d.maxdata = dev.maxdata(d.subdevice, d.channel);
-  if (s626 && d.maxdata != kS626AoMaxdata) {
-    fail(key, "board s626 expects a 14-bit D/A (maxdata " + hex(kS626AoMaxdata) + "), " +
-                  where(d.subdevice, d.channel) + " has maxdata " + hex(d.maxdata));
-  }
   read_dac_range(dev, key, ch, d);
   const double limit = dac_limit(cfg, key, ch, d, s626, i);
   if (i == 1 && cfg.dacs[0].subdevice == ch.subdevice && cfg.dacs[0].channel == ch.channel) {

@@ -1,7 +1,7 @@
 // The report's pieces (`armctl report`): runs read from telemetry with their metrics and the
 // daemon's summary, the gnuplot data files and script for the paper's figures (Figs. 3-9),
 // report.json and report.md. Errors about the input are AnalysisError; a file that cannot be
-// written is std::runtime_error.
+// written is armctl::Error (analysis/errors.h).
 #pragma once
 
 #include <array>
@@ -9,20 +9,15 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "analysis/errors.h"
 #include "analysis/run_metrics.h"
 #include "analysis/telemetry_read.h"
 #include "protocol/json.h"
 
 namespace armctl {
-
-class AnalysisError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // What armctld --summary FILE says about the same run (its counters see every tick; the CSV
 // only the rows that reached the file).
@@ -71,8 +66,8 @@ void write_timing_data(const std::filesystem::path& dir, const Run& r);
 // The gnuplot commands of one contour overlay of several runs, drawn into `figure`.
 [[nodiscard]] std::string overlay_script(const std::vector<Run>& runs, const Overlay& ov,
                                          const ReportOptions& o, const std::string& figure);
-// Runs gnuplot on DIR/plots.gp; "" on success, else what went wrong.
-[[nodiscard]] std::string run_gnuplot(const std::filesystem::path& dir);
+// Runs gnuplot on DIR/plots.gp; what went wrong, if anything.
+[[nodiscard]] std::optional<std::string> run_gnuplot(const std::filesystem::path& dir);
 
 // A run's entry in report.json.
 [[nodiscard]] Json run_json(const Run& r, const ReportOptions& o);

@@ -13,10 +13,12 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "base/error.h"
 #include "config/output_file.h"
 #include "runtime/telemetry_columns.h"
 
@@ -82,7 +84,7 @@ const char* run_colour(std::size_t i) { return kColours[i % std::size(kColours)]
 // (runtime/telemetry_columns.h); the errors and ec, in mm, are the file's own.
 void write_run_data(const fs::path& file, const Run& r) {
   OutputFile out(file.string());
-  if (!out.ok()) throw std::runtime_error(out.error());
+  if (!out.ok()) throw Error(out.error());
   std::FILE* f = out.stream();
   // "y1[m]": a column copied as it is, named as in the telemetry, with its unit.
   const auto label = [](std::size_t column) {
@@ -103,7 +105,7 @@ void write_run_data(const fs::path& file, const Run& r) {
                  t.yd[0], t.yd[1], (t.yd[0] - t.y[0]) * 1e3, (t.yd[1] - t.y[1]) * 1e3, t.u[0],
                  t.u[1], t.ec_m * 1e3);
   }
-  if (!out.commit()) throw std::runtime_error(out.error());
+  if (!out.commit()) throw Error(out.error());
 }
 
 // DIR/LABEL-timing.dat (time since the first row, latency, execution) and the latency
@@ -111,7 +113,7 @@ void write_run_data(const fs::path& file, const Run& r) {
 void write_timing_data(const fs::path& dir, const Run& r) {
   const std::string base = r.label;
   OutputFile timing((dir / (base + "-timing.dat")).string());
-  if (!timing.ok()) throw std::runtime_error(timing.error());
+  if (!timing.ok()) throw Error(timing.error());
   std::FILE* f = timing.stream();
   std::fprintf(f, "# %s: time since the first row [s], wake latency [us], exec [us]\n",
                r.path.c_str());
@@ -122,15 +124,15 @@ void write_timing_data(const fs::path& dir, const Run& r) {
                  static_cast<double>(t.wake_latency_us), static_cast<double>(t.exec_us));
     ++lat[static_cast<long>(std::floor(std::max(0.0f, t.wake_latency_us)))];
   }
-  if (!timing.commit()) throw std::runtime_error(timing.error());
+  if (!timing.commit()) throw Error(timing.error());
   OutputFile hist((dir / (base + "-latency-hist.dat")).string());
-  if (!hist.ok()) throw std::runtime_error(hist.error());
+  if (!hist.ok()) throw Error(hist.error());
   std::fprintf(hist.stream(), "# wake-up latency: bin centre [us] (1 us bins), rows\n");
   for (const auto& [bin, n] : lat) {
     std::fprintf(hist.stream(), "%.1f %llu\n", static_cast<double>(bin) + 0.5,
                  static_cast<unsigned long long>(n));
   }
-  if (!hist.commit()) throw std::runtime_error(hist.error());
+  if (!hist.commit()) throw Error(hist.error());
 }
 
 namespace {
@@ -303,8 +305,8 @@ std::string overlay_script(const std::vector<Run>& runs, const Overlay& ov, cons
 }
 
 // Runs gnuplot on DIR/plots.gp with DIR as its working directory; its output goes to
-// DIR/gnuplot.log. ARMCTL_GNUPLOT overrides the program. Returns an error text or "".
-std::string run_gnuplot(const fs::path& dir) {
+// DIR/gnuplot.log. ARMCTL_GNUPLOT overrides the program. Returns what went wrong, if anything.
+std::optional<std::string> run_gnuplot(const fs::path& dir) {
   const char* env = std::getenv("ARMCTL_GNUPLOT");
   const std::string prog = env && *env ? env : "gnuplot";
   std::fflush(nullptr);
@@ -325,7 +327,7 @@ std::string run_gnuplot(const fs::path& dir) {
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) return std::string("waitpid: ") + std::strerror(errno);
   }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return "";
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return std::nullopt;
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
     return prog + ": not found (install gnuplot: apt-get install -y gnuplot-nox, or scripts/setup)";
   }

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "base/error.h"
 #include "config/output_file.h"
 #include "protocol/json.h"
 
@@ -310,7 +311,7 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
 
 void write_text(const fs::path& file, const std::string& text) {
   if (const std::string e = write_file(file.string(), text); !e.empty()) {
-    throw std::runtime_error(e);
+    throw Error(e);
   }
 }
 

@@ -12,6 +12,7 @@
 #include <type_traits>
 #include <variant>  // std::holds_alternative
 
+#include "analysis/errors.h"
 #include "config/input_file.h"
 #include "runtime/telemetry_columns.h"
 
@@ -69,8 +70,8 @@ ColumnPositions locate_columns(const std::vector<std::string_view>& header, cons
     position[i] = found == header.end() ? -1 : static_cast<int>(found - header.begin());
     if (position[i] >= 0) continue;
     if (c.presence == ColumnPresence::kRequired) {
-      throw std::runtime_error(path + ": not an armctl telemetry file: no column '" +
-                               std::string(c.name) + "' in the header");
+      throw AnalysisError(path + ": not an armctl telemetry file: no column '" +
+                          std::string(c.name) + "' in the header");
     }
     if (c.presence == ColumnPresence::kTiming) has_timing = false;
   }
@@ -86,11 +87,11 @@ ColumnPositions locate_columns(const std::vector<std::string_view>& header, cons
 struct LineError {
   const std::string& path;
   std::size_t lineno;
-  std::runtime_error operator()(const std::string& what) const {
+  AnalysisError operator()(const std::string& what) const {
     std::string msg = path;
     msg += ":" + std::to_string(lineno) + ": ";
     msg += what;
-    return std::runtime_error(msg);
+    return AnalysisError(msg);
   }
 };
 
@@ -204,7 +205,7 @@ bool parse_loop_state(std::string_view text, LoopState& s) noexcept {
 Telemetry read_telemetry_csv(const std::string& path) {
   // Only a regular file, opened without blocking (a FIFO or a device would hang or never end).
   InputFile f(path, "telemetry");
-  if (!f.ok()) throw std::runtime_error(f.error());
+  if (!f.ok()) throw AnalysisError(f.error());
   __gnu_cxx::stdio_filebuf<char> buf(f.release(), std::ios::in);  // closes the descriptor
   std::istream in(&buf);
   return parse_telemetry_csv(in, path);
@@ -214,7 +215,7 @@ Telemetry parse_telemetry_csv(std::istream& in, const std::string& path) {
   Telemetry t;
   t.path = path;
   std::string line;
-  if (!std::getline(in, line)) throw std::runtime_error(path + ": empty file, expected a header");
+  if (!std::getline(in, line)) throw AnalysisError(path + ": empty file, expected a header");
   if (!line.empty() && line.back() == '\r') line.pop_back();
   std::vector<std::string_view> header;
   split(line, header);

@@ -28,7 +28,7 @@ struct Telemetry {
 // Columns are found by name and read as runtime/telemetry_columns.h describes them; a column
 // the table does not know is ignored, an optional one that is absent leaves its field at its
 // default, and the timing columns are read only if both are there.
-// Throws std::runtime_error naming the file (and line) if it cannot be read (or is not a
+// Throws AnalysisError naming the file (and line) if it cannot be read (or is not a
 // regular file), lacks a required column (tick, t, state, y1, y2, yd1, yd2, u1, u2, ec) or has
 // a malformed row: a wrong number of cells, a cell that is not a number, an unknown state or
 // fault code, a timing value (wake_latency_us, exec_us) that is not finite or beyond 1e9 us,

@@ -7,18 +7,12 @@
 #include <functional>
 #include <memory>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
-namespace armctl {
+#include "cli/errors.h"
 
-// A mistake on the command line found after parsing (a bad combination of flags, a file that
-// does not load): exit status 2, like CLI11's own errors.
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace armctl {
 
 struct Config;
 // Loads and validates a configuration file; every error of the file, one per line, in a

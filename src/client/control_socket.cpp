@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "cli/cli.h"
+#include "client/errors.h"
 #include "config/config.h"
 
 namespace armctl {
@@ -30,7 +31,7 @@ std::string control_socket_path(const std::optional<std::string>& socket,
 
 UniqueFd connect_control_socket(const std::string& socket_path) {
   UniqueFd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-  if (fd.get() < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  if (fd.get() < 0) throw ClientError(std::string("socket: ") + std::strerror(errno));
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   if (socket_path.size() >= sizeof(addr.sun_path)) {
@@ -39,10 +40,10 @@ UniqueFd connect_control_socket(const std::string& socket_path) {
   std::strncpy(addr.sun_path, socket_path.c_str(), sizeof(addr.sun_path) - 1);
   if (connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
-    throw std::runtime_error("cannot connect to " + socket_path + ": " + std::strerror(e) +
-                             (e == ENOENT || e == ECONNREFUSED ? " (is armctld running?)"
-                              : e == EACCES ? " (is this user in the daemon's group?)"
-                                            : ""));
+    throw ClientError("cannot connect to " + socket_path + ": " + std::strerror(e) +
+                      (e == ENOENT || e == ECONNREFUSED ? " (is armctld running?)"
+                       : e == EACCES                    ? " (is this user in the daemon's group?)"
+                                                        : ""));
   }
   return fd;
 }
@@ -50,7 +51,7 @@ UniqueFd connect_control_socket(const std::string& socket_path) {
 void send_request_line(int fd, const std::string& socket_path, const std::string& request_line) {
   const std::string line = request_line + "\n";
   if (send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) {
-    throw std::runtime_error("send to " + socket_path + ": " + std::strerror(errno));
+    throw ClientError("send to " + socket_path + ": " + std::strerror(errno));
   }
 }
 
@@ -67,15 +68,15 @@ std::string control_request(const std::string& socket_path, const std::string& r
                           .count();
     pollfd p{fd.get(), POLLIN, 0};
     if (left <= 0 || poll(&p, 1, static_cast<int>(left)) <= 0) {
-      throw std::runtime_error(socket_path + ": no reply from armctld within " +
-                               std::to_string(timeout_ms) + " ms");
+      throw ClientError(socket_path + ": no reply from armctld within " +
+                        std::to_string(timeout_ms) + " ms");
     }
     const ssize_t n = recv(fd.get(), buf, sizeof buf, 0);
     if (n <= 0) break;
     reply.append(buf, static_cast<std::size_t>(n));
   }
   const auto nl = reply.find('\n');
-  if (nl == std::string::npos) throw std::runtime_error(socket_path + ": connection closed");
+  if (nl == std::string::npos) throw ClientError(socket_path + ": connection closed");
   return reply.substr(0, nl);
 }
 

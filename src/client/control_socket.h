@@ -16,11 +16,11 @@ inline constexpr const char* kDefaultSocket = "/run/armctl/armctl.sock";
 [[nodiscard]] std::string control_socket_path(const std::optional<std::string>& socket,
                                               const std::optional<std::string>& config);
 
-// A connected stream socket to the daemon; throws std::runtime_error naming the socket and the
+// A connected stream socket to the daemon; throws ClientError naming the socket and the
 // likely cause (no daemon, not in its group), or UsageError for a path too long for sun_path.
 [[nodiscard]] UniqueFd connect_control_socket(const std::string& socket_path);
 
-// Sends request_line and its newline, whole; throws std::runtime_error naming the socket.
+// Sends request_line and its newline, whole; throws ClientError naming the socket.
 void send_request_line(int fd, const std::string& socket_path, const std::string& request_line);
 
 // Sends one request line and returns the daemon's one-line JSON reply (throws on I/O errors

@@ -111,26 +111,22 @@ int design_command(const DesignFlags& f) {
   return 0;
 }
 
-CLI::App* add_design(CLI::App& parent, const std::shared_ptr<DesignFlags>& f) {
-  CLI::App* app = parent.add_subcommand(
-      "design",
-      "Writes an excitation trajectory (joint_fourier) minimising the regressor's "
-      "condition number within the rig's limits");
-  cli::text(*app, "--config", f->config, "the rig's configuration (limits, model)", "FILE")
+// The flags of `armctl identify design`.
+void add_design_flags(CLI::App& app, DesignFlags& f) {
+  cli::text(app, "--config", f.config, "the rig's configuration (limits, model)", "FILE")
       ->required();
-  cli::text(*app, "--out", f->out, "the trajectory file to write", "excite.yaml")->required();
-  cli::number(*app, "--duration", f->duration_s, "the run's length (default 60 s)", cli::kSeconds);
-  cli::number(*app, "--period", f->period_s, "the base period (default 5 s)", cli::kSeconds);
-  cli::integer(*app, "--harmonics", f->harmonics, "harmonics per joint (default 5)", 1, 12);
-  cli::number(*app, "--max-speed", f->max_speed, "joint speed limit (default 6 rad/s)",
+  cli::text(app, "--out", f.out, "the trajectory file to write", "excite.yaml")->required();
+  cli::number(app, "--duration", f.duration_s, "the run's length (default 60 s)", cli::kSeconds);
+  cli::number(app, "--period", f.period_s, "the base period (default 5 s)", cli::kSeconds);
+  cli::integer(app, "--harmonics", f.harmonics, "harmonics per joint (default 5)", 1, 12);
+  cli::number(app, "--max-speed", f.max_speed, "joint speed limit (default 6 rad/s)",
               cli::Unit{"rad/s", "RAD_S"});
-  cli::number(*app, "--max-accel", f->max_accel, "joint acceleration limit (default 60 rad/s^2)",
+  cli::number(app, "--max-accel", f.max_accel, "joint acceleration limit (default 60 rad/s^2)",
               cli::Unit{"rad/s^2", "RAD_S2"});
-  cli::number(*app, "--voltage-share", f->voltage_share,
+  cli::number(app, "--voltage-share", f.voltage_share,
               "of limits.u_max_V the model may predict (default 0.5)", cli::Unit{"share", "F"});
-  cli::integer(*app, "--seed", f->seed, "the optimiser's seed (default 1)", 0, 1LL << 62);
-  cli::flag(*app, "--json", f->json, "print one JSON object");
-  return app;
+  cli::integer(app, "--seed", f.seed, "the optimiser's seed (default 1)", 0, 1LL << 62);
+  cli::flag(app, "--json", f.json, "print one JSON object");
 }
 
 // ---- fit ------------------------------------------------------------------------------------
@@ -219,31 +215,27 @@ int fit_command(const FitFlags& f) {
   return 0;
 }
 
-CLI::App* add_fit(CLI::App& parent, const std::shared_ptr<FitFlags>& f) {
-  CLI::App* app = parent.add_subcommand(
-      "fit",
-      "Identifies theta from telemetry (weighted least squares, the reference as "
-      "instrument) with each parameter's standard error");
-  app->add_option("runs", f->runs, "telemetry CSV files of excitation runs (every tick)")
+// The flags of `armctl identify fit`.
+void add_fit_flags(CLI::App& app, FitFlags& f) {
+  app.add_option("runs", f.runs, "telemetry CSV files of excitation runs (every tick)")
       ->required()
       ->expected(1, static_cast<int>(kMaxFitRuns))
       ->type_name("RUN.csv");
-  cli::text(*app, "--config", f->config,
+  cli::text(app, "--config", f.config,
             "the arm's link lengths and limits.u_max_V (default the paper's, 10 V)", "FILE");
-  cli::text(*app, "--out", f->out, "write the theta fragment here", "theta.yaml");
-  cli::flag(*app, "--plant", f->plant, "the fragment also sets plant.theta (the bench's arm)");
-  cli::number(*app, "--cutoff", f->cutoff_hz, "the filter's cut-off (default 8 Hz)", cli::kHertz);
-  cli::number(*app, "--max-condition", f->max_condition,
+  cli::text(app, "--out", f.out, "write the theta fragment here", "theta.yaml");
+  cli::flag(app, "--plant", f.plant, "the fragment also sets plant.theta (the bench's arm)");
+  cli::number(app, "--cutoff", f.cutoff_hz, "the filter's cut-off (default 8 Hz)", cli::kHertz);
+  cli::number(app, "--max-condition", f.max_condition,
               "refuse a regressor worse conditioned (default 200)", cli::Unit{"", "N"});
-  cli::integer(*app, "--min-reversals", f->min_reversals,
+  cli::integer(app, "--min-reversals", f.min_reversals,
                "velocity sign changes needed per joint (default 4)", 0, 1000000);
-  cli::integer(*app, "--resolution-draws", f->draws,
+  cli::integer(app, "--resolution-draws", f.draws,
                "dithered refits sizing the encoders' share of the standard errors (default 16)", 0,
                1000);
-  cli::flag(*app, "--least-squares", f->least_squares,
+  cli::flag(app, "--least-squares", f.least_squares,
             "plain weighted least squares, without the reference as instrument");
-  cli::flag(*app, "--json", f->json, "print one JSON object");
-  return app;
+  cli::flag(app, "--json", f.json, "print one JSON object");
 }
 
 // ---- validate and merge ---------------------------------------------------------------------
@@ -337,8 +329,16 @@ cli::Command add_identify_command(CLI::App& parent) {
   const auto fit = std::make_shared<FitFlags>();
   const auto validate = std::make_shared<ValidateFlags>();
   const auto merge = std::make_shared<MergeFlags>();
-  CLI::App* design_app = add_design(*app, design);
-  CLI::App* fit_app = add_fit(*app, fit);
+  CLI::App* design_app = app->add_subcommand(
+      "design",
+      "Writes an excitation trajectory (joint_fourier) minimising the regressor's "
+      "condition number within the rig's limits");
+  add_design_flags(*design_app, *design);
+  CLI::App* fit_app = app->add_subcommand(
+      "fit",
+      "Identifies theta from telemetry (weighted least squares, the reference as "
+      "instrument) with each parameter's standard error");
+  add_fit_flags(*fit_app, *fit);
   CLI::App* validate_app =
       app->add_subcommand("validate",
                           "Checks a theta on a run it was not fitted on: predicted voltages and a "

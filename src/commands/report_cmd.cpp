@@ -198,9 +198,8 @@ int report_command(const ReportFlags& f) {
     if (!f.json) std::printf("wrote %s/report.md, report.json (no plots)\n", o.out.c_str());
     return 0;
   }
-  const std::string err = run_gnuplot(o.out);
-  if (!err.empty()) {
-    std::fprintf(stderr, "armctl report: %s\n", err.c_str());
+  if (const std::optional<std::string> err = run_gnuplot(o.out)) {
+    std::fprintf(stderr, "armctl report: %s\n", err->c_str());
     return 1;
   }
   std::size_t n = figures.size();

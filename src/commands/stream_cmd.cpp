@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "client/control_socket.h"
+#include "commands/errors.h"
 #include "commands/stream_datagram.h"
 #include "protocol/json.h"
 
@@ -69,15 +70,14 @@ class UdpSender {
     addrinfo* found = nullptr;
     const std::string port = std::to_string(target.port);
     if (const int rc = getaddrinfo(target.host.c_str(), port.c_str(), &hints, &found); rc != 0) {
-      throw std::runtime_error("--udp: cannot resolve " + target.host +
-                               " as IPv4: " + gai_strerror(rc));
+      throw CommandError("--udp: cannot resolve " + target.host + " as IPv4: " + gai_strerror(rc));
     }
     fd_ = UniqueFd(socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
     const int connected =
         fd_.get() < 0 ? -1 : connect(fd_.get(), found->ai_addr, found->ai_addrlen);
     const int e = errno;
     freeaddrinfo(found);
-    if (connected != 0) throw std::runtime_error("--udp " + name_ + ": " + std::strerror(e));
+    if (connected != 0) throw CommandError("--udp " + name_ + ": " + std::strerror(e));
   }
   // True if the datagram went out whole; a failure is counted with its errno.
   bool send(const std::string& datagram) {
@@ -108,7 +108,7 @@ class StopSignals {
     sigaddset(&set_, SIGTERM);
     sigprocmask(SIG_BLOCK, &set_, &old_);
     fd_ = UniqueFd(signalfd(-1, &set_, SFD_CLOEXEC | SFD_NONBLOCK));
-    if (fd_.get() < 0) throw std::runtime_error(std::string("signalfd: ") + std::strerror(errno));
+    if (fd_.get() < 0) throw CommandError(std::string("signalfd: ") + std::strerror(errno));
   }
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
@@ -181,7 +181,7 @@ int StreamSession::poll_timeout_ms() const {
 StreamSession::Step StreamSession::wait_and_read(int socket_fd, const std::string& socket_path) {
   pollfd fds[2] = {{socket_fd, POLLIN, 0}, {signals_.fd(), POLLIN, 0}};
   if (poll(fds, 2, poll_timeout_ms()) < 0 && errno != EINTR) {
-    throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
+    throw CommandError(std::string("poll: ") + std::strerror(errno));
   }
   if (fds[1].revents & POLLIN) {
     if (auto name = signals_.take()) {
@@ -197,8 +197,8 @@ StreamSession::Step StreamSession::wait_and_read(int socket_fd, const std::strin
   }
   if (!(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
     if (!subscribed_ && now >= reply_deadline_) {
-      throw std::runtime_error(socket_path + ": no reply from armctld within " +
-                               std::to_string(kReplyTimeoutMs) + " ms");
+      throw CommandError(socket_path + ": no reply from armctld within " +
+                         std::to_string(kReplyTimeoutMs) + " ms");
     }
     return Step::kGoOn;
   }
@@ -210,10 +210,10 @@ StreamSession::Step StreamSession::read_lines(int socket_fd, const std::string& 
   const ssize_t n = recv(socket_fd, chunk, sizeof chunk, 0);
   if (n < 0) {
     if (errno == EINTR || errno == EAGAIN) return Step::kGoOn;
-    throw std::runtime_error(socket_path + ": " + std::strerror(errno));
+    throw CommandError(socket_path + ": " + std::strerror(errno));
   }
   if (n == 0) {
-    if (!subscribed_) throw std::runtime_error(socket_path + ": connection closed before a reply");
+    if (!subscribed_) throw CommandError(socket_path + ": connection closed before a reply");
     end_reason_ = "the daemon closed the connection";
     return Step::kEnd;
   }
@@ -225,7 +225,7 @@ StreamSession::Step StreamSession::read_lines(int socket_fd, const std::string& 
     step = take_line(buffer_.substr(begin, nl - begin));
   }
   buffer_.erase(0, begin);
-  if (buffer_.size() > kMaxLineBytes) throw std::runtime_error(socket_path + ": a line over 1 MiB");
+  if (buffer_.size() > kMaxLineBytes) throw CommandError(socket_path + ": a line over 1 MiB");
   if (!udp_) std::fflush(stdout);
   return step;
 }
@@ -235,7 +235,7 @@ StreamSession::Step StreamSession::take_reply(const std::string& line) {
   const bool is_object = !reply.is_discarded() && reply.is_object();
   const auto ok = is_object ? reply.find("ok") : reply.end();
   if (!is_object || ok == reply.end() || !ok->is_boolean()) {
-    throw std::runtime_error("unreadable reply: " + line);
+    throw CommandError("unreadable reply: " + line);
   }
   if (!ok->get<bool>()) {
     const auto error = reply.find("error");

@@ -13,11 +13,11 @@
 #include "config/input_file.h"
 #include "identification/theta_fragment.h"
 #include "protocol/json.h"
+#include "tuning/errors.h"
 #include "tuning/evaluation.h"
 #include "tuning/gain_space.h"
 #include "tuning/gains_yaml.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
 

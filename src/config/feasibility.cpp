@@ -126,6 +126,19 @@ Violation check_trajectory(const Config& c, const Trajectory& t) {
   return first;
 }
 
+namespace {
+
+// A joint's rate or voltage over its bound: "at t = T s joint J <lead> X <unit> <bound> = L
+// <unit>", the lead and the bound named per kind.
+void describe_joint_bound(char* buf, std::size_t n, const Violation& v, const char* joint_word,
+                          const char* lead, const char* bound) {
+  const char* unit = unit_of(v.what);
+  std::snprintf(buf, n, "at t = %.3f s %s %s %.3g %s %s = %.3g %s", v.t_s, joint_word, lead,
+                v.value, unit, bound, v.limit, unit);
+}
+
+}  // namespace
+
 std::string describe(const Violation& v) {
   char buf[256];
   const char* joint_word = v.joint == 1 ? "joint 1" : "joint 2";
@@ -155,22 +168,17 @@ std::string describe(const Violation& v) {
                     v.value < v.limit ? "limits.q_min_deg" : "limits.q_max_deg", v.limit);
       break;
     case Infeasibility::kJointSpeed:
-      std::snprintf(buf, sizeof buf,
-                    "at t = %.3f s %s speed %.3g rad/s exceeds limits.max_joint_speed_rad_s = "
-                    "%.3g rad/s",
-                    v.t_s, joint_word, v.value, v.limit);
+      describe_joint_bound(buf, sizeof buf, v, joint_word, "speed",
+                           "exceeds limits.max_joint_speed_rad_s");
       break;
     case Infeasibility::kJointAccel:
-      std::snprintf(buf, sizeof buf,
-                    "at t = %.3f s %s acceleration %.3g rad/s^2 exceeds "
-                    "limits.max_joint_accel_rad_s2 = %.3g rad/s^2",
-                    v.t_s, joint_word, v.value, v.limit);
+      describe_joint_bound(buf, sizeof buf, v, joint_word, "acceleration",
+                           "exceeds limits.max_joint_accel_rad_s2");
       break;
     case Infeasibility::kVoltage:
-      std::snprintf(buf, sizeof buf,
-                    "at t = %.3f s %s needs %.3g V by the model's inverse dynamics, over "
-                    "limits.feedforward_share of limits.u_max_V = %.3g V",
-                    v.t_s, joint_word, v.value, v.limit);
+      describe_joint_bound(buf, sizeof buf, v, joint_word, "needs",
+                           "by the model's inverse dynamics, over limits.feedforward_share of "
+                           "limits.u_max_V");
       break;
   }
   std::string out = buf;

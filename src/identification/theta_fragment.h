@@ -21,14 +21,10 @@
 #include <string>
 #include <vector>
 
+#include "identification/errors.h"
 #include "model/rig_params.h"
 
 namespace armctl {
-
-class IdentifyError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct IdentifiedTheta {
   ThetaVector theta{};

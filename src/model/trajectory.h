@@ -48,8 +48,8 @@ struct CartesianReference {
   Vec2 yddot = Vec2::Zero();  // [m/s^2]
 };
 
-// The paper's circle (49), exactly as it always was: the paper's figures depend on this
-// arithmetic to the last digit.
+// The paper's circle (49), its arithmetic fixed: the paper's figures depend on it to the last
+// digit.
 class CircleTrajectory {
  public:
   explicit CircleTrajectory(const CircleParams& p) noexcept : p_(p) {}

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "runtime/control_core.h"
+#include "runtime/errors.h"
 #include "runtime/metrics.h"
 #include "runtime/telemetry_csv.h"
 
@@ -22,13 +23,13 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
     // Opened without blocking (a FIFO with no reader is refused at once, a non-telemetry file
     // is not overwritten); then written blocking: offline, a slow reader only slows the run.
     const TelemetrySink sink = open_telemetry_sink(opt.telemetry_path);
-    if (sink.fd < 0) throw std::runtime_error(sink.error);
+    if (sink.fd < 0) throw TelemetryError(sink.error);
     (void)::fcntl(sink.fd, F_SETFL, ::fcntl(sink.fd, F_GETFL) & ~O_NONBLOCK);
     csv.reset(fdopen(sink.fd, "w"));
     if (!csv) {
       ::close(sink.fd);
-      throw std::runtime_error(opt.telemetry_path +
-                               ": cannot write telemetry: " + std::strerror(errno));
+      throw TelemetryError(opt.telemetry_path +
+                           ": cannot write telemetry: " + std::strerror(errno));
     }
     write_csv_header(csv.get(), false);
   }
@@ -61,8 +62,8 @@ SimulationResult run_offline(const Config& cfg, const SimulationOptions& opt,
   // A full disk shows only here (the writes are buffered): a truncated file is an error.
   errno = 0;
   if (csv && (std::fflush(csv.get()) != 0 || std::ferror(csv.get()) != 0)) {
-    throw std::runtime_error(opt.telemetry_path + ": telemetry write failed: " +
-                             std::strerror(errno != 0 ? errno : EIO));
+    throw TelemetryError(opt.telemetry_path +
+                         ": telemetry write failed: " + std::strerror(errno != 0 ? errno : EIO));
   }
   if (const StartRefusal refusal = core.last_start_refusal(); refusal.count > 0) {
     res.start_refusal = describe(refusal);

@@ -36,7 +36,7 @@ struct SimulationResult {
   std::string start_refusal;
 };
 
-// Throws std::runtime_error if the telemetry file cannot be written. `observe`, if given, sees
+// Throws TelemetryError if the telemetry file cannot be written. `observe`, if given, sees
 // every tick's record (the faulting one too), for studies that need more than the result.
 [[nodiscard]] SimulationResult run_offline(
     const Config& cfg, const SimulationOptions& opt,

@@ -64,9 +64,8 @@ struct TelemetryColumn {
 inline constexpr std::string_view kMicroseconds = "\u00b5s";  // µs
 inline constexpr std::string_view kSquareMetres = "m\u00b2";  // m²
 
-// The formats are those of the single format string the writer had before this table (9
-// significant digits for angles and positions, 6 for voltages, velocities and det J, the
-// timing to 1 ns); changing one changes every file written after.
+// The formats: 9 significant digits for angles and positions, 6 for voltages, velocities and
+// det J, the timing to 1 ns; changing one changes every file written after.
 inline constexpr TelemetryColumn kTelemetryColumns[] = {
     {"tick", "", &TickRecord::tick, "%llu", ColumnPresence::kRequired},
     {"t", "s", &TickRecord::t_s, "%.6f", ColumnPresence::kRequired},

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "config/output_file.h"
+#include "runtime/errors.h"
 #include "runtime/telemetry_csv.h"
 
 namespace armctl {
@@ -34,17 +35,17 @@ TelemetryWriter::TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& 
   rotating_ = files_.max_bytes > 0 && regular_;
   if (rotating_ && exists && st.st_size > 0) {
     if (!is_telemetry_or_empty(path_)) {
-      throw std::runtime_error(path_ +
-                               ": exists and is not armctl telemetry (its first line is not the "
-                               "telemetry header); refusing to move it aside or overwrite it");
+      throw TelemetryError(path_ +
+                           ": exists and is not armctl telemetry (its first line is not the "
+                           "telemetry header); refusing to move it aside or overwrite it");
     }
     if (!shift_files()) {
-      throw std::runtime_error(path_ + ": cannot keep the previous telemetry as " + path_ +
-                               ".1: " + std::strerror(errno));
+      throw TelemetryError(path_ + ": cannot keep the previous telemetry as " + path_ +
+                           ".1: " + std::strerror(errno));
     }
   }
   std::string error;
-  if (!open_file(error)) throw std::runtime_error(error);
+  if (!open_file(error)) throw TelemetryError(error);
 }
 
 bool TelemetryWriter::open_file(std::string& error) {

@@ -37,7 +37,7 @@ struct BlackBoxOptions {
 
 class TelemetryWriter {
  public:
-  // path empty: statistics only. Throws std::runtime_error if the file cannot be opened (or an
+  // path empty: statistics only. Throws TelemetryError if the file cannot be opened (or an
   // existing one cannot be moved aside).
   TelemetryWriter(SpscRing<TickRecord>& ring, const std::string& path, int decimation,
                   double settle_s, TelemetryFiles files = {});

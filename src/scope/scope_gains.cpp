@@ -14,8 +14,8 @@
 
 #include "config/config.h"
 #include "config/input_file.h"
+#include "tuning/errors.h"
 #include "tuning/gain_space.h"
-#include "tuning/tune_error.h"
 
 namespace armctl::scope {
 

@@ -13,15 +13,10 @@
 #include <vector>
 
 #include "protocol/json.h"
+#include "scope/errors.h"
 #include "tuning/gains_yaml.h"
 
 namespace armctl::scope {
-
-// Why an apply was refused before anything was written or sent (the text is for the page).
-class GainsError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // The page's gains, {"Kp": [a, b], ...}, as merge entries for the controller in force
 // (`controller` as status names it: synthetic-velocity | inverse-dynamics). Every member must

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "client/control_socket.h"
+#include "scope/errors.h"
 
 namespace armctl::scope {
 
@@ -30,7 +31,7 @@ class SocketLines {
   void send_line(const std::string& line) {
     const std::string out = line + "\n";
     if (send(fd_.get(), out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
-      throw std::runtime_error(std::string("send: ") + std::strerror(errno));
+      throw ScopeError(std::string("send: ") + std::strerror(errno));
     }
   }
   // The next line into line: true; false on a timeout (line untouched); throws at the end of
@@ -42,15 +43,15 @@ class SocketLines {
         pending_.erase(0, nl + 1);
         return true;
       }
-      if (pending_.size() > kMaxStreamLine) throw std::runtime_error("stream line too long");
+      if (pending_.size() > kMaxStreamLine) throw ScopeError("stream line too long");
       pollfd p{fd_.get(), POLLIN, 0};
       const int ready = poll(&p, 1, timeout_ms);
       if (ready == 0) return false;
       if (ready < 0 && errno == EINTR) continue;
       char buf[8192];
       const ssize_t n = ready < 0 ? -1 : recv(fd_.get(), buf, sizeof buf, 0);
-      if (n == 0) throw std::runtime_error("the daemon closed the stream");
-      if (n < 0) throw std::runtime_error(std::string("recv: ") + std::strerror(errno));
+      if (n == 0) throw ScopeError("the daemon closed the stream");
+      if (n < 0) throw ScopeError(std::string("recv: ") + std::strerror(errno));
       pending_.append(buf, static_cast<std::size_t>(n));
     }
   }
@@ -156,7 +157,7 @@ std::string DaemonLink::run_subscription() {
   }
   const Json reply = Json::parse(line, nullptr, false);
   if (reply.is_discarded() || !reply.value("ok", false)) {
-    throw std::runtime_error("subscribe refused: " + error_of(reply, line));
+    throw ScopeError("subscribe refused: " + error_of(reply, line));
   }
   stream_columns_ = reply.value("columns", columns_);
   frames_.begin_session(stream_columns_);

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "config/output_file.h"
+#include "scope/errors.h"
 
 namespace armctl::scope {
 
@@ -37,7 +38,7 @@ std::string new_token() {
   while (got < sizeof bytes) {
     const ssize_t n = getrandom(bytes + got, sizeof bytes - got, 0);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) throw std::runtime_error(std::string("getrandom: ") + std::strerror(errno));
+    if (n <= 0) throw ScopeError(std::string("getrandom: ") + std::strerror(errno));
     got += static_cast<std::size_t>(n);
   }
   static constexpr char kHex[] = "0123456789abcdef";
@@ -73,10 +74,10 @@ void write_token_file(const std::string& path, const std::string& token) {
   // the token is in it.
   OutputFile f(path, Existing::kReplace, 0600);
   if (f.ok() && fchmod(fileno(f.stream()), 0640) != 0) {
-    throw std::runtime_error(path + ": cannot write the token: " + std::strerror(errno));
+    throw ScopeError(path + ": cannot write the token: " + std::strerror(errno));
   }
   if (f.ok()) std::fputs((token + "\n").c_str(), f.stream());
-  if (!f.commit()) throw std::runtime_error(path + ": cannot write the token: " + f.why());
+  if (!f.commit()) throw ScopeError(path + ": cannot write the token: " + f.why());
 }
 
 std::optional<ListenAddress> parse_listen(const std::string& text, std::string& error) {

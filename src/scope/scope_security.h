@@ -11,7 +11,7 @@
 namespace armctl::scope {
 
 // 32 bytes from getrandom(2) as 64 lowercase hex digits (256 bits: not guessable over HTTP).
-// Throws std::runtime_error if the kernel gives none.
+// Throws ScopeError if the kernel gives none.
 [[nodiscard]] std::string new_token();
 
 // given == expected, in a time that does not depend on where they first differ (a timing
@@ -23,7 +23,7 @@ namespace armctl::scope {
                                         std::string_view authorization);
 
 // Writes the token and a newline to path, mode 0640 (the file is made or truncated; a symlink
-// there is refused). Throws std::runtime_error naming the file.
+// there is refused). Throws ScopeError naming the file.
 void write_token_file(const std::string& path, const std::string& token);
 
 struct ListenAddress {

@@ -18,6 +18,7 @@
 #include <stdexcept>
 
 #include "client/control_socket.h"
+#include "scope/errors.h"
 #include "scope/scope_gains.h"
 
 namespace armctl::scope {
@@ -36,7 +37,7 @@ std::string read_asset(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
-  if (!in) throw std::runtime_error("cannot read " + path + " (the scope's page)");
+  if (!in) throw ScopeError("cannot read " + path + " (the scope's page)");
   return text.str();
 }
 
@@ -309,8 +310,8 @@ int ScopeServer::bind() {
   ListenAddress& a = options_.listen;
   const int port = front_->bind(a.host, a.port);
   if (port <= 0) {
-    throw std::runtime_error("cannot listen on " + allowed_hosts(a).front() + ": " +
-                             std::strerror(errno) + " (in use, or not an address of this machine)");
+    throw ScopeError("cannot listen on " + allowed_hosts(a).front() + ": " + std::strerror(errno) +
+                     " (in use, or not an address of this machine)");
   }
   a.port = port;
   allowed_hosts_ = allowed_hosts(a);

@@ -41,14 +41,14 @@ inline constexpr int kReloadReplyMs = 30000;
 
 class ScopeServer {
  public:
-  // Reads the page's files (throws std::runtime_error naming a missing one).
+  // Reads the page's files (throws ScopeError naming a missing one).
   ScopeServer(ServerOptions options, DaemonLink& link, FrameBuffer& frames);
   ~ScopeServer();
   ScopeServer(const ScopeServer&) = delete;
   ScopeServer& operator=(const ScopeServer&) = delete;
 
   // Binds the listen address; returns the port (the one chosen when 0 was asked). Throws
-  // std::runtime_error if it cannot.
+  // ScopeError if it cannot.
   int bind();
   // Serves until stop() (from another thread or a signal's thread).
   void serve();

@@ -7,12 +7,10 @@
 #include <string>
 
 #include "config/schema.h"
+#include "tuning/errors.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
-
-using namespace tuning_text;  // the room's own text helpers (src/tuning/text.h)
 
 const char* gain_section_name(ControllerKind k) {
   return k == ControllerKind::kSyntheticVelocity ? "synthetic_velocity" : "inverse_dynamics";
@@ -96,13 +94,13 @@ struct ItemError {
 // returns every value named, for the range checks.
 std::vector<double> axis_values(GainAxis& axis, const std::string& values, bool lhs,
                                 const ItemError& bad) {
-  const std::vector<std::string> colon = split(values, ':');
-  const std::vector<std::string> bar = split(values, '|');
+  const std::vector<std::string> colon = tuning_text::split(values, ':');
+  const std::vector<std::string> bar = tuning_text::split(values, '|');
   if (colon.size() > 1 && bar.size() > 1) throw bad("mixes ':' ranges and '|' lists");
   std::vector<double> nums;
   for (const std::string& t : colon.size() > 1 ? colon : bar) {
     double v = 0.0;
-    if (!parse_double(t, v)) throw bad("'" + t + "' is not a number");
+    if (!tuning_text::parse_double(t, v)) throw bad("'" + t + "' is not a number");
     nums.push_back(v);
   }
   if (lhs) {
@@ -154,8 +152,8 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
   space.controller = controller;
   const std::vector<std::string> keys = gain_keys(controller);
   std::set<std::pair<std::string, int>> seen;
-  for (const std::string& raw : split(spec, ',')) {
-    const std::string item = trim(raw);
+  for (const std::string& raw : tuning_text::split(spec, ',')) {
+    const std::string item = tuning_text::trim(raw);
     if (item.empty()) throw TuneError("--grid: empty item in '" + spec + "'");
     const auto eq = item.find('=');
     if (eq == std::string::npos) {
@@ -163,10 +161,11 @@ GainSpace parse_gain_space(const std::string& spec, ControllerKind controller, b
                       " or NAME=a|b|c");
     }
     GainAxis axis;
-    axis.name = trim(item.substr(0, eq));
+    axis.name = tuning_text::trim(item.substr(0, eq));
     name_axis(axis, keys, controller, seen);
     const ItemError bad{item};
-    const std::vector<double> nums = axis_values(axis, trim(item.substr(eq + 1)), lhs, bad);
+    const std::vector<double> nums =
+        axis_values(axis, tuning_text::trim(item.substr(eq + 1)), lhs, bad);
     check_gain_values(axis, nums, period_s, bad);
     space.axes.push_back(axis);
   }

@@ -9,9 +9,9 @@
 #include <string>
 
 #include "config/yaml_lines.h"
+#include "tuning/errors.h"
 #include "tuning/gain_space.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End-to-end fault injection (issue 8, item 6): the built armctld on the sim backend, once per
+# End-to-end fault injection: the built armctld on the sim backend, once per
 # fault (plant.faults: encoder glitch, frozen encoder, D/A write failure, corrupted parameter;
 # and SIGSTOP for 0.5 s). For each: `armctl status --json` says Fault with the right reason, the
 # telemetry row of the fault tick has u = 0 V, every tick is in the CSV (no gap but the stall's
@@ -7,7 +7,7 @@
 #   bash fault_injection.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 900
 # (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
-# ctest-run-serial: five daemon runs timed by the wall clock (a precaution: the stall case no longer relies on a quiet CPU)
+# ctest-run-serial: five daemon runs timed by the wall clock (a precaution: the stall case does not rely on a quiet CPU)
 set -euo pipefail
 BIN=$1
 SRC=$2
@@ -97,7 +97,7 @@ if stall:
     # gap of more than that many periods. The tick that woke late keeps its index and faults,
     # then the skip follows; if the stop landed inside a tick, the tick after the skip faults.
     # A busy machine may add long gaps of its own, before the fault (a wake-up just under the
-    # limit late: CI run 45 skipped exactly 100 periods at 100 ms and rightly did not fault)
+    # limit late: a run may skip exactly 100 periods at 100 ms and rightly not fault)
     # or after it (the loop runs on, at 0 V): the stop's is the long gap at the fault tick.
     stop = [(a, b) for a, b in gaps if b - a >= int(stall_limit_ms) and ticks[fault] in (a, b)]
     assert len(stop) == 1, (gaps, ticks[fault])

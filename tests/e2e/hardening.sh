@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# End-to-end: what an adversarial test of the daemon found (issue 13), each class checked on the
+# End-to-end: what an adversarial test of the daemon found, each class checked on the
 # built armctld as a careless or hostile user would meet it: special files given as configs,
 # reload files the client may not read, idle and flooding clients, telemetry to a FIFO, the
 # socket's mode under umask 0, a second daemon, a file at socket.path, pipelined commands,
-# log injection, a SIGHUP storm, a crash mid-motion. Each check fails on the code before the fix.
+# log injection, a SIGHUP storm, a crash mid-motion. Each check fails without its defence.
 #   bash hardening.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 900
 set -euo pipefail

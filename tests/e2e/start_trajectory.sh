@@ -47,8 +47,8 @@ done
 echo "ok: start --trajectory reads no file its client could not read"
 
 # The lemniscate: validated, put in force, approached, run. The shipped file's three laps (12 s)
-# can end, on a loaded machine, before the checks below that need it Running are done (seen under
-# stress-ng beside a full CI run), so the run is the same file with 100 laps.
+# can end, on a loaded machine, before the checks below that need it Running are done (under
+# stress-ng beside the whole test suite), so the run is the same file with 100 laps.
 sed -e 's/^  laps: 3$/  laps: 100/' "$SRC/config/trajectories/lemniscate.yaml" >"$WORK/lemniscate.yaml"
 grep -q "^  laps: 100$" "$WORK/lemniscate.yaml" || fail "could not give the lemniscate 100 laps"
 LEM=$(realpath "$WORK/lemniscate.yaml")  # as the client sends it

@@ -20,10 +20,10 @@
 #include "runtime/metrics.h"
 #include "runtime/offline_sim.h"
 #include "support/test_support.h"
+#include "tuning/errors.h"
 #include "tuning/evaluation.h"
 #include "tuning/gain_space.h"
 #include "tuning/gains_yaml.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
 namespace {

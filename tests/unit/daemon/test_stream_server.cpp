@@ -211,8 +211,8 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
   // at most kAhead records ahead of the stream thread, and the fast one is read every 32: its
   // unread output stays under (kAhead + 32) short frames, a few KB against its 64 KB allowance,
   // however the machine schedules the two threads. (Filled to capacity, a stream thread that
-  // was descheduled under load caught up in one burst of thousands of frames and the fast one
-  // lost 922 of them: CI run 45.)
+  // is descheduled under load catches up in one burst of thousands of frames, and the fast one
+  // loses hundreds of them.)
   constexpr std::size_t kAhead = 256;
   std::uint64_t t = 0;
   while (t < 20000) {
@@ -294,7 +294,8 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   close(a);
   clients_.erase(clients_.begin());
   // b alone in the stats, not merely one subscriber: a snapshot published after a was taken
-  // in and before b was shows one too, with a's hang-up not yet seen (CI run 46, ASan build).
+  // in and before b was shows one too, with a's hang-up not yet seen (likeliest on a slow build
+  // such as ASan's).
   ASSERT_TRUE(wait_until([&] {
     (void)feed_.push(record(1));
     const StreamStats st = server.stats();

@@ -61,7 +61,7 @@ TEST(RequestFramer, TheLimitItselfIsALine) {
   EXPECT_TRUE(got[1].line.empty());
 }
 
-// The protocol is JSON (RFC 8259), strictly: what yaml-cpp used to let through as YAML is
+// The protocol is JSON (RFC 8259), strictly: what a YAML reader would let through is
 // refused, each with the column and what was expected there.
 TEST(ParseRequest, AcceptsJsonWithEscapesInAnyOrder) {
   std::string error;

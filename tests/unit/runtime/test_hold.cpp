@@ -126,15 +126,15 @@ HoldFigures measure_hold(HoldBench& b, int n) {
 
 class HoldBothControllers : public ::testing::TestWithParam<const char*> {};
 
-// Inverse dynamics used to come to rest more than the window off the point (its stiffness M Kp'
-// stopped against Coulomb friction) and then limit-cycled there under full control (1.37 V rms,
-// 193 flips/s in this scenario); Holding's (55) now compensates the friction at the approach
-// velocity and low-passes (56) (control/inverse_dynamics.h).
+// Inverse dynamics on its stiffness M Kp' alone comes to rest more than the window off the point
+// (stopped against Coulomb friction) and then limit-cycles there under full control (1.37 V rms,
+// 193 flips/s in this scenario); Holding's (55) therefore compensates the friction at the
+// approach velocity and low-passes (56) (control/inverse_dynamics.h).
 INSTANTIATE_TEST_SUITE_P(Controllers, HoldBothControllers,
                          ::testing::Values("synthetic-velocity", "inverse-dynamics"));
 
-// The inverse-dynamics hold used to fault 'encoder frozen' 0.33 s in: a still joint's command
-// carried the other joint's spikes. 3 s of Holding now pass without a fault.
+// The inverse-dynamics hold faults 'encoder frozen' 0.33 s in if a still joint's command
+// carries the other joint's spikes: 3 s of Holding must pass without a fault.
 TEST(HoldInverseDynamics, LastsWithoutAFrozenEncoderFault) {
   HoldBench b("inverse-dynamics");
   ASSERT_NO_FATAL_FAILURE(b.run_then_stop());

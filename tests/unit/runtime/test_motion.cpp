@@ -1,4 +1,4 @@
-// Start, stop, hold (issue 14): the minimum-jerk approach, the controlled stop by time-scaling,
+// Start, stop, hold: the minimum-jerk approach, the controlled stop by time-scaling,
 // Holding, release, and Ready's limits reported without a latch; on the simulated rig at 2000
 // counts/rev, judged on the plant's true state (the encoder's 3 mrad count is 0.5 mm at the tip).
 // The true tip velocity carries a ripple from the quantised measurement (on the shipped circle
@@ -201,7 +201,7 @@ TEST(ApproachOnTheRig, ArrivesOnTheTrajectoryWithoutAJumpInU) {
   const double arrival_error = (tip_v - ref_v).norm();
   // The controller's own velocity error on the lap that follows, the same 20 ms means: the
   // approach must leave the arm moving no worse than tracking does (at 0.3 m/s the
-  // synthetic-velocity loop lags by 1-2 mm/s; the 1 mm/s of issue 14 is below what this
+  // synthetic-velocity loop lags by 1-2 mm/s; a bound of 1 mm/s is below what this
   // controller holds on the circle at 2000 counts/rev).
   double lap_error = 0.0;
   for (std::size_t i = arrival + 20; i + 10 < tips.size(); i += 10) {

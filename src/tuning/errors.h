@@ -3,13 +3,13 @@
 // usage error (exit status 2).
 #pragma once
 
-#include <stdexcept>
+#include "base/error.h"
 
 namespace armctl {
 
-class TuneError : public std::runtime_error {
+class TuneError : public Error {
  public:
-  using std::runtime_error::runtime_error;
+  using Error::Error;
 };
 
 }  // namespace armctl
