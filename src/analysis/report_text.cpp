@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "analysis/report.h"
+#include "base/error.h"
 #include "base/json.h"
 #include "config/output_file.h"
 #include "runtime/timing_json.h"
@@ -311,7 +312,7 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
 
 void write_text(const fs::path& file, const std::string& text) {
   if (const std::string e = write_file(file.string(), text); !e.empty()) {
-    throw std::runtime_error(e);
+    throw Error(e);
   }
 }
 

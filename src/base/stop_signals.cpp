@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "base/error.h"
+
 namespace armctl {
 
 UniqueFd block_signals_to_fd(std::initializer_list<int> signals, sigset_t* previous) {
@@ -29,7 +31,7 @@ int take_signal(int signal_fd) {
 
 StopSignals::StopSignals(AtEnd at_end)
     : at_end_(at_end), fd_(block_signals_to_fd({SIGINT, SIGTERM}, &previous_)) {
-  if (!fd_.valid()) throw std::runtime_error(std::string("signalfd: ") + std::strerror(errno));
+  if (!fd_.valid()) throw Error(std::string("signalfd: ") + std::strerror(errno));
 }
 
 StopSignals::~StopSignals() {

@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "client/control_socket.h"
+#include "client/errors.h"
 
 namespace armctl {
 
@@ -23,7 +24,7 @@ void ControlConnection::send_line(std::string_view line) {
   std::string out(line);
   out += '\n';
   if (send(fd_.get(), out.data(), out.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(out.size())) {
-    throw std::runtime_error("send to " + socket_path_ + ": " + std::strerror(errno));
+    throw ClientError("send to " + socket_path_ + ": " + std::strerror(errno));
   }
 }
 
@@ -32,7 +33,7 @@ ControlConnection::Received ControlConnection::receive() {
   const ssize_t n = recv(fd_.get(), chunk, sizeof chunk, 0);
   if (n < 0) {
     if (errno == EINTR || errno == EAGAIN) return Received::kInterrupted;
-    throw std::runtime_error(socket_path_ + ": " + std::strerror(errno));
+    throw ClientError(socket_path_ + ": " + std::strerror(errno));
   }
   if (n == 0) return Received::kClosed;
   pending_.append(chunk, static_cast<std::size_t>(n));
@@ -43,7 +44,7 @@ bool ControlConnection::take_line(std::string& line) {
   const auto nl = pending_.find('\n');
   if (nl == std::string::npos) {
     if (pending_.size() > kMaxReplyLineBytes) {
-      throw std::runtime_error(socket_path_ + ": a line over 1 MiB");
+      throw ClientError(socket_path_ + ": a line over 1 MiB");
     }
     return false;
   }
@@ -61,7 +62,7 @@ ControlConnection::Wait ControlConnection::next_line(std::string& line, int time
     pollfd p{fd_.get(), POLLIN, 0};
     const int ready = poll(&p, 1, static_cast<int>(left));
     if (ready < 0 && errno != EINTR) {
-      throw std::runtime_error(socket_path_ + ": " + std::strerror(errno));
+      throw ClientError(socket_path_ + ": " + std::strerror(errno));
     }
     if (ready > 0 && receive() == Received::kClosed) return Wait::kClosed;
   }
@@ -81,11 +82,11 @@ std::string control_request(const std::string& socket_path, const std::string& r
     case ControlConnection::Wait::kLine:
       return reply;
     case ControlConnection::Wait::kTimeout:
-      throw std::runtime_error(no_reply_message(socket_path, timeout_ms));
+      throw ClientError(no_reply_message(socket_path, timeout_ms));
     case ControlConnection::Wait::kClosed:
       break;
   }
-  throw std::runtime_error(socket_path + ": connection closed");
+  throw ClientError(socket_path + ": connection closed");
 }
 
 }  // namespace armctl

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "cli/cli.h"
+#include "client/errors.h"
 #include "config/config.h"
 
 namespace armctl {
@@ -27,7 +28,7 @@ std::string control_socket_path(const std::optional<std::string>& socket,
 
 UniqueFd connect_control_socket(const std::string& socket_path) {
   UniqueFd fd(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
-  if (fd.get() < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  if (fd.get() < 0) throw ClientError(std::string("socket: ") + std::strerror(errno));
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   if (socket_path.size() >= sizeof(addr.sun_path)) {
@@ -36,10 +37,10 @@ UniqueFd connect_control_socket(const std::string& socket_path) {
   std::strncpy(addr.sun_path, socket_path.c_str(), sizeof(addr.sun_path) - 1);
   if (connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
-    throw std::runtime_error("cannot connect to " + socket_path + ": " + std::strerror(e) +
-                             (e == ENOENT || e == ECONNREFUSED ? " (is armctld running?)"
-                              : e == EACCES ? " (is this user in the daemon's group?)"
-                                            : ""));
+    throw ClientError("cannot connect to " + socket_path + ": " + std::strerror(e) +
+                      (e == ENOENT || e == ECONNREFUSED ? " (is armctld running?)"
+                       : e == EACCES                    ? " (is this user in the daemon's group?)"
+                                                        : ""));
   }
   return fd;
 }

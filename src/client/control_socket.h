@@ -14,7 +14,7 @@ namespace armctl {
 [[nodiscard]] std::string control_socket_path(const std::optional<std::string>& socket,
                                               const std::optional<std::string>& config);
 
-// A connected stream socket to the daemon; throws std::runtime_error naming the socket and the
+// A connected stream socket to the daemon; throws ClientError naming the socket and the
 // likely cause (no daemon, not in its group), or UsageError for a path too long for sun_path.
 [[nodiscard]] UniqueFd connect_control_socket(const std::string& socket_path);
 

@@ -20,6 +20,7 @@
 #include "cli/socket_flags.h"
 #include "client/control_client.h"
 #include "client/control_socket.h"
+#include "commands/errors.h"
 #include "commands/stream_datagram.h"
 #include "protocol/client_messages.h"
 
@@ -70,15 +71,14 @@ class UdpSender {
     addrinfo* found = nullptr;
     const std::string port = std::to_string(target.port);
     if (const int rc = getaddrinfo(target.host.c_str(), port.c_str(), &hints, &found); rc != 0) {
-      throw std::runtime_error("--udp: cannot resolve " + target.host +
-                               " as IPv4: " + gai_strerror(rc));
+      throw CommandError("--udp: cannot resolve " + target.host + " as IPv4: " + gai_strerror(rc));
     }
     fd_ = UniqueFd(socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
     const int connected =
         fd_.get() < 0 ? -1 : connect(fd_.get(), found->ai_addr, found->ai_addrlen);
     const int e = errno;
     freeaddrinfo(found);
-    if (connected != 0) throw std::runtime_error("--udp " + name_ + ": " + std::strerror(e));
+    if (connected != 0) throw CommandError("--udp " + name_ + ": " + std::strerror(e));
   }
   // True if the datagram went out whole; a failure is counted with its errno.
   bool send(const std::string& datagram) {
@@ -153,7 +153,7 @@ int StreamSession::poll_timeout_ms() const {
 StreamSession::Step StreamSession::wait_and_read(ControlConnection& daemon) {
   pollfd fds[2] = {{daemon.fd(), POLLIN, 0}, {signals_.fd(), POLLIN, 0}};
   if (poll(fds, 2, poll_timeout_ms()) < 0 && errno != EINTR) {
-    throw std::runtime_error(std::string("poll: ") + std::strerror(errno));
+    throw CommandError(std::string("poll: ") + std::strerror(errno));
   }
   if (fds[1].revents & POLLIN) {
     if (const int signal_taken = signals_.take()) {
@@ -169,7 +169,7 @@ StreamSession::Step StreamSession::wait_and_read(ControlConnection& daemon) {
   }
   if (!(fds[0].revents & (POLLIN | POLLHUP | POLLERR))) {
     if (!subscribed_ && now >= reply_deadline_) {
-      throw std::runtime_error(no_reply_message(daemon.socket_path(), kReplyTimeoutMs));
+      throw CommandError(no_reply_message(daemon.socket_path(), kReplyTimeoutMs));
     }
     return Step::kGoOn;
   }
@@ -181,7 +181,7 @@ StreamSession::Step StreamSession::read_lines(ControlConnection& daemon) {
   if (received == ControlConnection::Received::kInterrupted) return Step::kGoOn;
   if (received == ControlConnection::Received::kClosed) {
     if (!subscribed_) {
-      throw std::runtime_error(daemon.socket_path() + ": connection closed before a reply");
+      throw CommandError(daemon.socket_path() + ": connection closed before a reply");
     }
     end_reason_ = "the daemon closed the connection";
     return Step::kEnd;
@@ -195,7 +195,7 @@ StreamSession::Step StreamSession::read_lines(ControlConnection& daemon) {
 StreamSession::Step StreamSession::take_reply(const std::string& line) {
   std::string unreadable;
   const std::optional<ControlReply> read = read_reply(line, unreadable);
-  if (!read) throw std::runtime_error(unreadable);
+  if (!read) throw CommandError(unreadable);
   if (!read->ok) {
     std::fprintf(stderr, "armctl stream: %s\n", read->error.c_str());
     return Step::kRefused;

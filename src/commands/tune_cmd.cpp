@@ -16,11 +16,11 @@
 #include "config/schema.h"
 #include "identification/theta_fragment.h"
 #include "runtime/metrics.h"
+#include "tuning/errors.h"
 #include "tuning/evaluation.h"
 #include "tuning/gain_space.h"
 #include "tuning/gains_yaml.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
 

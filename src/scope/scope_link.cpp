@@ -8,6 +8,7 @@
 
 #include "client/control_client.h"
 #include "protocol/client_messages.h"
+#include "scope/errors.h"
 
 namespace armctl::scope {
 
@@ -21,7 +22,7 @@ constexpr int kStreamPollMs = 200;
 bool next_stream_line(ControlConnection& daemon, std::string& line) {
   const ControlConnection::Wait got = daemon.next_line(line, kStreamPollMs);
   if (got == ControlConnection::Wait::kClosed) {
-    throw std::runtime_error("the daemon closed the stream");
+    throw ScopeError("the daemon closed the stream");
   }
   return got == ControlConnection::Wait::kLine;
 }
@@ -117,7 +118,7 @@ std::string DaemonLink::run_subscription() {
   std::string unreadable;
   const std::optional<ControlReply> reply = read_reply(line, unreadable);
   if (!reply || !reply->ok) {
-    throw std::runtime_error("subscribe refused: " + (reply ? reply->error : line));
+    throw ScopeError("subscribe refused: " + (reply ? reply->error : line));
   }
   stream_columns_ = reply->body.value("columns", columns_);
   frames_.begin_session(stream_columns_);

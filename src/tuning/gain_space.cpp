@@ -7,8 +7,8 @@
 #include <string>
 
 #include "config/schema.h"
+#include "tuning/errors.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
 
@@ -100,7 +100,7 @@ std::vector<double> axis_values(GainAxis& axis, const std::string& values, bool 
   std::vector<double> nums;
   for (const std::string& t : colon.size() > 1 ? colon : bar) {
     double v = 0.0;
-    if (!parse_double(t, v)) throw bad("'" + t + "' is not a number");
+    if (!tuning_text::parse_double(t, v)) throw bad("'" + t + "' is not a number");
     nums.push_back(v);
   }
   if (lhs) {

@@ -10,9 +10,9 @@
 #include "base/text.h"
 #include "config/schema.h"
 #include "config/yaml_merge.h"
+#include "tuning/errors.h"
 #include "tuning/gain_space.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
 
 namespace armctl {
 

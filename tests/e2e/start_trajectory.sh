@@ -41,8 +41,8 @@ done
 echo "ok: start --trajectory reads no file its client could not read"
 
 # The lemniscate: validated, put in force, approached, run. The shipped file's three laps (12 s)
-# can end, on a loaded machine, before the checks below that need it Running are done (seen under
-# stress-ng beside a full CI run), so the run is the same file with 100 laps.
+# can end, on a loaded machine, before the checks below that need it Running are done (under
+# stress-ng beside the whole test suite), so the run is the same file with 100 laps.
 overlay "$SRC/config/trajectories/lemniscate.yaml" "$WORK/lemniscate.yaml" trajectory.laps=100
 LEM=$(realpath "$WORK/lemniscate.yaml")  # as the client sends it
 out=$(ctl start --trajectory "$LEM") || fail "start --trajectory lemniscate.yaml: $out"

@@ -7,7 +7,7 @@
 #include "tuning/gain_space.h"
 #include "tuning/gains_yaml.h"
 #include "tuning/text.h"
-#include "tuning/tune_error.h"
+#include "tuning/errors.h"
 
 namespace armctl {
 namespace {
