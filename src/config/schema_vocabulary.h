@@ -12,9 +12,8 @@
 //   section(T S::*, const char* key)             a nested section: Schema<T>::visit
 #pragma once
 
-#include <string>
-
 #include <cstdint>
+#include <string>
 
 #include "config/config.h"
 

@@ -4,10 +4,10 @@
 
 #include <string>
 
+#include "tuning/errors.h"
 #include "tuning/gain_space.h"
 #include "tuning/gains_yaml.h"
 #include "tuning/text.h"
-#include "tuning/errors.h"
 
 namespace armctl {
 namespace {
