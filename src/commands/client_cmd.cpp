@@ -193,6 +193,7 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
     auto f = std::make_shared<ClientFlags>();
     CLI::App* app = parent.add_subcommand(name, help);
     const std::string cmd = name;
+    const RequestCommand kind = request;  // a structured binding cannot be captured (C++20)
     if (cmd == "reload") {
       cli::text(*app, "file", f->file, "the configuration file to apply", "FILE");
       cli::flag(*app, "--force", f->force,
@@ -213,7 +214,7 @@ std::vector<cli::Command> add_client_commands(CLI::App& parent) {
     }
     cli::socket_flags(*app, f->socket, f->config);
     cli::flag(*app, "--json", f->json, "print the daemon's reply as it came (one JSON object)");
-    out.push_back({app, [cmd, request, f] { return client_command(cmd, request, *f); }});
+    out.push_back({app, [cmd, kind, f] { return client_command(cmd, kind, *f); }});
   }
   return out;
 }

@@ -76,6 +76,7 @@ yaml_merge::Replacement replaced_gain(const std::vector<std::string>& lines,
 std::vector<std::string> gain_lines(int indent, const std::vector<GainEntry>& gains,
                                     const std::vector<std::size_t>& list) {
   std::vector<std::string> block;
+  block.reserve(list.size());
   for (const std::size_t g : list) {
     block.push_back(yaml_merge::spaces(indent) + gains[g].key + ": " + pair_text(gains[g].value));
   }
@@ -192,6 +193,7 @@ std::vector<GainEntry> parse_fragment(const std::string& text, const std::string
 std::string merge_gains(const std::string& config_text, const std::vector<GainEntry>& gains,
                         const std::string& name) {
   std::vector<yaml_merge::TreeList> lists;
+  lists.reserve(gains.size());
   for (const GainEntry& g : gains) {
     lists.push_back({{"controller", g.section, g.key}, {g.value(0), g.value(1)}});
   }

@@ -39,7 +39,7 @@ std::string fz_check_error_response(const std::string& message) {
   int members = 0;
   bool ok_false = false;
   const bool read = oracle::JsonObjectReader(r).read(
-      [&](const std::string& key, RequestValue value) {
+      [&](const std::string& key, const RequestValue& value) {
         ++members;
         if (key == "ok") ok_false = value.kind == RequestValue::Kind::kBool && !value.flag;
         if (key == "error" && value.kind == RequestValue::Kind::kString) decoded = value.text;

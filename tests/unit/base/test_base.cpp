@@ -29,6 +29,8 @@ TEST(StopSignals, TakesARaisedSignalFromItsDescriptorAndGivesTheMaskBack) {
     EXPECT_TRUE(blocked_now(SIGTERM));
     EXPECT_TRUE(blocked_now(SIGINT));
     EXPECT_EQ(stop.take(), 0);
+    // Blocked in this thread and read from the descriptor: it never ends the thread.
+    // NOLINTNEXTLINE(bugprone-bad-signal-to-kill-thread)
     ASSERT_EQ(pthread_kill(pthread_self(), SIGTERM), 0);
     EXPECT_EQ(stop.wait(std::chrono::seconds(1)), SIGTERM);
     ASSERT_EQ(pthread_kill(pthread_self(), SIGINT), 0);

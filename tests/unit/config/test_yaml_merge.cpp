@@ -20,7 +20,7 @@ const auto kKeep = [](const std::vector<std::string>&, const KeyLine&) {
 };
 
 TEST(YamlMerge, AWalkWithoutEditsGivesTheTextBack) {
-  for (const std::string text :
+  for (const std::string& text :
        {std::string("a: 1  # one\n\n# alone\nb:\n  c: [1,\n      2]\n"), std::string("a: 1"),
         std::string(""), std::string("a: 1\r\nb: 2\r\n"), std::string("- x\n- y\n")}) {
     LineMerge merge(text);
