@@ -42,8 +42,9 @@ class ClientRequest {
 // The line of a request with no members: ClientRequest(command).line().
 [[nodiscard]] std::string request_line(RequestCommand command);
 
-// NOLINTNEXTLINE(bugprone-exception-escape): the implicit moves are nlohmann's noexcept ones,
-// whose invariant check clang-tidy cannot see through.
+// The implicit moves are nlohmann's noexcept ones, whose invariant check clang-tidy cannot see
+// through.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 struct ControlReply {
   bool ok = false;
   // !ok: the reply's "error" text, or the whole line when it has none.
