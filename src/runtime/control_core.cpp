@@ -250,7 +250,7 @@ FaultCode ControlCore::read_and_check(std::uint64_t now_k, FaultCode external, V
   watched.prev_k = last_q_tick_;
   watched.have_prev = have_last_q_;
   watched.held_u = last_u_;
-  watched.holding = state() == LoopState::kHolding;
+  watched.settling = state() == LoopState::kStopping || state() == LoopState::kHolding;
   if (frozen_watch_.frozen(watched, cfg_->limits, cfg_->loop.period_s)) {
     return FaultCode::kEncoderFrozen;
   }

@@ -25,7 +25,7 @@ bool FrozenEncoderWatch::frozen(const Reading& r, const LimitsConfig& l, double 
     u_sum_[i] += r.held_u(j);
     const double still_s = static_cast<double>(r.k - since_[i]) * period_s;
     const double drive =
-        std::abs(r.holding ? u_sum_[i] / static_cast<double>(ticks_[i]) : r.held_u(j));
+        std::abs(r.settling ? u_sum_[i] / static_cast<double>(ticks_[i]) : r.held_u(j));
     if (still_s > l.encoder_frozen_s && drive >= l.encoder_frozen_u_V) frozen = true;
   }
   return frozen;

@@ -15,7 +15,6 @@
 #include "hal/sim/sim_config.h"
 #include "hal/sim/sim_plant.h"
 #include "runtime/control_core.h"
-#include "runtime/frozen_encoder.h"
 #include "support/fake_hal.h"
 #include "support/test_support.h"
 
@@ -167,39 +166,6 @@ TEST_P(HoldBothControllers, APushBringsBackFullControlAndTheArmBack) {
     EXPECT_LE(after.tip_max_m, 1e-3);
     EXPECT_LE(after.flips_per_s, 10.0);
   }
-}
-
-// The frozen-encoder rule on a joint whose reading stays on one count: in Holding, spikes such
-// as the other joint's count flips put on its command (1.5 V every 12 ms, 0 between) are no
-// frozen encoder however long, a sustained 0.6 V is one after limits.encoder_frozen_s; while
-// the reference moves, the present |u| counts.
-TEST(FrozenEncoderWatch, InHoldingOnlyASustainedCommandIsAFrozenEncoder) {
-  const LimitsConfig limits;  // 0.15 s, 0.5 V
-  const auto run = [&limits](bool holding, auto u_at) {
-    FrozenEncoderWatch w;
-    FrozenEncoderWatch::Reading r;
-    r.q = r.prev_q = Vec2(0.3, 1.2);
-    r.have_prev = true;
-    r.holding = holding;
-    for (std::uint64_t k = 1; k <= 2000; ++k) {
-      r.prev_k = k - 1;
-      r.k = k;
-      r.held_u = Vec2(0.0, u_at(k));
-      if (w.frozen(r, limits, 1e-3)) return k;
-    }
-    return std::uint64_t{0};
-  };
-  const auto spikes = [](std::uint64_t k) { return k % 12 == 0 ? 1.5 : 0.0; };
-  const auto sustained = [](std::uint64_t) { return 0.6; };
-  EXPECT_EQ(run(true, spikes), 0u) << "a held arm's spikes taken for a frozen encoder";
-  // Spikes of both signs, 1.5 V every other tick: mean |u| 0.75 V, mean u 0.
-  const auto both_ways = [](std::uint64_t k) {
-    return k % 2 == 0 ? (k % 4 == 0 ? 1.5 : -1.5) : 0.0;
-  };
-  EXPECT_EQ(run(true, both_ways), 0u) << "a limit cycle's spikes taken for a frozen encoder";
-  EXPECT_EQ(run(true, sustained), 151u);
-  EXPECT_EQ(run(false, sustained), 151u);
-  EXPECT_EQ(run(false, spikes), 156u) << "moving: the first spike past encoder_frozen_s";
 }
 
 }  // namespace

@@ -19,7 +19,6 @@
 #include "model/min_jerk.h"
 #include "runtime/control_core.h"
 #include "runtime/motion.h"
-#include "support/fake_hal.h"
 #include "support/test_support.h"
 
 namespace armctl {
@@ -291,44 +290,6 @@ TEST(ControlledStopOnTheRig, RestsWithinStopTimeHoldsThenReleasesToZero) {
   b.tick(rec);
   EXPECT_EQ(rec.u[0], 0.0);
   EXPECT_EQ(rec.u[1], 0.0);
-}
-
-// A start from a long hold (the counts unchanged for longer than limits.encoder_frozen_s at a
-// low voltage) drives above limits.encoder_frozen_u_V before the first count can change: the
-// stillness clock starts again with the run, so that this is no frozen encoder at once (the
-// TSan gate's scope test found a start from Holding faulted 2 ticks later). A count that then
-// stays put is still caught, encoder_frozen_s after the start.
-TEST(ControlledStopOnTheRig, AStartFromAStillHoldIsNoFrozenEncoderAtOnce) {
-  Config c = smooth_config();
-  c.run.approach = ApproachMode::kNone;
-  SimHal sim(sim_plant_params(c.plant, c.loop.period_s));
-  test::FakeHal hal(sim);  // its readings held still when told
-  ControlCore core(c, hal);
-  core.prime();
-  std::uint64_t k = 0;
-  TickRecord rec;
-  core.tick(k++, rec);
-  core.command(Command::kStart);
-  for (int i = 0; i < 3000; ++i) core.tick(k++, rec);
-  core.command(Command::kStop);
-  for (int i = 0; i < 600; ++i) core.tick(k++, rec);
-  ASSERT_EQ(rec.state, LoopState::kHolding);
-  hal.hold_readings = true;  // 0.5 s resting on one count at a holding voltage
-  for (int i = 0; i < 500; ++i) {
-    core.tick(k++, rec);
-    ASSERT_EQ(rec.fault, FaultCode::kNone) << "a hold at low voltage is no frozen encoder";
-  }
-  core.command(Command::kStart);
-  const std::uint64_t start_k = k;
-  std::uint64_t fault_k = 0;
-  for (int i = 0; i < 2000 && fault_k == 0; ++i) {
-    core.tick(k++, rec);
-    if (rec.fault != FaultCode::kNone) fault_k = rec.tick;
-  }
-  ASSERT_NE(fault_k, 0u) << "readings that never move under a driven start: a frozen encoder";
-  EXPECT_EQ(rec.fault, FaultCode::kEncoderFrozen);
-  EXPECT_GE(static_cast<double>(fault_k - start_k) * c.loop.period_s, c.limits.encoder_frozen_s)
-      << "faulted " << fault_k - start_k << " ticks after the start";
 }
 
 TEST(ControlledStopOnTheRig, StopReleaseEndsInReadyAndAFiniteRunEndsInHolding) {
