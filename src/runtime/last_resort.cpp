@@ -6,9 +6,9 @@
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <exception>
 
+#include "base/monotonic_clock.h"
 #include "runtime/control_core.h"
 
 namespace armctl {
@@ -25,12 +25,6 @@ std::atomic<bool> g_has_socket{false};
 std::atomic<int> g_state{0};  // 0 idle, 1 the safe act is running, 2 done
 std::atomic<int> g_runs{0};
 std::atomic<bool> g_installed{false};
-
-std::int64_t now_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 
 void say(const char* s) noexcept {
   const std::size_t n = std::strlen(s);
@@ -59,8 +53,8 @@ void zero_everything(Hal* hal) noexcept {
 void safe_act(int sig) noexcept {
   int idle = 0;
   if (!g_state.compare_exchange_strong(idle, 1)) {
-    const std::int64_t give_up = now_ns() + 100'000'000;
-    while (g_state.load() != 2 && now_ns() < give_up) {
+    const std::int64_t give_up = monotonic_ns() + 100'000'000;
+    while (g_state.load() != 2 && monotonic_ns() < give_up) {
     }
     return;
   }
@@ -70,8 +64,8 @@ void safe_act(int sig) noexcept {
     zero_everything(hal);
     // A tick in flight on the loop thread may still write its command after the first zero;
     // the next tick sees the fault and writes 0 V itself. Two periods cover both.
-    const std::int64_t until = now_ns() + 2 * g_period_ns.load();
-    while (now_ns() < until) {
+    const std::int64_t until = monotonic_ns() + 2 * g_period_ns.load();
+    while (monotonic_ns() < until) {
     }
     zero_everything(hal);
     g_runs.fetch_add(1);

@@ -4,7 +4,8 @@
 #pragma once
 
 #include <cstdint>
-#include <ctime>
+
+#include "base/monotonic_clock.h"
 
 namespace armctl {
 
@@ -17,18 +18,9 @@ class LoopClock {
 
 class MonotonicClock final : public LoopClock {
  public:
-  [[nodiscard]] std::int64_t now_ns() noexcept override {
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-  }
+  [[nodiscard]] std::int64_t now_ns() noexcept override { return monotonic_ns(); }
   void sleep_until_ns(std::int64_t deadline_ns) noexcept override {
-    timespec ts{};
-    ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
-    ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
-    // EINTR: sleep again to the same absolute deadline.
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) != 0) {
-    }
+    sleep_until_monotonic_ns(deadline_ns);
   }
 };
 
