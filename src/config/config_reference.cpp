@@ -156,7 +156,8 @@ std::vector<FieldChange> config_changes(const Config& a, const Config& b) {
   return out;
 }
 
-std::string reload_refusal(const Config& running, const Config& next, ArmMotion motion) {
+std::optional<std::string> reload_refusal(const Config& running, const Config& next,
+                                          ArmMotion motion) {
   std::vector<FieldChange> changes = config_changes(running, next);
   // plant.* is the simulated arm: on the rig's backend nothing reads it, so no change of it
   // needs a restart (a change of backend is hal.backend's, restart-only itself).
@@ -167,7 +168,7 @@ std::string reload_refusal(const Config& running, const Config& next, ArmMotion 
     if (c.reload == Reload::kRestart)
       return c.key + " differs and needs a restart; nothing was applied";
   }
-  if (motion == ArmMotion::kStill) return "";
+  if (motion == ArmMotion::kStill) return std::nullopt;
   for (const FieldChange& c : changes) {
     if (c.reload == Reload::kReady) {
       return c.key + (motion == ArmMotion::kHeld
@@ -179,7 +180,7 @@ std::string reload_refusal(const Config& running, const Config& next, ArmMotion 
       return c.key + " cannot change while the arm moves; stop first (nothing was applied)";
     }
   }
-  return "";
+  return std::nullopt;
 }
 
 std::string config_reference_markdown() {

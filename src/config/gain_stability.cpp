@@ -154,8 +154,8 @@ GainRefusal first_unstable(const char* section, const Gains& next, const Gains& 
 }
 
 template <class Gains>
-std::string first_big_step(const char* section, const Gains& running, const Gains& next,
-                           double factor) {
+std::optional<std::string> first_big_step(const char* section, const Gains& running,
+                                          const Gains& next, double factor) {
   for (const GainField<Gains>& f : gain_fields<Gains>()) {
     for (int i = 0; i < 2; ++i) {
       const double from = (running.*f.member)(i), to = (next.*f.member)(i);
@@ -168,11 +168,11 @@ std::string first_big_step(const char* section, const Gains& running, const Gain
                       "changes, reload with --force, or stop and release first (nothing was "
                       "applied)",
                       section, f.key, i + 1, from, to, f.unit, step, factor);
-        return buf;
+        return std::string(buf);
       }
     }
   }
-  return "";
+  return std::nullopt;
 }
 
 }  // namespace gain_stability_detail
@@ -223,7 +223,7 @@ GainRefusal unstable_gains(const Config& c, const ControllerConfig& baseline) {
                                                baseline.inverse_dynamics, t, id_stable);
 }
 
-std::string gain_step_refusal(const Config& running, const Config& next) {
+std::optional<std::string> gain_step_refusal(const Config& running, const Config& next) {
   const double factor = running.limits.max_gain_step_factor;
   if (running.controller.type == ControllerKind::kSyntheticVelocity) {
     return gain_stability_detail::first_big_step(gain_section(ControllerKind::kSyntheticVelocity),

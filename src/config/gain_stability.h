@@ -25,6 +25,7 @@
 // velocity (56)): a 3-state map per joint, stable if its spectral radius is below 1.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "config/config.h"
@@ -57,7 +58,8 @@ struct GainRefusal {
 // While the arm moves: the first gain of the running controller whose new value differs from
 // the running one by more than running.limits.max_gain_step_factor (either way), as "<key>
 // joint 1: 0.8 -> 8 V s/rad is a step of 10x, over limits.max_gain_step_factor = 4 ..." with
-// what to do instead; "" if none does.
-[[nodiscard]] std::string gain_step_refusal(const Config& running, const Config& next);
+// what to do instead; nullopt if none does.
+[[nodiscard]] std::optional<std::string> gain_step_refusal(const Config& running,
+                                                           const Config& next);
 
 }  // namespace armctl

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <type_traits>
@@ -126,11 +127,11 @@ enum class ArmMotion : std::uint8_t {
   kHeld,    // Holding: driven, at rest on a constant reference
   kMoving,  // Approaching, Running, Stopping, Releasing
 };
-// Why `next` may not replace `running` by a reload now, or "" if it may: the first key that
-// differs and needs a restart ("loop.period_s differs and needs a restart; nothing was
+// Why `next` may not replace `running` by a reload now, or nullopt if it may: the first key
+// that differs and needs a restart ("loop.period_s differs and needs a restart; nothing was
 // applied"), else, while the arm moves, the first Ready-only key that differs.
-[[nodiscard]] std::string reload_refusal(const Config& running, const Config& next,
-                                         ArmMotion motion);
+[[nodiscard]] std::optional<std::string> reload_refusal(const Config& running, const Config& next,
+                                                        ArmMotion motion);
 
 // The README's configuration reference: a Markdown table, one row per key.
 [[nodiscard]] std::string config_reference_markdown();

@@ -43,13 +43,14 @@ ArmMotion arm_motion(LoopState s) noexcept {
 
 namespace {
 
-// Why next may not replace running now, or "": the keys' reload classes, then, while the arm
+// Why next may not replace running now, or nullopt: the keys' reload classes, then, while the arm
 // is driven (Approaching, Running, Stopping, Holding, Releasing) and not forced, the step of
 // each running gain (limits.max_gain_step_factor). Stability is the file's own check.
-std::string refusal_now(const Config& running, const Config& next, ArmMotion motion, bool force) {
-  std::string why = reload_refusal(running, next, motion);
-  if (why.empty() && motion != ArmMotion::kStill && !force) why = gain_step_refusal(running, next);
-  return why;
+std::optional<std::string> refusal_now(const Config& running, const Config& next, ArmMotion motion,
+                                       bool force) {
+  if (auto why = reload_refusal(running, next, motion)) return why;
+  if (motion == ArmMotion::kStill || force) return std::nullopt;
+  return gain_step_refusal(running, next);
 }
 
 // A new configuration read from `what` (what: "reload" or "trajectory"): the one to install,
@@ -64,10 +65,9 @@ ReloadCandidate judge_candidate(const char* what, const std::string& path, Confi
     for (const auto& e : res.errors) spdlog::warn("  {}", e);
     return {nullptr, errors_reply(res.errors)};
   }
-  if (std::string why = refusal_now(running, *res.config, arm_motion(core.state()), force);
-      !why.empty()) {
-    spdlog::warn("{} of {} rejected: {}; running configuration kept", what, path, why);
-    return {nullptr, error_response(path + ": " + why)};
+  if (const auto why = refusal_now(running, *res.config, arm_motion(core.state()), force)) {
+    spdlog::warn("{} of {} rejected: {}; running configuration kept", what, path, *why);
+    return {nullptr, error_response(path + ": " + *why)};
   }
   return {std::move(res.config), ""};
 }

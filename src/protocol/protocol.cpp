@@ -341,7 +341,7 @@ std::optional<Request> RequestBuilder::finish(std::string& error) {
   return std::move(req_);
 }
 
-std::string request_text_refusal(std::string_view line) {
+std::optional<std::string> request_text_refusal(std::string_view line) {
   if (line.size() > kMaxRequestBytes) return "request longer than 4096 bytes";
   const std::size_t first = line.find_first_not_of(" \t\r");
   if (first == std::string_view::npos || line[first] != '{') {
@@ -353,12 +353,14 @@ std::string request_text_refusal(std::string_view line) {
     }
   }
   if (!is_utf8(line)) return "request is not valid UTF-8";
-  return "";
+  return std::nullopt;
 }
 
 std::optional<Request> parse_request(std::string_view line, std::string& error) {
-  error = request_text_refusal(line);
-  if (!error.empty()) return std::nullopt;
+  if (auto refusal = request_text_refusal(line)) {
+    error = std::move(*refusal);
+    return std::nullopt;
+  }
   RequestBuilder builder;
   auto member = [&](const std::string& key, RequestValue value) {
     return builder.take(key, std::move(value), error);

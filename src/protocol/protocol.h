@@ -82,8 +82,8 @@ class RequestBuilder {
 };
 
 // The text checks every reader makes before reading JSON (length, a leading '{', control
-// characters, UTF-8): "" or the refusal.
-[[nodiscard]] std::string request_text_refusal(std::string_view line);
+// characters, UTF-8): nullopt or the refusal.
+[[nodiscard]] std::optional<std::string> request_text_refusal(std::string_view line);
 [[nodiscard]] std::string error_response(std::string_view message);
 
 // Cuts a client's byte stream into request lines, whatever chunks recv() returns. A line longer

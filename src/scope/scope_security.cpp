@@ -147,13 +147,14 @@ bool origin_allowed(std::optional<std::string_view> origin_header,
   return host_allowed(std::string_view(origin).substr(kScheme.size()), allowed);
 }
 
-std::string request_refusal(const RequestFacts& request, const std::vector<std::string>& allowed,
-                            std::string_view token) {
+std::optional<std::string> request_refusal(const RequestFacts& request,
+                                           const std::vector<std::string>& allowed,
+                                           std::string_view token) {
   if (!request.repeated.empty()) return "more than one " + request.repeated.front() + " header";
   if (!host_allowed(request.host, allowed)) {
     return "Host '" + request.host + "' is not this scope's address (" + allowed.front() + ")";
   }
-  if (request.method == "GET" || request.method == "HEAD") return "";
+  if (request.method == "GET" || request.method == "HEAD") return std::nullopt;
   if (!origin_allowed(request.origin, allowed)) {
     return "Origin '" + request.origin.value_or("") + "' is not this scope's page";
   }
@@ -161,7 +162,7 @@ std::string request_refusal(const RequestFacts& request, const std::vector<std::
     return request.token.empty() ? "control needs the token (open the URL armctl scope printed)"
                                  : "wrong token";
   }
-  return "";
+  return std::nullopt;
 }
 
 }  // namespace armctl::scope

@@ -57,11 +57,11 @@ struct RequestFacts {
   // once: which one counts would be the parser's choice, so none does.
   std::vector<std::string> repeated;
 };
-// Why the request is refused (answered 403), "" if it may go on: every request needs an
+// Why the request is refused (answered 403), nullopt if it may go on: every request needs an
 // allowed Host, and each guard header at most once; a request that is not GET or HEAD (a
 // control) an allowed Origin and the token.
-[[nodiscard]] std::string request_refusal(const RequestFacts& request,
-                                          const std::vector<std::string>& allowed,
-                                          std::string_view token);
+[[nodiscard]] std::optional<std::string> request_refusal(const RequestFacts& request,
+                                                         const std::vector<std::string>& allowed,
+                                                         std::string_view token);
 
 }  // namespace armctl::scope

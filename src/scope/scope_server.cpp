@@ -146,11 +146,11 @@ bool ScopeServer::refused(const httplib::Request& req, httplib::Response& res) c
   for (const char* name : {"Host", "Origin", "X-Armctl-Token", "Authorization"}) {
     if (req.get_header_value_count(name) > 1) facts.repeated.emplace_back(name);
   }
-  const std::string why = request_refusal(facts, allowed_hosts_, options_.token);
-  if (why.empty()) return false;
+  const auto why = request_refusal(facts, allowed_hosts_, options_.token);
+  if (!why) return false;
   std::fprintf(stderr, "armctl scope: refused %s %s from %s: %s\n", req.method.c_str(),
-               req.path.c_str(), req.remote_addr.c_str(), why.c_str());
-  reply_json(res, 403, error_body(why));
+               req.path.c_str(), req.remote_addr.c_str(), why->c_str());
+  reply_json(res, 403, error_body(*why));
   return true;
 }
 

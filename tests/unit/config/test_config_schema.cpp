@@ -146,21 +146,21 @@ TEST(ConfigSchema, AReloadIsRefusedByTheChangedKeysClass) {
   Config gains = default_config();
   gains.controller.inverse_dynamics.kv(0) = 30.0;
   gains.limits.u_max_V(1) = 5.0;
-  EXPECT_EQ(reload_refusal(default_config(), gains, ArmMotion::kMoving), "")
+  EXPECT_EQ(reload_refusal(default_config(), gains, ArmMotion::kMoving), std::nullopt)
       << "gains and limits are live";
 
   Config traj = default_config();
   traj.trajectory.radius_m = 0.04;
-  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kStill), "")
+  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kStill), std::nullopt)
       << "a trajectory changes in Ready";
-  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kHeld), "")
+  EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kHeld), std::nullopt)
       << "and in Holding (approached from the hold point at the next start)";
   EXPECT_EQ(reload_refusal(default_config(), traj, ArmMotion::kMoving),
             "trajectory.radius_m cannot change while the arm moves; stop first (nothing was "
             "applied)");
   Config model = default_config();
   model.model.l1_m = 0.16;
-  EXPECT_EQ(reload_refusal(default_config(), model, ArmMotion::kStill), "");
+  EXPECT_EQ(reload_refusal(default_config(), model, ArmMotion::kStill), std::nullopt);
   EXPECT_EQ(reload_refusal(default_config(), model, ArmMotion::kHeld),
             "model.l1_m cannot change while Holding; release first (nothing was applied)");
 
@@ -180,7 +180,7 @@ TEST(ConfigSchema, AReloadIsRefusedByTheChangedKeysClass) {
   rig_plant.plant.noise_seed = 7;
   rig_plant.plant.theta[0] *= 1.1;
   rig_plant.plant.faults.push_back(InjectedFault{});
-  EXPECT_EQ(reload_refusal(rig, rig_plant, ArmMotion::kMoving), "");
+  EXPECT_EQ(reload_refusal(rig, rig_plant, ArmMotion::kMoving), std::nullopt);
   Config back_to_sim = rig_plant;
   back_to_sim.hal.backend = HalBackend::kSim;
   EXPECT_EQ(reload_refusal(rig, back_to_sim, ArmMotion::kStill),

@@ -113,20 +113,27 @@ TEST(ScopeGuard, ReadsNeedTheHostControlsAlsoOriginAndToken) {
   const auto allowed = scope::allowed_hosts({"127.0.0.1", 8080});
   const std::string token = scope::new_token();
   using Facts = scope::RequestFacts;
-  EXPECT_EQ(scope::request_refusal(Facts{"GET", "127.0.0.1:8080", {}, ""}, allowed, token), "");
-  EXPECT_NE(scope::request_refusal(Facts{"GET", "evil:8080", {}, ""}, allowed, token), "");
-  EXPECT_EQ(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", {}, token}, allowed, token), "");
+  EXPECT_EQ(scope::request_refusal(Facts{"GET", "127.0.0.1:8080", {}, ""}, allowed, token),
+            std::nullopt);
+  EXPECT_NE(scope::request_refusal(Facts{"GET", "evil:8080", {}, ""}, allowed, token),
+            std::nullopt);
+  EXPECT_EQ(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", {}, token}, allowed, token),
+            std::nullopt);
   EXPECT_EQ(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", "http://127.0.0.1:8080", token},
                                    allowed, token),
-            "");
-  EXPECT_NE(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", {}, ""}, allowed, token), "");
-  EXPECT_NE(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", {}, "x"}, allowed, token), "");
+            std::nullopt);
+  EXPECT_NE(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", {}, ""}, allowed, token),
+            std::nullopt);
+  EXPECT_NE(scope::request_refusal(Facts{"POST", "127.0.0.1:8080", {}, "x"}, allowed, token),
+            std::nullopt);
   EXPECT_NE(
       scope::request_refusal(Facts{"POST", "127.0.0.1:8080", "http://evil", token}, allowed, token),
-      "")
+      std::nullopt)
       << "a cross-site POST is refused even with the token";
-  EXPECT_NE(scope::request_refusal(Facts{"POST", "evil:8080", {}, token}, allowed, token), "");
-  EXPECT_NE(scope::request_refusal(Facts{"PUT", "127.0.0.1:8080", {}, ""}, allowed, token), "");
+  EXPECT_NE(scope::request_refusal(Facts{"POST", "evil:8080", {}, token}, allowed, token),
+            std::nullopt);
+  EXPECT_NE(scope::request_refusal(Facts{"PUT", "127.0.0.1:8080", {}, ""}, allowed, token),
+            std::nullopt);
 }
 
 // A buffer of one column y1 = 0, 1, 2, ... every dt seconds.
@@ -286,7 +293,7 @@ TEST(ScopeGuard, AGuardHeaderGivenTwiceIsRefused) {
   EXPECT_EQ(scope::request_refusal(facts, allowed, token), "more than one Host header");
   facts.method = "POST";
   facts.repeated = {"X-Armctl-Token"};
-  EXPECT_NE(scope::request_refusal(facts, allowed, token), "");
+  EXPECT_NE(scope::request_refusal(facts, allowed, token), std::nullopt);
 }
 
 TEST(ScopeApply, ALostReloadReplyIsSettledByTheStatusNeverGuessed) {
