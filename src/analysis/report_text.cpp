@@ -311,8 +311,8 @@ std::string markdown(const std::vector<Run>& runs, const std::vector<std::string
 }
 
 void write_text(const fs::path& file, const std::string& text) {
-  if (const std::string e = write_file(file.string(), text); !e.empty()) {
-    throw Error(e);
+  if (const auto e = write_file(file.string(), text)) {
+    throw Error(*e);
   }
 }
 

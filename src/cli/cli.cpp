@@ -22,8 +22,8 @@ std::string read_named_file(const std::string& path, const char* flag) {
 
 void write_named_file(const std::string& path, const std::string& text, const char* flag) {
   // Whole or not at all, never through a symlink (config/output_file.h).
-  if (const std::string e = write_file(path, text); !e.empty()) {
-    throw UsageError(std::string(flag) + ": " + e);
+  if (const auto e = write_file(path, text)) {
+    throw UsageError(std::string(flag) + ": " + *e);
   }
 }
 

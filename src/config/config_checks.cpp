@@ -215,10 +215,9 @@ void check_sampled(Reader& r, const YAML::Node& root, const Config& c) {
     const Trajectory t(c.trajectory, c.model);
     const std::vector<int>& lines = c.trajectory.file.lines;
     if (c.trajectory.kind == TrajectoryKind::kFile) {
-      const std::string rough = check_file_smoothness(t, c.loop.period_s, kFileMaxAccelMps2, lines);
-      if (!rough.empty()) {
+      if (const auto rough = check_file_smoothness(t, c.loop.period_s, kFileMaxAccelMps2, lines)) {
         r.error(mark_of(root, "trajectory"), "trajectory.file",
-                c.trajectory.file.path + ": " + rough);
+                c.trajectory.file.path + ": " + *rough);
         return;
       }
     }

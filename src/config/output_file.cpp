@@ -154,11 +154,11 @@ bool OutputFile::commit() {
   return true;
 }
 
-std::string write_file(const std::string& path, const std::string& text, Existing existing,
-                       mode_t mode) {
+std::optional<std::string> write_file(const std::string& path, const std::string& text,
+                                      Existing existing, mode_t mode) {
   OutputFile f(path, existing, mode);
   if (f.ok()) (void)std::fwrite(text.data(), 1, text.size(), f.stream());
-  (void)f.commit();
+  if (f.commit()) return std::nullopt;
   return f.error();
 }
 

@@ -18,6 +18,7 @@
 #include <sys/types.h>
 
 #include <cstdio>
+#include <optional>
 #include <string>
 
 namespace armctl {
@@ -60,8 +61,10 @@ class OutputFile {
   std::string why_;
 };
 
-// text to path through an OutputFile: "" or its error.
-[[nodiscard]] std::string write_file(const std::string& path, const std::string& text,
-                                     Existing existing = Existing::kReplace, mode_t mode = 0644);
+// text to path through an OutputFile: nullopt, or its error.
+[[nodiscard]] std::optional<std::string> write_file(const std::string& path,
+                                                    const std::string& text,
+                                                    Existing existing = Existing::kReplace,
+                                                    mode_t mode = 0644);
 
 }  // namespace armctl

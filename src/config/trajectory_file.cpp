@@ -216,18 +216,19 @@ bool parse_trajectory_csv(std::string_view text, std::vector<TrajectorySample>& 
   return true;
 }
 
-std::string check_file_smoothness(const Trajectory& trajectory, double period_s,
-                                  double max_accel_mps2, const std::vector<int>& sample_lines) {
-  if (trajectory.kind() != TrajectoryKind::kFile || !(period_s > 0.0)) return "";
+std::optional<std::string> check_file_smoothness(const Trajectory& trajectory, double period_s,
+                                                 double max_accel_mps2,
+                                                 const std::vector<int>& sample_lines) {
+  if (trajectory.kind() != TrajectoryKind::kFile || !(period_s > 0.0)) return std::nullopt;
   const double ticks = std::floor(trajectory.duration_s() / period_s);
-  if (!std::isfinite(ticks)) return "";
+  if (!std::isfinite(ticks)) return std::nullopt;
   const auto last = static_cast<std::int64_t>(ticks);
   std::int64_t k = 0;
   const auto accel = [&](std::int64_t tick) {  // |yddot| [m/s^2] at t = k T
     return trajectory.at(static_cast<double>(tick) * period_s).yddot.norm();
   };
   while (k <= last && !(accel(k) > max_accel_mps2)) ++k;
-  if (k > last) return "";
+  if (k > last) return std::nullopt;
   double worst = 0.0;
   std::int64_t worst_tick = k;
   for (; k <= last; ++k) {

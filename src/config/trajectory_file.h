@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,14 +41,14 @@ inline constexpr double kTrajectoryFileStepTolerance = 0.01;  // relative to the
                                         std::string& error,
                                         std::vector<int>* sample_lines = nullptr);
 
-// The built file trajectory sampled at the loop's period [s] over its duration: "" if |yddot|
+// The built file trajectory sampled at the loop's period [s] over its duration: nullopt if |yddot|
 // stays within max_accel_mps2 [m/s^2], else the first stretch above it named by the row of the
 // sample nearest its worst tick, and that tick's |yddot|:
 //   "row 23: acceleration 41.2 m/s^2 exceeds 20 m/s^2 (the file's samples are too rough to track)"
 // The row is the file's line if sample_lines (from parse_trajectory_csv) is given, else the
-// sample's index (1-based). "" for any kind but file, or a period that is not positive.
-[[nodiscard]] std::string check_file_smoothness(const Trajectory& trajectory, double period_s,
-                                                double max_accel_mps2,
-                                                const std::vector<int>& sample_lines = {});
+// sample's index (1-based). nullopt for any kind but file, or a period that is not positive.
+[[nodiscard]] std::optional<std::string> check_file_smoothness(
+    const Trajectory& trajectory, double period_s, double max_accel_mps2,
+    const std::vector<int>& sample_lines = {});
 
 }  // namespace armctl

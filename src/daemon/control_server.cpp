@@ -269,11 +269,12 @@ void ControlServer::accept_clients(Clock::time_point now) {
 }
 
 bool ControlServer::try_hand_over(Client& c, const Request& r, const HandOver& hand_over) {
-  const std::string refusal = hand_over ? hand_over(c.fd.get(), c.peer, r, c.out)
-                                        : std::string("subscribe is not served on this socket");
-  if (!refusal.empty()) {
-    c.out += error_response(refusal) + "\n";
-    spdlog::warn("control socket: subscribe refused: {} (PID {})", printable(refusal), c.peer.pid);
+  const std::optional<std::string> refusal =
+      hand_over ? hand_over(c.fd.get(), c.peer, r, c.out)
+                : std::string("subscribe is not served on this socket");
+  if (refusal) {
+    c.out += error_response(*refusal) + "\n";
+    spdlog::warn("control socket: subscribe refused: {} (PID {})", printable(*refusal), c.peer.pid);
     return false;
   }
   spdlog::info("control socket: a telemetry stream for PID {}", c.peer.pid);

@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <deque>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,10 +53,10 @@ class ControlServer {
  public:
   using Handler = std::function<std::string(const Request&, const PeerCredentials&)>;
   // A subscribe request's connection (non-blocking), its unread replies so far in
-  // pending_output: "" once the connection is no longer this server's (pending_output taken),
-  // or the refusal, answered as an error reply (the connection stays a control connection).
-  using HandOver = std::function<std::string(int fd, const PeerCredentials& peer, const Request& r,
-                                             std::string& pending_output)>;
+  // pending_output: nullopt once the connection is no longer this server's (pending_output
+  // taken), or the refusal, answered as an error reply (the connection stays a control one).
+  using HandOver = std::function<std::optional<std::string>(
+      int fd, const PeerCredentials& peer, const Request& r, std::string& pending_output)>;
   using Clock = std::chrono::steady_clock;
 
   explicit ControlServer(const ControlServerLimits& limits = {}) : limits_(limits) {}

@@ -82,8 +82,8 @@ void Daemon::finish_black_box() {
   black_box_file_ = path;
   // The status now (a few ms after the fault: state, fault, counters) and the config in force.
   const auto write_beside = [&](const std::string& file, const std::string& text) {
-    if (const std::string e = write_file(file, text, Existing::kKeep); !e.empty()) {
-      spdlog::error("black box: {}", e);
+    if (const auto e = write_file(file, text, Existing::kKeep)) {
+      spdlog::error("black box: {}", *e);
     }
   };
   write_beside(path + ".status.json", status_json() + "\n");
@@ -344,8 +344,8 @@ int Daemon::finish(int exit_code) {
   // from here on still writes 0 V (harmless twice).
   const std::string summary = status_json();
   if (!opts_.summary_path.empty()) {
-    if (const std::string e = write_file(opts_.summary_path, summary + "\n"); !e.empty()) {
-      spdlog::error("--summary {}", e);
+    if (const auto e = write_file(opts_.summary_path, summary + "\n")) {
+      spdlog::error("--summary {}", *e);
       exit_code = 1;
     }
   }

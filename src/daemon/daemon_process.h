@@ -58,8 +58,8 @@ class Daemon {
   int finish(int exit_code);
   std::string handle(const Request& r, const PeerCredentials& peer);
   // A subscribe request's connection goes to the stream (control_server.h, HandOver).
-  std::string hand_over(int fd, const PeerCredentials& peer, const Request& r,
-                        std::string& pending_output);
+  std::optional<std::string> hand_over(int fd, const PeerCredentials& peer, const Request& r,
+                                       std::string& pending_output);
   std::string status_json();
   // A client's reload reads as the client (handle's ReadOnBehalfOf scope, peer_access.h);
   // force: a gain step over limits.max_gain_step_factor while moving (never past a bound).

@@ -132,10 +132,10 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
   return json_text(reply);
 }
 
-std::string Daemon::hand_over(int fd, const PeerCredentials& peer, const Request& r,
-                              std::string& pending_output) {
-  std::string refusal = stream_->add(fd, peer, r, pending_output);
-  if (refusal.empty()) pending_output.clear();
+std::optional<std::string> Daemon::hand_over(int fd, const PeerCredentials& peer, const Request& r,
+                                             std::string& pending_output) {
+  std::optional<std::string> refusal = stream_->add(fd, peer, r, pending_output);
+  if (!refusal) pending_output.clear();
   return refusal;
 }
 

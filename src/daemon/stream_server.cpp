@@ -39,7 +39,7 @@ double loop_time_s(const TickRecord& r, double period_s) {
 
 }  // namespace
 
-std::string plan_subscription(const Request& r, double period_s, Subscription& out) {
+std::optional<std::string> plan_subscription(const Request& r, double period_s, Subscription& out) {
   const double loop_hz = 1.0 / period_s;
   if (r.rate_hz > loop_hz * (1.0 + 1e-9)) {
     char rate[32];
@@ -51,7 +51,7 @@ std::string plan_subscription(const Request& r, double period_s, Subscription& o
     char msg[96];
     std::snprintf(msg, sizeof msg, "field 'rate_hz': at least %g Hz (a frame every %g s), got %g",
                   kMinStreamRateHz, 1.0 / kMinStreamRateHz, r.rate_hz);
-    return msg;
+    return std::string(msg);
   }
   out = {};
   if (r.columns.empty()) {
@@ -61,7 +61,7 @@ std::string plan_subscription(const Request& r, double period_s, Subscription& o
   }
   out.decimation = std::max<std::uint64_t>(1, std::llround(loop_hz / r.rate_hz));
   out.rate_hz = loop_hz / static_cast<double>(out.decimation);
-  return "";
+  return std::nullopt;
 }
 
 std::string subscribe_reply(const Subscription& s, double period_s) {
@@ -138,12 +138,10 @@ void StreamServer::stop(const std::string& reason) {
   publish_stats();
 }
 
-std::string StreamServer::add(int fd, const PeerCredentials& peer, const Request& r,
-                              std::string pending_output) {
+std::optional<std::string> StreamServer::add(int fd, const PeerCredentials& peer, const Request& r,
+                                             std::string pending_output) {
   Subscriber s;
-  if (std::string refusal = plan_subscription(r, period_s_, s.plan); !refusal.empty()) {
-    return refusal;
-  }
+  if (auto refusal = plan_subscription(r, period_s_, s.plan)) return refusal;
   const std::lock_guard<std::mutex> lock(mutex_);
   if (count_ - evict_.size() >= limits_.max_subscribers) {
     if (behind_ == 0) {
@@ -163,7 +161,7 @@ std::string StreamServer::add(int fd, const PeerCredentials& peer, const Request
   ++count_;
   ++stats_.subscriptions;
   wanted_.store(true, std::memory_order_release);
-  return "";
+  return std::nullopt;
 }
 
 StreamStats StreamServer::stats() const {

@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -66,8 +67,10 @@ struct Subscription {
   std::uint64_t decimation = 1;
   double rate_hz = 0.0;  // the rate it gets: the loop's rate / decimation
 };
-// The subscription a request asks for, or "" and the refusal. period_s: the loop's period.
-[[nodiscard]] std::string plan_subscription(const Request& r, double period_s, Subscription& out);
+// The subscription a request asks for in out, and nullopt; or the refusal. period_s: the
+// loop's period.
+[[nodiscard]] std::optional<std::string> plan_subscription(const Request& r, double period_s,
+                                                           Subscription& out);
 [[nodiscard]] std::string subscribe_reply(const Subscription& s, double period_s);
 // One frame of the subscribed columns: {"type":"frame","time_s":..,"tick":..,"dropped":..,...}.
 [[nodiscard]] std::string frame_line(const TickRecord& r, const std::vector<std::size_t>& columns,
@@ -88,13 +91,13 @@ class StreamServer {
   void stop(const std::string& reason);
 
   // From the supervisor, for a subscribe request on connection fd (non-blocking), whose
-  // unread replies so far are pending_output: "" and the connection is the stream's from now
-  // on, or the refusal (the caller keeps fd). When every slot is taken, the subscriber furthest
+  // unread replies so far are pending_output: nullopt and the connection is the stream's from
+  // now on, or the refusal (the caller keeps fd). When every slot is taken, the subscriber furthest
   // behind (frames dropped, output waiting) is closed to make room, as the control socket drops
   // the client quiet the longest: slow subscribers cannot keep a scope out. Only when every
   // subscriber keeps up is the new one refused.
-  [[nodiscard]] std::string add(int fd, const PeerCredentials& peer, const Request& r,
-                                std::string pending_output);
+  [[nodiscard]] std::optional<std::string> add(int fd, const PeerCredentials& peer,
+                                               const Request& r, std::string pending_output);
   // True while anyone is subscribed: the telemetry writer feeds the tap only then.
   [[nodiscard]] const std::atomic<bool>& wanted() const noexcept { return wanted_; }
   [[nodiscard]] StreamStats stats() const;

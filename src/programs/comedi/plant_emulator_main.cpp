@@ -66,8 +66,8 @@ int run(const EmulatorFlags& f) {
     return 1;
   }
   if (f.ready_file) {
-    if (const std::string e = armctl::write_file(*f.ready_file, ""); !e.empty()) {
-      std::fprintf(stderr, "armctl-plant-emulator: --ready-file %s\n", e.c_str());
+    if (const auto e = armctl::write_file(*f.ready_file, "")) {
+      std::fprintf(stderr, "armctl-plant-emulator: --ready-file %s\n", e->c_str());
     }
   }
   emulator.print_start(device);

@@ -35,12 +35,12 @@ class OutputFileTest : public ::testing::Test {
 
 TEST_F(OutputFileTest, WritesWholeReplacesOrKeepsAndLeavesNoTemporary) {
   const std::string path = dir_ + "/summary.json";
-  EXPECT_EQ(write_file(path, "{\"ok\":true}\n", Existing::kKeep), "");
+  EXPECT_EQ(write_file(path, "{\"ok\":true}\n", Existing::kKeep), std::nullopt);
   EXPECT_EQ(test::file_text(path), "{\"ok\":true}\n");
   EXPECT_EQ(write_file(path, "other\n", Existing::kKeep),
             path + ": cannot write: exists; not replaced");
   EXPECT_EQ(test::file_text(path), "{\"ok\":true}\n") << "an existing file is left alone";
-  EXPECT_EQ(write_file(path, "replaced\n"), "");
+  EXPECT_EQ(write_file(path, "replaced\n"), std::nullopt);
   EXPECT_EQ(test::file_text(path), "replaced\n");
   EXPECT_EQ(entries(), 1u) << "no temporary left beside it";
   EXPECT_EQ(write_file(dir_ + "/no/such/dir/x", "x"),
@@ -81,7 +81,7 @@ TEST_F(OutputFileTest, AHardLinkAtTheNameIsReplacedNotWrittenThrough) {
   std::ofstream(target) << "root:x:0:0\n";
   const std::string link = dir_ + "/summary.json";
   ASSERT_EQ(::link(target.c_str(), link.c_str()), 0);
-  EXPECT_EQ(write_file(link, "summary\n"), "");
+  EXPECT_EQ(write_file(link, "summary\n"), std::nullopt);
   EXPECT_EQ(test::file_text(link), "summary\n");
   EXPECT_EQ(test::file_text(target), "root:x:0:0\n");
 }
@@ -89,7 +89,7 @@ TEST_F(OutputFileTest, AHardLinkAtTheNameIsReplacedNotWrittenThrough) {
 TEST_F(OutputFileTest, AFailedWriteLeavesNoFileAndNamesIt) {
   // /dev/full: a device is written in place, and its ENOSPC shows at the flush.
   EXPECT_EQ(write_file("/dev/full", "x\n"), "/dev/full: cannot write: No space left on device");
-  EXPECT_EQ(write_file("/dev/null", "x\n"), "");
+  EXPECT_EQ(write_file("/dev/null", "x\n"), std::nullopt);
   // A write that fails after the temporary was made: nothing at the name, no temporary.
   const std::string path = dir_ + "/report.md";
   {
@@ -107,7 +107,7 @@ TEST_F(OutputFileTest, AFailedWriteLeavesNoFileAndNamesIt) {
   }
   EXPECT_EQ(entries(), 0u) << "neither the file nor its temporary is left";
   // A failed replacement keeps the file that was there.
-  EXPECT_EQ(write_file(path, "old\n"), "");
+  EXPECT_EQ(write_file(path, "old\n"), std::nullopt);
   {
     OutputFile f(path);
     ASSERT_TRUE(f.ok());

@@ -191,7 +191,7 @@ std::string csv_circle(int spike, double spike_m) {
   return s;
 }
 
-std::string csv_smoothness(const std::string& text, double max_accel) {
+std::optional<std::string> csv_smoothness(const std::string& text, double max_accel) {
   std::vector<TrajectorySample> samples;
   std::vector<int> lines;
   std::string error;
@@ -202,8 +202,9 @@ std::string csv_smoothness(const std::string& text, double max_accel) {
 }
 
 TEST(TrajectoryFileSmoothness, ASmoothFilePasses) {
-  EXPECT_EQ(csv_smoothness(csv_circle(-1, 0.0), 20.0), "");
-  EXPECT_EQ(csv_smoothness(csv_circle(-1, 0.0), 1.9), "");  // 1.8 m/s^2 and the spline's 0.5 %
+  EXPECT_EQ(csv_smoothness(csv_circle(-1, 0.0), 20.0), std::nullopt);
+  EXPECT_EQ(csv_smoothness(csv_circle(-1, 0.0), 1.9),
+            std::nullopt);  // 1.8 m/s^2 and the spline's 0.5 %
 }
 
 // A spike of delta = 0.5 mm at sample k (t = 0.8 s, line 83) gives the spline's second
@@ -212,7 +213,7 @@ TEST(TrajectoryFileSmoothness, ASmoothFilePasses) {
 // with the circle's 1.8 beside them. With a 20 m/s^2 limit only the spike's knot exceeds it.
 TEST(TrajectoryFileSmoothness, FindsAPlantedSpikesRow) {
   const std::string text = csv_circle(80, 0.5e-3);
-  const std::string found = csv_smoothness(text, 20.0);
+  const std::optional<std::string> found = csv_smoothness(text, 20.0);
   std::vector<TrajectorySample> samples;
   std::string error;
   ASSERT_TRUE(parse_trajectory_csv(text, samples, error));
@@ -226,22 +227,24 @@ TEST(TrajectoryFileSmoothness, FindsAPlantedSpikesRow) {
                        " m/s^2 exceeds 20 m/s^2 (the file's samples are too rough to track)");
   // A lower limit is first exceeded at the neighbour before the spike (row 82), a stretch of
   // its own: |yddot| falls through the limit between the knots, where it changes sign.
-  EXPECT_EQ(csv_smoothness(text, 10.0).rfind("row 82: acceleration 1", 0), 0u)
-      << csv_smoothness(text, 10.0);
+  EXPECT_EQ(csv_smoothness(text, 10.0).value_or("").rfind("row 82: acceleration 1", 0), 0u)
+      << csv_smoothness(text, 10.0).value_or("(accepted)");
   // Without the lines, the row is the sample's index (81).
-  EXPECT_EQ(check_file_smoothness(Trajectory(c, kTrajRig), 1e-3, 20.0).rfind("row 81: ", 0), 0u);
+  EXPECT_EQ(
+      check_file_smoothness(Trajectory(c, kTrajRig), 1e-3, 20.0).value_or("").rfind("row 81: ", 0),
+      0u);
 }
 
 TEST(TrajectoryFileSmoothness, AppliesOnlyToTheFileKind) {
   TrajectoryConfig c = traj_config(TrajectoryKind::kCircle);
-  EXPECT_EQ(check_file_smoothness(Trajectory(c, kTrajRig), 1e-3, 0.1), "");  // 1.8 > 0.1
+  EXPECT_EQ(check_file_smoothness(Trajectory(c, kTrajRig), 1e-3, 0.1), std::nullopt);  // 1.8 > 0.1
   c = traj_config(TrajectoryKind::kFile);
   std::vector<TrajectorySample> samples;
   std::string error;
   ASSERT_TRUE(parse_trajectory_csv(csv_circle(-1, 0.0), samples, error));
   c.file.samples = samples;
-  EXPECT_EQ(check_file_smoothness(Trajectory(c, kTrajRig), 0.0, 0.1), "");
-  EXPECT_NE(check_file_smoothness(Trajectory(c, kTrajRig), 1e-3, 0.1), "");
+  EXPECT_EQ(check_file_smoothness(Trajectory(c, kTrajRig), 0.0, 0.1), std::nullopt);
+  EXPECT_NE(check_file_smoothness(Trajectory(c, kTrajRig), 1e-3, 0.1), std::nullopt);
 }
 
 }  // namespace

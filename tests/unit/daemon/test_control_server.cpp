@@ -291,7 +291,7 @@ TEST_F(ControlServerTest, SubscribeHandsTheConnectionOverWithItsPendingReplies) 
     taken_fd = fd;
     taken_rate = r.rate_hz;
     taken_pending = std::move(pending);
-    return std::string();
+    return std::optional<std::string>();
   };
   const int c = connect_client();
   send_all(c, "{\"cmd\":\"status\"}\n{\"cmd\":\"subscribe\",\"rate_hz\":50}\n{\"cmd\":\"stop\"}\n");
@@ -310,7 +310,7 @@ TEST_F(ControlServerTest, SubscribeHandsTheConnectionOverWithItsPendingReplies) 
   close(taken_fd);
 
   hand_over_ = [](int, const PeerCredentials&, const Request&, std::string&) {
-    return std::string("too many subscribers (16)");
+    return std::optional<std::string>("too many subscribers (16)");
   };
   const int d = connect_client();
   send_all(d, "{\"cmd\":\"subscribe\"}\n{\"cmd\":\"status\"}\n");

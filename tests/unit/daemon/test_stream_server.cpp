@@ -47,13 +47,13 @@ TickRecord record(std::uint64_t tick, LoopState state = LoopState::kRunning) {
 
 TEST(StreamPlan, TheRateBecomesADecimationOfTheLoopsRate) {
   Subscription s;
-  ASSERT_EQ(plan_subscription(subscribe({"y1"}, 300.0), kPeriod, s), "");
+  ASSERT_EQ(plan_subscription(subscribe({"y1"}, 300.0), kPeriod, s), std::nullopt);
   EXPECT_EQ(s.decimation, 3u);  // 1000 / 300 rounded
   EXPECT_NEAR(s.rate_hz, 1000.0 / 3.0, 1e-9);
-  ASSERT_EQ(plan_subscription(subscribe({}, 1000.0), kPeriod, s), "");
+  ASSERT_EQ(plan_subscription(subscribe({}, 1000.0), kPeriod, s), std::nullopt);
   EXPECT_EQ(s.decimation, 1u);
   EXPECT_EQ(s.columns.size(), kTelemetryColumnCount) << "no columns named: all of them";
-  ASSERT_EQ(plan_subscription(subscribe({}, 0.5), kPeriod, s), "");
+  ASSERT_EQ(plan_subscription(subscribe({}, 0.5), kPeriod, s), std::nullopt);
   EXPECT_EQ(s.decimation, 2000u);
   EXPECT_EQ(plan_subscription(subscribe({}, 1001.0), kPeriod, s),
             "field 'rate_hz': at most 1000 Hz (the loop's rate, 1/loop.period_s)");
@@ -70,7 +70,7 @@ TEST(StreamPlan, ARateBelowOneFramePer100SecondsIsRefusedNotOverflowed) {
             "field 'rate_hz': at least 0.01 Hz (a frame every 100 s), got 1e-17");
   EXPECT_EQ(plan_subscription(subscribe({}, 0.0099), kPeriod, s),
             "field 'rate_hz': at least 0.01 Hz (a frame every 100 s), got 0.0099");
-  ASSERT_EQ(plan_subscription(subscribe({}, 0.01), kPeriod, s), "");
+  ASSERT_EQ(plan_subscription(subscribe({}, 0.01), kPeriod, s), std::nullopt);
   EXPECT_EQ(s.decimation, 100000u);
   EXPECT_NEAR(s.rate_hz, 0.01, 1e-12);
 }
@@ -148,7 +148,8 @@ TEST_F(StreamServerTest, FramesAtTheRateAndEventsAtTheirTick) {
   EXPECT_FALSE(server.wanted().load());
   const std::pair<int, int> client_pair = connection();
   const int client = client_pair.first, end = client_pair.second;
-  ASSERT_EQ(server.add(end, {42, 1000, 1000}, subscribe({"y1", "state"}, 250.0), "earlier\n"), "");
+  ASSERT_EQ(server.add(end, {42, 1000, 1000}, subscribe({"y1", "state"}, 250.0), "earlier\n"),
+            std::nullopt);
   EXPECT_TRUE(server.wanted().load()) << "the writer feeds the tap once someone watches";
   for (std::uint64_t t = 1; t <= 40; ++t) {
     TickRecord r = record(t, t < 19 ? LoopState::kRunning : LoopState::kStopping);
@@ -203,8 +204,8 @@ TEST_F(StreamServerTest, ASubscriberThatDoesNotReadLosesFramesAndHoldsUpNothing)
   const int slow = slow_pair.first, slow_end = slow_pair.second;
   const std::pair<int, int> fast_pair = connection();
   const int fast = fast_pair.first, fast_end = fast_pair.second;
-  ASSERT_EQ(server.add(slow_end, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
-  ASSERT_EQ(server.add(fast_end, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
+  ASSERT_EQ(server.add(slow_end, {1, 0, 0}, subscribe({}, 1000.0), ""), std::nullopt);
+  ASSERT_EQ(server.add(fast_end, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), std::nullopt);
   std::string partial;
   std::vector<json> lines;
   // 20000 ticks of every column (some 14 MB) that the slow one never reads. The feed is kept
@@ -265,7 +266,7 @@ TEST_F(StreamServerTest, ASubscriberThatTakesNothingForTheTimeoutIsClosed) {
   server.start();
   const std::pair<int, int> slow_pair = connection();
   const int slow = slow_pair.first, slow_end = slow_pair.second;
-  ASSERT_EQ(server.add(slow_end, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
+  ASSERT_EQ(server.add(slow_end, {1, 0, 0}, subscribe({}, 1000.0), ""), std::nullopt);
   std::uint64_t t = 0;
   ASSERT_TRUE(wait_until([&] {
     for (int k = 0; k < 100; ++k) (void)feed_.push(record(++t));
@@ -286,8 +287,8 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   const int b = b_pair.first, b_end = b_pair.second;
   const std::pair<int, int> c_pair = connection();
   const int c = c_pair.first, c_end = c_pair.second;
-  ASSERT_EQ(server.add(a_end, {1, 0, 0}, subscribe(), ""), "");
-  ASSERT_EQ(server.add(b_end, {2, 0, 0}, subscribe(), ""), "");
+  ASSERT_EQ(server.add(a_end, {1, 0, 0}, subscribe(), ""), std::nullopt);
+  ASSERT_EQ(server.add(b_end, {2, 0, 0}, subscribe(), ""), std::nullopt);
   EXPECT_EQ(server.add(c_end, {3, 0, 0}, subscribe(), ""),
             "too many subscribers (2); try again when one has gone");
   close(c_end);  // refused: still the caller's
@@ -303,7 +304,7 @@ TEST_F(StreamServerTest, AHangUpEndsTheSubscriptionAndTheLimitHolds) {
   }));
   const std::pair<int, int> d_pair = connection();
   const int d = d_pair.first, d_end = d_pair.second;
-  EXPECT_EQ(server.add(d_end, {}, subscribe(), ""), "") << "the hung-up one made room";
+  EXPECT_EQ(server.add(d_end, {}, subscribe(), ""), std::nullopt) << "the hung-up one made room";
   server.stop("bye");
   EXPECT_FALSE(server.wanted().load());
 }
@@ -322,8 +323,8 @@ TEST_F(StreamServerTest, WhenFullTheSubscriberFurthestBehindMakesRoom) {
   // A small socket buffer: the slow one is behind after a few frames, not a few hundred.
   const int small = 4096;
   ASSERT_EQ(setsockopt(slow_pair.second, SOL_SOCKET, SO_SNDBUF, &small, sizeof small), 0);
-  ASSERT_EQ(server.add(slow_pair.second, {1, 0, 0}, subscribe({}, 1000.0), ""), "");
-  ASSERT_EQ(server.add(fast_pair.second, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), "");
+  ASSERT_EQ(server.add(slow_pair.second, {1, 0, 0}, subscribe({}, 1000.0), ""), std::nullopt);
+  ASSERT_EQ(server.add(fast_pair.second, {2, 0, 0}, subscribe({"y1"}, 1000.0), ""), std::nullopt);
   std::string partial;
   std::vector<json> lines;
   std::uint64_t tick = 1;
@@ -332,7 +333,7 @@ TEST_F(StreamServerTest, WhenFullTheSubscriberFurthestBehindMakesRoom) {
   ASSERT_TRUE(wait_until([&] {
     for (int i = 0; i < 10; ++i) (void)feed_.push(record(tick++));
     read_lines(fast_pair.first, partial, lines);
-    return server.add(new_pair.second, {3, 0, 0}, subscribe({"y1"}, 100.0), "").empty();
+    return server.add(new_pair.second, {3, 0, 0}, subscribe({"y1"}, 100.0), "") == std::nullopt;
   })) << "a slow subscriber kept a new one out";
   ASSERT_TRUE(wait_until([&] {
     (void)feed_.push(record(tick++));
