@@ -71,8 +71,8 @@ RtStep housekeeping_step(const CpuPlan& cpus, int error) {
               (cpus.shared ? " (the loop's CPU is the only one: shared)" : "")};
 }
 
-std::string cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& found) {
-  if (cpus.loop_cpu < 0 || cpus.shared) return "";
+std::optional<std::string> cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& found) {
+  if (cpus.loop_cpu < 0 || cpus.shared) return std::nullopt;
   std::string what;
   if (!found.interrupts.empty()) {
     what = "interrupt" + std::string(found.interrupts.size() > 1 ? "s " : " ");
@@ -88,7 +88,7 @@ std::string cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& fou
   if (found.unbound_workqueues) {
     what += std::string(what.empty() ? "" : "; ") + "the kernel's unbound work queues";
   }
-  if (what.empty()) return "";
+  if (what.empty()) return std::nullopt;
   return "CPU " + std::to_string(cpus.loop_cpu) + " (the loop's) also runs " + what +
          ": their handlers delay the loop's wake-ups; docs/service.md (CPU isolation) moves them "
          "to CPUs " +
@@ -97,8 +97,8 @@ std::string cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& fou
 
 void log_cpu_intrusions(const CpuPlan& cpus, const CpuIntrusions& found) {
   if (cpus.loop_cpu < 0 || cpus.shared) return;
-  if (const std::string w = cpu_intrusions_warning(cpus, found); !w.empty()) {
-    spdlog::warn("real-time: {}", w);
+  if (const auto w = cpu_intrusions_warning(cpus, found)) {
+    spdlog::warn("real-time: {}", *w);
   } else if (found.readable) {
     spdlog::info("real-time: loop CPU {}: no interrupt, no unbound work queue{}", cpus.loop_cpu,
                  found.isolated ? ", isolated (isolcpus)" : "");

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,8 +51,9 @@ bool log_rt_steps(const std::vector<RtStep>& steps, bool enforce);
 // queues): one info line when nothing, else a warning naming them and where the fix is. Never
 // fatal, whatever loop.realtime says: the daemon cannot (and should not) rewire the machine.
 void log_cpu_intrusions(const CpuPlan& cpus, const CpuIntrusions& found);
-// The warning's text, "" when there is nothing to warn of (for the tests).
-[[nodiscard]] std::string cpu_intrusions_warning(const CpuPlan& cpus, const CpuIntrusions& found);
+// The warning's text, nullopt when there is nothing to warn of (for the tests).
+[[nodiscard]] std::optional<std::string> cpu_intrusions_warning(const CpuPlan& cpus,
+                                                                const CpuIntrusions& found);
 
 // systemd's watchdog (WatchdogSec=): a ping due at half its interval, and only while the loop
 // makes progress, so that a stalled loop gets the service restarted.

@@ -140,7 +140,7 @@ TEST_F(FakeKernel, NamesTheInterruptsDeliveredToTheLoopsCpu) {
   EXPECT_TRUE(f.unbound_workqueues);
   EXPECT_FALSE(f.isolated);
   const CpuPlan plan = plan_cpus(1, {0, 1});
-  const std::string w = cpu_intrusions_warning(plan, f);
+  const std::string w = cpu_intrusions_warning(plan, f).value_or("(no warning)");
   EXPECT_NE(w.find("CPU 1 (the loop's) also runs interrupts 9 acpi, 36 virtio1-req.0; the "
                    "kernel's unbound work queues"),
             std::string::npos)
@@ -157,11 +157,11 @@ TEST_F(FakeKernel, AnIsolatedCpuWithItsInterruptsMovedWarnsOfNothing) {
   EXPECT_TRUE(f.interrupts.empty());
   EXPECT_FALSE(f.unbound_workqueues);
   EXPECT_TRUE(f.isolated);
-  EXPECT_EQ(cpu_intrusions_warning(plan_cpus(1, {0, 1}), f), "");
+  EXPECT_EQ(cpu_intrusions_warning(plan_cpus(1, {0, 1}), f), std::nullopt);
   // Not pinned, or alone on one CPU: there is nowhere to move anything, so no advice.
   irq(40, "eth0", "1");
-  EXPECT_EQ(cpu_intrusions_warning(plan_cpus(-1, {0, 1}), find(1)), "");
-  EXPECT_EQ(cpu_intrusions_warning(plan_cpus(1, {1}), find(1)), "");
+  EXPECT_EQ(cpu_intrusions_warning(plan_cpus(-1, {0, 1}), find(1)), std::nullopt);
+  EXPECT_EQ(cpu_intrusions_warning(plan_cpus(1, {1}), find(1)), std::nullopt);
   // No /proc/irq at all (a container): nothing read, nothing claimed.
   EXPECT_FALSE(
       find_cpu_intrusions(1, (root_ / "nowhere").string(), (root_ / "sys").string()).readable);
