@@ -1,5 +1,6 @@
 #include "hal/sim/sim_config.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace armctl {
@@ -14,6 +15,12 @@ const char* to_string(InjectedFaultKind k) noexcept {
       return "dac_write_fail";
     case InjectedFaultKind::kCorruptParameter:
       return "corrupt_parameter";
+    case InjectedFaultKind::kExternalTorque:
+      return "external_torque";
+    case InjectedFaultKind::kPayload:
+      return "payload";
+    case InjectedFaultKind::kAmplifierLoss:
+      return "amplifier_loss";
   }
   return "unknown";
 }
@@ -36,10 +43,25 @@ void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p
       case InjectedFaultKind::kCorruptParameter:
         s.kind = SimFaultKind::kCorruptGain;  // applied by the core (FaultInjector)
         break;
+      case InjectedFaultKind::kExternalTorque:
+        s.kind = SimFaultKind::kExternalTorque;
+        break;
+      case InjectedFaultKind::kPayload:
+        s.kind = SimFaultKind::kPayload;
+        break;
+      case InjectedFaultKind::kAmplifierLoss:
+        s.kind = SimFaultKind::kAmplifierLoss;
+        break;
     }
     s.at_periods = static_cast<std::uint64_t>(std::llround(f.at_s / period_s));
     s.joint = f.joint;
     s.counts = f.counts;
+    s.torque_V = f.torque_V;
+    // At least one period: a push shorter than T still acts on one sample's interval.
+    s.duration_periods = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(f.duration_s / period_s)));
+    s.gain = f.gain;
+    s.theta = f.theta;
     p.faults[p.fault_count++] = s;
   }
 }

@@ -18,14 +18,21 @@ enum class InjectedFaultKind : std::uint8_t {
   kEncoderFreeze,     // from at_s on, the joint's count stops changing (a stuck counter)
   kDacWriteFail,      // one write of a command fails (HalStatus::kWriteFailed)
   kCorruptParameter,  // the running controller's Kp'[joint] becomes NaN (corrupted memory)
+  kExternalTorque,    // torque_V on joint for duration_s, after the D/A (a push, a collision)
+  kPayload,           // from at_s on the plant's theta is `theta` (a mass picked up)
+  kAmplifierLoss,     // from at_s on joint's amplifier delivers `gain` x the command
 };
 [[nodiscard]] const char* to_string(InjectedFaultKind k) noexcept;
 
 struct InjectedFault {
   InjectedFaultKind kind = InjectedFaultKind::kEncoderGlitch;
-  double at_s = 0.0;        // time after entering Running [s] (re-armed by every start)
-  int joint = 0;            // 0-based joint index (the file says joint: 1 | 2)
-  std::int64_t counts = 0;  // encoder_glitch: the jump [counts], signed
+  double at_s = 0.0;                // time after entering Running [s] (re-armed by every start)
+  int joint = 0;                    // 0-based joint index (the file says joint: 1 | 2)
+  std::int64_t counts = 0;          // encoder_glitch: the jump [counts], signed
+  double torque_V = 0.0;            // external_torque: signed, the model's volt units (43)
+  double duration_s = 0.0;          // external_torque: how long it acts [s]
+  double gain = 1.0;                // amplifier_loss: the fraction of the command delivered, [0, 1]
+  ThetaVector theta = kPaperTheta;  // payload: the plant's theta with the mass on
   bool operator==(const InjectedFault&) const = default;
 };
 inline constexpr std::size_t kMaxInjectedFaults = 8;

@@ -10,20 +10,37 @@ SimPlant::SimPlant(const SimPlantParams& p) noexcept
 void SimPlant::step(const Eigen::Vector2d& u_V) noexcept {
   u_ = u_V.cwiseMax(-p_.u_limit_V).cwiseMin(p_.u_limit_V);
   if (!u_.allFinite()) u_.setZero();  // a D/A cannot output NaN
+  // What reaches the joints: the amplifiers' share of the D/A output plus any push [V].
+  const Eigen::Vector2d drive =
+      drive_altered_ ? Eigen::Vector2d(drive_gain_.cwiseProduct(u_) + external_V_) : u_;
   const double h = p_.period_s / p_.substeps;
   // State s = (q, qdot); sdot = (qdot, M^-1 (u - C qdot - Fv qdot - f_cl)). Classical RK4.
   for (int i = 0; i < p_.substeps; ++i) {
     const Eigen::Vector2d k1q = qdot_;
-    const Eigen::Vector2d k1v = dyn_.acceleration(q_, qdot_, u_);
+    const Eigen::Vector2d k1v = dyn_.acceleration(q_, qdot_, drive);
     const Eigen::Vector2d k2q = qdot_ + 0.5 * h * k1v;
-    const Eigen::Vector2d k2v = dyn_.acceleration(q_ + 0.5 * h * k1q, k2q, u_);
+    const Eigen::Vector2d k2v = dyn_.acceleration(q_ + 0.5 * h * k1q, k2q, drive);
     const Eigen::Vector2d k3q = qdot_ + 0.5 * h * k2v;
-    const Eigen::Vector2d k3v = dyn_.acceleration(q_ + 0.5 * h * k2q, k3q, u_);
+    const Eigen::Vector2d k3v = dyn_.acceleration(q_ + 0.5 * h * k2q, k3q, drive);
     const Eigen::Vector2d k4q = qdot_ + h * k3v;
-    const Eigen::Vector2d k4v = dyn_.acceleration(q_ + h * k3q, k4q, u_);
+    const Eigen::Vector2d k4v = dyn_.acceleration(q_ + h * k3q, k4q, drive);
     q_ += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
     qdot_ += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
   }
+}
+
+void SimPlant::set_drive_gain(const Eigen::Vector2d& gain) noexcept {
+  drive_gain_ = gain;
+  refresh_drive_altered();
+}
+
+void SimPlant::set_external_torque(const Eigen::Vector2d& torque_V) noexcept {
+  external_V_ = torque_V;
+  refresh_drive_altered();
+}
+
+void SimPlant::refresh_drive_altered() noexcept {
+  drive_altered_ = drive_gain_ != Eigen::Vector2d::Ones() || external_V_ != Eigen::Vector2d::Zero();
 }
 
 void SimPlant::measure(HalReading& out) noexcept {
@@ -91,7 +108,36 @@ void SimHal::on_tick(std::uint64_t k) noexcept {
   // Catch up at most 1 s of skipped periods in one tick, so that a long stall (a debugger,
   // SIGSTOP) cannot turn into a tick of unbounded length; beyond that the plant's time lags.
   if (k > plant_k_ + kMaxCatchUpPeriods) plant_k_ = k - kMaxCatchUpPeriods;
-  for (; plant_k_ < k; ++plant_k_) plant_.step(held_u_);
+  const bool loads = scheduled_ && plant_.params().fault_count > 0;
+  for (; plant_k_ < k; ++plant_k_) {
+    if (loads) apply_loads();
+    plant_.step(held_u_);
+  }
+}
+
+void SimHal::apply_loads() noexcept {
+  const SimPlantParams& p = plant_.params();
+  Eigen::Vector2d push = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < p.fault_count; ++i) {
+    const SimFault& f = p.faults[i];
+    const std::uint64_t due = enable_k_ + f.at_periods;
+    if (plant_k_ < due) continue;
+    if (f.kind == SimFaultKind::kExternalTorque) {
+      // The world does not know the amplifier's state: a push lasts its duration regardless.
+      if (plant_k_ < due + f.duration_periods) push(f.joint) += f.torque_V;
+    } else if (!armed_ || fired_[i]) {
+      continue;
+    } else if (f.kind == SimFaultKind::kPayload) {
+      plant_.set_theta(f.theta);
+      fired_[i] = true;
+    } else if (f.kind == SimFaultKind::kAmplifierLoss) {
+      Eigen::Vector2d gain = plant_.drive_gain();
+      gain(f.joint) = f.gain;
+      plant_.set_drive_gain(gain);
+      fired_[i] = true;
+    }
+  }
+  plant_.set_external_torque(push);
 }
 
 HalStatus SimHal::write(const Eigen::Vector2d& u_V) noexcept {
@@ -135,10 +181,15 @@ HalStatus SimHal::set_enable(bool on) noexcept {
   if (on && !armed_) {
     armed_ = true;
     enable_k_ = plant_k_;
+    scheduled_ = true;
     fired_.fill(false);
+    // Every start begins with the arm as configured; its payload comes again at its at_s.
+    plant_.set_theta(plant_.params().theta);
+    plant_.set_drive_gain(Eigen::Vector2d::Ones());
   } else if (!on) {
     armed_ = false;
     frozen_.fill(false);
+    plant_.set_drive_gain(Eigen::Vector2d::Ones());  // a restarted amplifier delivers again
   }
   return HalStatus::kOk;
 }

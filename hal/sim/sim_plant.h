@@ -20,12 +20,20 @@ enum class SimFaultKind : std::uint8_t {
   kEncoderFreeze,  // every read from then on, until the amplifier is disabled: the count stays
   kDacWriteFail,   // one write() of a command fails; write_zero() still works
   kCorruptGain,    // once: the running controller's Kp'[joint] becomes NaN (FaultInjector)
+  // The loads on the arm itself, applied to the plant period by period (SimHal::on_tick):
+  kExternalTorque,  // torque_V added to joint's drive for duration_periods, after the D/A
+  kPayload,         // from then on the plant's theta is `theta` (a mass picked up)
+  kAmplifierLoss,   // from then on joint's amplifier delivers gain x the D/A output
 };
 struct SimFault {
   SimFaultKind kind = SimFaultKind::kEncoderGlitch;
-  std::uint64_t at_periods = 0;  // periods after the amplifier was enabled
-  int joint = 0;                 // 0 or 1
-  std::int64_t counts = 0;       // glitch size [counts], signed
+  std::uint64_t at_periods = 0;        // periods after the amplifier was enabled
+  int joint = 0;                       // 0 or 1
+  std::int64_t counts = 0;             // glitch size [counts], signed
+  double torque_V = 0.0;               // external torque in the model's volt units, signed
+  std::uint64_t duration_periods = 0;  // external torque: how long it acts
+  double gain = 1.0;                   // amplifier loss: the fraction delivered, [0, 1]
+  ThetaVector theta = kPaperTheta;     // payload: the plant's theta with the mass on
 };
 inline constexpr std::size_t kMaxSimFaults = 8;
 
@@ -66,13 +74,28 @@ class SimPlant {
     q_ = q;
     qdot_ = qdot;
   }
+  // Loads on the arm (injected faults). The drive the arm gets in (43) is
+  //   gain .* sat(u) + external  [V]
+  // so a push is not limited by the D/A. All copy fixed-size values: no allocation.
+  void set_theta(const ThetaVector& theta) noexcept { dyn_ = Dynamics(theta); }
+  void set_drive_gain(const Eigen::Vector2d& gain) noexcept;
+  void set_external_torque(const Eigen::Vector2d& torque_V) noexcept;
+  [[nodiscard]] const Eigen::Vector2d& drive_gain() const noexcept { return drive_gain_; }
+  [[nodiscard]] const Eigen::Vector2d& external_torque() const noexcept { return external_V_; }
 
  private:
+  void refresh_drive_altered() noexcept;
+
   SimPlantParams p_;
   Dynamics dyn_;
   Eigen::Vector2d q_, qdot_, u_ = Eigen::Vector2d::Zero();
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};
+  // Injected loads; drive_altered_ is false while they are 1 and 0, so that step() then
+  // integrates exactly sat(u).
+  Eigen::Vector2d drive_gain_ = Eigen::Vector2d::Ones();
+  Eigen::Vector2d external_V_ = Eigen::Vector2d::Zero();
+  bool drive_altered_ = false;
 };
 
 // The simulator as a HAL backend, on the loop's clock: write() latches u (the D/A holds it),
@@ -80,9 +103,10 @@ class SimPlant {
 // skipped some or woke late, as the real arm would move on), read() samples the encoders. The
 // daemon drives it exactly as it drives the Comedi card.
 //
-// Injected faults (SimPlantParams::faults) act inside read() and write(), on state sized here at
-// construction: nothing is allocated on the loop thread. A corrupted gain is the core's to
-// apply: the core given this backend as its FaultInjector asks take_gain_corruption().
+// Injected faults (SimPlantParams::faults) act inside read() and write(), the loads on the arm
+// (external torque, payload, amplifier loss) in on_tick() before each period's step, on state
+// sized here at construction: nothing is allocated on the loop thread. A corrupted gain is the
+// core's to apply: the core given this backend as its FaultInjector asks take_gain_corruption().
 class SimHal final : public Hal, public FaultInjector {
  public:
   explicit SimHal(const SimPlantParams& p) : plant_(p) {}
@@ -91,7 +115,9 @@ class SimHal final : public Hal, public FaultInjector {
   [[nodiscard]] HalStatus read(HalReading& out) noexcept override;
   [[nodiscard]] HalStatus write(const Eigen::Vector2d& u_V) noexcept override;
   [[nodiscard]] HalStatus write_zero() noexcept override;
-  // The rising edge arms the injected faults (Running begins); the falling edge ends a freeze.
+  // The rising edge arms the injected faults (Running begins) and puts the arm back as configured
+  // (no payload, full amplifiers); the falling edge ends a freeze and an amplifier loss. A
+  // payload stays on the arm and a push runs its duration whatever the amplifier does.
   [[nodiscard]] HalStatus set_enable(bool on) noexcept override;
   [[nodiscard]] const char* last_error() const noexcept override { return last_error_; }
   [[nodiscard]] Eigen::Vector2d reference_posture() const noexcept override {
@@ -101,6 +127,9 @@ class SimHal final : public Hal, public FaultInjector {
   [[nodiscard]] bool take_gain_corruption(int& joint) noexcept override;
 
  private:
+  // The loads of the faults due at plant_k_, for the period from plant_k_ to plant_k_ + 1.
+  void apply_loads() noexcept;
+
   SimPlant plant_;
   Eigen::Vector2d held_u_ = Eigen::Vector2d::Zero();
   std::uint64_t plant_k_ = 0;
@@ -108,6 +137,7 @@ class SimHal final : public Hal, public FaultInjector {
   // Fault injection: armed at the enable's rising edge, at period enable_k_.
   bool armed_ = false;
   std::uint64_t enable_k_ = 0;
+  bool scheduled_ = false;  // enable_k_ set once: the pushes' windows count from it
   std::array<bool, kMaxSimFaults> fired_{};
   std::array<bool, 2> frozen_{};
   std::array<std::int64_t, 2> frozen_counts_{};

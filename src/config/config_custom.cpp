@@ -1,9 +1,11 @@
 #include "config/config_custom.h"
 
+#include <cmath>
 #include <set>
 #include <utility>
 
 #include "config/schema.h"
+#include "model/physical_theta.h"
 
 namespace armctl::config_yaml {
 
@@ -121,6 +123,9 @@ void read_comedi(Reader& r, const YAML::Node& c, const std::string& p, ComediCon
 
 namespace {
 
+// An external torque's bound [V]: twice the D/A range, a firm push or a collision.
+constexpr double kMaxExternalTorqueV = 20.0;
+
 // The list as a whole: a sequence, on the sim backend, not too long. false: refused.
 bool check_fault_list(Reader& r, const YAML::Node& n, const std::string& p, const HalConfig& hal) {
   if (!n.IsSequence()) {
@@ -155,19 +160,33 @@ void kind_and_keys(const std::string& kind, InjectedFault& fault, std::set<std::
     keys.insert("joint");
   } else if (kind == "dac_write_fail") {
     fault.kind = InjectedFaultKind::kDacWriteFail;
+  } else if (kind == "external_torque") {
+    fault.kind = InjectedFaultKind::kExternalTorque;
+    keys.insert({"joint", "torque_V", "duration_s"});
+  } else if (kind == "payload") {
+    fault.kind = InjectedFaultKind::kPayload;
+    keys.insert({"joint", "theta"});
+  } else if (kind == "amplifier_loss") {
+    fault.kind = InjectedFaultKind::kAmplifierLoss;
+    keys.insert({"joint", "gain"});
   } else {
     fault.kind = InjectedFaultKind::kCorruptParameter;
     keys.insert("joint");
   }
 }
 
-// Each kind's required keys: corrupt_parameter's joint defaults to 1; the encoder faults must
-// say which joint.
+// Each kind's required keys: corrupt_parameter's joint defaults to 1; the encoder faults, a push
+// and an amplifier loss must say which joint. A payload's joint is optional: its theta says
+// everything.
 void check_required_keys(Reader& r, const YAML::Node& f, const std::string& ip,
                          const std::string& kind, InjectedFaultKind k) {
   std::vector<const char*> required{"at_s"};
   if (k == InjectedFaultKind::kEncoderGlitch) required = {"at_s", "joint", "counts"};
   if (k == InjectedFaultKind::kEncoderFreeze) required = {"at_s", "joint"};
+  if (k == InjectedFaultKind::kExternalTorque)
+    required = {"at_s", "joint", "torque_V", "duration_s"};
+  if (k == InjectedFaultKind::kPayload) required = {"at_s", "theta"};
+  if (k == InjectedFaultKind::kAmplifierLoss) required = {"at_s", "joint", "gain"};
   for (const char* key : required) {
     if (!f[key].IsDefined()) {
       r.error(f.Mark(), ip + "." + key, std::string("missing (required for ") + kind + ")");
@@ -200,6 +219,31 @@ void read_fault_values(Reader& r, const YAML::Node& f, const std::string& ip, in
   }
 }
 
+// The values of the loads on the arm: a push's torque [V] and duration [s], a payload's theta
+// (an arm, as plant.theta must be), an amplifier's remaining gain.
+void read_load_values(Reader& r, const YAML::Node& f, const std::string& ip, InjectedFault& fault) {
+  if (fault.kind == InjectedFaultKind::kExternalTorque) {
+    r.number(
+        f, ip, "torque_V", fault.torque_V,
+        [](double v) { return v != 0.0 && std::abs(v) <= kMaxExternalTorqueV; },
+        "a non-zero torque in [-20, 20] V (the model's volt units, added after the D/A)");
+    r.number(
+        f, ip, "duration_s", fault.duration_s, [](double v) { return v > 0.0 && v <= 1e6; },
+        "a duration in (0, 1e6] s");
+  } else if (fault.kind == InjectedFaultKind::kAmplifierLoss) {
+    r.number(
+        f, ip, "gain", fault.gain, [](double v) { return v >= 0.0 && v <= 1.0; },
+        "a fraction of the command in [0, 1] (0: the phase is lost)");
+  } else if (fault.kind == InjectedFaultKind::kPayload) {
+    r.numbers<12>(
+        f, ip, "theta", fault.theta, [](double v) { return std::isfinite(v); },
+        "numbers (Table 1's theta_1..12 with the mass on)");
+    for (const std::string& problem : physical_theta_problems(fault.theta)) {
+      r.error(f["theta"].Mark(), ip + ".theta", problem);
+    }
+  }
+}
+
 // One {kind, at_s, ...} mapping into out; nothing added if it is not a mapping or has no kind.
 void read_fault(Reader& r, const YAML::Node& f, const std::string& ip, int counts_per_rev,
                 std::vector<InjectedFault>& out) {
@@ -211,12 +255,14 @@ void read_fault(Reader& r, const YAML::Node& f, const std::string& ip, int count
   if (!kn.IsDefined()) {
     r.error(f.Mark(), ip + ".kind",
             "missing (one of encoder_glitch | encoder_freeze | dac_write_fail | "
-            "corrupt_parameter)");
+            "corrupt_parameter | external_torque | payload | amplifier_loss)");
     return;
   }
   std::string kind;
   r.choice(f, ip, "kind",
-           {"encoder_glitch", "encoder_freeze", "dac_write_fail", "corrupt_parameter"}, kind);
+           {"encoder_glitch", "encoder_freeze", "dac_write_fail", "corrupt_parameter",
+            "external_torque", "payload", "amplifier_loss"},
+           kind);
   if (kind.empty()) return;
   InjectedFault fault;
   std::set<std::string> keys{"kind", "at_s"};
@@ -224,6 +270,7 @@ void read_fault(Reader& r, const YAML::Node& f, const std::string& ip, int count
   r.section(f, ip, keys);
   check_required_keys(r, f, ip, kind, fault.kind);
   read_fault_values(r, f, ip, counts_per_rev, fault);
+  read_load_values(r, f, ip, fault);
   out.push_back(fault);
 }
 

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # End-to-end fault injection: the built armctld on the sim backend, once per
-# fault (plant.faults: encoder glitch, frozen encoder, D/A write failure, corrupted parameter;
-# and SIGSTOP for 0.5 s). For each: `armctl status --json` says Fault with the right reason, the
+# fault (plant.faults: encoder glitch, frozen encoder, D/A write failure, corrupted parameter, a
+# push into the joint limit; and SIGSTOP for 0.5 s). For each: `armctl status --json` says Fault with the right reason, the
 # telemetry row of the fault tick has u = 0 V, every tick is in the CSV (no gap but the stall's
 # skipped periods), no telemetry dropped, and SIGTERM ends the daemon with exit 0.
 #   bash fault_injection.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 900
 # (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
-# ctest-run-serial: five daemon runs timed by the wall clock (a precaution: the stall case does not rely on a quiet CPU)
+# ctest-run-serial: six daemon runs timed by the wall clock (a precaution: the stall case does not rely on a quiet CPU)
 set -euo pipefail
 BIN=$1
 SRC=$2
@@ -118,6 +118,8 @@ run dac "[{kind: dac_write_fail, at_s: 1.0}]" "HAL write failed"
 grep -q "injected fault: D/A write failed" "$WORK/err" || fail "dac: the HAL's error text was not logged"
 run corrupt "[{kind: corrupt_parameter, at_s: 1.0, joint: 1}]" "non-finite command"
 run stall "[]" "loop stalled beyond loop.stall_limit_ms" stall
+# A load on the arm: a push twice the D/A's range swings joint 2 into its limit.
+run push "[{kind: external_torque, at_s: 1.0, joint: 2, torque_V: 20, duration_s: 0.5}]" "joint limit"
 
 # plant.faults is restart-only: a reload that changes it is refused, naming the key.
 overlay "$WORK/base.yaml" "$WORK/reload.yaml" "plant.faults=[]"
@@ -126,4 +128,4 @@ overlay "$WORK/reload.yaml" "$WORK/reload.yaml" "plant.faults=[{kind: dac_write_
 if out=$("$BIN/armctl" reload --socket "$SOCK" 2>&1); then fail "reload changing plant.faults was applied"; fi
 echo "$out" | grep -q "plant.faults differs and needs a restart" || fail "reload refusal: $out"
 stop_daemon 0 reload
-echo "fault_injection: all five faults end in Fault at 0 V in their tick, telemetry complete"
+echo "fault_injection: all six faults end in Fault at 0 V in their tick, telemetry complete"

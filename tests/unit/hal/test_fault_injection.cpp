@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include "hal/sim/sim_plant.h"
@@ -19,6 +20,12 @@ namespace armctl {
 namespace {
 
 using test::fi_config;
+
+// Joint-1 limits [deg] around the shipped circle, whose q1 stays within 50.4..103.3 deg after the
+// first second on the sim backend with either controller (armctl simulate --telemetry), and its
+// start at q(0) = 45 deg.
+constexpr double kTightQ1MinDeg = 40.0;
+constexpr double kTightQ1MaxDeg = 108.0;
 
 struct FiRun {
   std::vector<TickRecord> recs;  // every tick, as the telemetry ring gets them
@@ -148,6 +155,37 @@ TEST_P(FiBothControllers, CorruptedParameterGivesNonFiniteCommand) {
   fi_expect_safe_fault(run, FaultCode::kNonFinite);
   EXPECT_EQ(run.fault_tick, 2500u);
   EXPECT_STREQ(to_string(FaultCode::kNonFinite), "non-finite command");
+}
+
+// A push the controller cannot hold (12 V on joint 2 against its 10 V D/A) folds the arm until
+// the tip comes too near the base: the safety layer ends it at 0 V in the tick that sees it,
+// although the push goes on.
+TEST_P(FiBothControllers, ABigPushTripsALimitAt0V) {
+  const auto cfg = fi_config(
+      "[{kind: external_torque, at_s: 2.0, joint: 2, torque_V: 12, duration_s: 0.5}]", GetParam());
+  const FiRun run = fi_run(*cfg, 3000);
+  fi_expect_safe_fault(run, FaultCode::kWorkspace);
+  EXPECT_GT(run.fault_tick, 2000u);
+  EXPECT_LT(run.fault_tick, 2500u) << "within the push";
+}
+
+// Joint 1's amplifier lost (gain 0) under tight joint-1 limits the circle keeps clear of: the arm
+// drifts off, and the limit ends it at 0 V in its tick.
+TEST_P(FiBothControllers, ALostPhaseUnderATightLimitEndsAt0V) {
+  for (const std::string faults :
+       {"[]", "[{kind: amplifier_loss, at_s: 2.0, joint: 1, gain: 0}]"}) {
+    Config cfg = *fi_config(faults, GetParam());
+    cfg.limits.q_min_deg(0) = kTightQ1MinDeg;
+    cfg.limits.q_max_deg(0) = kTightQ1MaxDeg;
+    const FiRun run = fi_run(cfg, 4000);
+    if (faults == "[]") {
+      EXPECT_FALSE(run.faulted) << "the limits alone fault: " << to_string(run.latched);
+      continue;
+    }
+    fi_expect_safe_fault(run, FaultCode::kJointLimit);
+    EXPECT_GT(run.fault_tick, 2000u);
+    EXPECT_LT(run.fault_tick, 2500u);
+  }
 }
 
 TEST(FaultInjection, NoFaultsConfiguredRunsTenSecondsClean) {
