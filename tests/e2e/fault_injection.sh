@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # End-to-end fault injection: the built armctld on the sim backend, once per
 # fault (plant.faults: encoder glitch, frozen encoder, D/A write failure, corrupted parameter, a
-# push into the joint limit; and SIGSTOP for 0.5 s). For each: `armctl status --json` says Fault with the right reason, the
-# telemetry row of the fault tick has u = 0 V, every tick is in the CSV (no gap but the stall's
-# skipped periods), no telemetry dropped, and SIGTERM ends the daemon with exit 0.
+# push into the workspace limit; and SIGSTOP for 0.5 s). For each: `armctl status --json` says
+# Fault with the right reason, the telemetry row of the fault tick has u = 0 V, every tick is in
+# the CSV (no gap but the stall's skipped periods), no telemetry dropped, and SIGTERM ends the
+# daemon with exit 0.
 #   bash fault_injection.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 900
 # (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
@@ -118,8 +119,9 @@ run dac "[{kind: dac_write_fail, at_s: 1.0}]" "HAL write failed"
 grep -q "injected fault: D/A write failed" "$WORK/err" || fail "dac: the HAL's error text was not logged"
 run corrupt "[{kind: corrupt_parameter, at_s: 1.0, joint: 1}]" "non-finite command"
 run stall "[]" "loop stalled beyond loop.stall_limit_ms" stall
-# A load on the arm: a push twice the D/A's range swings joint 2 into its limit.
-run push "[{kind: external_torque, at_s: 1.0, joint: 2, torque_V: 20, duration_s: 0.5}]" "joint limit"
+# A load on the arm: a 12 V push on joint 2, beyond its 10 V D/A, folds the arm until the tip
+# comes too near the base.
+run push "[{kind: external_torque, at_s: 1.0, joint: 2, torque_V: 12, duration_s: 0.5}]" "workspace limit"
 
 # plant.faults is restart-only: a reload that changes it is refused, naming the key.
 overlay "$WORK/base.yaml" "$WORK/reload.yaml" "plant.faults=[]"

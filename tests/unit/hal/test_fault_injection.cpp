@@ -1,15 +1,20 @@
 // Fault injection through the sim backend's plant.faults, offline: ControlCore on SimHal for
-// encoder glitch, frozen encoder, D/A write failure and a corrupted parameter. Each must end in
+// encoder glitch, frozen encoder, D/A write failure and a corrupted parameter, and the loads on
+// the arm (a push, a payload, an amplifier loss) where they carry it into a limit. Each must end in
 // Fault with 0 V written in the very tick that detects it, the right code, the state latched,
 // and the tick's record (what the telemetry writes) showing Fault and u = 0; none may allocate.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "hal/sim/sim_plant.h"
+#include "model/dynamics.h"
+#include "model/kinematics.h"
 #include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
 #include "support/alloc_counter.h"
@@ -250,6 +255,107 @@ TEST(FaultInjection, ExactPositionsFreezeIsDetectedToo) {
       fi_config("[{kind: encoder_freeze, at_s: 1.0, joint: 2}]", "synthetic-velocity", 0);
   const FiRun run = fi_run(*cfg, 3000);
   fi_expect_safe_fault(run, FaultCode::kEncoderFrozen);
+}
+
+// The loads on the arm, on the loop: what a push does to the tip, and the tracking error after a
+// payload or an amplifier loss, against the same run without them.
+
+// The tip's displacement [m] after a push tau [V] of duration_s on the arm at q, by the model
+// (43) linearised about q: M-bar dq'' = tau - Kv dq' - Kq dq. Kv = Kq = 0 is no reaction (the
+// most the push can do); the synthetic-velocity law (57) with no filter lag and no quantisation
+// reacts at most with Kv = Kp' + M-bar Ko (the feedback on xi-dot and omega_d's inertial term)
+// and Kq = Kp' Ko + Ki' (the position loop (17) through Kp' and the integral).
+double pushed_tip_m(const Kinematics& kin, const Dynamics& dyn, const Eigen::Vector2d& q,
+                    const Eigen::Vector2d& tau, double duration_s, const Mat2& kv, const Mat2& kq) {
+  const Mat2 m_inv = dyn.inertia(q).inverse();
+  Eigen::Vector2d dq = Eigen::Vector2d::Zero(), dv = Eigen::Vector2d::Zero();
+  constexpr int kSteps = 10000;
+  const double h = duration_s / kSteps;
+  for (int i = 0; i < kSteps; ++i) {  // semi-implicit Euler, h = 1 us
+    dv += h * m_inv * (tau - kv * dv - kq * dq);
+    dq += h * dv;
+  }
+  return (kin.forward(q + dq) - kin.forward(q)).norm();
+}
+
+double tip_distance(const Kinematics& kin, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (kin.forward(a) - kin.forward(b)).norm();
+}
+
+TEST(InjectedLoadsOnTheLoop, APushMovesTheTipByWhatTheModelBoundsAndTheArmComesBack) {
+  const auto cfg =
+      fi_config("[{kind: external_torque, at_s: 2.0, joint: 2, torque_V: 8, duration_s: 0.01}]");
+  const auto none = fi_config("[]");
+  const FiRun a = fi_run(*cfg, 3500);
+  const FiRun b = fi_run(*none, 3500);
+  EXPECT_EQ(a.allocations, 0u);
+  for (std::uint64_t k = 0; k <= 2000; ++k)
+    ASSERT_EQ(a.readings[k].exact_q, b.readings[k].exact_q) << k;
+  EXPECT_NE(a.readings[2001].exact_q, b.readings[2001].exact_q);
+  const Kinematics kin(cfg->model);
+  const Dynamics dyn(cfg->plant.theta);
+  const auto& g = cfg->controller.synthetic_velocity;
+  const Mat2 m = dyn.inertia(a.readings[2000].exact_q);
+  const Mat2 kv = Mat2(g.kp.asDiagonal()) + m * g.ko.asDiagonal();
+  const Mat2 kq = Mat2((g.kp.cwiseProduct(g.ko) + g.ki).asDiagonal());
+  const Eigen::Vector2d tau(0.0, 8.0);
+  const double upper =
+      pushed_tip_m(kin, dyn, a.readings[2000].exact_q, tau, 0.01, Mat2::Zero(), Mat2::Zero());
+  const double lower = pushed_tip_m(kin, dyn, a.readings[2000].exact_q, tau, 0.01, kv, kq);
+  const double measured = tip_distance(kin, a.readings[2010].exact_q, b.readings[2010].exact_q);
+  double peak = 0.0;
+  for (std::uint64_t k = 2000; k <= 3500; ++k) {
+    ASSERT_EQ(a.recs[k].state, LoopState::kRunning) << k << ": " << to_string(a.recs[k].fault);
+    peak = std::max(peak, tip_distance(kin, a.readings[k].exact_q, b.readings[k].exact_q));
+  }
+  const double after = tip_distance(kin, a.readings[3000].exact_q, b.readings[3000].exact_q);
+  std::printf(
+      "[ loads    ] 8 V x 10 ms on joint 2: tip off by %.2f mm at its end (model: %.2f..%.2f "
+      "mm), peak %.2f mm, %.3f mm 1 s later\n",
+      measured * 1e3, lower * 1e3, upper * 1e3, peak * 1e3, after * 1e3);
+  EXPECT_GE(measured, 0.95 * lower);  // 5 %: the linearisation about q(2000)
+  EXPECT_LE(measured, 1.05 * upper);
+  EXPECT_LT(after, 0.05 * peak) << "the arm comes back onto the path";
+}
+
+// RMS of the tracking error [m] over ticks from..to.
+double rms_etrack(const FiRun& t, std::uint64_t from, std::uint64_t to) {
+  double s = 0.0;
+  for (std::uint64_t k = from; k <= to; ++k) s += t.recs[k].etrack_m * t.recs[k].etrack_m;
+  return std::sqrt(s / static_cast<double>(to - from + 1));
+}
+
+// A fault at tick 2000: the records are the unfaulted run's up to it, and the tracking error over
+// the next 0.5 s is at least `factor` times the unfaulted run's.
+void expect_error_rises_from_tick_2000(const std::string& faults, double factor) {
+  const auto cfg = fi_config(faults);
+  const auto none = fi_config("[]");
+  const FiRun a = fi_run(*cfg, 2500);
+  const FiRun b = fi_run(*none, 2500);
+  EXPECT_EQ(a.allocations, 0u);
+  for (std::uint64_t k = 0; k <= 2000; ++k) {
+    ASSERT_EQ(a.recs[k].etrack_m, b.recs[k].etrack_m) << faults << ": tick " << k;
+    ASSERT_EQ(a.recs[k].u, b.recs[k].u) << faults << ": tick " << k;
+  }
+  const double with = rms_etrack(a, 2001, 2500), without = rms_etrack(b, 2001, 2500);
+  std::printf("[ loads    ] %s: RMS tracking error over 0.5 s after it %.3f mm, without %.3f mm\n",
+              faults.c_str(), with * 1e3, without * 1e3);
+  EXPECT_GT(with, factor * without) << faults;
+  for (std::uint64_t k = 2001; k <= 2500; ++k) {
+    ASSERT_EQ(a.recs[k].state, LoopState::kRunning) << faults << ": tick " << k;
+  }
+}
+
+TEST(InjectedLoadsOnTheLoop, AmplifierLossRaisesTheTrackingErrorFromItsTick) {
+  expect_error_rises_from_tick_2000("[{kind: amplifier_loss, at_s: 2.0, joint: 1, gain: 0.5}]",
+                                    5.0);
+}
+
+TEST(InjectedLoadsOnTheLoop, PayloadRaisesTheTrackingErrorFromItsTick) {
+  expect_error_rises_from_tick_2000(
+      "[{kind: payload, at_s: 2.0, joint: 2, theta: [0.0720, 0.0060, 0.0055, 0.0240, 0.0350, "
+      "0.0260, 0.0070, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]}]",
+      5.0);
 }
 
 }  // namespace

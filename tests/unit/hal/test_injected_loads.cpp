@@ -1,24 +1,17 @@
 // The loads plant.faults puts on the simulated arm itself: an external torque (a push, a
 // collision), a payload (the plant's theta changes) and an amplifier loss (a joint's drive
-// scaled). On the SimHal alone: each acts from exactly its tick, by exactly what the model says.
-// On the control core over the sim backend: a push moves the tip off the path by an amount the
-// model bounds, the arm comes back, and a payload or an amplifier loss raises the tracking error
-// from its tick on and not before.
+// scaled), on the SimHal alone: each acts from exactly its tick, by exactly what the model says.
+// Their effect on the control loop is in test_fault_injection.cpp.
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
 #include <cmath>
-#include <cstdio>
 #include <functional>
 #include <vector>
 
 #include "hal/sim/sim_config.h"
 #include "hal/sim/sim_plant.h"
 #include "model/dynamics.h"
-#include "model/kinematics.h"
-#include "runtime/control_core.h"
-#include "support/alloc_counter.h"
-#include "support/sim_faults.h"
 
 namespace armctl {
 namespace {
@@ -48,6 +41,15 @@ PlantTrack drive_plant(SimHal& hal, Vector2d u, std::uint64_t n,
   return t;
 }
 
+// A load of this kind on joint (0-based), due 100 periods after the enable.
+SimFault load_at_100(SimFaultKind kind, int joint) {
+  SimFault f;
+  f.kind = kind;
+  f.at_periods = 100;
+  f.joint = joint;
+  return f;
+}
+
 SimPlantParams params_with(const SimFault& f) {
   SimPlantParams p;
   p.faults[0] = f;
@@ -58,11 +60,8 @@ SimPlantParams params_with(const SimFault& f) {
 const Vector2d kDriveV{1.0, 0.5};
 
 TEST(InjectedLoads, ExternalTorqueActsFromItsTickForExactlyItsDuration) {
-  SimFault push;
-  push.kind = SimFaultKind::kExternalTorque;
-  push.at_periods = 100;
+  SimFault push = load_at_100(SimFaultKind::kExternalTorque, 0);
   push.duration_periods = 50;
-  push.joint = 0;
   push.torque_V = 2.0;
   SimHal pushed(params_with(push));
   SimHal plain{SimPlantParams{}};
@@ -110,10 +109,7 @@ TEST(InjectedLoads, APushAddsAfterTheDASaturation) {
 }
 
 TEST(InjectedLoads, AmplifierLossScalesTheDriveFromItsTickUntilDisabled) {
-  SimFault loss;
-  loss.kind = SimFaultKind::kAmplifierLoss;
-  loss.at_periods = 100;
-  loss.joint = 1;
+  SimFault loss = load_at_100(SimFaultKind::kAmplifierLoss, 1);
   loss.gain = 0.5;
   SimHal lossy(params_with(loss));
   std::vector<double> gain(301, 0.0);
@@ -147,9 +143,7 @@ constexpr ThetaVector kLoadedTheta = {0.0720, 0.0060, 0.0055, 0.0240, 0.0350, 0.
                                       0.0070, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105};
 
 TEST(InjectedLoads, PayloadChangesTheDynamicsFromItsTick) {
-  SimFault payload;
-  payload.kind = SimFaultKind::kPayload;
-  payload.at_periods = 100;
+  SimFault payload = load_at_100(SimFaultKind::kPayload, 1);
   payload.theta = kLoadedTheta;
   SimHal loaded(params_with(payload));
   const PlantTrack a = drive_plant(loaded, kDriveV, 200);
@@ -170,129 +164,6 @@ TEST(InjectedLoads, PayloadChangesTheDynamicsFromItsTick) {
   EXPECT_EQ(loaded.plant().dynamics().theta(), kLoadedTheta);
   ASSERT_EQ(loaded.set_enable(true), HalStatus::kOk);
   EXPECT_EQ(loaded.plant().dynamics().theta(), kPaperTheta);
-}
-
-// The control core on the sim backend, started at tick 0: every tick's record and the arm's
-// exact posture after it.
-struct CoreTrack {
-  std::vector<TickRecord> recs;
-  std::vector<Vector2d> q;
-  std::size_t allocations = 0;
-};
-
-CoreTrack run_core(const Config& cfg, std::uint64_t n) {
-  SimHal sim(sim_plant_params(cfg.plant, cfg.loop.period_s));
-  ControlCore core(cfg, sim, &sim);
-  core.prime();
-  CoreTrack t;
-  t.recs.reserve(n + 1);
-  t.q.reserve(n + 1);
-  TickRecord rec;
-  const std::size_t before = test::allocations_on_this_thread();
-  core.command(Command::kStart);
-  for (std::uint64_t k = 0; k <= n; ++k) {
-    core.tick(k, rec);
-    t.recs.push_back(rec);
-    t.q.push_back(sim.plant().q());
-  }
-  t.allocations = test::allocations_on_this_thread() - before;
-  return t;
-}
-
-// The tip's displacement [m] after a push tau [V] of duration_s on the arm at q, by the model
-// (43) linearised about q: M-bar dq'' = tau - Kv dq' - Kq dq. Kv = Kq = 0 is no reaction (the
-// most the push can do); the synthetic-velocity law (57) with no filter lag and no quantisation
-// reacts at most with Kv = Kp' + M-bar Ko (the feedback on xi-dot and omega_d's inertial term)
-// and Kq = Kp' Ko + Ki' (the position loop (17) through Kp' and the integral).
-double pushed_tip_m(const Kinematics& kin, const Dynamics& dyn, const Vector2d& q,
-                    const Vector2d& tau, double duration_s, const Mat2& kv, const Mat2& kq) {
-  const Mat2 m_inv = dyn.inertia(q).inverse();
-  Vector2d dq = Vector2d::Zero(), dv = Vector2d::Zero();
-  constexpr int kSteps = 10000;
-  const double h = duration_s / kSteps;
-  for (int i = 0; i < kSteps; ++i) {  // semi-implicit Euler, h = 1 us
-    dv += h * m_inv * (tau - kv * dv - kq * dq);
-    dq += h * dv;
-  }
-  return (kin.forward(q + dq) - kin.forward(q)).norm();
-}
-
-double tip_distance(const Kinematics& kin, const Vector2d& a, const Vector2d& b) {
-  return (kin.forward(a) - kin.forward(b)).norm();
-}
-
-TEST(InjectedLoadsOnTheLoop, APushMovesTheTipByWhatTheModelBoundsAndTheArmComesBack) {
-  const auto cfg = test::fi_config(
-      "[{kind: external_torque, at_s: 2.0, joint: 2, torque_V: 8, duration_s: 0.01}]");
-  const auto none = test::fi_config("[]");
-  const CoreTrack a = run_core(*cfg, 3500);
-  const CoreTrack b = run_core(*none, 3500);
-  EXPECT_EQ(a.allocations, 0u);
-  for (std::uint64_t k = 0; k <= 2000; ++k) ASSERT_EQ(a.q[k], b.q[k]) << k;
-  EXPECT_NE(a.q[2001], b.q[2001]);
-  const Kinematics kin(cfg->model);
-  const Dynamics dyn(cfg->plant.theta);
-  const auto& g = cfg->controller.synthetic_velocity;
-  const Mat2 m = dyn.inertia(a.q[2000]);
-  const Mat2 kv = Mat2(g.kp.asDiagonal()) + m * g.ko.asDiagonal();
-  const Mat2 kq = Mat2((g.kp.cwiseProduct(g.ko) + g.ki).asDiagonal());
-  const Vector2d tau(0.0, 8.0);
-  const double upper = pushed_tip_m(kin, dyn, a.q[2000], tau, 0.01, Mat2::Zero(), Mat2::Zero());
-  const double lower = pushed_tip_m(kin, dyn, a.q[2000], tau, 0.01, kv, kq);
-  const double measured = tip_distance(kin, a.q[2010], b.q[2010]);
-  double peak = 0.0;
-  for (std::uint64_t k = 2000; k <= 3500; ++k) {
-    ASSERT_EQ(a.recs[k].state, LoopState::kRunning) << k << ": " << to_string(a.recs[k].fault);
-    peak = std::max(peak, tip_distance(kin, a.q[k], b.q[k]));
-  }
-  const double after = tip_distance(kin, a.q[3000], b.q[3000]);
-  std::printf(
-      "[ loads    ] 8 V x 10 ms on joint 2: tip off by %.2f mm at its end (model: %.2f..%.2f "
-      "mm), peak %.2f mm, %.3f mm 1 s later\n",
-      measured * 1e3, lower * 1e3, upper * 1e3, peak * 1e3, after * 1e3);
-  EXPECT_GE(measured, 0.95 * lower);  // 5 %: the linearisation about q(2000)
-  EXPECT_LE(measured, 1.05 * upper);
-  EXPECT_LT(after, 0.05 * peak) << "the arm comes back onto the path";
-}
-
-// RMS of the tracking error [m] over ticks from..to.
-double rms_etrack(const CoreTrack& t, std::uint64_t from, std::uint64_t to) {
-  double s = 0.0;
-  for (std::uint64_t k = from; k <= to; ++k) s += t.recs[k].etrack_m * t.recs[k].etrack_m;
-  return std::sqrt(s / static_cast<double>(to - from + 1));
-}
-
-// A fault at tick 2000: the records are the unfaulted run's up to it, and the tracking error over
-// the next 0.5 s is at least `factor` times the unfaulted run's.
-void expect_error_rises_from_tick_2000(const std::string& faults, double factor) {
-  const auto cfg = test::fi_config(faults);
-  const auto none = test::fi_config("[]");
-  const CoreTrack a = run_core(*cfg, 2500);
-  const CoreTrack b = run_core(*none, 2500);
-  EXPECT_EQ(a.allocations, 0u);
-  for (std::uint64_t k = 0; k <= 2000; ++k) {
-    ASSERT_EQ(a.recs[k].etrack_m, b.recs[k].etrack_m) << faults << ": tick " << k;
-    ASSERT_EQ(a.recs[k].u, b.recs[k].u) << faults << ": tick " << k;
-  }
-  const double with = rms_etrack(a, 2001, 2500), without = rms_etrack(b, 2001, 2500);
-  std::printf("[ loads    ] %s: RMS tracking error over 0.5 s after it %.3f mm, without %.3f mm\n",
-              faults.c_str(), with * 1e3, without * 1e3);
-  EXPECT_GT(with, factor * without) << faults;
-  for (std::uint64_t k = 2001; k <= 2500; ++k) {
-    ASSERT_EQ(a.recs[k].state, LoopState::kRunning) << faults << ": tick " << k;
-  }
-}
-
-TEST(InjectedLoadsOnTheLoop, AmplifierLossRaisesTheTrackingErrorFromItsTick) {
-  expect_error_rises_from_tick_2000("[{kind: amplifier_loss, at_s: 2.0, joint: 1, gain: 0.5}]",
-                                    5.0);
-}
-
-TEST(InjectedLoadsOnTheLoop, PayloadRaisesTheTrackingErrorFromItsTick) {
-  expect_error_rises_from_tick_2000(
-      "[{kind: payload, at_s: 2.0, joint: 2, theta: [0.0720, 0.0060, 0.0055, 0.0240, 0.0350, "
-      "0.0260, 0.0070, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]}]",
-      5.0);
 }
 
 }  // namespace
