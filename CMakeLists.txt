@@ -194,7 +194,8 @@ add_library(armctl_identification STATIC
   src/identification/regressor.cpp src/identification/zero_phase.cpp
   src/identification/dataset.cpp src/identification/fit.cpp
   src/identification/excitation.cpp src/identification/validation.cpp
-  src/identification/theta_fragment.cpp)
+  src/identification/theta_fragment.cpp src/identification/residual_columns.cpp
+  src/identification/residual_check.cpp)
 armctl_room(armctl_identification identification src/identification)
 target_link_libraries(armctl_identification PUBLIC armctl_runtime armctl_analysis PRIVATE yaml-cpp)
 

@@ -150,6 +150,23 @@ IdentificationOptions fit_options(const FitFlags& f) {
   return o;
 }
 
+// The residual against its floor and the structure tests' figures (residual_check.h).
+Json residual_json(const JointResidual& x) {
+  const auto figures = [](const ResidualStructure& s) {
+    return Json{{"rms_V", s.rms_V},
+                {"slow_rms_V", s.slow_rms_V},
+                {"ripple_cycles_per_rev", s.ripple_cycles_per_rev},
+                {"ripple_share", s.ripple_share},
+                {"ripple_amplitude_V", s.ripple_amplitude_V},
+                {"rate_share", s.rate_share},
+                {"delay_s", s.delay_s}};
+  };
+  return Json{{"floor_rms_V", x.floor.rms_V},
+              {"residual_to_floor", x.ratio},
+              {"fit", figures(x.fit)},
+              {"floor", figures(x.floor)}};
+}
+
 void print_fit(const FitResult& r) {
   std::printf("%-9s %12s %12s %9s\n", "parameter", "estimate", "std error", "rel. se");
   for (int k = 0; k < 12; ++k) {
@@ -165,6 +182,14 @@ void print_fit(const FitResult& r) {
   std::printf("excitation: ranges %.1f, %.1f deg; velocity reversals %d, %d; %.1f s used\n",
               r.stats.range_deg[0], r.stats.range_deg[1], r.stats.reversals[0],
               r.stats.reversals[1], r.stats.used_s);
+  if (r.residual.made) {
+    for (int j = 0; j < 2; ++j) {
+      const JointResidual& x = r.residual.joint[j];
+      std::printf(
+          "joint %d: residual %.3g V rms against the encoders' floor of %.3g V: ratio %.2f\n",
+          j + 1, x.fit.rms_V, x.floor.rms_V, x.ratio);
+    }
+  }
   for (const std::string& w : r.id.warnings) std::printf("warning: %s\n", w.c_str());
   for (const std::string& n : r.notes) std::printf("note: %s\n", n.c_str());
 }
@@ -178,6 +203,7 @@ int fit_command(const FitFlags& f) {
     const auto cfg = load_config_or_throw(*f.config);
     arm = cfg->model;
     opt.u_max_V = {cfg->limits.u_max_V(0), cfg->limits.u_max_V(1)};  // the run's voltage bound
+    opt.encoder_noise_std_rad = cfg->plant.noise_std_rad;  // the floor's (residual_check.h)
   }
   FitResult r = identify(runs, opt, Kinematics(arm));
   r.id.runs = f.runs;
@@ -193,11 +219,14 @@ int fit_command(const FitFlags& f) {
   }
   if (f.json) {
     Json joints = Json::array();
-    for (const JointFit& j : r.joint) {
-      joints.push_back({{"rows", j.rows},
-                        {"condition_number", j.condition_number},
-                        {"residual_rms_V", j.residual_rms_V},
-                        {"fu_rms_V", j.fu_rms_V}});
+    for (std::size_t k = 0; k < 2; ++k) {
+      const JointFit& j = r.joint[k];
+      Json joint{{"rows", j.rows},
+                 {"condition_number", j.condition_number},
+                 {"residual_rms_V", j.residual_rms_V},
+                 {"fu_rms_V", j.fu_rms_V}};
+      if (r.residual.made) joint["residual"] = residual_json(r.residual.joint[k]);
+      joints.push_back(joint);
     }
     std::puts(json_text(Json{{"theta", theta_json(r.id.theta)},
                              {"theta_std_error", theta_json(r.id.std_error)},

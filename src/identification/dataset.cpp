@@ -8,6 +8,7 @@
 #include <string>
 
 #include "identification/regressor.h"
+#include "identification/residual_columns.h"
 #include "identification/theta_fragment.h"
 #include "identification/zero_phase.h"
 
@@ -148,6 +149,7 @@ struct SegmentSignals {
   std::array<std::vector<double>, 2> fu;
   // Whether a row lies within the filter's reach of a speed below min_speed_rad_s.
   std::array<std::vector<bool>, 2> slow;
+  std::array<std::vector<double>, 2> qf;  // the filtered angles [rad]
 };
 
 // The filtered columns d/dt F Ya + F Yb on the joint angles q (per joint, a segment long).
@@ -244,18 +246,30 @@ SegmentSignals filter_segment(const Telemetry& run, std::size_t first, std::size
       stats.max_speed_rad_s[j] = std::max(stats.max_speed_rad_s[j], std::abs(x));
     }
   }
+  s.qf = std::move(qf);
   return s;
 }
 
-void append_rows(const SegmentSignals& s, std::size_t margin, std::size_t step, int segment,
-                 std::array<JointEquations, 2>& eq) {
+// Which rows of a segment are kept: every step-th, margin from each end.
+struct RowPick {
+  std::size_t margin = 0, step = 1;
+  const Biquad* filter = nullptr;  // the parallel filter F (for the residual columns)
+  double dt = 0.0;
+  int harmonics = 0;
+};
+
+void append_rows(const SegmentSignals& s, const RowPick& pick, int segment, IdentificationData& d) {
   const std::size_t n = s.fu[0].size();
   for (int j = 0; j < 2; ++j) {
-    std::vector<std::size_t> keep;
-    for (std::size_t k = margin; k + margin < n; k += step) {
-      if (!s.slow[j][k]) keep.push_back(k);
+    std::vector<std::size_t> keep, slow;
+    for (std::size_t k = pick.margin; k + pick.margin < n; k += pick.step) {
+      (s.slow[j][k] ? slow : keep).push_back(k);
     }
-    JointEquations& e = eq[j];
+    if (pick.harmonics > 0) {
+      append_residual_columns({s.qf[j], s.fu[j], s.column[j], keep, slow}, *pick.filter, pick.dt,
+                              pick.harmonics, d.residual_columns[j]);
+    }
+    JointEquations& e = d.joint[j];
     const Eigen::Index old = e.phi.rows();
     const auto added = static_cast<Eigen::Index>(keep.size());
     e.phi.conservativeResize(old + added, 6);
@@ -387,7 +401,7 @@ IdentificationData build_equations(const std::vector<Telemetry>& runs,
       if (length_s < opt.min_segment_s) continue;
       const SegmentSignals s =
           filter_segment(run, first, last, f, fq, dt, kin, d.stats, opt, dither);
-      append_rows(s, margin, step, segment++, d.joint);
+      append_rows(s, RowPick{margin, step, &f, dt, opt.ripple_harmonics}, segment++, d);
       d.stats.used_s += length_s - 2.0 * static_cast<double>(margin) * dt;
       ++d.stats.segments;
     }

@@ -45,6 +45,13 @@ struct IdentificationOptions {
   // |u_j| of a driven row beyond this is no voltage the D/A wrote: its +-10 V range, or the
   // configuration's limits.u_max_V (armctl identify fit --config) [V].
   std::array<double, 2> u_max_V{10.0, 10.0};
+  // The residual's structure tests (identification/residual_check.h) read, per joint, the
+  // columns F sin(n q_j), F cos(n q_j) for n = 1..this [cycles/rev], d/dt F u, and the rows
+  // left out near slow speeds; 0: none are built, and identify() makes no residual check.
+  int ripple_harmonics = 200;
+  // White noise on the encoders' angle before quantisation, for the residual's floor (the
+  // configuration's plant.noise_std_rad with --config) [rad].
+  double encoder_noise_std_rad = 0.0;
 };
 
 // How much a set of runs moved each joint.
@@ -66,8 +73,17 @@ struct JointEquations {
   std::vector<int> segment;  // each row's segment (no correlation is assumed across them)
 };
 
+// Per joint, what the residual's structure tests read (IdentificationOptions::ripple_harmonics).
+struct ResidualColumns {
+  Eigen::MatrixXd ripple;    // fitted rows x 2 N: F sin(n q_j), F cos(n q_j), n = 1..N
+  Eigen::VectorXd fu_rate;   // fitted rows: d/dt F u [V/s]
+  Eigen::MatrixXd slow_phi;  // the rows left out near slow speeds: their regressor,
+  Eigen::VectorXd slow_fu;   // and their filtered voltage [V]
+};
+
 struct IdentificationData {
   std::array<JointEquations, 2> joint;
+  std::array<ResidualColumns, 2> residual_columns;  // empty unless ripple_harmonics > 0
   ExcitationStats stats;
   double period_s = 0.0;           // the loop's period the runs were sampled at [s]
   std::vector<std::string> notes;  // what was left out and why

@@ -154,7 +154,14 @@ FitResult fit_theta(const IdentificationData& data, const IdentificationOptions&
 
 FitResult identify(const std::vector<Telemetry>& runs, const IdentificationOptions& opt,
                    const Kinematics& kin) {
-  FitResult r = fit_theta(build_equations(runs, opt, kin), opt);
+  const IdentificationData data = build_equations(runs, opt, kin);
+  FitResult r = fit_theta(data, opt);
+  r.residual = check_residual(runs, data, r.id.theta, opt, kin);
+  r.id.warnings.insert(r.id.warnings.end(), r.residual.warnings.begin(), r.residual.warnings.end());
+  for (int j = 0; j < 2; ++j) {
+    r.id.residual_rms_V[j] = r.residual.joint[j].fit.rms_V;
+    r.id.residual_floor_V[j] = r.residual.joint[j].floor.rms_V;
+  }
   const Pair quantum = encoder_quantum(runs);
   if (opt.resolution_draws <= 0 || (quantum[0] == 0.0 && quantum[1] == 0.0)) return r;
   std::mt19937_64 rng(opt.seed);
@@ -162,6 +169,7 @@ FitResult identify(const std::vector<Telemetry>& runs, const IdentificationOptio
   ThetaVector spread{};
   IdentificationOptions draw_opt = opt;
   draw_opt.max_condition = std::numeric_limits<double>::infinity();
+  draw_opt.ripple_harmonics = 0;
   for (int d = 0; d < opt.resolution_draws; ++d) {
     const FitResult again = fit_theta(build_equations(runs, draw_opt, kin, &dither), draw_opt);
     for (std::size_t k = 0; k < 12; ++k) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "identification/dataset.h"
+#include "identification/residual_check.h"
 #include "identification/theta_fragment.h"
 
 namespace armctl {
@@ -35,6 +36,7 @@ struct FitResult {
   std::array<JointFit, 2> joint;
   ExcitationStats stats;
   std::vector<std::string> notes;
+  ResidualCheck residual;  // made by identify() (identification/residual_check.h)
 };
 
 // Throws IdentifyError naming what the data lacks: a joint that does not move
@@ -48,7 +50,9 @@ struct FitResult {
 // dithered by a uniform error of one quantum (encoder_quantum); the mean square of their
 // deviations from the fit is added to each parameter's Newey-West variance. (A quantised angle's
 // error is no white noise, and over a periodic run it repeats: the residual alone does not see
-// how far it can move the estimate.)
+// how far it can move the estimate.) Then the residual against its floor and its structure
+// tests (identification/residual_check.h, unless opt.ripple_harmonics is 0): their warnings
+// join id.warnings (id.consistent stays the physical checks').
 [[nodiscard]] FitResult identify(const std::vector<Telemetry>& runs,
                                  const IdentificationOptions& opt, const Kinematics& kin);
 

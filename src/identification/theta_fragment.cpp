@@ -144,6 +144,23 @@ class FragmentReader {
 
   void identification(const YAML::Node& id, IdentifiedTheta& out) const;
 
+  // identification.<key>: absent, or two non-negative finite numbers (one per joint) [V].
+  void residual_pair(const YAML::Node& id, const char* key, std::array<double, 2>& out) const {
+    const YAML::Node n = id[key];
+    if (!n.IsDefined()) return;
+    const std::string path = std::string("identification.") + key;
+    if (!n.IsSequence() || n.size() != 2) {
+      throw error(path,
+                  "expected a list of 2 non-negative numbers (one per joint), got " + text(n));
+    }
+    for (std::size_t j = 0; j < 2; ++j) {
+      if (!plain_number(n[j], out[j]) || out[j] < 0.0) {
+        throw error(path, "joint " + std::to_string(j + 1) + "'s is '" + text(n[j]) +
+                              "': expected a non-negative finite number");
+      }
+    }
+  }
+
   [[nodiscard]] static std::string kind(const YAML::Node& n) {
     if (n.IsMap()) return "a mapping";
     if (n.IsSequence()) return "a list";
@@ -176,7 +193,10 @@ class FragmentReader {
 void FragmentReader::identification(const YAML::Node& id, IdentifiedTheta& out) const {
   out.std_error = twelve(id, "identification.theta_std_error", false);
   only_keys(id, "identification",
-            {"theta_std_error", "condition_number", "rows", "runs", "consistent", "warnings"});
+            {"theta_std_error", "condition_number", "rows", "runs", "consistent", "warnings",
+             "residual_rms_V", "residual_floor_V", "residual_to_floor"});
+  residual_pair(id, "residual_rms_V", out.residual_rms_V);
+  residual_pair(id, "residual_floor_V", out.residual_floor_V);
   if (const YAML::Node n = id["condition_number"]; n.IsDefined()) {
     if (!plain_number(n, out.condition_number) || out.condition_number < 0.0) {
       throw error("identification.condition_number",
@@ -379,7 +399,20 @@ std::string theta_fragment(const IdentifiedTheta& id, const std::string& comment
   s += std::string("  consistent: ") + (id.consistent ? "true" : "false") +
        "  # the physical-consistency checks passed\n";
   s += "  warnings: " + theta_yaml::string_list(id.warnings) +
-       "  # what they flagged (may be empty)\n";
+       "  # what the checks flagged (may be empty)\n";
+  if (id.residual_floor_V[0] > 0.0 && id.residual_floor_V[1] > 0.0) {
+    const auto pair = [](double a, double b) {
+      return "[" + theta_yaml::fragment_number(a) + ", " + theta_yaml::fragment_number(b) + "]";
+    };
+    s += "  residual_rms_V: " + pair(id.residual_rms_V[0], id.residual_rms_V[1]) +
+         "  # per joint, of F u - phi theta\n";
+    s += "  residual_floor_V: " + pair(id.residual_floor_V[0], id.residual_floor_V[1]) +
+         "  # what the encoders' resolution explains\n";
+    s += "  residual_to_floor: " +
+         pair(id.residual_rms_V[0] / id.residual_floor_V[0],
+              id.residual_rms_V[1] / id.residual_floor_V[1]) +
+         "\n";
+  }
   return s;
 }
 

@@ -15,8 +15,12 @@
 //     runs: [run.csv, ...]
 //     consistent: true                 # the physical-consistency checks passed
 //     warnings: ["..."]                # what they flagged (may be empty)
+//     residual_rms_V: [r1, r2]         # per joint, the fit's residual (only when checked)
+//     residual_floor_V: [f1, f2]       # what the encoders' resolution explains of it
+//     residual_to_floor: [x1, x2]      # r / f
 #pragma once
 
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -33,7 +37,11 @@ struct IdentifiedTheta {
   std::size_t rows = 0;
   std::vector<std::string> runs;
   bool consistent = true;
-  std::vector<std::string> warnings;
+  std::vector<std::string> warnings;  // the physical checks', then the residual's
+  // Per joint, the residual of F u - phi theta and its floor (identification/residual_check.h);
+  // 0 when no residual check was made [V].
+  std::array<double, 2> residual_rms_V{};
+  std::array<double, 2> residual_floor_V{};
   bool for_plant = false;  // also write plant.theta (the bench's simulated arm)
 };
 

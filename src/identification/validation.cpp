@@ -16,7 +16,9 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 
 void predict_voltages(const Config& cfg, const ThetaVector& theta, const Telemetry& run,
                       const IdentificationOptions& opt, Validation& v) {
-  const IdentificationData d = build_equations({run}, opt, Kinematics(cfg.model));
+  IdentificationOptions voltages_only = opt;
+  voltages_only.ripple_harmonics = 0;  // the residual's structure is the fit's to test
+  const IdentificationData d = build_equations({run}, voltages_only, Kinematics(cfg.model));
   for (int j = 0; j < 2; ++j) {
     const JointEquations& e = d.joint[j];
     Eigen::VectorXd th(6);

@@ -24,6 +24,7 @@
 #include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
 #include "support/test_support.h"
+#include "unit/identification/identification_bench.h"
 
 namespace armctl {
 namespace identification_test {
