@@ -106,6 +106,24 @@ TEST(ThetaFragment, RoundTripsWithinSixDigits) {
   EXPECT_TRUE(b2.warnings.empty());
 }
 
+TEST(ThetaFragment, CarriesTheResidualAndItsFloorPerJoint) {
+  IdentifiedTheta id = identified();
+  EXPECT_EQ(theta_fragment(id, "").find("residual"), std::string::npos) << "no check, no figures";
+  id.residual_rms_V = {0.003, 0.0012};
+  id.residual_floor_V = {0.002, 0.0010};
+  const std::string text = theta_fragment(id, "");
+  EXPECT_NE(text.find("  residual_to_floor: [1.5, 1.2]\n"), std::string::npos) << text;
+  const IdentifiedTheta back = parse_theta_fragment(text, "fit.yaml");
+  EXPECT_EQ(back.residual_rms_V, id.residual_rms_V);
+  EXPECT_EQ(back.residual_floor_V, id.residual_floor_V);
+  const std::string bad =
+      text.substr(0, text.find("  residual_floor_V:")) + "  residual_floor_V: [0.002, -1]\n";
+  EXPECT_NE(identify_error([&] {
+              (void)parse_theta_fragment(bad, "fit.yaml");
+            }).find("identification.residual_floor_V"),
+            std::string::npos);
+}
+
 TEST(ThetaFragment, RefusesWhatIsNotAFragmentNamingTheKey) {
   const std::string theta12 = "[1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]";
   const std::string ident = "identification:\n  theta_std_error: " + theta12 + "\n";
