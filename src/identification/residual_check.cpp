@@ -9,6 +9,7 @@
 
 #include "identification/fit.h"
 #include "identification/regressor.h"
+#include "identification/theta_fragment.h"
 #include "identification/zero_phase.h"
 
 namespace armctl {
@@ -137,6 +138,7 @@ std::vector<Telemetry> floor_recording(const std::vector<Telemetry>& runs, const
   std::vector<Telemetry> out;
   for (const Telemetry& run : runs) {
     Telemetry syn = run;
+    syn.path = run.path + " (its floor's recording)";
     const std::size_t n = run.rows.size();
     std::array<std::vector<double>, 2> q, v, a;
     for (std::size_t j = 0; j < 2; ++j) {
@@ -167,7 +169,9 @@ std::vector<Telemetry> floor_recording(const std::vector<Telemetry>& runs, const
       // The D/A holds u_k from tick k to k + 1: the model's voltage at the middle of that span.
       const Vec2 u = 0.5 * (drive[k] + drive[std::min(k + 1, n - 1)]);
       for (std::size_t j = 0; j < 2; ++j) {
-        r.u[j] = u(static_cast<Eigen::Index>(j)) + u_fast[j][k];
+        // Within the D/A's range, as the loop writes it (and as build_equations requires).
+        r.u[j] = std::clamp(u(static_cast<Eigen::Index>(j)) + u_fast[j][k], -opt.u_max_V[j],
+                            opt.u_max_V[j]);
         double x = q[j][k] + opt.encoder_noise_std_rad * noise(rng);
         if (quantum[j] > 0.0) {
           const double lattice = run.rows.front().q[j];  // the run's counts lie on its lattice
@@ -188,9 +192,16 @@ ResidualCheck check_residual(const std::vector<Telemetry>& runs, const Identific
   if (opt.ripple_harmonics <= 0 || data.residual_columns[0].fu_rate.size() == 0) return c;
   IdentificationOptions floor_opt = opt;
   floor_opt.max_condition = std::numeric_limits<double>::infinity();
-  const IdentificationData floor_data =
-      build_equations(floor_recording(runs, theta, data.period_s, opt), floor_opt, kin);
-  const FitResult floor_fit = fit_theta(floor_data, floor_opt);
+  IdentificationData floor_data;
+  FitResult floor_fit;
+  try {
+    floor_data = build_equations(floor_recording(runs, theta, data.period_s, opt), floor_opt, kin);
+    floor_fit = fit_theta(floor_data, floor_opt);
+  } catch (const IdentifyError& e) {
+    c.warnings.push_back(std::string("the residual was not checked: its floor's recording ") +
+                         "could not be fitted (" + e.what() + ")");
+    return c;
+  }
   for (int j = 0; j < 2; ++j) {
     JointResidual& r = c.joint[static_cast<std::size_t>(j)];
     r.fit = residual_structure(data, j, theta);
