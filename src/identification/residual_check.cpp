@@ -139,39 +139,48 @@ std::vector<Telemetry> floor_recording(const std::vector<Telemetry>& runs, const
   for (const Telemetry& run : runs) {
     Telemetry syn = run;
     syn.path = run.path + " (its floor's recording)";
-    const std::size_t n = run.rows.size();
+    const std::size_t rows = run.rows.size();
+    if (rows < 2) continue;
+    // On the grid of the periods the samples were taken in (a loaded loop skips periods, a late
+    // tick samples a later one): the motion between two rows interpolated, as the fit fills it.
+    std::vector<std::size_t> at(rows);
+    for (std::size_t i = 0; i < rows; ++i) {
+      const TickRecord& r = run.rows[i];
+      const double late = run.has_timing && r.wake_latency_us > 0.0f
+                              ? std::floor(r.wake_latency_us * 1e-6 / period_s)
+                              : 0.0;
+      at[i] =
+          static_cast<std::size_t>(r.tick - run.rows.front().tick) + static_cast<std::size_t>(late);
+      if (i > 0) at[i] = std::max(at[i], at[i - 1] + 1);
+    }
+    const std::size_t n = at.back() + 1;
     std::array<std::vector<double>, 2> q, v, a;
     for (std::size_t j = 0; j < 2; ++j) {
       std::vector<double> raw(n);
-      for (std::size_t k = 0; k < n; ++k) raw[k] = run.rows[k].q[j];
+      for (std::size_t i = 0; i + 1 < rows; ++i) {
+        for (std::size_t k = at[i]; k <= at[i + 1]; ++k) {
+          const double w = static_cast<double>(k - at[i]) / static_cast<double>(at[i + 1] - at[i]);
+          raw[k] = (1.0 - w) * run.rows[i].q[j] + w * run.rows[i + 1].q[j];
+        }
+      }
       q[j] = filtfilt(smooth, raw);
       v[j] = derivative(q[j], period_s);
       a[j] = derivative(v[j], period_s);
-    }
-    // The command's content above the smoothing filter's band is the feedback's answer to the
-    // encoders' steps: it stays in the floor's command, as it passes F into the run's residual.
-    std::array<std::vector<double>, 2> u_fast;
-    for (std::size_t j = 0; j < 2; ++j) {
-      std::vector<double> raw(n);
-      for (std::size_t k = 0; k < n; ++k) raw[k] = run.rows[k].u[j];
-      const std::vector<double> slow = filtfilt(smooth, raw);
-      u_fast[j].resize(n);
-      for (std::size_t k = 0; k < n; ++k) u_fast[j][k] = raw[k] - slow[k];
     }
     std::vector<Vec2> drive(n);
     for (std::size_t k = 0; k < n; ++k) {
       drive[k] =
           regressor(Vec2(q[0][k], q[1][k]), Vec2(v[0][k], v[1][k]), Vec2(a[0][k], a[1][k])) * th;
     }
-    for (std::size_t k = 0; k < n; ++k) {
-      TickRecord& r = syn.rows[k];
+    for (std::size_t i = 0; i < rows; ++i) {
+      TickRecord& r = syn.rows[i];
       if (!driven(r.state)) continue;
+      const std::size_t k = at[i];
       // The D/A holds u_k from tick k to k + 1: the model's voltage at the middle of that span.
       const Vec2 u = 0.5 * (drive[k] + drive[std::min(k + 1, n - 1)]);
       for (std::size_t j = 0; j < 2; ++j) {
         // Within the D/A's range, as the loop writes it (and as build_equations requires).
-        r.u[j] = std::clamp(u(static_cast<Eigen::Index>(j)) + u_fast[j][k], -opt.u_max_V[j],
-                            opt.u_max_V[j]);
+        r.u[j] = std::clamp(u(static_cast<Eigen::Index>(j)), -opt.u_max_V[j], opt.u_max_V[j]);
         double x = q[j][k] + opt.encoder_noise_std_rad * noise(rng);
         if (quantum[j] > 0.0) {
           const double lattice = run.rows.front().q[j];  // the run's counts lie on its lattice

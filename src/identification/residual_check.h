@@ -1,10 +1,11 @@
 // Whether the fit's residual is what the encoders' quantisation explains, or larger, or
 // structured like an effect the model (43)-(47) lacks (docs/identification.md).
 //
-// The floor: the recording the fitted model itself would have given. The run's motion,
-// smoothed by the velocity filter, is taken as the true one; the fitted theta's voltage along
-// it (Y(q, qdot, qddot) theta, held by the D/A over each tick) as the command; its angles
-// quantised on the run's own lattice (plus the configured white noise). The same pipeline
+// The floor: the recording the fitted model itself would have given. The run's motion, on the
+// grid of the periods it was sampled in and smoothed by the velocity filter, is the true one;
+// the fitted theta's voltage along it (Y(q, qdot, qddot) theta, held by the D/A over each tick,
+// within its range) the command; its angles quantised on the run's own lattice (plus the
+// configured white noise). The same pipeline
 // (build_equations, fit_theta) on that recording leaves the floor's residual.
 //
 // The structure tests, made alike on the run and on the floor, each a partial regression of
@@ -50,12 +51,12 @@ struct ResidualCheck {
 };
 
 // The thresholds: the clean bench run's figures (docs/identification.md) with a margin.
-inline constexpr double kMaxResidualToFloor = 2.0;  // clean: 1.55 (joint 1), 1.20 (joint 2)
-inline constexpr double kMaxRippleShare = 0.30;     // clean: at most 0.10 over 200 lines
+inline constexpr double kMaxResidualToFloor = 2.5;  // clean: 1.70 (joint 1), 1.49 (joint 2)
+inline constexpr double kMaxRippleShare = 0.30;     // clean: 0.099 at most over 200 lines
 inline constexpr double kMaxRateShare = 0.15;       // clean: 0.040 (joint 1), 0.000
 // Near slow speeds, the residual over its floor there: beyond this, and beyond this many times
-// the ratio elsewhere. Clean: 2.27 and 1.46 times (joint 1), 1.47 and 1.23 times (joint 2).
-inline constexpr double kMaxSlowToFloor = 3.0;
+// the ratio elsewhere. Clean: 2.45 and 1.44 times (joint 1), 1.90 and 1.28 times (joint 2).
+inline constexpr double kMaxSlowToFloor = 3.5;
 inline constexpr double kMaxSlowOverElsewhere = 2.0;
 
 // The residual's structure on `data` (built with ripple_harmonics > 0) for joint j's six

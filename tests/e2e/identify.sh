@@ -54,6 +54,10 @@ for k, (t, e) in enumerate(zip(true, d["theta"])):
     if abs(e - t) > bound * t:
         sys.exit(f"theta_{k + 1}: {e} against {t}")
 assert d["consistent"] and all(s > 0 for s in d["theta_std_error"])
+# The residual check's figures on a daemon's run (informative: a loaded machine's late ticks
+# may raise them; the unit tests hold the thresholds on the clean run).
+print("figures: residual to floor", [round(j["residual"]["residual_to_floor"], 2) for j in d["joints"]],
+      "warnings", d["warnings"])
 EOF
 grep -q "^  theta_std_error: \[" "$WORK/theta.yaml" || fail "the fragment has no standard errors"
 echo "ok: identify fit recovers theta from the daemon's telemetry"

@@ -271,6 +271,13 @@ TEST(IdentificationFit, FillsThePeriodsALoadedLoopSkipped) {
   EXPECT_NE(f.notes[0].find("missing tick(s) filled"), std::string::npos) << f.notes[0];
   EXPECT_EQ(f.stats.segments, 1u);
   expect_recovered(f, c.plant.theta, "1-4 periods skipped every 400", false);
+  // The residual's floor is recorded on the same grid of periods: the gaps do not inflate it.
+  for (int j = 0; j < 2; ++j) {
+    std::printf("[ figures  ] skipped periods: joint %d residual to floor %.3f\n", j + 1,
+                f.residual.joint[j].ratio);
+    EXPECT_GT(f.residual.joint[j].ratio, 0.5);
+  }
+  EXPECT_TRUE(f.id.warnings.empty()) << f.id.warnings.front();
 }
 
 // From tick 1000 on, every 300 ticks one tick wakes 1 to 3 periods late.
