@@ -122,7 +122,8 @@ target_link_libraries(armctl_control PUBLIC armctl_model)
 
 # The HAL interface, the simulated plant (43)-(48) and its config section, and the Comedi
 # backend's config section (plain data, so that config needs no libcomedi).
-add_library(armctl_hal STATIC hal/hal.cpp hal/sim/sim_plant.cpp hal/sim/sim_config.cpp)
+add_library(armctl_hal STATIC hal/hal.cpp hal/sim/sim_plant.cpp hal/sim/sim_config.cpp
+                              hal/sim/unmodeled.cpp)
 armctl_room(armctl_hal hal/hal.h hal/hal.h hal/errors.h hal/errors.h hal/comedi_config.h hal/comedi_config.h hal/sim hal/sim)
 target_link_libraries(armctl_hal PUBLIC armctl_model)
 

@@ -155,14 +155,15 @@ BENCHMARK(BM_InverseDynamicsStep);
 // SimPlant::step: one 1 ms sample (config substeps, 10 RK4 steps by default) with the recorded
 // u replayed. The plant is deterministic, so replaying from q(0) reproduces the recorded motion;
 // past the end the state is set back to q(0) and the replay starts again.
-void BM_SimPlantStep(benchmark::State& state) {
+void sim_plant_step(benchmark::State& state, const UnmodeledParams& unmodeled) {
   Config cfg;
   const Recording* rec = nullptr;
   if (!get_config(state, cfg, ControllerKind::kSyntheticVelocity) ||
       !get_recording(state, ControllerKind::kSyntheticVelocity, rec)) {
     return;
   }
-  const SimPlantParams p = sim_plant_params(cfg.plant, cfg.loop.period_s);
+  SimPlantParams p = sim_plant_params(cfg.plant, cfg.loop.period_s);
+  p.unmodeled = unmodeled;
   SimPlant plant(p);
   const std::size_t n = rec->u.size();
   std::size_t i = 0;
@@ -178,7 +179,23 @@ void BM_SimPlantStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
   state.counters["substeps"] = p.substeps;
 }
+void BM_SimPlantStep(benchmark::State& state) { sim_plant_step(state, UnmodeledParams{}); }
 BENCHMARK(BM_SimPlantStep);
+
+// The same with every plant.unmodeled effect on (docs/bench.md): stick/slip friction, cogging,
+// the amplifier's lag, a 14-bit D/A and one period of output delay.
+void BM_SimPlantStepUnmodeled(benchmark::State& state) {
+  UnmodeledParams u;
+  u.static_friction_V = {0.3, 0.2};
+  u.stribeck_velocity_rad_s = {0.02, 0.02};
+  u.cogging_V = {0.05, 0.03};
+  u.cogging_cycles_per_rev = {24, 24};
+  u.amplifier_bandwidth_hz = {1000.0, 1000.0};
+  u.dac_bits = 14;
+  u.output_delay_ticks = 1;
+  sim_plant_step(state, u);
+}
+BENCHMARK(BM_SimPlantStepUnmodeled);
 
 // ControlCore::tick on SimHal: read, checks, controller, safety, write (which advances the plant
 // one sample), record; the whole tick of the daemon, closed loop, Running throughout.

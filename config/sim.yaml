@@ -41,6 +41,14 @@ plant:                   # the simulated arm (sim backend only)
   noise_std_rad: 0.0     # Gaussian noise on q before quantisation [rad]
   noise_seed: 1
   faults: []             # injected faults (sim only), e.g. [{kind: encoder_freeze, at_s: 2.0, joint: 1}]
+  unmodeled:             # a real rig's effects the model lacks, all off at 0 (docs/bench.md)
+    static_friction_V: [0, 0]        # breakaway above theta_9..12 (Karnopp stick/slip) [V]
+    stribeck_velocity_rad_s: [0, 0]  # the Stribeck curve's width, > 0 where friction is on [rad/s]
+    cogging_V: [0, 0]                # position ripple c sin(n q) [V]
+    cogging_cycles_per_rev: [0, 0]   # n of the ripple
+    amplifier_bandwidth_hz: [0, 0]   # first-order lag from the D/A to the torque; 0: ideal [Hz]
+    dac_bits: 0                      # the D/A's resolution over +-10 V (s626: 14); 0: ideal
+    output_delay_ticks: 0            # transport delay of the output [loop periods]
 
 controller:
   type: synthetic-velocity   # synthetic-velocity (57)-(58) | inverse-dynamics (55)-(56)

@@ -44,6 +44,20 @@ void add_sim_faults(const PlantConfig& plant, double period_s, SimPlantParams& p
   }
 }
 
+UnmodeledParams unmodeled_params(const UnmodeledConfig& c) noexcept {
+  UnmodeledParams p;
+  p.static_friction_V = c.static_friction_V;
+  p.stribeck_velocity_rad_s = c.stribeck_velocity_rad_s;
+  p.cogging_V = c.cogging_V;
+  for (int j = 0; j < 2; ++j)
+    p.cogging_cycles_per_rev[static_cast<std::size_t>(j)] =
+        static_cast<int>(std::lround(c.cogging_cycles_per_rev(j)));
+  p.amplifier_bandwidth_hz = c.amplifier_bandwidth_hz;
+  p.dac_bits = c.dac_bits;
+  p.output_delay_ticks = c.output_delay_ticks;
+  return p;
+}
+
 SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s) {
   SimPlantParams p;
   p.theta = plant.theta;
@@ -55,6 +69,7 @@ SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s) {
   p.noise_std_rad = plant.noise_std_rad;
   p.noise_seed = plant.noise_seed;
   p.u_limit_V = 10.0;
+  p.unmodeled = unmodeled_params(plant.unmodeled);
   add_sim_faults(plant, period_s,
                  p);  // plant.faults act offline exactly as on the daemon's sim backend
   return p;

@@ -30,6 +30,18 @@ struct InjectedFault {
 };
 inline constexpr std::size_t kMaxInjectedFaults = 8;
 
+// plant.unmodeled: the rig's effects the model (43)-(48) lacks (hal/sim/unmodeled.h,
+// docs/bench.md). Every one off at 0, the default.
+struct UnmodeledConfig {
+  Vec2 static_friction_V{0.0, 0.0};        // breakaway above theta_9..12 (47) [V]
+  Vec2 stribeck_velocity_rad_s{0.0, 0.0};  // > 0 where static_friction_V > 0 [rad/s]
+  Vec2 cogging_V{0.0, 0.0};                // ripple amplitude [V]
+  Vec2 cogging_cycles_per_rev{0.0, 0.0};   // whole numbers >= 0 (the schema checks)
+  Vec2 amplifier_bandwidth_hz{0.0, 0.0};   // 0: ideal [Hz]
+  int dac_bits = 0;                        // 0: ideal
+  int output_delay_ticks = 0;              // [loop periods]
+};
+
 struct PlantConfig {
   ThetaVector theta = kPaperTheta;  // the plant's theta (model mismatch if != model's)
   Vec2 q0_deg{45.0, 90.0};          // initial posture, also the encoders' preload posture
@@ -39,11 +51,15 @@ struct PlantConfig {
   double noise_std_rad = 0.0;       // [rad]
   std::uint64_t noise_seed = 1;
   std::vector<InjectedFault> faults;  // at most kMaxInjectedFaults; sim backend only
+  UnmodeledConfig unmodeled;
 };
 
 // The plant of the sim backend at sampling period period_s [s], with plant.faults
 // (add_sim_faults) where configured.
 [[nodiscard]] SimPlantParams sim_plant_params(const PlantConfig& plant, double period_s);
+
+// plant.unmodeled as the plant's parameters.
+[[nodiscard]] UnmodeledParams unmodeled_params(const UnmodeledConfig& c) noexcept;
 
 // plant.faults into the plant's parameters, at_s rounded to whole periods: the SimHal injects
 // them (corrupt_parameter through its FaultInjector, which the core applies to the

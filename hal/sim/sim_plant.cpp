@@ -5,12 +5,23 @@
 namespace armctl {
 
 SimPlant::SimPlant(const SimPlantParams& p) noexcept
-    : p_(p), dyn_(p.theta), q_(p.q0_rad), qdot_(p.qdot0_rad_s), rng_(p.noise_seed) {}
+    : p_(p),
+      dyn_(p.theta),
+      q_(p.q0_rad),
+      qdot_(p.qdot0_rad_s),
+      rng_(p.noise_seed),
+      unmodeled_on_(p.unmodeled.any()),
+      unmodeled_(p.unmodeled) {}
 
 void SimPlant::step(const Eigen::Vector2d& u_V) noexcept {
   u_ = u_V.cwiseMax(-p_.u_limit_V).cwiseMin(p_.u_limit_V);
   if (!u_.allFinite()) u_.setZero();  // a D/A cannot output NaN
   const double h = p_.period_s / p_.substeps;
+  if (unmodeled_on_) {
+    u_ = unmodeled_.quantise(u_, p_.u_limit_V);  // what the D/A outputs
+    unmodeled_.step(dyn_, u_, h, p_.substeps, q_, qdot_);
+    return;
+  }
   // State s = (q, qdot); sdot = (qdot, M^-1 (u - C qdot - Fv qdot - f_cl)). Classical RK4.
   for (int i = 0; i < p_.substeps; ++i) {
     const Eigen::Vector2d k1q = qdot_;

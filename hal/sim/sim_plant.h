@@ -9,6 +9,7 @@
 
 #include "hal/hal.h"
 #include "hal/sim/fault_injector.h"
+#include "hal/sim/unmodeled.h"
 #include "model/dynamics.h"
 
 namespace armctl {
@@ -46,25 +47,31 @@ struct SimPlantParams {
   double u_limit_V = 10.0;                       // D/A range +-10 V
   std::array<SimFault, kMaxSimFaults> faults{};  // the first fault_count are active
   std::size_t fault_count = 0;
+  // The rig's effects the model lacks (plant.unmodeled, hal/sim/unmodeled.h); all off: the step
+  // is the model's alone.
+  UnmodeledParams unmodeled{};
 };
 
 class SimPlant {
  public:
   SimPlant(const SimPlantParams& p) noexcept;
 
-  // Advances the state from t_k to t_k + T with u held (ZOH), saturated at the D/A range.
+  // Advances the state from t_k to t_k + T with u held (ZOH), saturated at the D/A range (and,
+  // with plant.unmodeled on, quantised, delayed and lagged on its way to the motors).
   void step(const Eigen::Vector2d& u_V) noexcept;
   // Encoder view of the current state.
   void measure(HalReading& out) noexcept;
 
   [[nodiscard]] const Eigen::Vector2d& q() const noexcept { return q_; }
   [[nodiscard]] const Eigen::Vector2d& qdot() const noexcept { return qdot_; }
-  [[nodiscard]] const Eigen::Vector2d& applied_u() const noexcept { return u_; }
+  [[nodiscard]] const Eigen::Vector2d& applied_u() const noexcept { return u_; }  // D/A [V]
+  [[nodiscard]] const UnmodeledPlant& unmodeled() const noexcept { return unmodeled_; }
   [[nodiscard]] const SimPlantParams& params() const noexcept { return p_; }
   [[nodiscard]] const Dynamics& dynamics() const noexcept { return dyn_; }
   void set_state(const Eigen::Vector2d& q, const Eigen::Vector2d& qdot) noexcept {
     q_ = q;
     qdot_ = qdot;
+    unmodeled_.release();
   }
 
  private:
@@ -73,6 +80,10 @@ class SimPlant {
   Eigen::Vector2d q_, qdot_, u_ = Eigen::Vector2d::Zero();
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_{0.0, 1.0};
+  // plant.unmodeled: decided once at construction, so that with every effect off step() is the
+  // plain RK4 of the model and costs one predictable branch more.
+  bool unmodeled_on_ = false;
+  UnmodeledPlant unmodeled_;
 };
 
 // The simulator as a HAL backend, on the loop's clock: write() latches u (the D/A holds it),

@@ -255,6 +255,25 @@ void check_gain_stability(Reader& r, const YAML::Node& root, const Config& c) {
   r.error(mark, g.key, g.what);
 }
 
+// plant.unmodeled: a joint with static friction needs a Stribeck velocity (the curve's width),
+// the node of stribeck_velocity_rad_s marked (else static_friction_V's).
+void check_stribeck(Reader& r, const YAML::Node& root, const UnmodeledConfig& u) {
+  for (int j = 0; j < 2; ++j) {
+    if (!(u.static_friction_V(j) > 0.0) || u.stribeck_velocity_rad_s(j) > 0.0) continue;
+    YAML::Mark mark = root.Mark();
+    const YAML::Node plant = root.IsMap() ? root["plant"] : YAML::Node();
+    const YAML::Node sec = plant.IsMap() ? plant["unmodeled"] : YAML::Node();
+    if (sec.IsMap()) {
+      const YAML::Node v = sec["stribeck_velocity_rad_s"];
+      mark = v.IsDefined() ? v.Mark() : sec["static_friction_V"].Mark();
+    }
+    r.error(mark, "plant.unmodeled.stribeck_velocity_rad_s",
+            "joint " + std::to_string(j + 1) +
+                ": expected a velocity > 0 [rad/s] where plant.unmodeled.static_friction_V > 0");
+    return;
+  }
+}
+
 }  // namespace
 
 void validate_whole(Reader& r, const YAML::Node& root, const Config& c) {
@@ -266,6 +285,7 @@ void validate_whole(Reader& r, const YAML::Node& root, Reader& tr, const YAML::N
   const Kinematics kin(c.model);
   check_limits_ordered(r, root, c.limits);
   check_gain_stability(r, root, c);
+  check_stribeck(r, root, c.plant.unmodeled);
   if (!check_kind_keys(tr, troot, c.trajectory)) return;
   if (c.trajectory.kind == TrajectoryKind::kCircle) {
     // The whole circle must be reachable, inside the workspace limits and away from singular

@@ -82,6 +82,8 @@ static_assert(schema_entries<RigParams>() == field_count<RigParams>(),
               "a member of RigParams is not in its Schema: give it a key and a reload class");
 static_assert(schema_entries<PlantConfig>() == field_count<PlantConfig>(),
               "a member of PlantConfig is not in its Schema: give it a key and a reload class");
+static_assert(schema_entries<UnmodeledConfig>() == field_count<UnmodeledConfig>(),
+              "a member of UnmodeledConfig is not in its Schema: give it a key and a reload class");
 static_assert(
     schema_entries<ControllerConfig>() == field_count<ControllerConfig>(),
     "a member of ControllerConfig is not in its Schema: give it a key and a reload class");

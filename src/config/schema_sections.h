@@ -3,6 +3,7 @@
 // README's table and of the reload's report of changed keys.
 #pragma once
 
+#include <cmath>
 #include <span>
 
 #include "config/config.h"
@@ -126,6 +127,49 @@ struct Schema<RigParams> {
   }
 };
 
+// plant.unmodeled (hal/sim/unmodeled.h, docs/bench.md): each effect off at 0.
+template <>
+struct Schema<UnmodeledConfig> {
+  template <class V>
+  static constexpr void visit(V& v) {
+    using S = UnmodeledConfig;
+    // The excess of the breakaway torque over the Coulomb terms theta_9..12 of (47).
+    v.real(&S::static_friction_V,
+           {"static_friction_V",
+            "numbers >= 0 [V] (breakaway friction above theta_9..12, Karnopp stick/slip)", "V",
+            Reload::kRestart},
+           schema_rules::non_negative);
+    // > 0 where static_friction_V > 0: checked across keys (config_checks.cpp).
+    v.real(&S::stribeck_velocity_rad_s,
+           {"stribeck_velocity_rad_s",
+            "numbers >= 0 [rad/s] (> 0 where static_friction_V > 0: the Stribeck curve's width)",
+            "rad/s", Reload::kRestart},
+           schema_rules::non_negative);
+    v.real(&S::cogging_V,
+           {"cogging_V", "numbers >= 0 [V] (the ripple c sin(n q) against the drive)", "V",
+            Reload::kRestart},
+           schema_rules::non_negative);
+    v.real(&S::cogging_cycles_per_rev,
+           {"cogging_cycles_per_rev", "whole numbers 0..1000 (n of the ripple)", "1/rev",
+            Reload::kRestart},
+           [](double x) { return x >= 0.0 && x <= 1000.0 && x == std::floor(x); });
+    // The lag is solved exactly over each substep (its input is held), so any bandwidth is
+    // stable; the bound keeps it within what an amplifier's current loop is (a few kHz).
+    v.real(&S::amplifier_bandwidth_hz,
+           {"amplifier_bandwidth_hz", "frequencies in [0, 10000] Hz (0: ideal amplifier)", "Hz",
+            Reload::kRestart},
+           [](double x) { return x >= 0.0 && x <= kMaxAmplifierBandwidthHz; });
+    v.integer(&S::dac_bits,
+              {"dac_bits", "0 (ideal) or a resolution 8..24 bits over +-10 V (the s626: 14)",
+               "bits", Reload::kRestart},
+              [](long long x) { return x == 0 || (x >= kMinDacBits && x <= kMaxDacBits); });
+    v.integer(&S::output_delay_ticks,
+              {"output_delay_ticks", "an integer 0..100 (the output's transport delay)", "periods",
+               Reload::kRestart},
+              [](long long x) { return x >= 0 && x <= kMaxOutputDelayTicks; });
+  }
+};
+
 template <>
 struct Schema<PlantConfig> {
   template <class V>
@@ -154,6 +198,7 @@ struct Schema<PlantConfig> {
               "fault injection",
               "", Reload::kRestart, "", "[]"},
              Custom::kFaults);
+    v.section(&S::unmodeled, "unmodeled");
   }
 };
 
