@@ -12,6 +12,19 @@ namespace {
 constexpr double kStickWindow_rad_s = 1e-4;
 // Beyond (qdot / v)^2 = 40 the Stribeck term is below 5e-18 of a_j: not evaluated.
 constexpr double kStribeckCutoff = 40.0;
+// sin(x) and cos(x) for the small angles n dq of a substep (24 cycles at 10 rad/s over 0.1 ms:
+// 0.024): Taylor to x^7 and x^6, which at |x| <= 0.2 errs by below 1e-10; beyond, the library's.
+void small_sincos(double x, double& s, double& c) noexcept {
+  const double x2 = x * x;
+  if (x2 <= 0.04) {
+    s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
+    c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+  } else {
+    s = std::sin(x);
+    c = std::cos(x);
+  }
+}
+
 }  // namespace
 
 bool UnmodeledParams::any() const noexcept {
@@ -76,22 +89,23 @@ Vec2 UnmodeledPlant::cogging(const Vec2& dq) const noexcept {
   Vec2 f = Vec2::Zero();
   for (int j = 0; j < 2; ++j) {
     if (cycles_(j) == 0.0) continue;
-    // c sin(n (q + dq)) = c sin(n q) cos(n dq) + c cos(n q) sin(n dq). Within a substep n dq is
-    // small (24 cycles at 10 rad/s over 0.1 ms: 0.024): Taylor to x^7 and x^6, which at
-    // |x| <= 0.2 errs by below 1e-10 of c; beyond, the library's sine and cosine.
-    const double x = cycles_(j) * dq(j);
-    const double x2 = x * x;
+    // c sin(n (q + dq)) = c sin(n q) cos(n dq) + c cos(n q) sin(n dq)
     double s, c;
-    if (x2 <= 0.04) {
-      s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
-      c = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
-    } else {
-      s = std::sin(x);
-      c = std::cos(x);
-    }
+    small_sincos(cycles_(j) * dq(j), s, c);
     f(j) = ripple_sin_(j) * c + ripple_cos_(j) * s;
   }
   return f;
+}
+
+void UnmodeledPlant::advance_ripple(const Vec2& dq) noexcept {
+  for (int j = 0; j < 2; ++j) {
+    if (cycles_(j) == 0.0) continue;
+    double s, c;
+    small_sincos(cycles_(j) * dq(j), s, c);
+    const double sin_next = ripple_sin_(j) * c + ripple_cos_(j) * s;
+    ripple_cos_(j) = ripple_cos_(j) * c - ripple_sin_(j) * s;
+    ripple_sin_(j) = sin_next;
+  }
 }
 
 Vec2 UnmodeledPlant::acceleration(const Dynamics& dyn, const Vec2& q, const Vec2& qdot,
@@ -167,8 +181,8 @@ void UnmodeledPlant::step(const Dynamics& dyn, const Vec2& u_V, double h, int su
       tau_(j) = u(j);  // an ideal amplifier follows at once
   }
   const Vec2 decay_full = decay_half.cwiseProduct(decay_half);
+  set_ripple_origin(q);  // exact once a sample; rotated by the angle-sum formula per substep
   for (int i = 0; i < substeps; ++i) {
-    set_ripple_origin(q);
     decide_sticking(dyn, q, qdot);
     const Vec2 tau_mid = u + (tau_ - u).cwiseProduct(decay_half);
     const Vec2 tau_end = u + (tau_ - u).cwiseProduct(decay_full);
@@ -184,7 +198,9 @@ void UnmodeledPlant::step(const Dynamics& dyn, const Vec2& u_V, double h, int su
     const Vec2 v3 = v0 + h * a3;
     const Vec2 d4 = h * v2;
     const Vec2 a4 = acceleration(dyn, q + d4, v3, tau_end - cogging(d4), stuck_);
-    q += (h / 6.0) * (v0 + 2.0 * v1 + 2.0 * v2 + v3);
+    const Vec2 dq = (h / 6.0) * (v0 + 2.0 * v1 + 2.0 * v2 + v3);
+    q += dq;
+    advance_ripple(dq);
     qdot += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
     tau_ = tau_end;
     for (int j = 0; j < 2; ++j) crossed_[static_cast<std::size_t>(j)] = v0(j) * qdot(j) < 0.0;

@@ -81,9 +81,12 @@ class UnmodeledPlant {
   [[nodiscard]] bool holds(const Dynamics& dyn, const Vec2& q, const Vec2& qdot,
                            const std::array<bool, 2>& held) const noexcept;
 
-  // sin(n q) and cos(n q) at the substep's start, times c: the ripple at the RK4 stages is
-  // found from them by the angle-sum formula (one sincos per substep instead of four sines).
+  // c sin(n q) and c cos(n q) at the substep's start: the ripple at the RK4 stages and at the
+  // next substep follows by the angle-sum formula (one sine and cosine a sample instead of
+  // four sines a substep).
   void set_ripple_origin(const Vec2& q) noexcept;
+  // The same after the joints turned by dq.
+  void advance_ripple(const Vec2& dq) noexcept;
 
   UnmodeledParams p_;
   Vec2 cycles_ = Vec2::Zero();  // n_j as doubles, 0 where cogging is off
