@@ -166,5 +166,45 @@ TEST(InjectedLoads, PayloadChangesTheDynamicsFromItsTick) {
   EXPECT_EQ(loaded.plant().dynamics().theta(), kPaperTheta);
 }
 
+// On a plant with unmodelled effects (stick/slip friction, cogging; ideal amplifier and D/A)
+// the loads act on the torque at the joints as on the plain plant: a lost amplifier is a zero
+// command on its joint, a push the same as that much more command.
+TEST(InjectedLoads, LoadsActOnThePlantWithUnmodelledEffects) {
+  SimPlantParams with_effects;
+  with_effects.unmodeled.static_friction_V = {0.02, 0.02};
+  with_effects.unmodeled.stribeck_velocity_rad_s = {0.02, 0.02};
+  with_effects.unmodeled.cogging_V = {0.03, 0.02};
+  with_effects.unmodeled.cogging_cycles_per_rev = {28, 28};
+  SimFault loss = load_at_100(SimFaultKind::kAmplifierLoss, 0);
+  loss.gain = 0.0;
+  SimPlantParams lossy_params = with_effects;
+  lossy_params.faults[0] = loss;
+  lossy_params.fault_count = 1;
+  SimHal lossy(lossy_params);
+  const PlantTrack a = drive_plant(lossy, kDriveV, 300);
+  SimHal zeroed(with_effects);
+  const PlantTrack b = drive_plant(zeroed, kDriveV, 300, [](auto k, SimHal&, Vector2d& u) {
+    if (k == 100) u(0) = 0.0;
+  });
+  EXPECT_EQ(a.q, b.q);
+  SimFault push = load_at_100(SimFaultKind::kExternalTorque, 1);
+  push.torque_V = 0.3;
+  push.duration_periods = 1000;
+  SimPlantParams pushed_params = with_effects;
+  pushed_params.faults[0] = push;
+  pushed_params.fault_count = 1;
+  SimHal pushed(pushed_params);
+  const PlantTrack c = drive_plant(pushed, kDriveV, 300);
+  SimHal more(with_effects);
+  const PlantTrack d = drive_plant(more, kDriveV, 300, [](auto k, SimHal&, Vector2d& u) {
+    if (k == 100) u(1) += 0.3;
+  });
+  EXPECT_EQ(c.q, d.q);
+  SimHal plain(with_effects);
+  const PlantTrack e = drive_plant(plain, kDriveV, 300);
+  EXPECT_NE(a.q[150], e.q[150]);
+  EXPECT_NE(c.q[150], e.q[150]);
+}
+
 }  // namespace
 }  // namespace armctl
