@@ -197,11 +197,32 @@ void BM_SimPlantStepUnmodeled(benchmark::State& state) {
 }
 BENCHMARK(BM_SimPlantStepUnmodeled);
 
+// The realistic bench's preset: config/bench-realistic.yaml's plant.unmodeled.
+const ConfigResult& preset_config() {
+  static const ConfigResult result = load_config(ARMCTL_SOURCE_DIR "/config/bench-realistic.yaml");
+  return result;
+}
+void BM_SimPlantStepPreset(benchmark::State& state) {
+  if (!preset_config().config) {
+    state.SkipWithError("config/bench-realistic.yaml does not load");
+    return;
+  }
+  sim_plant_step(state, unmodeled_params(preset_config().config->plant.unmodeled));
+}
+BENCHMARK(BM_SimPlantStepPreset);
+
 // ControlCore::tick on SimHal: read, checks, controller, safety, write (which advances the plant
 // one sample), record; the whole tick of the daemon, closed loop, Running throughout.
-void BM_ControlCoreTick(benchmark::State& state, ControllerKind kind) {
+void BM_ControlCoreTick(benchmark::State& state, ControllerKind kind, bool preset = false) {
   Config cfg;
   if (!get_config(state, cfg, kind)) return;
+  if (preset) {
+    if (!preset_config().config) {
+      state.SkipWithError("config/bench-realistic.yaml does not load");
+      return;
+    }
+    cfg.plant.unmodeled = preset_config().config->plant.unmodeled;
+  }
   SimHal hal(sim_plant_params(cfg.plant, cfg.loop.period_s));
   ControlCore core(cfg, hal);
   core.prime();
@@ -219,6 +240,9 @@ void BM_ControlCoreTick(benchmark::State& state, ControllerKind kind) {
 }
 BENCHMARK_CAPTURE(BM_ControlCoreTick, synthetic_velocity, ControllerKind::kSyntheticVelocity);
 BENCHMARK_CAPTURE(BM_ControlCoreTick, inverse_dynamics, ControllerKind::kInverseDynamics);
+// The same on config/bench-realistic.yaml's plant (the sim backend's share of the tick grows).
+BENCHMARK_CAPTURE(BM_ControlCoreTick, synthetic_velocity_preset, ControllerKind::kSyntheticVelocity,
+                  true);
 
 // This thread's CPU time [s], the clock of Google Benchmark's "CPU" column.
 double thread_cpu_s() noexcept {

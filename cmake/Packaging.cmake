@@ -14,6 +14,7 @@
 #   /etc/armctl/rig.yaml, /etc/armctl/bench.yaml           conffiles; bench.yaml is generated
 #                                                          from config/sim.yaml at build time
 #   /usr/share/armctl/sim.yaml                             the bench config for offline runs
+#   /usr/share/armctl/bench-realistic.yaml                 the same with plant.unmodeled's preset
 #   /usr/share/doc/armctl/                                 service.md, README.md, copyright
 #   /usr/share/man/man1/armctl.1.gz, man8/armctld.8.gz
 include_guard(GLOBAL)
@@ -137,7 +138,8 @@ install(FILES ${PROJECT_SOURCE_DIR}/systemd/armctl.tmpfiles
 
 install(FILES ${PROJECT_SOURCE_DIR}/config/rig.yaml ${_armctl_gen}/bench.yaml
   DESTINATION ${ARMCTL_CONFDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/config/sim.yaml DESTINATION ${ARMCTL_DATADIR})
+install(FILES ${PROJECT_SOURCE_DIR}/config/sim.yaml ${PROJECT_SOURCE_DIR}/config/bench-realistic.yaml
+        DESTINATION ${ARMCTL_DATADIR})
 # armctl scope's page (its charting library is Debian's libjs-dygraphs, a dependency).
 install(FILES ${PROJECT_SOURCE_DIR}/share/scope/index.html
   ${PROJECT_SOURCE_DIR}/share/scope/scope.js ${PROJECT_SOURCE_DIR}/share/scope/scope.css

@@ -11,6 +11,7 @@
 #include "base/json.h"
 #include "cli/cli.h"
 #include "config/schema.h"
+#include "hal/sim/sim_config.h"
 #include "runtime/offline_sim.h"
 
 namespace armctl {
@@ -181,17 +182,32 @@ void print_compare_text(const std::vector<CompareRow>& rows, const std::string& 
   std::printf("%-34s %9.4f %9.4f %6.0f%%   %9s %9s   %s\n", "paper, experiment (rig)",
               kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp,
               improvement(kPaperInverseDynamicsPp, kPaperSyntheticVelocityPp), "-", "-", "-");
+  // With plant.unmodeled on, the simulated arm is no longer the model alone: say so.
+  const bool bench = unmodeled_params(cfg.plant.unmodeled).any();
+  const char* source = bench ? "bench" : "model";
   for (const CompareRow& row : rows) {
     char label[64];
     if (row.counts == 0) {
-      std::snprintf(label, sizeof label, "model, exact positions");
+      std::snprintf(label, sizeof label, "%s, exact positions", source);
     } else {
-      std::snprintf(label, sizeof label, "model, %d counts/rev, phase %.2f", row.counts, row.phase);
+      std::snprintf(label, sizeof label, "%s, %d counts/rev, phase %.2f", source, row.counts,
+                    row.phase);
     }
     std::printf("%-34s %9.4f %9.4f %6.0f%%   %9.4f %9.4f   %4.2f / %4.2f\n", label,
                 row.id.contour_pp_m, row.sv.contour_pp_m,
                 improvement(row.id.contour_pp_m, row.sv.contour_pp_m), row.id.contour_true_pp_m,
                 row.sv.contour_true_pp_m, row.id.max_abs_u_V, row.sv.max_abs_u_V);
+  }
+  if (bench) {
+    std::printf(
+        "\nThe bench rows are the paper's model (43)-(48) with Table 1 and plant.unmodeled's "
+        "effects\n"
+        "(stick/slip friction, cogging, amplifier lag, D/A steps, output delay; docs/bench.md). "
+        "PWM,\n"
+        "parameter error and flexibility are still absent. Phase is where the first encoder "
+        "edge\n"
+        "lies (0.5 = rounding, 0 = truncation). See README, \"Simulation against the paper\".\n");
+    return;
   }
   std::printf(
       "\nThe model rows are the paper's model (43)-(48) with Table 1, unfudged: it lacks the "

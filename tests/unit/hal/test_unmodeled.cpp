@@ -13,6 +13,8 @@
 #include "config/schema.h"
 #include "hal/sim/sim_config.h"
 #include "hal/sim/sim_plant.h"
+#include "runtime/control_core.h"
+#include "support/test_support.h"
 
 namespace armctl {
 namespace {
@@ -271,6 +273,40 @@ TEST(UnmodeledConfig, AReloadThatChangesThemIsRefusedWhileRunning) {
   friction.plant.unmodeled.static_friction_V(1) = 0.2;
   EXPECT_EQ(reload_refusal(running, friction, ArmMotion::kStill),
             "plant.unmodeled.static_friction_V differs and needs a restart; nothing was applied");
+}
+
+// config/bench-realistic.yaml is config/sim.yaml with plant.unmodeled filled in, and both
+// controllers run it on the loop (3 s of the circle, the stop, 2 s of Holding) without a fault:
+// stick/slip at rest is no frozen encoder, the ripple no encoder jump.
+TEST(UnmodeledPreset, IsTheBenchConfigWithTheEffectsOnAndRunsWithoutAFault) {
+  const ConfigResult preset = load_config(test::source_path("config/bench-realistic.yaml"));
+  ASSERT_TRUE(preset.config) << (preset.errors.empty() ? "" : preset.errors[0]);
+  for (const FieldChange& c : config_changes(*test::shipped_sim_config(), *preset.config)) {
+    EXPECT_EQ(c.key.rfind("plant.unmodeled.", 0), 0u) << c.key << " differs from config/sim.yaml";
+  }
+  const UnmodeledParams u = sim_plant_params(preset.config->plant, 1e-3).unmodeled;
+  EXPECT_GT(u.static_friction_V.minCoeff(), 0.0);
+  EXPECT_GT(u.cogging_V.minCoeff(), 0.0);
+  EXPECT_GT(u.amplifier_bandwidth_hz.minCoeff(), 0.0);
+  EXPECT_EQ(u.dac_bits, 14);
+  for (const ControllerKind kind :
+       {ControllerKind::kSyntheticVelocity, ControllerKind::kInverseDynamics}) {
+    Config c = *preset.config;
+    c.controller.type = kind;
+    c.run.autostart = false;
+    SimHal sim(sim_plant_params(c.plant, c.loop.period_s));
+    ControlCore core(c, sim, &sim);
+    core.prime();
+    TickRecord rec;
+    std::uint64_t k = 0;
+    core.tick(k++, rec);
+    core.command(Command::kStart);
+    while (k < 3000) core.tick(k++, rec);
+    ASSERT_EQ(rec.state, LoopState::kRunning) << to_string(kind) << ": " << to_string(rec.fault);
+    core.command(Command::kStop);
+    while (k < 6000) core.tick(k++, rec);
+    EXPECT_EQ(rec.state, LoopState::kHolding) << to_string(kind) << ": " << to_string(rec.fault);
+  }
 }
 
 }  // namespace
