@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # End-to-end fault injection: the built armctld on the sim backend, once per
 # fault (plant.faults: encoder glitch, frozen encoder, D/A write failure, corrupted parameter, a
-# push into the workspace limit; and SIGSTOP for 0.5 s). For each: `armctl status --json` says
+# push into the workspace limit, a lost amplifier phase into a joint limit; and SIGSTOP for
+# 0.5 s), and a payload that raises the tracking error without a fault. For each: `armctl status --json` says
 # Fault with the right reason, the telemetry row of the fault tick has u = 0 V, every tick is in
 # the CSV (no gap but the stall's skipped periods), no telemetry dropped, and SIGTERM ends the
 # daemon with exit 0.
 #   bash fault_injection.sh BIN_DIR SOURCE_DIR
 # ctest-timeout: 900
 # (for a hang only: a sanitizer build on a slow, loaded machine can approach the default 300 s)
-# ctest-run-serial: six daemon runs timed by the wall clock (a precaution: the stall case does not rely on a quiet CPU)
+# ctest-run-serial: nine daemon runs timed by the wall clock (a precaution: the stall case does not rely on a quiet CPU)
 set -euo pipefail
 BIN=$1
 SRC=$2
@@ -26,8 +27,9 @@ run() {
   local name=$1 faults=$2 reason=$3 stall=${4:-}
   local cfg=$WORK/$name.yaml csv=$WORK/$name.csv
   mkdir -p "$WORK/bb-$name"
+  # shellcheck disable=SC2086  # EXTRA_KEYS: more KEY=VALUE words for this run
   overlay "$WORK/base.yaml" "$cfg" plant.faults="$faults" blackbox.dir="$WORK/bb-$name" \
-    ${stall:+loop.stall_limit_ms=$STALL_LIMIT_MS}
+    ${stall:+loop.stall_limit_ms=$STALL_LIMIT_MS} ${EXTRA_KEYS:-}
   "$BIN/armctld" --check-config "$cfg" >/dev/null || fail "$name: --check-config rejected $faults"
   start_daemon "$cfg" --telemetry "$csv" --summary "$WORK/$name.json"
   if [ -n "$stall" ]; then
@@ -54,10 +56,11 @@ import telemetry
 status, summary, path, reason, name, stall, stall_limit_ms, bb_dir, cfg = sys.argv[1:10]
 st = json.load(open(status))
 assert st["state"] == "Fault", st["state"]
-assert st["fault"] == reason, f"reason {st['fault']!r}, expected {reason!r}"
+reasons = reason.split("||")  # the reasons the case accepts
+assert st["fault"] in reasons, f"reason {st['fault']!r}, expected {reason!r}"
 assert st["u"] == [0, 0], st["u"]
 sm = json.load(open(summary))
-assert sm["state"] == "Fault" and sm["fault"] == reason, (sm["state"], sm["fault"])
+assert sm["state"] == "Fault" and sm["fault"] == st["fault"], (sm["state"], sm["fault"])
 assert sm["telemetry_dropped"] == 0, sm["telemetry_dropped"]
 rows = telemetry.rows(path)
 assert len(rows) == sm["telemetry_rows"], (len(rows), sm["telemetry_rows"])
@@ -103,9 +106,9 @@ assert box[-2]["state"] == "Running", box[-2]
 assert len(box) <= 5000 and int(box[-1]["tick"]) - int(box[0]["tick"]) < 5000 + sm["missed_periods"], len(box)
 assert box == rows[fault + 1 - len(box):fault + 1], "the black box is not the telemetry's last ticks"
 bs = json.load(open(boxes[0] + ".status.json"))
-assert bs["state"] == "Fault" and bs["fault"] == reason, bs["fault"]
+assert bs["state"] == "Fault" and bs["fault"] == st["fault"], bs["fault"]
 assert open(boxes[0] + ".yaml").read() == open(cfg).read(), "the config beside it differs"
-print(f"{name}: Fault '{reason}' at tick {ticks[fault]} (t = {f['t']} s), u = {f['u1']}, {f['u2']} V "
+print(f"{name}: Fault '{st['fault']}' at tick {ticks[fault]} (t = {f['t']} s), u = {f['u1']}, {f['u2']} V "
       f"in that row; {len(rows)} rows, {sm['missed_periods']} skipped periods {gaps}, dropped 0")
 PY
     fail "$name: telemetry or status wrong"
@@ -122,6 +125,34 @@ run stall "[]" "loop stalled beyond loop.stall_limit_ms" stall
 # A load on the arm: a 12 V push on joint 2, beyond its 10 V D/A, folds the arm until the tip
 # comes too near the base.
 run push "[{kind: external_torque, at_s: 1.0, joint: 2, torque_V: 12, duration_s: 0.5}]" "workspace limit"
+# A lost phase on joint 1 under joint-1 limits just around the circle's 50.4..103.3 deg: the
+# joint, no longer driven, either drifts out of them or stays on one count under the
+# controller's growing command (which the frozen-encoder rule cannot tell from a stuck counter);
+# which comes first depends on where the circle is at 1.0 s. Either fault writes 0 V.
+EXTRA_KEYS="limits.q_min_deg=[40,5] limits.q_max_deg=[108,175]" \
+  run lost_phase "[{kind: amplifier_loss, at_s: 1.0, joint: 1, gain: 0.0}]" \
+  "joint limit||encoder frozen: count unchanged beyond limits.encoder_frozen_s under |u| >= limits.encoder_frozen_u_V"
+
+# A payload at 2.0 s (theta_1..6 some 1.5x, a mass on link 2; the approach's transient from q(0)
+# is over by then): no fault, but the tracking error of the 0.5 s after it is several times that
+# of the 0.5 s before (offline, 0.23 and 2.7 mm).
+overlay "$WORK/base.yaml" "$WORK/payload.yaml" \
+  "plant.faults=[{kind: payload, at_s: 2.0, theta: [0.0720, 0.0060, 0.0055, 0.0240, 0.0350, 0.0260, 0.0070, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]}]"
+start_daemon "$WORK/payload.yaml" --telemetry "$WORK/payload.csv"
+wait_until 60 status_is 's["state"] != "Running" or s["t_s"] >= 2.7' || fail "payload: not 2.7 s into the run"
+[ "$(field '["state"]')" = Running ] || fail "payload: state $(field '["state"]') (fault $(field '["fault"]'))"
+stop_daemon 0 payload
+python3 - "$WORK/payload.csv" <<'PY' || fail "payload: the tracking error did not rise after it"
+import math, sys
+import telemetry
+rows = [r for r in telemetry.rows(sys.argv[1]) if r["state"] == "Running"]
+def rms(a, b):
+    e = [float(r["etrack"]) for r in rows if a <= float(r["t"]) < b]
+    return math.sqrt(sum(x * x for x in e) / len(e))
+before, after = rms(1.5, 2.0), rms(2.0, 2.5)
+print(f"payload: RMS tracking error {before * 1e3:.3f} mm in the 0.5 s before it, {after * 1e3:.3f} mm after")
+assert after > 3 * before, (before, after)
+PY
 
 # plant.faults is restart-only: a reload that changes it is refused, naming the key.
 overlay "$WORK/base.yaml" "$WORK/reload.yaml" "plant.faults=[]"
@@ -130,4 +161,4 @@ overlay "$WORK/reload.yaml" "$WORK/reload.yaml" "plant.faults=[{kind: dac_write_
 if out=$("$BIN/armctl" reload --socket "$SOCK" 2>&1); then fail "reload changing plant.faults was applied"; fi
 echo "$out" | grep -q "plant.faults differs and needs a restart" || fail "reload refusal: $out"
 stop_daemon 0 reload
-echo "fault_injection: all six faults end in Fault at 0 V in their tick, telemetry complete"
+echo "fault_injection: all seven faults end in Fault at 0 V in their tick, telemetry complete; a payload raises the tracking error"
