@@ -51,7 +51,7 @@ Vec2 UnmodeledPlant::quantise(const Vec2& u_V, double u_limit_V) const noexcept 
 
 double UnmodeledPlant::breakaway(const Dynamics& dyn, int j, double direction) const noexcept {
   // theta_9/theta_10 (joint 1) and theta_11/theta_12 (joint 2), by direction, as in (47).
-  const auto i = static_cast<std::size_t>(8 + 2 * j + (direction < 0.0 ? 1 : 0));
+  const std::size_t i = 8 + 2 * static_cast<std::size_t>(j) + (direction < 0.0 ? 1 : 0);
   return dyn.theta()[i] + p_.static_friction_V(j);
 }
 

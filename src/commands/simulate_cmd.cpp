@@ -70,7 +70,7 @@ Json result_json(const SimulationResult& r) {
          {"max_abs_u_V", r.max_abs_u_V},
          {"ticks", r.ticks},
          {"fault", r.fault == FaultCode::kNone ? "none" : to_string(r.fault)}};
-  if (!r.start_refusal.empty()) o["start_refusal"] = r.start_refusal;
+  if (r.start_refusal) o["start_refusal"] = *r.start_refusal;
   return o;
 }
 
@@ -121,8 +121,8 @@ int simulate(const SimulateFlags& f) {
       std::printf("FAULT            %s at t = %.3f s\n", to_string(r.fault), r.fault_t_s);
     }
   }
-  if (!r.start_refusal.empty()) {
-    std::fprintf(stderr, "armctl simulate: %s; the arm never moved\n", r.start_refusal.c_str());
+  if (r.start_refusal) {
+    std::fprintf(stderr, "armctl simulate: %s; the arm never moved\n", r.start_refusal->c_str());
     return 1;
   }
   return r.fault == FaultCode::kNone ? 0 : 1;

@@ -199,8 +199,8 @@ class SchemaReader {
         name);
     const ConfigReadOptions* o = context_->options;
     if (o != nullptr && o->referenced_file_refusal) {
-      if (std::string why = o->referenced_file_refusal(resolved); !why.empty()) {
-        r_.error(n.Mark(), path, why);
+      if (const auto why = o->referenced_file_refusal(resolved)) {
+        r_.error(n.Mark(), path, *why);
         return;
       }
     }

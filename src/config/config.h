@@ -174,10 +174,10 @@ inline constexpr std::size_t kMaxTrajectoryFileBytes = std::size_t{8} * 1024 * 1
 
 struct ConfigReadOptions {
   // Asked before a file the configuration names (trajectory.file, resolved against the config
-  // file's directory) is read: "" to read it, else why not. Unset: every file is read. A check
+  // file's directory) is read: nullopt to read it, else why not. Unset: every file is read. A check
   // of the path, not of the file then opened: reading for someone who may read less (the
   // daemon for a client) is ReadOnBehalfOf's (config/read_as.h), not this.
-  std::function<std::string(const std::string& path)> referenced_file_refusal;
+  std::function<std::optional<std::string>(const std::string& path)> referenced_file_refusal;
 };
 
 // Reads and validates a whole file; never throws.

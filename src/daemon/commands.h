@@ -2,6 +2,7 @@
 // each is, and whether the loop's state allows it now.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "protocol/protocol.h"
@@ -10,8 +11,8 @@
 namespace armctl {
 
 struct CommandCheck {
-  Command command = Command::kNone;  // kNone: not a command to the loop
-  std::string refusal;               // "": allowed (the reply's error otherwise)
+  Command command = Command::kNone;    // kNone: not a command to the loop
+  std::optional<std::string> refusal;  // nullopt: allowed (else the reply's error)
 };
 
 // start from Ready or Holding; stop from Approaching or Running (then Holding); release from

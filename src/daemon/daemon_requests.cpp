@@ -101,7 +101,7 @@ std::string Daemon::handle(const Request& r, const PeerCredentials& peer) {
   }
   if (reload_request) return reload(r.file, r.force);
   const CommandCheck c = check_command(r.command, core_->state());
-  if (!c.refusal.empty()) return error_response(c.refusal);
+  if (c.refusal) return error_response(*c.refusal);
   if (r.trajectory) {
     // The new trajectory is in force before the start that runs it (the loop takes both in
     // order; a refused start leaves it in force, at 0 V or holding).

@@ -340,11 +340,13 @@ std::string trajectory_text(const JointFourierParams& p, double duration_s) {
   return s + line;
 }
 
-// "" if the configuration accepts the trajectory (config/feasibility.h), else its first error.
-std::string feasibility_refusal(const Config& c, const std::string& text) {
+// nullopt if the configuration accepts the trajectory (config/feasibility.h), else its first
+// error.
+std::optional<std::string> feasibility_refusal(const Config& c, const std::string& text) {
   const TrajectoryOverride t{"excitation", text};
   const ConfigResult r = parse_config(c.text, c.source_path, {}, &t);
-  return r.config ? "" : (r.errors.empty() ? "refused" : r.errors.front());
+  if (r.config) return std::nullopt;
+  return r.errors.empty() ? std::string("refused") : r.errors.front();
 }
 
 }  // namespace
@@ -377,14 +379,13 @@ ExcitationDesign design_excitation(const Config& c, const ExcitationOptions& o) 
   for (;; ++d.scaled_down) {
     d.fourier =
         to_params(at_rest(best, o.harmonics, prob.start()), o.harmonics, 1.0 / base_period_s);
-    const std::string refusal = feasibility_refusal(c, trajectory_text(d.fourier, d.duration_s));
-    if (refusal.empty() && best_eval.penalty == 0.0) break;
+    const std::optional<std::string> refusal =
+        feasibility_refusal(c, trajectory_text(d.fourier, d.duration_s));
+    if (!refusal && best_eval.penalty == 0.0) break;
     if (d.scaled_down == 20)
       throw IdentifyError("no feasible excitation was found: " +
-                          (refusal.empty()
-                               ? std::string("the design breaks the design limits (speed, "
-                                             "acceleration, voltage or a margin)")
-                               : refusal));
+                          refusal.value_or("the design breaks the design limits (speed, "
+                                           "acceleration, voltage or a margin)"));
     for (std::size_t i = 2; i < best.size(); ++i) best[i] *= 0.9;
     best_eval = prob.evaluate(best);
   }

@@ -119,7 +119,7 @@ ResidualStructure residual_structure(const IdentificationData& data, int joint,
   }
   const Eigen::MatrixXd line =
       s.ripple_cycles_per_rev > 0
-          ? Eigen::MatrixXd(c.ripple.middleCols(2 * (s.ripple_cycles_per_rev - 1), 2))
+          ? Eigen::MatrixXd(c.ripple.middleCols(2 * (Eigen::Index{s.ripple_cycles_per_rev} - 1), 2))
           : Eigen::MatrixXd(e.phi.rows(), 0);
   const Eigen::MatrixXd q_line = span_of(e.phi, line);
   s.rate_share =

@@ -10,7 +10,7 @@ void append_residual_columns(const SegmentJoint& s, const Biquad& f, double dt, 
   const Eigen::Index old = out.fu_rate.size();
   const std::vector<double> rate = derivative(s.fu, dt);
   out.fu_rate.conservativeResize(old + fitted);
-  out.ripple.conservativeResize(old + fitted, 2 * harmonics);
+  out.ripple.conservativeResize(old + fitted, 2 * Eigen::Index{harmonics});
   for (Eigen::Index r = 0; r < fitted; ++r) {
     out.fu_rate(old + r) = rate[s.fitted[static_cast<std::size_t>(r)]];
   }
@@ -31,8 +31,8 @@ void append_residual_columns(const SegmentJoint& s, const Biquad& f, double dt, 
     const std::vector<double> fc = filtfilt(f, cosine);
     for (Eigen::Index r = 0; r < fitted; ++r) {
       const std::size_t k = s.fitted[static_cast<std::size_t>(r)];
-      out.ripple(old + r, 2 * (h - 1)) = fs[k];
-      out.ripple(old + r, 2 * (h - 1) + 1) = fc[k];
+      out.ripple(old + r, 2 * (Eigen::Index{h} - 1)) = fs[k];
+      out.ripple(old + r, 2 * (Eigen::Index{h} - 1) + 1) = fc[k];
     }
   }
   const auto slow = static_cast<Eigen::Index>(s.slow.size());

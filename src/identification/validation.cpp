@@ -88,7 +88,7 @@ Validation validate_run(const Config& cfg, const ThetaVector& twin_theta, const 
     sim_lo = std::min(sim_lo, rec.ec_m), sim_hi = std::max(sim_hi, rec.ec_m);
     ++v.ticks_compared;
   });
-  if (!r.start_refusal.empty()) v.resimulation = r.start_refusal;
+  if (r.start_refusal) v.resimulation = *r.start_refusal;
   if (r.fault != FaultCode::kNone) {
     v.resimulation = std::string("the twin faulted (") + to_string(r.fault) +
                      ") at t = " + std::to_string(r.fault_t_s) + " s";

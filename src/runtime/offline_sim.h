@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "config/config.h"
@@ -33,8 +34,8 @@ struct SimulationResult {
   std::uint64_t ticks = 0;
   FaultCode fault = FaultCode::kNone;
   double fault_t_s = 0.0;
-  // Why the start was refused ("" if it was not): the run then never moved.
-  std::string start_refusal;
+  // Why the start was refused (nullopt if it was not): the run then never moved.
+  std::optional<std::string> start_refusal;
 };
 
 // Throws TelemetryError if the telemetry file cannot be written. `observe`, if given, sees

@@ -8,7 +8,7 @@ namespace daemon_commands_test {
 
 TEST(DaemonCommands, EachCommandOnlyFromItsState) {
   EXPECT_EQ(check_command(RequestCommand::kStart, LoopState::kReady).command, Command::kStart);
-  EXPECT_EQ(check_command(RequestCommand::kStart, LoopState::kReady).refusal, "");
+  EXPECT_EQ(check_command(RequestCommand::kStart, LoopState::kReady).refusal, std::nullopt);
   EXPECT_EQ(check_command(RequestCommand::kStop, LoopState::kRunning).command, Command::kStop);
   EXPECT_EQ(check_command(RequestCommand::kClearFault, LoopState::kFault).command,
             Command::kClearFault);
@@ -27,7 +27,7 @@ TEST(DaemonCommands, EachCommandOnlyFromItsState) {
 TEST(DaemonCommands, OtherRequestsAreNoCommandToTheLoop) {
   const CommandCheck c = check_command(RequestCommand::kStatus, LoopState::kRunning);
   EXPECT_EQ(c.command, Command::kNone);
-  EXPECT_EQ(c.refusal, "");
+  EXPECT_EQ(c.refusal, std::nullopt);
 }
 
 }  // namespace daemon_commands_test

@@ -87,7 +87,8 @@ TEST(InjectedLoads, ExternalTorqueActsFromItsTickForExactlyItsDuration) {
   // The first pushed period starts from the same state in both: its velocity change differs by
   // the model's M-bar(q)^-1 tau T, to within the states' drift over one period.
   const Dynamics dyn(kPaperTheta);
-  const double period_s = SimPlantParams{}.period_s;
+  const SimPlantParams defaults;
+  const double period_s = defaults.period_s;
   const Vector2d predicted = dyn.inertia(a.q[100]).inverse() * Vector2d(2.0 * period_s, 0.0);
   const Vector2d got = a.qdot[101] - b.qdot[101];
   EXPECT_NEAR(got(0), predicted(0), 0.01 * std::abs(predicted(0)));
@@ -147,7 +148,8 @@ TEST(InjectedLoads, PayloadChangesTheDynamicsFromItsTick) {
   payload.theta = kLoadedTheta;
   SimHal loaded(params_with(payload));
   const PlantTrack a = drive_plant(loaded, kDriveV, 200);
-  const double period_s = SimPlantParams{}.period_s;
+  const SimPlantParams defaults;
+  const double period_s = defaults.period_s;
   const Dynamics plain(kPaperTheta), heavy(kLoadedTheta);
   // One period's velocity change against each model's acceleration at its start (the ZOH u).
   const auto one_period = [&a, period_s](std::uint64_t k, const Dynamics& d) {

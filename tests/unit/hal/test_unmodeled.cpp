@@ -31,7 +31,7 @@ SimPlantParams friction_plant(double a1, double a2) {
 
 // The breakaway level of joint j pushed in the positive direction: theta_9 or theta_11 plus a_j.
 double breakaway_up(const SimPlantParams& p, int j) {
-  return p.theta[static_cast<std::size_t>(8 + 2 * j)] + p.unmodeled.static_friction_V(j);
+  return p.theta[8 + 2 * static_cast<std::size_t>(j)] + p.unmodeled.static_friction_V(j);
 }
 
 TEST(UnmodeledFriction, AtRestBelowBreakawayItSticksExactly) {

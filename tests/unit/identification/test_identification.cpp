@@ -49,7 +49,7 @@ Telemetry simulated_run(const Config& c, double duration_s) {
   const SimulationResult r =
       run_offline(c, opt, [&](const TickRecord& rec) { t.rows.push_back(rec); });
   EXPECT_EQ(r.fault, FaultCode::kNone) << "at t = " << r.fault_t_s;
-  EXPECT_EQ(r.start_refusal, "");
+  EXPECT_EQ(r.start_refusal, std::nullopt);
   return t;
 }
 

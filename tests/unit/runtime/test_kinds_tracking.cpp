@@ -59,7 +59,7 @@ TEST_P(KindsTracking, TrackedWithinTheBoundsOfItsRecordedRun) {
   opt.duration_s = k.duration_s;
   opt.settle_s = 2.0;
   const SimulationResult r = run_offline(c, opt);
-  ASSERT_EQ(r.start_refusal, "");
+  ASSERT_EQ(r.start_refusal, std::nullopt);
   ASSERT_EQ(r.fault, FaultCode::kNone) << "at t = " << r.fault_t_s;
   ASSERT_FALSE(std::isnan(r.contour_pp_m)) << "no tick after the settle time";
   std::printf("[ figures  ] %-20s contour p-p %.3f rms %.3f mm, tracking max %.3f rms %.3f mm\n",
