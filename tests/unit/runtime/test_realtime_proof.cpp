@@ -6,7 +6,9 @@
 #include <sys/mman.h>
 
 #include <cstdint>
+#include <string>
 
+#include "config/config.h"
 #include "hal/sim/sim_plant.h"
 #include "runtime/control_core.h"
 #include "runtime/offline_sim.h"
@@ -72,6 +74,42 @@ TEST(RealTimeProof, MillionTicksAllocateNothingAndFaultNoPageAfterWarmUp) {
   RecordProperty("ticks", std::to_string(kTicks));
   RecordProperty("allocations", std::to_string(allocs));
   RecordProperty("minor_faults", std::to_string(faults_after.minor - faults_before.minor));
+}
+
+// The same rules on the realistic bench (config/bench-realistic.yaml: stick/slip friction,
+// cogging, amplifier lag, D/A steps) with a payload, a push and a weakened amplifier firing
+// inside the counted ticks: the plant's effects and the loads allocate nothing either.
+TEST(RealTimeProof, TheRealisticBenchAndItsLoadsAllocateNothing) {
+  ARMCTL_SKIP_IF_ALLOCATIONS_UNCOUNTED();
+  std::string text = test::file_text(test::source_path("config/bench-realistic.yaml"));
+  const std::string none = "  faults: []";
+  ASSERT_NE(text.find(none), std::string::npos);
+  text.replace(text.find(none), none.size(),
+               "  faults: [{kind: payload, at_s: 1.0, theta: [0.0720, 0.0060, 0.0055, 0.0240, "
+               "0.0350, 0.0260, 0.0070, 0.0071, 0.0571, 0.0067, 0.0554, 0.0105]}, "
+               "{kind: external_torque, at_s: 1.5, joint: 2, torque_V: 1.0, duration_s: 0.05}, "
+               "{kind: amplifier_loss, at_s: 2.0, joint: 1, gain: 0.8}]");
+  const ConfigResult r = parse_config(text, "bench-realistic.yaml");
+  ASSERT_TRUE(r.config) << (r.errors.empty() ? "" : r.errors[0]);
+  test::SimLoop sim(r.config, 4096, 64);
+  TickRecord last{};
+  const auto drain = [&] {
+    TickRecord rec;
+    while (sim.telemetry.pop(rec)) last = rec;
+    LoopEvent e;
+    while (sim.events.pop(e)) {
+    }
+  };
+  sim.loop.run_ticks(500);  // warm-up, before any load is due
+  drain();
+  const std::uint64_t allocs_before = test::allocations_on_this_thread();
+  for (int i = 0; i < 30; ++i) {  // to 3.5 s: every load has fired
+    sim.loop.run_ticks(100);
+    drain();
+  }
+  EXPECT_EQ(test::allocations_on_this_thread() - allocs_before, 0u);
+  EXPECT_EQ(last.state, LoopState::kRunning) << to_string(last.fault);
+  EXPECT_NE(sim.hal.plant().drive_gain()(0), 1.0) << "the amplifier loss did not fire";
 }
 
 // The two counters can see what they are meant to see: otherwise the proof above proves nothing.
