@@ -50,8 +50,8 @@ SimFault load_at_100(SimFaultKind kind, int joint) {
   return f;
 }
 
-SimPlantParams params_with(const SimFault& f) {
-  SimPlantParams p;
+// p (default: the plain plant) with f its only fault.
+SimPlantParams params_with(const SimFault& f, SimPlantParams p = {}) {
   p.faults[0] = f;
   p.fault_count = 1;
   return p;
@@ -179,10 +179,7 @@ TEST(InjectedLoads, LoadsActOnThePlantWithUnmodelledEffects) {
   with_effects.unmodeled.cogging_cycles_per_rev = {28, 28};
   SimFault loss = load_at_100(SimFaultKind::kAmplifierLoss, 0);
   loss.gain = 0.0;
-  SimPlantParams lossy_params = with_effects;
-  lossy_params.faults[0] = loss;
-  lossy_params.fault_count = 1;
-  SimHal lossy(lossy_params);
+  SimHal lossy(params_with(loss, with_effects));
   const PlantTrack a = drive_plant(lossy, kDriveV, 300);
   SimHal zeroed(with_effects);
   const PlantTrack b = drive_plant(zeroed, kDriveV, 300, [](auto k, SimHal&, Vector2d& u) {
@@ -192,10 +189,7 @@ TEST(InjectedLoads, LoadsActOnThePlantWithUnmodelledEffects) {
   SimFault push = load_at_100(SimFaultKind::kExternalTorque, 1);
   push.torque_V = 0.3;
   push.duration_periods = 1000;
-  SimPlantParams pushed_params = with_effects;
-  pushed_params.faults[0] = push;
-  pushed_params.fault_count = 1;
-  SimHal pushed(pushed_params);
+  SimHal pushed(params_with(push, with_effects));
   const PlantTrack c = drive_plant(pushed, kDriveV, 300);
   SimHal more(with_effects);
   const PlantTrack d = drive_plant(more, kDriveV, 300, [](auto k, SimHal&, Vector2d& u) {
